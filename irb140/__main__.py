@@ -1,0 +1,105 @@
+"""Command line: ``python -m irb140 derive | demo | bench``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from . import __version__
+from .cache import load_or_derive, save_model
+from .derive import LEVELS, derive
+from .models import datasheet, paper
+from .verify import check_model
+
+MODELS = {"paper": paper, "datasheet": datasheet}
+
+
+def _summary(model, path=None) -> str:
+    timings = ", ".join(f"{k} {v:.3f} s" for k, v in model.timings.items())
+    sizes = ", ".join(f"{k} {v}" for k, v in model.sizes.items())
+    lines = [f"{model.robot.name}: {model.dof} joints, simplify={model.simplify!r}",
+             f"  timings: {timings}", f"  sizes: {sizes}"]
+    if path is not None:
+        lines.append(f"  wrote {path}")
+    return "\n".join(lines)
+
+
+def command_derive(args) -> int:
+    robot = MODELS[args.model]()
+    model = derive(robot, simplify=args.simplify, granularity=args.granularity)
+    path = save_model(model, args.out) if args.out else None
+    print(_summary(model, path))
+    return 0
+
+
+def command_demo(args) -> int:
+    """The main headless job: derive both IRB 140 models, verify them, write a summary."""
+    out = Path(args.results)
+    out.mkdir(parents=True, exist_ok=True)
+    summary = {"irb140": __version__, "models": {}}
+    failed = False
+    for name, make in MODELS.items():
+        start = time.perf_counter()
+        model = load_or_derive(make())
+        seconds = time.perf_counter() - start
+        checks = check_model(model)
+        print(_summary(model))
+        for check in checks:
+            print(f"  [{'ok' if check.passed else 'FAILED'}] {check.name}: {check.detail}")
+            failed |= not check.passed
+        summary["models"][name] = {
+            "robot": model.robot.name, "seconds_here": seconds, "derivation_timings": model.timings,
+            "sizes": model.sizes, "checks": [check.__dict__ for check in checks],
+            "G": [str(x) for x in model.G],
+        }
+    path = out / "summary.json"
+    temporary = path.with_suffix(".json.tmp")
+    temporary.write_text(json.dumps(summary, indent=2))
+    temporary.replace(path)
+    print(f"wrote {path}")
+    return 1 if failed else 0
+
+
+def command_bench(args) -> int:
+    from .bench import bench_derive
+    if args.what == "derive":
+        bench_derive(args.results, readable=not args.quick, naive_budget_s=0 if args.quick else args.naive_budget)
+    return 0
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m irb140", description=__doc__)
+    parser.add_argument("--version", action="version", version=__version__)
+    commands = parser.add_subparsers(dest="command", required=True)
+
+    p = commands.add_parser("derive", help="derive M, C qd, G of an IRB 140 model and print a summary")
+    p.add_argument("--model", choices=sorted(MODELS), default="datasheet")
+    p.add_argument("--simplify", choices=LEVELS, default="canonical")
+    p.add_argument("--granularity", choices=("columns", "entries"), default="columns")
+    p.add_argument("--out", help="write the model to this JSON file")
+    p.set_defaults(run=command_derive)
+
+    p = commands.add_parser("demo", help="derive and verify both IRB 140 models, write results/")
+    p.add_argument("--results", default="results")
+    p.set_defaults(run=command_demo)
+
+    p = commands.add_parser("bench", help="benchmarks, written to results/")
+    p.add_argument("what", choices=("derive",))
+    p.add_argument("--results", default="results")
+    p.add_argument("--quick", action="store_true", help="skip the slow readable and naive routes")
+    p.add_argument("--naive-budget", type=float, default=60.0, help="seconds allowed for trigsimp of raw M11")
+    p.set_defaults(run=command_bench)
+
+    args = parser.parse_args(argv)
+    try:
+        return args.run(args)
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

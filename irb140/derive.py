@@ -1,0 +1,448 @@
+"""Symbolic derivation of M(q), C(q, qd) qd and G(q): Algorithm 1 of the paper, as a list of tasks.
+
+Algorithm 1 extracts each part of tau = M qdd + C qd + G (eq. 1) by running the RNEA with chosen
+inputs: a column j of M with qdd = e_j, qd = 0, g = 0; G with qd = qdd = 0; C qd with qdd = 0,
+g = 0. (As printed, Algorithm 1 leaves qd symbolic while it takes the M columns, which would fold
+the Coriolis terms into M; here qd = 0 there, as the method needs.)
+
+Each piece of that work is a :class:`Task`, a pure function of ``(robot, task, simplify)``, so a
+runner only decides *who* runs which task: :func:`derive` runs them in turn (Algorithm 1); the
+parallel runners (``irb140.parallel``) fan the same list out to engines (Algorithms 2 and 3).
+
+Simplification levels:
+
+``"none"``
+    the raw expression trees of a symbolic RNEA, as the paper's MATLAB code produces them.
+``"canonical"`` (default)
+    a unique normal form. A revolute chain's dynamics is a polynomial in c_i = cos q_i,
+    s_i = sin q_i, qd, qdd with rational coefficients; with s_i^2 -> 1 - c_i^2 reduced away, two
+    derivations are equal exactly when their expressions are identical (and G_1 of the IRB 140 is
+    exactly 0). The RNEA runs directly in a sparse polynomial ring (``sympy.polys.rings``).
+``"readable"``
+    the canonical form with each coefficient passed through ``trigsimp`` (sums of angles such as
+    sin(q2 + q3)): for display, and the slow, per-entry part that is worth doing in parallel.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from fractions import Fraction
+from typing import Any, Iterable, Sequence
+
+import sympy as sp
+from sympy.polys.rings import PolyElement, ring
+
+from .kinematics import link_constants
+from .models import Robot
+from .rnea import rnea_generic, rnea_symbolic
+
+LEVELS = ("none", "canonical", "readable")
+GRANULARITIES = ("columns", "entries")
+
+
+def joint_symbols(n: int) -> tuple[tuple[sp.Symbol, ...], tuple[sp.Symbol, ...], tuple[sp.Symbol, ...]]:
+    """The symbols q1..qn, qd1..qdn, qdd1..qddn (real)."""
+    make = lambda prefix: tuple(sp.symbols(f"{prefix}1:{n + 1}", real=True))  # noqa: E731
+    return make("q"), make("qd"), make("qdd")
+
+
+# --- the trigonometric polynomial ring -----------------------------------------------------------
+
+class TrigRing:
+    """The ring Q[c_1..c_n, s_1..s_n, qd_1..qd_n, qdd_1..qdd_n (, parameters)] with s_i^2 = 1 - c_i^2.
+
+    Elements are SymPy ``PolyElement`` s; :meth:`reduce` brings one to the canonical form (every s_i
+    of degree at most 1). Terms travel as plain tuples (:meth:`to_terms`), since ring elements do
+    not pickle.
+    """
+
+    def __init__(self, n: int, parameters: Sequence[sp.Symbol] = ()):
+        self.n = n
+        self.parameters = tuple(parameters)
+        names = ([f"c{i}" for i in range(1, n + 1)] + [f"s{i}" for i in range(1, n + 1)]
+                 + [f"qd{i}" for i in range(1, n + 1)] + [f"qdd{i}" for i in range(1, n + 1)]
+                 + [p.name for p in self.parameters])
+        self.ring, *gens = ring(names, sp.QQ)
+        self.c, self.s = gens[:n], gens[n:2 * n]
+        self.qd, self.qdd = gens[2 * n:3 * n], gens[3 * n:4 * n]
+        self.parameter_gens = gens[4 * n:]
+        self._one_minus_c2 = [1 - c**2 for c in self.c]
+
+    def constant(self, value: sp.Expr) -> PolyElement:
+        """An exact SymPy value (a rational, or a polynomial in the parameter symbols) in the ring."""
+        value = sp.expand(value)
+        if not value.free_symbols:
+            if not value.is_Rational:
+                raise ValueError(
+                    f"the canonical form needs rational constants, got {value}; twists and joint "
+                    "offsets must be multiples of pi/2 (use simplify='none' for other values)"
+                )
+            return self.ring(sp.QQ(int(value.p), int(value.q)))
+        unknown = value.free_symbols - set(self.parameters)
+        if unknown:
+            raise ValueError(f"parameter symbols {sorted(map(str, unknown))} are not in the ring")
+        poly = sp.Poly(value, *self.parameters)
+        result = self.ring.zero
+        offset = 4 * self.n
+        for monomial, coefficient in poly.terms():
+            if not coefficient.is_Rational:
+                raise ValueError(f"the canonical form needs rational coefficients, got {coefficient}")
+            exponents = [0] * offset + list(monomial)
+            result += self.ring({tuple(exponents): sp.QQ(int(coefficient.p), int(coefficient.q))})
+        return result
+
+    def reduce(self, poly: PolyElement) -> PolyElement:
+        """The canonical form: every s_i^(2k+r) replaced by s_i^r (1 - c_i^2)^k."""
+        n = self.n
+        if all(all(e < 2 for e in monomial[n:2 * n]) for monomial in poly.itermonoms()):
+            return poly
+        result = self.ring.zero
+        for monomial, coefficient in poly.iterterms():
+            high = [k for k in range(n) if monomial[n + k] >= 2]
+            if not high:
+                result += self.ring({monomial: coefficient})
+                continue
+            exponents = list(monomial)
+            factor = self.ring.one
+            for k in high:
+                half, rest = divmod(monomial[n + k], 2)
+                exponents[n + k] = rest
+                factor *= self._one_minus_c2[k] ** half
+            result += self.ring({tuple(exponents): coefficient}) * factor
+        return result
+
+    def to_terms(self, poly: PolyElement) -> list[tuple[tuple[int, ...], int, int]]:
+        """Plain (exponents, numerator, denominator) triples, sorted: picklable and JSON-able."""
+        return sorted((tuple(m), int(c.numerator), int(c.denominator)) for m, c in poly.iterterms())
+
+    def from_terms(self, terms: Iterable[Sequence]) -> PolyElement:
+        """Inverse of :meth:`to_terms`."""
+        return self.ring({tuple(m): sp.QQ(int(num), int(den)) for m, num, den in terms})
+
+    def expr_symbols(self, q, qd, qdd) -> list[sp.Expr]:
+        """What each generator stands for in an expression: cos q_i, sin q_i, qd_i, qdd_i, parameters."""
+        return ([sp.cos(x) for x in q] + [sp.sin(x) for x in q] + list(qd) + list(qdd)
+                + list(self.parameters))
+
+    def to_expr(self, poly: PolyElement, q, qd, qdd) -> sp.Expr:
+        """The SymPy expression of a ring element, in cos q_i, sin q_i, qd_i, qdd_i."""
+        return poly.as_expr(*self.expr_symbols(q, qd, qdd))
+
+    def from_expr(self, expr: sp.Expr, q, qd, qdd) -> PolyElement:
+        """A SymPy expression in sin/cos of the joints (sums of angles allowed) back into the ring."""
+        gens = [sp.Dummy(str(g)) for g in self.ring.gens]
+        mapping = dict(zip(self.expr_symbols(q, qd, qdd), gens))
+        expanded = sp.expand(sp.expand_trig(sp.sympify(expr))).xreplace(mapping)
+        leftover = expanded.free_symbols - set(gens)
+        if leftover or expanded.has(sp.cos, sp.sin):
+            raise ValueError(f"not a polynomial in cos/sin of the joints: {sorted(map(str, leftover))}")
+        poly = sp.Poly(expanded, *gens) if expanded != 0 else None
+        result = self.ring.zero
+        if poly is not None:
+            for monomial, coefficient in poly.terms():
+                result += self.ring({monomial: sp.QQ(int(coefficient.p), int(coefficient.q))})
+        return self.reduce(result)
+
+    def diff_q(self, poly: PolyElement, k: int) -> PolyElement:
+        """d/dq_k, using dc_k/dq_k = -s_k and ds_k/dq_k = c_k."""
+        c, s = self.c[k], self.s[k]
+        return self.reduce(-s * poly.diff(c) + c * poly.diff(s))
+
+    def rnea(self, robot: Robot, qd, qdd, gravity) -> list[PolyElement]:
+        """The RNEA in the ring, reduced to the canonical form."""
+        constants = link_constants(robot, self.constant)
+        g = [0 if x == 0 else self.constant(x) for x in gravity]
+        tau = rnea_generic(robot, constants, self.c, self.s, qd, qdd, g)
+        return [self.reduce(self.ring(0) + t) for t in tau]
+
+
+# --- tasks ----------------------------------------------------------------------------------------
+
+@dataclass(frozen=True, order=True)
+class Task:
+    """One independent piece of Algorithm 1 (indices are 0-based).
+
+    ``quantity`` is ``"M"``, ``"G"`` or ``"Cqd"``; ``rows`` the entries it produces; ``column``
+    the unit-acceleration column j for M; ``velocity_pair`` (j, k), j <= k, for one coefficient
+    of qd_j qd_k in C qd (a Christoffel-type term). Results are keyed ``("M", i, j)``,
+    ``("G", i)``, ``("Cqd", i)`` or ``("Cqd", i, j, k)``.
+    """
+
+    quantity: str
+    rows: tuple[int, ...]
+    column: int | None = None
+    velocity_pair: tuple[int, int] | None = None
+
+    @property
+    def label(self) -> str:
+        rows = ",".join(str(r + 1) for r in self.rows)
+        if self.quantity == "M":
+            return f"M[{rows}; {self.column + 1}]"
+        if self.velocity_pair is not None:
+            j, k = self.velocity_pair
+            return f"Cqd[{rows}] qd{j + 1}*qd{k + 1}"
+        return f"{self.quantity}[{rows}]"
+
+
+def task_list(n: int, granularity: str = "columns") -> list[Task]:
+    """The tasks of Algorithm 1 for an n-joint robot.
+
+    ``"columns"``: the paper's unit, one task per column of M (lower triangle, since M is
+    symmetric), one for G and one for C qd. ``"entries"``: one task per entry of M's lower
+    triangle, per entry of G, and per coefficient of qd_j qd_k in each entry of C qd.
+    """
+    if granularity not in GRANULARITIES:
+        raise ValueError(f"granularity: {granularity!r} is not one of {GRANULARITIES}")
+    every = tuple(range(n))
+    if granularity == "columns":
+        return ([Task("M", tuple(range(j, n)), column=j) for j in range(n)]
+                + [Task("G", every), Task("Cqd", every)])
+    return ([Task("M", (i,), column=j) for j in range(n) for i in range(j, n)]
+            + [Task("G", (i,)) for i in range(n)]
+            + [Task("Cqd", (i,), velocity_pair=(j, k)) for i in range(n) for j in range(n) for k in range(j, n)])
+
+
+@dataclass(frozen=True)
+class TaskResult:
+    """What a task returns: its entries (term lists for canonical, SymPy expressions otherwise)."""
+
+    task: Task
+    entries: dict
+    seconds: float
+
+
+def _unit(n: int, *indices: int) -> list[int]:
+    vector = [0] * n
+    for index in indices:
+        vector[index] += 1
+    return vector
+
+
+def _task_torques(robot: Robot, task: Task, rnea_pass):
+    """Run the RNEA passes a task needs; ``rnea_pass(qd, qdd, gravity)`` is the arithmetic."""
+    n = robot.dof
+    zero_g = [0, 0, 0]
+    if task.quantity == "M":
+        return rnea_pass([0] * n, _unit(n, task.column), zero_g)
+    if task.quantity == "G":
+        return rnea_pass([0] * n, [0] * n, list(robot.gravity))
+    if task.velocity_pair is None:
+        return rnea_pass(None, [0] * n, zero_g)  # None: symbolic velocities
+    j, k = task.velocity_pair
+    if j == k:
+        return rnea_pass(_unit(n, j), [0] * n, zero_g)
+    both, first, second = (rnea_pass(v, [0] * n, zero_g) for v in (_unit(n, j, k), _unit(n, j), _unit(n, k)))
+    return [b - f - s for b, f, s in zip(both, first, second)]
+
+
+def _key(task: Task, row: int):
+    if task.quantity == "M":
+        return ("M", row, task.column)
+    if task.velocity_pair is not None:
+        return ("Cqd", row, *task.velocity_pair)
+    return (task.quantity, row)
+
+
+def run_task(robot: Robot, task: Task, simplify: str = "canonical") -> TaskResult:
+    """Compute one task: a pure function of its arguments (it runs the same anywhere)."""
+    start = time.perf_counter()
+    n = robot.dof
+    q, qd_symbols, _ = joint_symbols(n)
+    if simplify == "none":
+        def rnea_pass(qd, qdd, gravity):
+            return rnea_symbolic(robot, q, qd_symbols if qd is None else qd, qdd, gravity)
+        torques = _task_torques(robot, task, rnea_pass)
+        entries = {_key(task, i): sp.sympify(torques[i]) for i in task.rows}
+    else:
+        trig = TrigRing(n, robot.parameter_symbols())
+
+        def rnea_pass(qd, qdd, gravity):
+            return trig.rnea(robot, trig.qd if qd is None else qd, qdd, gravity)
+        torques = _task_torques(robot, task, rnea_pass)
+        entries = {}
+        for i in task.rows:
+            poly = trig.reduce(trig.ring(0) + torques[i])
+            if simplify == "canonical":
+                entries[_key(task, i)] = trig.to_terms(poly)
+            else:
+                entries[_key(task, i)] = readable(trig, poly, *joint_symbols(n))
+    return TaskResult(task, entries, time.perf_counter() - start)
+
+
+def readable(trig: TrigRing, poly: PolyElement, q, qd, qdd) -> sp.Expr:
+    """``trigsimp`` of each coefficient of a canonical polynomial, grouped by its qd/qdd monomials.
+
+    The grouping makes the result independent of how the work was split into tasks, and keeps
+    each ``trigsimp`` call small.
+    """
+    n = trig.n
+    groups: dict[tuple, dict] = {}  # rates-and-parameters exponents -> {trig-only monomial: coefficient}
+    for monomial, coefficient in poly.iterterms():
+        rates = tuple(monomial[2 * n:])
+        trig_only = tuple(monomial[:2 * n]) + (0,) * len(rates)
+        groups.setdefault(rates, {})[trig_only] = coefficient
+    rate_symbols = list(qd) + list(qdd) + list(trig.parameters)
+    total = sp.Integer(0)
+    for rates in sorted(groups):
+        coefficient = trig.ring(groups[rates]).as_expr(*trig.expr_symbols(q, qd, qdd))
+        factor = sp.Mul(*[x**e for x, e in zip(rate_symbols, rates)])
+        total += sp.trigsimp(coefficient) * factor
+    return total
+
+
+# --- assembling a model ---------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class DynamicsModel:
+    """The derived dynamics tau = M(q) qdd + C(q, qd) qd + G(q) (eq. 1) and facts about its making.
+
+    ``M`` is n x n (symmetric), ``Cqd`` and ``G`` are n x 1, all SymPy matrices in the symbols
+    ``q``, ``qd``. ``timings`` holds seconds per phase, ``sizes`` operation counts (and, for the
+    canonical and readable levels, the number of terms of the canonical polynomials).
+    """
+
+    robot: Robot
+    simplify: str
+    q: tuple[sp.Symbol, ...]
+    qd: tuple[sp.Symbol, ...]
+    qdd: tuple[sp.Symbol, ...]
+    M: sp.Matrix
+    Cqd: sp.Matrix
+    G: sp.Matrix
+    method: str = "sequential"
+    timings: dict = field(default_factory=dict)
+    sizes: dict = field(default_factory=dict)
+
+    @property
+    def dof(self) -> int:
+        return self.robot.dof
+
+    def tau(self) -> sp.Matrix:
+        """M qdd + C qd + G, the right-hand side of eq. (1)."""
+        return self.M * sp.Matrix(self.qdd) + self.Cqd + self.G
+
+    def canonical_ring(self) -> tuple[TrigRing, list[list[PolyElement]], list[PolyElement], list[PolyElement]]:
+        """M, Cqd and G as canonical ring elements (whatever this model's simplification level)."""
+        trig = TrigRing(self.dof, self.robot.parameter_symbols())
+        to_ring = lambda e: trig.from_expr(e, self.q, self.qd, self.qdd)  # noqa: E731
+        n = self.dof
+        M = [[to_ring(self.M[i, j]) if i >= j else None for j in range(n)] for i in range(n)]
+        M = [[M[i][j] if i >= j else M[j][i] for j in range(n)] for i in range(n)]
+        return trig, M, [to_ring(x) for x in self.Cqd], [to_ring(x) for x in self.G]
+
+    def christoffel(self) -> list[list[list[sp.Expr]]]:
+        """Christoffel symbols of the first kind, Gamma[i][j][k] = 1/2 (dM_ij/dq_k + dM_ik/dq_j - dM_jk/dq_i)."""
+        trig, M, _, _ = self.canonical_ring()
+        n = self.dof
+        dM = [[[trig.diff_q(M[i][j], k) for k in range(n)] for j in range(n)] for i in range(n)]
+        half = sp.QQ(1, 2)
+        return [[[trig.to_expr((dM[i][j][k] + dM[i][k][j] - dM[j][k][i]) * half, self.q, self.qd, self.qdd)
+                  for k in range(n)] for j in range(n)] for i in range(n)]
+
+    def coriolis_matrix(self) -> sp.Matrix:
+        """C(q, qd) with C_ij = sum_k Gamma_ijk qd_k (beyond the paper): C qd equals Cqd and
+        dM/dt - 2C is skew-symmetric for this choice. Canonical form."""
+        gamma = self.christoffel()
+        n = self.dof
+        return sp.Matrix(n, n, lambda i, j: sp.expand(sum(gamma[i][j][k] * self.qd[k] for k in range(n))))
+
+    def numeric(self, backend: str = "numpy"):
+        """Fast numeric callables M(q), Cqd(q, qd), G(q), tau(q, qd, qdd) (the matlabFunction step)."""
+        from .codegen import numeric_dynamics
+        return numeric_dynamics(self, backend=backend)
+
+
+def assemble(robot: Robot, results: Sequence[TaskResult], simplify: str, method: str,
+             timings: dict | None = None) -> DynamicsModel:
+    """Put task results together into a :class:`DynamicsModel` (any runner's last step).
+
+    Refuses, naming them, to build a model with entries missing.
+    """
+    start = time.perf_counter()
+    n = robot.dof
+    q, qd, qdd = joint_symbols(n)
+    entries: dict = {}
+    for result in results:
+        entries.update(result.entries)
+    missing = [f"M[{i + 1},{j + 1}]" for j in range(n) for i in range(j, n) if ("M", i, j) not in entries]
+    missing += [f"G[{i + 1}]" for i in range(n) if ("G", i) not in entries]
+    for i in range(n):
+        pairs = [(j, k) for j in range(n) for k in range(j, n)]
+        if ("Cqd", i) not in entries and not all(("Cqd", i, j, k) in entries for j, k in pairs):
+            missing.append(f"Cqd[{i + 1}]")
+    if missing:
+        raise ValueError(f"incomplete derivation: no result for {', '.join(missing)}")
+
+    trig = TrigRing(n, robot.parameter_symbols()) if simplify != "none" else None
+
+    def finish(value):
+        if simplify == "canonical":
+            return trig.to_expr(trig.from_terms(value), q, qd, qdd)
+        return value
+
+    def cqd_entry(i):
+        if ("Cqd", i) in entries:
+            value = entries[("Cqd", i)]
+            if simplify == "readable":
+                return value
+            return finish(value)
+        pairs = [(j, k) for j in range(n) for k in range(j, n)]
+        if simplify == "canonical":
+            poly = sum((trig.from_terms(entries[("Cqd", i, j, k)]) * trig.qd[j] * trig.qd[k] for j, k in pairs),
+                       trig.ring.zero)
+            return trig.to_expr(poly, q, qd, qdd)
+        return sum((entries[("Cqd", i, j, k)] * qd[j] * qd[k] for j, k in pairs), sp.Integer(0))
+
+    M = sp.zeros(n, n)
+    for j in range(n):
+        for i in range(j, n):
+            M[i, j] = M[j, i] = finish(entries[("M", i, j)])
+    G = sp.Matrix([finish(entries[("G", i)]) for i in range(n)])
+    Cqd = sp.Matrix([cqd_entry(i) for i in range(n)])
+    phase = dict(timings or {})
+    for result in results:
+        name = result.task.quantity
+        phase[name] = phase.get(name, 0.0) + result.seconds
+    phase["assemble"] = time.perf_counter() - start
+    sizes = {"terms": sum(len(v) for v in entries.values())} if simplify == "canonical" else {}
+    return DynamicsModel(robot, simplify, q, qd, qdd, M, Cqd, G, method, phase, sizes)
+
+
+def operation_counts(model: DynamicsModel) -> dict:
+    """Operation counts (SymPy's ``count_ops``) of M (lower triangle), Cqd and G, and their sum."""
+    n = model.dof
+    counts = {
+        "M": sum(int(sp.count_ops(model.M[i, j])) for j in range(n) for i in range(j, n)),
+        "Cqd": sum(int(sp.count_ops(x)) for x in model.Cqd),
+        "G": sum(int(sp.count_ops(x)) for x in model.G),
+    }
+    counts["total"] = sum(counts.values())
+    return counts
+
+
+def run_sequential(robot: Robot, tasks: Sequence[Task], simplify: str) -> list[TaskResult]:
+    """Algorithm 1's runner: every task in turn, in this process."""
+    return [run_task(robot, task, simplify) for task in tasks]
+
+
+def derive(robot: Robot, simplify: str = "canonical", granularity: str = "columns",
+           count_ops: bool = True) -> DynamicsModel:
+    """Derive M(q), C(q, qd) qd and G(q) of ``robot`` by Algorithm 1 (sequential).
+
+    Example:
+        >>> from irb140.models import planar_2link
+        >>> model = derive(planar_2link())
+        >>> model.M[1, 1]
+        7/20
+    """
+    if simplify not in LEVELS:
+        raise ValueError(f"simplify: {simplify!r} is not one of {LEVELS}")
+    start = time.perf_counter()
+    tasks = task_list(robot.dof, granularity)
+    results = run_sequential(robot, tasks, simplify)
+    model = assemble(robot, results, simplify, "sequential")
+    model.timings["total"] = time.perf_counter() - start
+    if count_ops:
+        model.sizes.update(operation_counts(model))
+    return model

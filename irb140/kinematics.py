@@ -1,0 +1,201 @@
+"""DH transforms and forward kinematics, symbolic and numeric from the same code.
+
+The core functions work on plain nested lists of *scalars* and use only ``+``, ``-`` and ``*``,
+so the same code runs on SymPy expressions, NumPy arrays (a trailing axis of samples), floats
+and polynomial-ring elements. The caller supplies the cosine and sine of each joint angle.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Callable, Sequence
+
+import numpy as np
+import sympy as sp
+
+from .models import Robot
+
+Scalar = Any  # a SymPy expression, a float, a NumPy array or a polynomial-ring element
+Vector = list  # three scalars
+Matrix3 = list  # three rows of three scalars
+
+
+@dataclass(frozen=True)
+class LinkConstants:
+    """A link's constants in the arithmetic in use (float, SymPy number, ring element...).
+
+    ``cos_alpha``/``sin_alpha`` are those of the twist; ``cos_offset``/``sin_offset`` those of the
+    joint-angle offset; ``has_offset`` is False when the offset is exactly zero.
+    """
+
+    a: Scalar
+    d: Scalar
+    cos_alpha: Scalar
+    sin_alpha: Scalar
+    cos_offset: Scalar
+    sin_offset: Scalar
+    has_offset: bool
+    mass: Scalar
+    com: Vector
+    inertia: Matrix3
+
+
+def link_constants(robot: Robot, convert: Callable[[sp.Expr], Scalar]) -> list[LinkConstants]:
+    """Every link's constants, each exact value passed through ``convert`` (exact zeros stay int 0,
+    so that no arithmetic is spent on them)."""
+
+    def conv(value: sp.Expr) -> Scalar:
+        value = sp.sympify(value)
+        return 0 if value == 0 else (1 if value == 1 else convert(value))
+
+    return [
+        LinkConstants(
+            a=conv(link.a), d=conv(link.d),
+            cos_alpha=conv(sp.cos(link.alpha)), sin_alpha=conv(sp.sin(link.alpha)),
+            cos_offset=conv(sp.cos(link.theta_offset)), sin_offset=conv(sp.sin(link.theta_offset)),
+            has_offset=link.theta_offset != 0,
+            mass=conv(link.mass),
+            com=[conv(x) for x in link.com],
+            inertia=[[conv(x) for x in row] for row in link.inertia],
+        )
+        for link in robot.links
+    ]
+
+
+def joint_trig(constants: Sequence[LinkConstants], cos_q: Sequence[Scalar], sin_q: Sequence[Scalar]):
+    """cos and sin of each DH angle theta_i = q_i + offset_i, from cos q_i and sin q_i."""
+    cos_theta, sin_theta = [], []
+    for link, c, s in zip(constants, cos_q, sin_q):
+        if link.has_offset:
+            c, s = c * link.cos_offset - s * link.sin_offset, s * link.cos_offset + c * link.sin_offset
+        cos_theta.append(c)
+        sin_theta.append(s)
+    return cos_theta, sin_theta
+
+
+def link_rotation(link: LinkConstants, c: Scalar, s: Scalar, convention: str) -> Matrix3:
+    """Rotation of frame i in frame i-1, for DH angle with cosine ``c`` and sine ``s``.
+
+    classic:  Rz(theta) Rx(alpha);  modified: Rx(alpha_{i-1}) Rz(theta).
+    """
+    ca, sa = link.cos_alpha, link.sin_alpha
+    if convention == "classic":
+        return [[c, -s * ca, s * sa], [s, c * ca, -c * sa], [0, sa, ca]]
+    return [[c, -s, 0], [s * ca, c * ca, -sa], [s * sa, c * sa, ca]]
+
+
+def link_translation(link: LinkConstants, c: Scalar, s: Scalar, convention: str) -> Vector:
+    """Origin of frame i in frame i-1.
+
+    classic: [a c, a s, d];  modified: [a_{i-1}, -sin(alpha_{i-1}) d, cos(alpha_{i-1}) d].
+    """
+    if convention == "classic":
+        return [link.a * c, link.a * s, link.d]
+    return [link.a, -link.sin_alpha * link.d, link.cos_alpha * link.d]
+
+
+def matvec(R: Matrix3, v: Vector) -> Vector:
+    """R v."""
+    return [R[r][0] * v[0] + R[r][1] * v[1] + R[r][2] * v[2] for r in range(3)]
+
+
+def matTvec(R: Matrix3, v: Vector) -> Vector:
+    """R^T v."""
+    return [R[0][r] * v[0] + R[1][r] * v[1] + R[2][r] * v[2] for r in range(3)]
+
+
+def matmul(A: Matrix3, B: Matrix3) -> Matrix3:
+    """A B."""
+    return [[sum(A[r][k] * B[k][c] for k in range(3)) for c in range(3)] for r in range(3)]
+
+
+def cross(u: Vector, v: Vector) -> Vector:
+    """u x v."""
+    return [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]]
+
+
+def add(*vectors: Vector) -> Vector:
+    """Sum of vectors."""
+    return [sum(components) for components in zip(*vectors)]
+
+
+def frame_chain(robot: Robot, constants: Sequence[LinkConstants], cos_q, sin_q):
+    """Rotations and origins of frames 0..n in the base frame, as nested lists of scalars."""
+    cos_theta, sin_theta = joint_trig(constants, cos_q, sin_q)
+    rotations = [[[1, 0, 0], [0, 1, 0], [0, 0, 1]]]
+    origins = [[0, 0, 0]]
+    for link, c, s in zip(constants, cos_theta, sin_theta):
+        R, p = link_rotation(link, c, s, robot.convention), link_translation(link, c, s, robot.convention)
+        origins.append(add(origins[-1], matvec(rotations[-1], p)))
+        rotations.append(matmul(rotations[-1], R))
+    return rotations, origins
+
+
+def dh_transform(a, d, alpha, theta, convention: str = "classic") -> sp.Matrix:
+    """The 4x4 homogeneous DH transform T_{i-1,i} (SymPy), for one row.
+
+    Example:
+        >>> dh_transform(1, 0, 0, sp.Symbol("q"))[:2, 3].T
+        Matrix([[cos(q), sin(q)]])
+    """
+    a, d, alpha, theta = (sp.sympify(x) for x in (a, d, alpha, theta))
+    link = LinkConstants(a, d, sp.cos(alpha), sp.sin(alpha), 1, 0, False, 0, [0, 0, 0], [[0] * 3] * 3)
+    R = link_rotation(link, sp.cos(theta), sp.sin(theta), convention)
+    p = link_translation(link, sp.cos(theta), sp.sin(theta), convention)
+    return sp.Matrix([[*R[0], p[0]], [*R[1], p[1]], [*R[2], p[2]], [0, 0, 0, 1]])
+
+
+def forward_kinematics_symbolic(robot: Robot, q: Sequence[sp.Symbol]) -> list[sp.Matrix]:
+    """T_0i for i = 0..n as SymPy 4x4 matrices in the joint symbols ``q``."""
+    constants = link_constants(robot, lambda x: x)
+    rotations, origins = frame_chain(robot, constants, [sp.cos(x) for x in q], [sp.sin(x) for x in q])
+    return [
+        sp.Matrix([[*R[0], p[0]], [*R[1], p[1]], [*R[2], p[2]], [0, 0, 0, 1]])
+        for R, p in zip(rotations, origins)
+    ]
+
+
+def numeric_constants(robot: Robot) -> list[LinkConstants]:
+    """The link constants as floats (exact zeros of cos(pi/2) and the like stay exactly zero)."""
+    return link_constants(robot, float)
+
+
+def forward_kinematics(robot: Robot, q: Any) -> np.ndarray:
+    """T_0i for i = 0..n, numeric.
+
+    ``q`` has shape (n,) or (n, N) for N samples; the result has shape (n+1, 4, 4) or
+    (n+1, 4, 4, N). Frame 0 is the base, frame n the flange (classic DH) or the last joint
+    (modified DH).
+
+    Example:
+        >>> from irb140.models import planar_2link
+        >>> forward_kinematics(planar_2link(), [0, 0])[-1][:3, 3]
+        array([2., 0., 0.])
+    """
+    q = check_joint_array(q, robot.dof, "q")
+    rotations, origins = frame_chain(robot, numeric_constants(robot), list(np.cos(q)), list(np.sin(q)))
+    shape = q.shape[1:]
+    out = np.zeros((robot.dof + 1, 4, 4) + shape)
+    for k, (R, p) in enumerate(zip(rotations, origins)):
+        for r in range(3):
+            for c in range(3):
+                out[k, r, c] = R[r][c]
+            out[k, r, 3] = p[r]
+        out[k, 3, 3] = 1.0
+    return out
+
+
+def check_joint_array(values: Any, dof: int, name: str) -> np.ndarray:
+    """``values`` as a float array of shape (dof,) or (dof, N); a clear error otherwise."""
+    try:
+        array = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: expected numbers, got {values!r}") from None
+    if array.ndim not in (1, 2) or array.shape[0] != dof:
+        raise ValueError(
+            f"{name}: expected shape ({dof},) or ({dof}, samples), got {array.shape}; "
+            "one row per joint, samples along the last axis"
+        )
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f"{name}: contains NaN or infinity")
+    return array

@@ -1,0 +1,446 @@
+"""Robot models: DH rows, masses, centres of mass, inertias and gravity as plain, validated values.
+
+A :class:`Robot` is a frozen value. Every parameter is kept *exact* (``0.352`` becomes
+``44/125``, ``pi/2`` stays ``pi/2``) so that the symbolic derivation works in exact arithmetic;
+:meth:`Robot.numeric` gives the same numbers as floats for numeric work.
+
+Two DH conventions are supported (the ``convention`` field):
+
+``"classic"`` (standard DH, Table I of the paper, the default)
+    row i = (a_i, d_i, alpha_i, theta_i offset); ``T_{i-1,i} = Rz(theta_i) Tz(d_i) Tx(a_i) Rx(alpha_i)``.
+    Joint i turns about z_{i-1}; frame i sits at the distal end of link i.
+
+``"modified"`` (Craig's DH)
+    row i = (a_{i-1}, d_i, alpha_{i-1}, theta_i offset); ``T_{i-1,i} = Rx(alpha_{i-1}) Tx(a_{i-1}) Rz(theta_i) Tz(d_i)``.
+    Joint i turns about z_i; frame i sits on joint i, at the proximal end of link i.
+
+In both, link i's centre of mass and inertia (about the centre of mass) are given in frame i.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+import warnings
+from dataclasses import dataclass, replace
+from typing import Any, Iterable, Sequence
+
+import numpy as np
+import sympy as sp
+
+CONVENTIONS = ("classic", "modified")
+
+
+def exact(value: Any, where: str) -> sp.Expr:
+    """Return ``value`` as an exact SymPy number (floats by their decimal text: 0.352 -> 44/125).
+
+    Angles given as floats that are rational multiples of pi (``math.pi/2``) become ``pi/2``.
+    SymPy symbols and expressions pass through (symbolic parameters). ``where`` names the field
+    in the error raised for NaN, infinity or a value that is not a number.
+    """
+    if isinstance(value, sp.Basic):
+        if value.has(sp.nan, sp.oo, -sp.oo, sp.zoo):
+            raise ValueError(f"{where}: {value} is not a finite number")
+        return value
+    if isinstance(value, str):
+        try:
+            expr = sp.sympify(value, rational=True, locals={"pi": sp.pi})
+        except (sp.SympifyError, TypeError, SyntaxError) as error:
+            raise ValueError(f"{where}: cannot read {value!r} as a number ({error})") from None
+        return exact(expr, where)
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{where}: expected a number, got {value!r}")
+    if isinstance(value, (int, np.integer)):
+        return sp.Integer(int(value))
+    if not math.isfinite(value):
+        raise ValueError(f"{where}: {value} is not a finite number; give a finite value")
+    multiple_of_pi = sp.Rational(round(value / math.pi * 12), 12)
+    if value != 0 and math.isclose(value, float(multiple_of_pi * sp.pi), rel_tol=0, abs_tol=1e-12):
+        return multiple_of_pi * sp.pi
+    return sp.Rational(repr(float(value)))
+
+
+def _vector(values: Any, length: int, where: str) -> tuple[sp.Expr, ...]:
+    try:
+        items = list(values)
+    except TypeError:
+        raise ValueError(f"{where}: expected {length} numbers, got {values!r}") from None
+    if len(items) != length:
+        raise ValueError(f"{where}: expected {length} numbers, got {len(items)}")
+    return tuple(exact(item, f"{where}[{k}]") for k, item in enumerate(items))
+
+
+def _inertia(values: Any, where: str) -> tuple[tuple[sp.Expr, ...], ...]:
+    """A 3x3 inertia from a 3x3 nested sequence or from 3 diagonal entries."""
+    rows = np.asarray(values, dtype=object)
+    if rows.shape == (3,):
+        diagonal = _vector(values, 3, where)
+        zero = sp.Integer(0)
+        return tuple(tuple(diagonal[r] if r == c else zero for c in range(3)) for r in range(3))
+    if rows.shape != (3, 3):
+        raise ValueError(f"{where}: expected a 3x3 matrix or 3 diagonal entries, got shape {rows.shape}")
+    matrix = tuple(_vector(row, 3, f"{where}[{r}]") for r, row in enumerate(values))
+    for r in range(3):
+        for c in range(r + 1, 3):
+            if sp.simplify(matrix[r][c] - matrix[c][r]) != 0:
+                raise ValueError(
+                    f"{where}: not symmetric (entry [{r}][{c}] = {matrix[r][c]} but [{c}][{r}] = "
+                    f"{matrix[c][r]}); an inertia tensor must equal its transpose"
+                )
+    return matrix
+
+
+def inertia_problems(inertia: Sequence[Sequence[Any]]) -> list[str]:
+    """What is physically impossible about a numeric inertia tensor about the centre of mass.
+
+    A real body has principal moments that are non-negative (positive semi-definite) and obey the
+    triangle inequality I_a + I_b >= I_c. Returns an empty list when the tensor is physical.
+    """
+    moments = np.linalg.eigvalsh(np.asarray(inertia, dtype=float))
+    tolerance = 1e-12 * max(1.0, float(np.max(np.abs(moments))))
+    problems = []
+    if moments[0] < -tolerance:
+        problems.append(f"not positive semi-definite (principal moments {moments.round(12).tolist()})")
+    if moments[0] + moments[1] < moments[2] - tolerance:
+        problems.append(
+            f"breaks the triangle inequality (principal moments {moments.round(12).tolist()}: "
+            f"{moments[0]:.6g} + {moments[1]:.6g} < {moments[2]:.6g})"
+        )
+    return problems
+
+
+@dataclass(frozen=True)
+class Link:
+    """One revolute link: its DH row and its mass properties, all exact SymPy numbers.
+
+    ``a, d, alpha, theta_offset`` are the DH row (see the module text for what they mean in each
+    convention); ``com`` is the centre of mass in the link frame (m); ``inertia`` the 3x3 inertia
+    tensor about the centre of mass, in the link frame (kg m^2).
+    """
+
+    a: sp.Expr
+    d: sp.Expr
+    alpha: sp.Expr
+    theta_offset: sp.Expr
+    mass: sp.Expr
+    com: tuple[sp.Expr, sp.Expr, sp.Expr]
+    inertia: tuple[tuple[sp.Expr, ...], ...]
+
+
+@dataclass(frozen=True)
+class NumericLink:
+    """A link's parameters as floats (numpy arrays for the vectors)."""
+
+    a: float
+    d: float
+    alpha: float
+    theta_offset: float
+    mass: float
+    com: np.ndarray
+    inertia: np.ndarray
+
+
+@dataclass(frozen=True)
+class Robot:
+    """A serial chain of revolute joints (any number), validated on construction.
+
+    Build one with :func:`robot_from_rows` (from plain numbers) or with the ready models
+    :func:`paper`, :func:`datasheet`, :func:`planar_2link`, :func:`random_chain`.
+    """
+
+    name: str
+    links: tuple[Link, ...]
+    gravity: tuple[sp.Expr, sp.Expr, sp.Expr]
+    convention: str = "classic"
+
+    def __post_init__(self):
+        if self.convention not in CONVENTIONS:
+            raise ValueError(f"convention: {self.convention!r} is not one of {CONVENTIONS}")
+        if len(self.links) == 0:
+            raise ValueError("links: a robot needs at least one link")
+        if len(self.gravity) != 3:
+            raise ValueError(f"gravity: expected 3 numbers, got {len(self.gravity)}")
+
+    @property
+    def dof(self) -> int:
+        """Number of joints."""
+        return len(self.links)
+
+    @property
+    def is_symbolic(self) -> bool:
+        """True when some parameter is a SymPy symbol rather than a number."""
+        return bool(self.parameter_symbols())
+
+    def parameter_symbols(self) -> tuple[sp.Symbol, ...]:
+        """The free symbols among the parameters, sorted by name."""
+        found: set[sp.Symbol] = set()
+        for value in self._values():
+            found |= value.free_symbols
+        return tuple(sorted(found, key=lambda s: s.name))
+
+    def _values(self) -> Iterable[sp.Expr]:
+        for link in self.links:
+            yield from (link.a, link.d, link.alpha, link.theta_offset, link.mass, *link.com)
+            yield from (entry for row in link.inertia for entry in row)
+        yield from self.gravity
+
+    def numeric(self) -> tuple[list[NumericLink], np.ndarray]:
+        """The links and the gravity vector as floats."""
+        if self.is_symbolic:
+            raise ValueError(
+                f"robot {self.name!r} has symbolic parameters {self.parameter_symbols()}; "
+                "substitute numbers first (Robot.subs) to get numeric values"
+            )
+        links = [
+            NumericLink(
+                a=float(link.a),
+                d=float(link.d),
+                alpha=float(link.alpha),
+                theta_offset=float(link.theta_offset),
+                mass=float(link.mass),
+                com=np.array([float(x) for x in link.com]),
+                inertia=np.array([[float(x) for x in row] for row in link.inertia]),
+            )
+            for link in self.links
+        ]
+        return links, np.array([float(x) for x in self.gravity])
+
+    def key(self) -> str:
+        """A stable text of every parameter, used to key caches."""
+        rows = [
+            [str(v) for v in (link.a, link.d, link.alpha, link.theta_offset, link.mass, *link.com)]
+            + [str(v) for row in link.inertia for v in row]
+            for link in self.links
+        ]
+        return repr((self.convention, rows, [str(g) for g in self.gravity]))
+
+    def with_gravity(self, gravity: Sequence[Any]) -> "Robot":
+        """The same robot under another gravity vector (e.g. zero gravity)."""
+        return replace(self, gravity=_vector(gravity, 3, "gravity"))
+
+    def subs(self, values: dict) -> "Robot":
+        """Substitute numbers for symbolic parameters; returns a new robot."""
+
+        def sub(x):
+            return sp.nsimplify(sp.sympify(x).subs(values), rational=True) if x.free_symbols else x
+
+        links = tuple(
+            Link(
+                a=sub(link.a), d=sub(link.d), alpha=sub(link.alpha), theta_offset=sub(link.theta_offset),
+                mass=sub(link.mass), com=tuple(sub(x) for x in link.com),
+                inertia=tuple(tuple(sub(x) for x in row) for row in link.inertia),
+            )
+            for link in self.links
+        )
+        return replace(self, links=links, gravity=tuple(sub(g) for g in self.gravity))
+
+
+def robot_from_rows(
+    name: str,
+    dh: Sequence[Sequence[Any]],
+    masses: Sequence[Any],
+    coms: Sequence[Sequence[Any]],
+    inertias: Sequence[Any],
+    gravity: Sequence[Any] = (0, 0, "-9.81"),
+    convention: str = "classic",
+    physical: bool = True,
+) -> Robot:
+    """Build a validated :class:`Robot` from plain numbers.
+
+    ``dh`` has one row (a, d, alpha, theta_offset) per link; ``masses``, ``coms`` (3 numbers each)
+    and ``inertias`` (3x3, or the 3 diagonal entries) one entry per link. Raises ``ValueError``
+    naming the link and the field for: wrong lengths, NaN/inf, negative mass, non-symmetric
+    inertia, a gravity vector that is not 3 long, and (unless ``physical=False``) inertias that no
+    real body has. With ``physical=False`` such inertias load with a warning saying what is wrong:
+    lumped textbook models (the classic Puma 560's link 1 has no mass and only I_zz) need that.
+
+    Example:
+        >>> r = robot_from_rows("rod", [[1, 0, 0, 0]], [2], [[-0.5, 0, 0]], [[0, 1, 1]])
+        >>> r.links[0].com
+        (-1/2, 0, 0)
+    """
+    if convention not in CONVENTIONS:
+        raise ValueError(f"convention: {convention!r} is not one of {CONVENTIONS}; use 'classic' or 'modified'")
+    count = len(dh)
+    if count == 0:
+        raise ValueError("dh: a robot needs at least one link (one DH row per joint)")
+    for field_name, values in (("masses", masses), ("coms", coms), ("inertias", inertias)):
+        if len(values) != count:
+            raise ValueError(f"{field_name}: {len(values)} entries for {count} DH rows; give one per link")
+    gravity_exact = _vector(gravity, 3, "gravity")
+    links = []
+    for index in range(count):
+        where = f"link {index + 1}"
+        row = _vector(dh[index], 4, f"{where} DH row (a, d, alpha, theta_offset)")
+        mass = exact(masses[index], f"{where} mass")
+        if not mass.free_symbols and mass < 0:
+            raise ValueError(f"{where} mass: {mass} is negative; a mass must be >= 0 kg")
+        com = _vector(coms[index], 3, f"{where} com")
+        inertia = _inertia(inertias[index], f"{where} inertia")
+        if not any(x.free_symbols for r in inertia for x in r):
+            problems = inertia_problems([[float(x) for x in r] for r in inertia])
+            if problems and physical:
+                raise ValueError(
+                    f"{where} inertia: {'; '.join(problems)}. No real body has this inertia; "
+                    "pass physical=False to load a lumped textbook model anyway"
+                )
+            for problem in problems:
+                warnings.warn(f"{name}, {where} inertia is unphysical: {problem}", stacklevel=2)
+        links.append(Link(*row, mass=mass, com=com, inertia=inertia))
+    return Robot(name=name, links=tuple(links), gravity=gravity_exact, convention=convention)
+
+
+# --- The paper's parameters (section II) ---------------------------------------------------------
+
+MASSES = ["9.0", "8.5", "4.8", "1.2", "1.0", "0.5"]
+COMS = [  # eqs. (2)-(7), in the link frames
+    ["0.025", "0.0", "0.10"],
+    ["0.035", "0.0", "0.07"],
+    ["0.0", "0.02", "0.05"],
+    ["0.0", "0.028", "0.0"],
+    ["0.0", "0.0", "0.015"],
+    ["0.0", "0.0", "0.012"],
+]
+INERTIAS = [  # eqs. (8)-(13), diagonal, about the centre of mass
+    ["0.1", "0.08", "0.05"],
+    ["0.08", "0.075", "0.06"],
+    ["0.05", "0.04", "0.03"],
+    ["0.015", "0.012", "0.01"],
+    ["0.008", "0.005", "0.008"],
+    ["0.002", "0.0015", "0.001"],
+]
+GRAVITY = ["0", "0", "-9.81"]
+
+# Table I as printed (classic DH: a, d, alpha, theta offset). Three alpha cells are garbled in the
+# paper's text and are read as follows:
+#   link 2: "Ó"          -> 0     (a zero with a stray accent)
+#   link 4: "π/2 − π/2"  -> 0     (the expression as printed evaluates to zero)
+#   link 6: "oʻ"         -> 0     (a letter o with a stray mark, i.e. zero)
+# Also note a_3 = 0 in the table, although the real arm has a 0.360 m upper arm (see datasheet()).
+PAPER_DH = [
+    ["0", "0.352", "pi/2", "0"],
+    ["0.070", "0", "0", "0"],
+    ["0", "0", "-pi/2", "0"],
+    ["0", "0.380", "0", "0"],
+    ["0", "0", "-pi/2", "0"],
+    ["0", "0.065", "0", "0"],
+]
+
+# The real IRB 140 geometry of Fig. 2 (classic DH, base at the floor): shoulder height 0.352 m,
+# shoulder offset 0.070 m, upper arm 0.360 m, forearm 0.380 m, flange 0.065 m.
+DATASHEET_DH = [
+    ["0.070", "0.352", "-pi/2", "0"],
+    ["0.360", "0", "0", "0"],
+    ["0", "0", "pi/2", "0"],
+    ["0", "0.380", "-pi/2", "0"],
+    ["0", "0", "pi/2", "0"],
+    ["0", "0.065", "0", "0"],
+]
+
+
+def paper() -> Robot:
+    """The IRB 140 exactly as printed in the paper: Table I and eqs. (2)-(13), g = [0, 0, -9.81].
+
+    The garbled alpha cells of Table I are read as 0 (links 2, 4 and 6; see ``PAPER_DH``). With
+    a_3 = 0 and these twists this is *not* the geometry of the real arm: its static joint-2
+    gravity torque stays under about 14 N m, while the paper's Fig. 5 shows 80-125 N m.
+    """
+    return robot_from_rows("IRB 140 (paper, Table I)", PAPER_DH, MASSES, COMS, INERTIAS, GRAVITY)
+
+
+def datasheet() -> Robot:
+    """The IRB 140 with the geometry of the ABB datasheet (Fig. 2) and the paper's mass properties.
+
+    DH (classic): d1 = 0.352, a1 = 0.070, a2 = 0.360, d4 = 0.380, d6 = 0.065;
+    alpha = -pi/2, 0, pi/2, -pi/2, pi/2, 0.
+    """
+    return robot_from_rows("IRB 140 (datasheet geometry)", DATASHEET_DH, MASSES, COMS, INERTIAS, GRAVITY)
+
+
+def planar_2link(
+    l1: Any = "1", l2: Any = "1", lc1: Any = "0.5", lc2: Any = "0.5",
+    m1: Any = "1", m2: Any = "1", i1: Any = "0.1", i2: Any = "0.1", g: Any = "9.81",
+) -> Robot:
+    """The textbook two-link planar arm (Spong, Hutchinson & Vidyasagar, section 7.4).
+
+    Joints about z, links in the x-y plane, gravity g along -y. Link i has length ``li``, its
+    centre of mass ``lci`` from joint i, and moment of inertia ``ii`` about the z axis through its
+    centre of mass (a thin rod: I = diag(0, ii, ii)). In classic DH frame i sits at the *end* of
+    link i, so the centre of mass is at x = lci - li in frame i.
+    """
+    l1, l2, lc1, lc2 = (exact(v, name) for v, name in ((l1, "l1"), (l2, "l2"), (lc1, "lc1"), (lc2, "lc2")))
+    i1, i2 = exact(i1, "i1"), exact(i2, "i2")
+    return robot_from_rows(
+        "planar 2-link",
+        [[l1, 0, 0, 0], [l2, 0, 0, 0]],
+        [m1, m2],
+        [[lc1 - l1, 0, 0], [lc2 - l2, 0, 0]],
+        [[0, i1, i1], [0, i2, i2]],
+        gravity=[0, -exact(g, "g"), 0],
+    )
+
+
+def _random_rotation(rng: random.Random) -> sp.Matrix:
+    """An exact rational rotation: the Cayley transform (I - S)(I + S)^-1 of a rational skew S."""
+    x, y, z = (sp.Rational(rng.randint(-5, 5), 10) for _ in range(3))
+    skew = sp.Matrix([[0, -z, y], [z, 0, -x], [-y, x, 0]])
+    return (sp.eye(3) - skew) * (sp.eye(3) + skew).inv()
+
+
+def random_chain(n: int, seed: int = 0, convention: str = "classic") -> Robot:
+    """A random but physically valid n-joint revolute chain with exact rational parameters.
+
+    Twists are multiples of pi/2 (as in almost all industrial arms), lengths and offsets up to
+    0.5 m, masses 0.5-10 kg, and each inertia that of a solid box turned by a random rotation,
+    so it is full (not diagonal), positive definite and obeys the triangle inequality.
+    Gravity is [0, 0, -9.81].
+    """
+    if n < 1:
+        raise ValueError(f"n: a chain needs at least 1 joint, got {n}")
+    rng = random.Random(seed)
+
+    def length():
+        return sp.Rational(rng.randint(0, 50), 100)
+
+    dh, masses, coms, inertias = [], [], [], []
+    for _ in range(n):
+        dh.append([length(), length(), sp.pi / 2 * rng.choice([-1, 0, 1]), 0])
+        mass = sp.Rational(rng.randint(5, 100), 10)
+        masses.append(mass)
+        coms.append([sp.Rational(rng.randint(-10, 10), 100) for _ in range(3)])
+        bx, by, bz = (sp.Rational(rng.randint(2, 40), 100) for _ in range(3))
+        box = sp.diag(by**2 + bz**2, bx**2 + bz**2, bx**2 + by**2) * mass / 12
+        rotation = _random_rotation(rng)
+        inertias.append((rotation * box * rotation.T).tolist())
+    return robot_from_rows(f"random {n}-link (seed {seed})", dh, masses, coms, inertias,
+                           gravity=GRAVITY, convention=convention)
+
+
+def to_modified(robot: Robot) -> Robot:
+    """The same physical robot written in modified (Craig) DH.
+
+    The classic chain ``prod Rz(theta_i) Tz(d_i) Tx(a_i) Rx(alpha_i)`` regroups as
+    ``prod Rx(alpha_{i-1}) Tx(a_{i-1}) Rz(theta_i) Tz(d_i)`` (Tx and Rx commute), so modified row i
+    takes a_{i-1}, alpha_{i-1} from classic row i-1. Modified frame i is classic frame i moved back
+    by X_i = Tx(a_i) Rx(alpha_i) (classic frame i = modified frame i * X_i), so each centre of mass
+    becomes ``Rx(alpha_i) r + [a_i, 0, 0]`` and each inertia ``Rx(alpha_i) I Rx(alpha_i)^T``.
+    The last classic transform Tx(a_n) Rx(alpha_n) becomes a fixed tool offset, which carries no
+    mass and so changes no torque.
+    """
+    if robot.convention != "classic":
+        raise ValueError(f"convention: {robot.name!r} is already {robot.convention!r}; give a classic-DH robot")
+    links = []
+    previous_a, previous_alpha = sp.Integer(0), sp.Integer(0)
+    for link in robot.links:
+        c, s = sp.cos(link.alpha), sp.sin(link.alpha)
+        rx = sp.Matrix([[1, 0, 0], [0, c, -s], [0, s, c]])
+        com = rx * sp.Matrix(link.com) + sp.Matrix([link.a, 0, 0])
+        inertia = rx * sp.Matrix(link.inertia) * rx.T
+        links.append(Link(
+            a=previous_a, d=link.d, alpha=previous_alpha, theta_offset=link.theta_offset, mass=link.mass,
+            com=tuple(com),
+            inertia=tuple(tuple(inertia[r, col] for col in range(3)) for r in range(3)),
+        ))
+        previous_a, previous_alpha = link.a, link.alpha
+    return Robot(name=f"{robot.name}, modified DH", links=tuple(links), gravity=robot.gravity,
+                 convention="modified")

@@ -1,0 +1,168 @@
+"""The recursive Newton-Euler algorithm (RNEA), eqs. (14)-(22) of the paper, for both DH conventions.
+
+One implementation, written with ``+``, ``-`` and ``*`` on lists of scalars only, runs on SymPy
+expressions, on NumPy arrays (a trailing axis of samples) and on polynomial-ring elements.
+
+Why two forms of the recursions. In *modified* (Craig) DH, joint i turns about z_i at the origin
+of frame i, and the recursions have exactly the shape printed in the paper (eqs. 14-22): the axis
+is added *after* rotating into frame i, and the joint torque is the z component of n_i. In
+*classic* DH (the paper's Table I), joint i turns about z_{i-1}, at the origin of frame i-1, while
+link i's frame sits at its distal end. Then the axis must be added *before* rotating into frame i
+(``w_i = R^T (w_{i-1} + qd_i z_0)``), the lever arm from the joint to frame i's origin is
+``p*_i = [a_i, d_i sin(alpha_i), d_i cos(alpha_i)]`` in frame i, moments are taken about the
+origin of frame i-1, and the torque is the component of n_i along z_{i-1}, which in frame i is
+``[0, sin(alpha_i), cos(alpha_i)]`` (Luh, Walker & Paul 1980; Corke's ``rne``). Applying the
+printed (modified) equations to classic DH rows gives wrong torques.
+
+Gravity enters, as usual, as an upward acceleration of the base: ``vd_0 = -g``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+import numpy as np
+import sympy as sp
+
+from .kinematics import (
+    LinkConstants, add, check_joint_array, cross, joint_trig, link_constants, link_rotation,
+    link_translation, matTvec, matvec, numeric_constants,
+)
+from .models import Robot
+
+Z = [0, 0, 1]
+
+
+def _scale(k, v):
+    return [k * x for x in v]
+
+
+def _link_wrench(link: LinkConstants, w, wd, vd, keep):
+    """Eqs. (17)-(19): the centre-of-mass acceleration, then F_i = m vc_i, N_i = I wd + w x (I w)."""
+    r = link.com
+    vc = keep(add(vd, cross(wd, r), cross(w, cross(w, r))))
+    force = keep(_scale(link.mass, vc))
+    moment = keep(add(matvec(link.inertia, wd), cross(w, matvec(link.inertia, w))))
+    return force, moment
+
+
+def _rnea_modified(links, cos_t, sin_t, qd, qdd, gravity, keep):
+    """Eqs. (14)-(22) as printed (modified DH: joint i about z_i)."""
+    n = len(links)
+    w, wd, vd = [0, 0, 0], [0, 0, 0], _scale(-1, gravity)
+    rotations, origins, forces, moments = [], [], [], []
+    for i, link in enumerate(links):
+        R = link_rotation(link, cos_t[i], sin_t[i], "modified")
+        P = link_translation(link, cos_t[i], sin_t[i], "modified")
+        vd = keep(matTvec(R, add(cross(wd, P), cross(w, cross(w, P)), vd)))  # (16), with the old w, wd
+        w_rotated = keep(matTvec(R, w))
+        w = add(w_rotated, _scale(qd[i], Z))  # (14)
+        wd = keep(add(matTvec(R, wd), cross(w_rotated, _scale(qd[i], Z)), _scale(qdd[i], Z)))  # (15)
+        force, moment = _link_wrench(link, w, wd, vd, keep)
+        rotations.append(R)
+        origins.append(P)
+        forces.append(force)
+        moments.append(moment)
+    tau = [0] * n
+    f, nm = [0, 0, 0], [0, 0, 0]
+    for i in reversed(range(n)):
+        if i + 1 < n:
+            f_child = matvec(rotations[i + 1], f)
+            n_child = matvec(rotations[i + 1], nm)
+            lever = origins[i + 1]
+        else:
+            f_child, n_child, lever = [0, 0, 0], [0, 0, 0], [0, 0, 0]
+        nm = keep(add(moments[i], n_child, cross(links[i].com, forces[i]), cross(lever, f_child)))  # (21)
+        f = keep(add(forces[i], f_child))  # (20)
+        tau[i] = nm[2]  # (22)
+    return tau
+
+
+def _rnea_classic(links, cos_t, sin_t, qd, qdd, gravity, keep):
+    """The same recursions for classic DH (joint i about z_{i-1}); see the module text."""
+    n = len(links)
+    w, wd, vd = [0, 0, 0], [0, 0, 0], _scale(-1, gravity)
+    rotations, levers, forces, moments = [], [], [], []
+    for i, link in enumerate(links):
+        R = link_rotation(link, cos_t[i], sin_t[i], "classic")
+        p_star = [link.a, link.d * link.sin_alpha, link.d * link.cos_alpha]
+        wd = keep(matTvec(R, add(wd, _scale(qdd[i], Z), cross(w, _scale(qd[i], Z)))))
+        w = keep(matTvec(R, add(w, _scale(qd[i], Z))))
+        vd = keep(add(matTvec(R, vd), cross(wd, p_star), cross(w, cross(w, p_star))))
+        force, moment = _link_wrench(link, w, wd, vd, keep)
+        rotations.append(R)
+        levers.append(p_star)
+        forces.append(force)
+        moments.append(moment)
+    tau = [0] * n
+    f, nm = [0, 0, 0], [0, 0, 0]
+    for i in reversed(range(n)):
+        if i + 1 < n:
+            f_child = matvec(rotations[i + 1], f)
+            n_child = matvec(rotations[i + 1], nm)
+        else:
+            f_child, n_child = [0, 0, 0], [0, 0, 0]
+        to_com = add(levers[i], links[i].com)
+        nm = keep(add(moments[i], n_child, cross(to_com, forces[i]), cross(levers[i], f_child)))
+        f = keep(add(forces[i], f_child))
+        tau[i] = nm[1] * links[i].sin_alpha + nm[2] * links[i].cos_alpha
+    return tau
+
+
+def _unchanged(vector):
+    return vector
+
+
+def rnea_generic(
+    robot: Robot, constants: Sequence[LinkConstants], cos_q, sin_q, qd, qdd, gravity, keep=_unchanged
+) -> list:
+    """Joint torques tau = M(q) qdd + C(q, qd) qd + G(q) in whatever arithmetic the inputs use.
+
+    ``constants`` come from :func:`irb140.kinematics.link_constants`; ``cos_q``, ``sin_q`` are the
+    cosines and sines of the joint variables; ``qd``, ``qdd`` the joint rates; ``gravity`` three
+    scalars in the base frame. ``keep`` is applied to every vector the recursions compute
+    (velocities, accelerations, forces, moments): the polynomial ring uses it to stay reduced, the
+    code generator to name intermediate results.
+    """
+    cos_t, sin_t = joint_trig(constants, cos_q, sin_q)
+    recursion = _rnea_classic if robot.convention == "classic" else _rnea_modified
+    return recursion(constants, cos_t, sin_t, qd, qdd, gravity, keep)
+
+
+def rnea(robot: Robot, q: Any, qd: Any, qdd: Any, gravity: Any = None) -> np.ndarray:
+    """Numeric inverse dynamics by the RNEA (eqs. 14-22).
+
+    ``q``, ``qd``, ``qdd`` have shape (n,) or (n, N) for a batch of N samples; the torques have the
+    same shape. ``gravity`` defaults to the robot's.
+
+    Example:
+        >>> from irb140.models import planar_2link
+        >>> rnea(planar_2link(), [0, 0], [0, 0], [0, 0]).round(4)   # arm straight out, held still
+        array([19.62 ,  4.905])
+    """
+    n = robot.dof
+    q = check_joint_array(q, n, "q")
+    qd = check_joint_array(qd, n, "qd")
+    qdd = check_joint_array(qdd, n, "qdd")
+    if not (q.shape == qd.shape == qdd.shape):
+        raise ValueError(f"q, qd, qdd: shapes differ ({q.shape}, {qd.shape}, {qdd.shape}); give equal shapes")
+    links, robot_gravity = robot.numeric()
+    g = robot_gravity if gravity is None else np.asarray(gravity, dtype=float)
+    if g.shape != (3,):
+        raise ValueError(f"gravity: expected 3 numbers, got shape {g.shape}")
+    tau = rnea_generic(robot, numeric_constants(robot), list(np.cos(q)), list(np.sin(q)),
+                       list(qd), list(qdd), list(g))
+    return np.array([np.broadcast_to(t, q.shape[1:]) for t in tau], dtype=float)
+
+
+def rnea_symbolic(robot: Robot, q, qd, qdd, gravity=None) -> list[sp.Expr]:
+    """The RNEA on SymPy symbols: unexpanded expression trees, as the paper's MATLAB code builds.
+
+    ``q``, ``qd``, ``qdd`` are sequences of SymPy expressions (symbols or numbers); ``gravity``
+    defaults to the robot's.
+    """
+    constants = link_constants(robot, lambda x: x)
+    g = list(robot.gravity if gravity is None else gravity)
+    tau = rnea_generic(robot, constants, [sp.cos(x) for x in q], [sp.sin(x) for x in q],
+                       list(qd), list(qdd), g)
+    return [sp.sympify(t) for t in tau]

@@ -1,0 +1,59 @@
+"""Physical checks of a derived model, for the demo and the lessons.
+
+Each check compares the model with something it must satisfy whatever the robot: M symmetric and
+positive definite, G_1 = 0 when joint 1 is parallel to gravity, and M qdd + C qd + G equal to an
+independent numeric RNEA at random states.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import sympy as sp
+
+from .derive import DynamicsModel
+from .kinematics import forward_kinematics
+from .rnea import rnea
+
+
+@dataclass(frozen=True)
+class Check:
+    """One check: its name, whether it passed, and what was measured."""
+
+    name: str
+    passed: bool
+    detail: str
+
+
+def joint1_parallel_to_gravity(model: DynamicsModel) -> bool:
+    """Whether joint 1's axis is parallel to gravity (then gravity can exert no torque about it)."""
+    robot = model.robot
+    frames = forward_kinematics(robot, np.zeros(robot.dof))
+    axis = frames[0][:3, 2] if robot.convention == "classic" else frames[1][:3, 2]
+    gravity = np.array([float(g) for g in robot.gravity])
+    return bool(np.linalg.norm(np.cross(axis, gravity)) < 1e-12 * max(1.0, np.linalg.norm(gravity)))
+
+
+def check_model(model: DynamicsModel, samples: int = 20, seed: int = 0) -> list[Check]:
+    """Run the checks; ``samples`` random states drawn with ``seed``."""
+    n = model.dof
+    numeric = model.numeric()
+    rng = np.random.default_rng(seed)
+    q, qd, qdd = rng.uniform(-np.pi, np.pi, size=(3, n, samples))
+    checks = []
+    asymmetric = [(i, j) for i in range(n) for j in range(i) if sp.expand(model.M[i, j] - model.M[j, i]) != 0]
+    checks.append(Check("M is symmetric", not asymmetric,
+                        "exactly, entry by entry" if not asymmetric else f"differs at {asymmetric}"))
+    smallest = min(np.linalg.eigvalsh(numeric.M(q[:, k])).min() for k in range(samples))
+    checks.append(Check("M is positive definite", bool(smallest > 0),
+                        f"smallest eigenvalue over {samples} random poses: {smallest:.4g} kg m^2"))
+    if joint1_parallel_to_gravity(model):
+        checks.append(Check("G_1 = 0 (joint 1 parallel to gravity)", bool(model.G[0] == 0), f"G_1 = {model.G[0]}"))
+    mass = numeric.M(q)
+    from_model = np.einsum("ijk,jk->ik", mass, qdd) + numeric.Cqd(q, qd) + numeric.G(q)
+    reference = rnea(model.robot, q, qd, qdd)
+    error = float(np.max(np.abs(from_model - reference)) / max(1.0, np.max(np.abs(reference))))
+    checks.append(Check("M qdd + C qd + G equals the numeric RNEA", bool(error < 1e-10),
+                        f"largest relative difference over {samples} random states: {error:.2e}"))
+    return checks
