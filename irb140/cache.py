@@ -74,11 +74,11 @@ def expr_from_json(node, symbols: dict):
             name = str(args[0])
             return symbols.setdefault(name, sp.Symbol(name, real=True))
         if head == "add":
-            return sp.Add(*[expr_from_json(a, symbols) for a in args])
+            return sp.Add(*[expr_from_json(a, symbols) for a in args], evaluate=False)
         if head == "mul":
-            return sp.Mul(*[expr_from_json(a, symbols) for a in args])
+            return sp.Mul(*[expr_from_json(a, symbols) for a in args], evaluate=False)
         if head == "pow":
-            return sp.Pow(expr_from_json(args[0], symbols), expr_from_json(args[1], symbols))
+            return sp.Pow(expr_from_json(args[0], symbols), expr_from_json(args[1], symbols), evaluate=False)
         if head in _FUNCTIONS:
             return _FUNCTIONS[head](expr_from_json(args[0], symbols))
     except (IndexError, TypeError, ValueError) as error:

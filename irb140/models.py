@@ -47,6 +47,8 @@ def exact(value: Any, where: str) -> sp.Expr:
             expr = sp.sympify(value, rational=True, locals={"pi": sp.pi})
         except (sp.SympifyError, TypeError, SyntaxError) as error:
             raise ValueError(f"{where}: cannot read {value!r} as a number ({error})") from None
+        if not isinstance(expr, sp.Expr) or expr.free_symbols:
+            raise ValueError(f"{where}: cannot read {value!r} as a number; for a symbolic parameter pass a SymPy Symbol")
         return exact(expr, where)
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise ValueError(f"{where}: expected a number, got {value!r}")
@@ -327,11 +329,13 @@ PAPER_DH = [
 ]
 
 # The real IRB 140 geometry of Fig. 2 (classic DH, base at the floor): shoulder height 0.352 m,
-# shoulder offset 0.070 m, upper arm 0.360 m, forearm 0.380 m, flange 0.065 m.
+# shoulder offset 0.070 m, upper arm 0.360 m, forearm 0.380 m, flange 0.065 m. The offsets on
+# joints 2 and 3 make q = 0 the arm's home pose (upper arm vertical, forearm horizontal, wrist
+# centre at x = 0.450 m, z = 0.712 m, as in Fig. 2) instead of an upper arm lying horizontal.
 DATASHEET_DH = [
     ["0.070", "0.352", "-pi/2", "0"],
-    ["0.360", "0", "0", "0"],
-    ["0", "0", "pi/2", "0"],
+    ["0.360", "0", "0", "-pi/2"],
+    ["0", "0", "pi/2", "pi"],
     ["0", "0.380", "-pi/2", "0"],
     ["0", "0", "pi/2", "0"],
     ["0", "0.065", "0", "0"],
@@ -352,7 +356,8 @@ def datasheet() -> Robot:
     """The IRB 140 with the geometry of the ABB datasheet (Fig. 2) and the paper's mass properties.
 
     DH (classic): d1 = 0.352, a1 = 0.070, a2 = 0.360, d4 = 0.380, d6 = 0.065;
-    alpha = -pi/2, 0, pi/2, -pi/2, pi/2, 0.
+    alpha = -pi/2, 0, pi/2, -pi/2, pi/2, 0; joint offsets 0, -pi/2, pi, 0, 0, 0 so that q = 0 is
+    the home pose of Fig. 2 (upper arm up, forearm forward).
     """
     return robot_from_rows("IRB 140 (datasheet geometry)", DATASHEET_DH, MASSES, COMS, INERTIAS, GRAVITY)
 

@@ -1,0 +1,34 @@
+"""The command line, run as a user would run it."""
+
+import json
+import subprocess
+import sys
+
+from irb140.cache import load_model
+from irb140.models import paper
+
+
+def run(*args, cwd):
+    return subprocess.run([sys.executable, "-m", "irb140", *args], cwd=cwd, capture_output=True, text=True,
+                          timeout=300)
+
+
+def test_derive_writes_a_model_and_prints_a_summary(tmp_path):
+    out = tmp_path / "paper.json"
+    result = run("derive", "--model", "paper", "--simplify", "canonical", "--out", str(out), cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert "IRB 140 (paper, Table I): 6 joints" in result.stdout and f"wrote {out}" in result.stdout
+    assert load_model(out, robot=paper()).G[0] == 0
+
+
+def test_demo_verifies_both_models(tmp_path):
+    result = run("demo", "--results", str(tmp_path / "results"), cwd=tmp_path)
+    assert result.returncode == 0, result.stdout + result.stderr
+    summary = json.loads((tmp_path / "results" / "summary.json").read_text())
+    assert set(summary["models"]) == {"paper", "datasheet"}
+    assert all(check["passed"] for m in summary["models"].values() for check in m["checks"])
+
+
+def test_bad_arguments_are_refused(tmp_path):
+    result = run("derive", "--model", "puma", cwd=tmp_path)
+    assert result.returncode == 2 and "invalid choice: 'puma'" in result.stderr

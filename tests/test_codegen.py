@@ -1,0 +1,54 @@
+"""Generated numeric functions: equal to the RNEA, batched, small, and checking their input."""
+
+import numpy as np
+import pytest
+
+from irb140.codegen import rnea_program
+from irb140.models import planar_2link
+from irb140.rnea import rnea
+
+
+@pytest.mark.parametrize("name", ["paper", "datasheet"])
+def test_generated_functions_equal_the_numeric_rnea(irb140_models, name, rng):
+    model = irb140_models[name]
+    numeric = model.numeric()
+    q, qd, qdd = rng.uniform(-np.pi, np.pi, size=(3, 6, 500))
+    reference = rnea(model.robot, q, qd, qdd)
+    np.testing.assert_allclose(numeric.tau(q, qd, qdd), reference, rtol=1e-12, atol=1e-11)
+    assembled = np.einsum("ijk,jk->ik", numeric.M(q), qdd) + numeric.Cqd(q, qd) + numeric.G(q)
+    np.testing.assert_allclose(assembled, reference, rtol=1e-12, atol=1e-11)
+    single = numeric.tau(q[:, 0], qd[:, 0], qdd[:, 0])
+    assert single.shape == (6,)
+    np.testing.assert_allclose(single, reference[:, 0], rtol=1e-12, atol=1e-11)
+    assert numeric.M(q[:, 0]).shape == (6, 6)
+
+
+@pytest.mark.parametrize("name", ["paper", "datasheet"])
+def test_generated_tau_stays_under_600_operations(irb140_models, name):
+    assert irb140_models[name].numeric().operation_counts["tau"] < 600
+
+
+def test_straight_line_program_is_far_smaller_than_the_expanded_model(irb140_models):
+    from irb140.codegen import expression_program
+    model = irb140_models["datasheet"]
+    expanded = expression_program(list(model.tau()), model.q, inputs=("q", "qd", "qdd"))
+    assert rnea_program(model.robot).operation_count * 4 < expanded.operation_count
+
+
+def test_constant_outputs_broadcast_over_a_batch():
+    numeric = __import__("irb140.derive", fromlist=["derive"]).derive(planar_2link()).numeric()
+    M = numeric.M(np.zeros((2, 5)))
+    assert M.shape == (2, 2, 5)
+    np.testing.assert_allclose(M[1, 1], 0.35)
+
+
+def test_generated_functions_check_their_input(irb140_models):
+    numeric = irb140_models["paper"].numeric()
+    with pytest.raises(ValueError, match=r"q: expected shape \(6,\)"):
+        numeric.G(np.zeros(5))
+    with pytest.raises(ValueError, match="qd: contains NaN"):
+        numeric.Cqd(np.zeros(6), np.full(6, np.nan))
+    with pytest.raises(ValueError, match="shapes differ"):
+        numeric.tau(np.zeros(6), np.zeros((6, 2)), np.zeros(6))
+    with pytest.raises(ValueError, match="backend: 'cuda' is not available"):
+        irb140_models["paper"].numeric(backend="cuda")

@@ -1,0 +1,106 @@
+"""The robot models: the paper's numbers, exactness, and clear errors for bad input."""
+
+import math
+import warnings
+
+import pytest
+import sympy as sp
+
+from irb140.models import (
+    datasheet, inertia_problems, paper, planar_2link, random_chain, robot_from_rows, to_modified,
+)
+
+GOOD = dict(dh=[[0, 0, 0, 0], [1, 0, 0, 0]], masses=[1, 1], coms=[[0, 0, 0], [-0.5, 0, 0]],
+            inertias=[[1, 1, 1], [0, 0.1, 0.1]])
+
+
+def build(**changes):
+    return robot_from_rows("test", **{**GOOD, **changes})
+
+
+def test_paper_parameters_are_exact_and_as_printed():
+    robot = paper()
+    assert robot.dof == 6 and robot.convention == "classic"
+    assert robot.links[0].d == sp.Rational(44, 125)  # 0.352
+    assert robot.links[1].a == sp.Rational(7, 100)
+    assert [link.alpha for link in robot.links] == [sp.pi / 2, 0, -sp.pi / 2, 0, -sp.pi / 2, 0]
+    assert [link.mass for link in robot.links] == [sp.Rational(x) for x in ("9", "17/2", "24/5", "6/5", "1", "1/2")]
+    assert robot.links[2].com == (0, sp.Rational(1, 50), sp.Rational(1, 20))
+    assert robot.links[4].inertia[1][1] == sp.Rational(5, 1000)
+    assert robot.gravity == (0, 0, sp.Rational(-981, 100))
+
+
+def test_datasheet_geometry():
+    robot = datasheet()
+    assert [link.a for link in robot.links] == [sp.Rational(7, 100), sp.Rational(9, 25), 0, 0, 0, 0]
+    assert [link.d for link in robot.links] == [sp.Rational(44, 125), 0, 0, sp.Rational(19, 50), 0, sp.Rational(13, 200)]
+    assert [link.alpha for link in robot.links] == [-sp.pi / 2, 0, sp.pi / 2, -sp.pi / 2, sp.pi / 2, 0]
+    assert [link.mass for link in robot.links] == [link.mass for link in paper().links]
+
+
+def test_numeric_values_are_floats():
+    links, gravity = paper().numeric()
+    assert links[0].d == 0.352 and math.isclose(links[0].alpha, math.pi / 2)
+    assert gravity.tolist() == [0.0, 0.0, -9.81]
+
+
+def test_float_pi_multiples_become_exact():
+    robot = build(dh=[[0, 0, math.pi / 2, 0], [1, 0, -math.pi, 0]])
+    assert robot.links[0].alpha == sp.pi / 2 and robot.links[1].alpha == -sp.pi
+
+
+@pytest.mark.parametrize("changes, message", [
+    (dict(dh=[[0, 0, 0], [1, 0, 0, 0]]), r"link 1 DH row .*expected 4 numbers, got 3"),
+    (dict(dh=[[0, 0, 0, 0], [float("nan"), 0, 0, 0]]), r"link 2 DH row .*\[0\]: nan is not a finite"),
+    (dict(masses=[1, float("inf")]), r"link 2 mass: inf is not a finite"),
+    (dict(masses=[1, -2]), r"link 2 mass: -2 is negative"),
+    (dict(coms=[[0, 0], [0, 0, 0]]), r"link 1 com: expected 3 numbers, got 2"),
+    (dict(inertias=[[[1, 0.2, 0], [0, 1, 0], [0, 0, 1]], [0, 0.1, 0.1]]), r"link 1 inertia: not symmetric"),
+    (dict(inertias=[[1, 1, 1], [[1, 0], [0, 1]]]), r"link 2 inertia: expected a 3x3"),
+    (dict(inertias=[[1, 1, -1], [0, 0.1, 0.1]]), r"link 1 inertia: not positive semi-definite"),
+    (dict(inertias=[[1, 1, 3], [0, 0.1, 0.1]]), r"link 1 inertia: breaks the triangle inequality"),
+    (dict(masses=[1]), r"masses: 1 entries for 2 DH rows"),
+    (dict(gravity=[0, -9.81]), r"gravity: expected 3 numbers, got 2"),
+    (dict(masses=[1, "heavy"]), r"link 2 mass: cannot read 'heavy'"),
+    (dict(convention="craig"), r"convention: 'craig' is not one of"),
+])
+def test_bad_input_names_the_link_and_field(changes, message):
+    with pytest.raises(ValueError, match=message):
+        build(**changes)
+
+
+def test_lumped_textbook_inertia_loads_with_a_warning_when_asked():
+    # Puma 560 (Corke's model): link 1 has no mass, only a moment of 0.35 kg m^2 about its joint axis
+    dh = [[0, 0, math.pi / 2, 0], [0.4318, 0, 0, 0]]
+    args = dict(dh=dh, masses=[0, 17.4], coms=[[0, 0, 0], [-0.3638, 0.006, 0.2275]],
+                inertias=[[0, 0.35, 0], [0.13, 0.524, 0.539]])
+    with pytest.raises(ValueError, match="link 1 inertia: breaks the triangle inequality"):
+        robot_from_rows("puma", **args)
+    with pytest.warns(UserWarning, match="link 1 inertia is unphysical: breaks the triangle"):
+        robot = robot_from_rows("puma", physical=False, **args)
+    assert robot.links[0].inertia[1][1] == sp.Rational(7, 20)
+
+
+def test_paper_inertias_are_physical():
+    for robot in (paper(), datasheet(), random_chain(8, seed=3)):
+        for link in robot.links:
+            assert inertia_problems([[float(x) for x in row] for row in link.inertia]) == []
+
+
+def test_random_chain_is_reproducible_and_has_full_inertias():
+    a, b = random_chain(5, seed=7), random_chain(5, seed=7)
+    assert a == b and a != random_chain(5, seed=8)
+    assert any(link.inertia[0][1] != 0 for link in a.links)
+    with pytest.raises(ValueError, match="n: a chain needs at least 1 joint"):
+        random_chain(0)
+
+
+def test_to_modified_refuses_a_modified_robot():
+    with pytest.raises(ValueError, match="already 'modified'"):
+        to_modified(to_modified(planar_2link()))
+
+
+def test_no_warning_for_physical_models():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        paper(), datasheet(), planar_2link()
