@@ -449,3 +449,23 @@ def to_modified(robot: Robot) -> Robot:
         previous_a, previous_alpha = link.a, link.alpha
     return Robot(name=f"{robot.name}, modified DH", links=tuple(links), gravity=robot.gravity,
                  convention="modified")
+
+
+def dh_table(robot: Robot) -> str:
+    """The DH rows and mass properties of ``robot`` as a Markdown table (angles as multiples of pi)."""
+
+    def text(value):
+        return str(value) if value.has(sp.pi) or value.free_symbols else f"{float(value):g}"
+
+    if robot.convention == "classic":
+        header = "| link | a_i (m) | d_i (m) | alpha_i (rad) | theta_i | mass (kg) | CoM (m) | inertia diag (kg m^2) |"
+    else:
+        header = "| link | a_{i-1} (m) | d_i (m) | alpha_{i-1} (rad) | theta_i | mass (kg) | CoM (m) | inertia diag (kg m^2) |"
+    lines = [header, "|" + "---|" * 8]
+    for i, link in enumerate(robot.links, start=1):
+        theta = f"q{i}" if link.theta_offset == 0 else f"q{i} + ({link.theta_offset})"
+        diagonal = ", ".join(text(link.inertia[k][k]) for k in range(3))
+        com = ", ".join(text(x) for x in link.com)
+        lines.append(f"| {i} | {text(link.a)} | {text(link.d)} | {text(link.alpha)} | {theta} | {text(link.mass)} "
+                     f"| [{com}] | {diagonal} |")
+    return "\n".join(lines)
