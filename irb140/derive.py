@@ -25,6 +25,7 @@ Simplification levels:
 
 from __future__ import annotations
 
+import contextlib
 import time
 from dataclasses import dataclass, field
 from fractions import Fraction
@@ -426,9 +427,20 @@ def run_sequential(robot: Robot, tasks: Sequence[Task], simplify: str) -> list[T
     return [run_task(robot, task, simplify) for task in tasks]
 
 
+METHODS = ("sequential", "parfor", "mpi")
+
+
 def derive(robot: Robot, simplify: str = "canonical", granularity: str = "columns",
-           count_ops: bool = True) -> DynamicsModel:
-    """Derive M(q), C(q, qd) qd and G(q) of ``robot`` by Algorithm 1 (sequential).
+           count_ops: bool = True, method: str = "sequential", engines: int = 2, view=None,
+           schedule: str = "paper", progress: bool = True) -> DynamicsModel:
+    """Derive M(q), C(q, qd) qd and G(q) of ``robot`` by Algorithm 1.
+
+    ``method``: ``"sequential"`` (Algorithm 1, in this process), ``"parfor"`` (Algorithm 3, a
+    load-balanced view) or ``"mpi"`` (Algorithm 2, rank 0 sends each MPI worker its share; see
+    :mod:`irb140.parallel`). The parallel methods use ``view`` (an ``ipyparallel`` Client or view
+    of a running cluster) or, without one, start a local cluster of ``engines`` engines (MPI:
+    ``engines`` workers plus the master rank) and stop it again. ``schedule`` is MPI's
+    ``"paper"`` (static J_p partition) or ``"dynamic"``. All methods give identical models.
 
     Example:
         >>> from irb140.models import planar_2link
@@ -438,10 +450,32 @@ def derive(robot: Robot, simplify: str = "canonical", granularity: str = "column
     """
     if simplify not in LEVELS:
         raise ValueError(f"simplify: {simplify!r} is not one of {LEVELS}")
+    if method not in METHODS:
+        raise ValueError(f"method: {method!r} is not one of {METHODS}")
     start = time.perf_counter()
     tasks = task_list(robot.dof, granularity)
-    results = run_sequential(robot, tasks, simplify)
-    model = assemble(robot, results, simplify, "sequential")
+    timings = {}
+    if method == "sequential":
+        results = run_sequential(robot, tasks, simplify)
+    else:
+        from . import parallel
+
+        with contextlib.ExitStack() as stack:
+            if view is None:
+                started = time.perf_counter()
+                view = stack.enter_context(parallel.local_cluster(engines) if method == "parfor"
+                                           else parallel.mpi_cluster(engines))
+                timings["cluster_start"] = time.perf_counter() - started
+            computing = time.perf_counter()
+            if method == "parfor":
+                results = parallel.run_parfor(robot, tasks, simplify, view, progress=progress)
+            else:
+                results, _ = parallel.run_mpi(robot, tasks, simplify, view, schedule=schedule, progress=progress)
+            timings["parallel_wall"] = time.perf_counter() - computing
+            stopping = time.perf_counter()
+        if "cluster_start" in timings:
+            timings["cluster_stop"] = time.perf_counter() - stopping
+    model = assemble(robot, results, simplify, method, timings)
     model.timings["total"] = time.perf_counter() - start
     if count_ops:
         model.sizes.update(operation_counts(model))

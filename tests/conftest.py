@@ -16,3 +16,32 @@ def irb140_models():
 @pytest.fixture
 def rng():
     return np.random.default_rng(20261214)
+
+
+STACK_PROCESSES = ("ipyparallel", "ipcontroller", "ipengine", "mpiexec", "hydra_pmi_proxy", "meshcat", "chromium")
+
+
+def stack_processes():
+    """Processes of the project's stack (ipyparallel, MPI, meshcat, browsers), by pid."""
+    from pathlib import Path
+    found = {}
+    for entry in Path("/proc").glob("[0-9]*"):
+        try:
+            command = entry.joinpath("cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:
+            continue
+        if any(name in command for name in STACK_PROCESSES) and "pytest" not in command:
+            found[int(entry.name)] = command
+    return found
+
+
+@pytest.fixture(scope="session", autouse=True)
+def no_processes_left_behind():
+    """After the whole session, nothing the package started may still be running."""
+    import time
+    before = stack_processes()
+    yield
+    deadline = time.monotonic() + 10
+    while (left := {p: c for p, c in stack_processes().items() if p not in before}) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert not left, f"processes left behind: {left}"

@@ -1,0 +1,452 @@
+"""Parallel runners for the task list of Algorithm 1, on ipyparallel engines.
+
+Two flavours, the paper's two parallel methods:
+
+``"parfor"`` (Algorithm 3, shared memory)
+    local engines and a load-balanced view: tasks go out largest first and each idle engine takes
+    the next one, like MATLAB's ``parfor``.
+``"mpi"`` (Algorithm 2, distributed memory)
+    engines started by ``mpiexec`` and talking over real MPI (mpi4py). Rank 0 is the master: it
+    partitions the tasks by the paper's formula for J_p, sends each worker its share with
+    ``MPI_Send``, and receives and assembles the results. The ``"dynamic"`` schedule instead hands
+    out one task at a time to whichever worker is free (self-scheduling).
+
+A runner only decides *who runs which task*; every task is the same pure function
+:func:`irb140.derive.run_task`, so all methods give identical models by construction.
+
+Clusters are context managers that always stop what they started (controller, engines, mpiexec),
+also on errors and Ctrl-C. Everything listens on 127.0.0.1 unless ``ip`` says otherwise. To use
+a real cluster instead (ipyparallel's Slurm/PBS/SSH launchers, or ``mpiexec`` across nodes), pass
+an existing ``ipyparallel.Client`` or view to :func:`irb140.derive.derive` as ``view=``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib.util
+import os
+import shutil
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterator, Sequence
+
+from .derive import Task, TaskResult, run_task
+from .models import Robot
+
+LOOPBACK = "127.0.0.1"
+ASSIGN, RESULT = 11, 12  # MPI message tags
+
+
+class ClusterError(RuntimeError):
+    """A cluster that could not start, with what is missing and how to fix it."""
+
+
+class IncompleteDerivation(RuntimeError):
+    """Some tasks did not finish (an engine died and none was left to re-run them)."""
+
+    def __init__(self, unfinished: Sequence[Task], reason: str):
+        self.unfinished = list(unfinished)
+        labels = ", ".join(task.label for task in self.unfinished)
+        super().__init__(f"{reason}; unfinished tasks: {labels}")
+
+
+# --- clusters ---------------------------------------------------------------------------------------
+
+def mpiexec_path(launcher: str = "gforker") -> Path:
+    """The ``mpiexec`` next to the running interpreter (the MPICH wheel puts it there), not PATH's.
+
+    ``gforker`` starts every rank on this machine with all listeners on 127.0.0.1; ``hydra`` is
+    MPICH's default launcher, which can span nodes but listens on every interface.
+    """
+    name = {"gforker": "mpiexec.gforker", "hydra": "mpiexec.hydra"}[launcher]
+    return Path(sys.prefix) / "bin" / name
+
+
+def _check_mpi(launcher: str) -> Path:
+    if importlib.util.find_spec("mpi4py") is None:
+        raise ClusterError("MPI engines need mpi4py, which is not installed here: pip install mpi4py mpich")
+    path = mpiexec_path(launcher)
+    if not path.exists():
+        raise ClusterError(f"no {path.name} in {path.parent}: install MPICH's wheel with `pip install mpich` "
+                           "in this environment (no system MPI is needed)")
+    return path
+
+
+@contextlib.contextmanager
+def cluster(engines: int = 2, mpi: bool = False, ip: str = LOOPBACK, timeout: float = 60.0,
+            launcher: str = "gforker") -> Iterator:
+    """Start an ipyparallel controller and ``engines`` engines; yield a connected ``Client``.
+
+    With ``mpi=True`` the engines are MPI ranks started by the MPICH ``mpiexec`` of this
+    environment (``launcher``: ``"gforker"`` keeps everything on 127.0.0.1, ``"hydra"`` does
+    not). The controller binds ``ip`` (loopback unless asked). The cluster is stopped on leaving
+    the block, whatever happened inside it. Engines not up within ``timeout`` seconds raise a
+    :class:`ClusterError` that shows their output.
+    """
+    import ipyparallel as ipp
+    from traitlets.config import Config
+
+    if engines < 1:
+        raise ValueError(f"engines: need at least 1, got {engines}")
+    config = Config()
+    if mpi:
+        config.MPILauncher.mpi_cmd = [str(_check_mpi(launcher))]
+        config.MPILauncher.environment = {"UCX_NET_DEVICES": "lo"} if ip == LOOPBACK else {}
+    profile_dir = tempfile.mkdtemp(prefix="irb140-ipp-")
+    already_running = descendants(os.getpid())
+    handle = ipp.Cluster(n=engines, engines="mpi" if mpi else "local", controller_ip=ip, config=config,
+                         profile_dir=profile_dir, log_level=40, shutdown_atexit=True, engine_timeout=int(timeout))
+    client = None
+    try:
+        handle.start_controller_sync()
+        handle.start_engines_sync()
+        client = handle.connect_client_sync()
+        try:
+            client.wait_for_engines(engines, timeout=timeout, interactive=False)
+        except TimeoutError:
+            output = ""
+            with contextlib.suppress(Exception):
+                output = handle.engine_set.get_output()[-2000:]
+            raise ClusterError(
+                f"only {len(client.ids)} of {engines} {'MPI ' if mpi else ''}engines started within {timeout:.0f} s. "
+                "Check that irb140 and ipyparallel import in this interpreter"
+                + (", that mpi4py and mpiexec work (`mpiexec -n 2 python -c 'import mpi4py.MPI'`)" if mpi else "")
+                + " and that no firewall blocks ports on " + ip + ". Engine output:\n" + output
+            ) from None
+        yield client
+    finally:
+        started = descendants(os.getpid()) - already_running
+        if client is not None:
+            with contextlib.suppress(Exception):
+                client.close()
+        with contextlib.suppress(Exception):
+            handle.stop_cluster_sync()
+        _reap(started)
+        shutil.rmtree(profile_dir, ignore_errors=True)
+
+
+def descendants(pid: int) -> set[int]:
+    """Process ids of every descendant of ``pid`` (from /proc; empty where there is none)."""
+    children: dict[int, list[int]] = {}
+    for entry in Path("/proc").glob("[0-9]*"):
+        with contextlib.suppress(OSError, ValueError, IndexError):
+            parent = int(entry.joinpath("stat").read_text().rsplit(")", 1)[1].split()[1])
+            children.setdefault(parent, []).append(int(entry.name))
+    found, stack = set(), [pid]
+    while stack:
+        for child in children.get(stack.pop(), []):
+            if child not in found:
+                found.add(child)
+                stack.append(child)
+    return found
+
+
+def _reap(pids: set[int], grace: float = 5.0):
+    """Wait for processes the cluster started to exit; kill those still there after ``grace`` s
+    (an engine's nanny outlives a killed engine for a few seconds)."""
+    import signal
+
+    def alive(pid):
+        with contextlib.suppress(OSError):
+            state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+            return state != "Z"
+        return False
+
+    deadline = time.monotonic() + grace
+    while any(alive(p) for p in pids) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    for pid in pids:
+        if alive(pid):
+            with contextlib.suppress(OSError):
+                os.kill(pid, signal.SIGKILL)
+
+
+def local_cluster(engines: int = 2, **options):
+    """Local engines: the shared-memory, parfor-like flavour (see :func:`cluster`)."""
+    return cluster(engines, mpi=False, **options)
+
+
+def mpi_cluster(workers: int = 2, **options):
+    """MPI engines for Algorithm 2: ``workers`` worker ranks plus the master, rank 0."""
+    return cluster(workers + 1, mpi=True, **options)
+
+
+# --- scheduling -------------------------------------------------------------------------------------
+
+def paper_partition(count: int, processes: int) -> list[list[int]]:
+    """Algorithm 2's assignment of ``count`` items (0-based) to workers p = 1 .. processes-1.
+
+    The paper writes J_p = {1 + floor((p-1) 6 / numProcs), ..., floor(p 6 / numProcs)} for
+    p = 1 .. numProcs-1, which leaves the last columns to nobody (numProcs = 2 would assign only
+    columns 1-3). Dividing by the number of *workers*, numProcs - 1, assigns every item exactly
+    once; that is what is used here. With more workers than items some get none. With a single
+    process there are no workers, and rank 0 does all the work itself (one list).
+    """
+    if processes < 1:
+        raise ValueError(f"processes: need at least 1, got {processes}")
+    workers = max(processes - 1, 1)
+    return [list(range((p - 1) * count // workers, p * count // workers)) for p in range(1, workers + 1)]
+
+
+def estimated_costs(robot: Robot, tasks: Sequence[Task], simplify: str) -> list[float]:
+    """A cost estimate per task, to send the largest first.
+
+    For ``"readable"`` it is the number of terms of the task's canonical result (a quick
+    canonical pass; ``trigsimp`` time grows with it). Otherwise a fixed ranking: C qd, then M by
+    column (column 1 is the largest), then G.
+    """
+    if simplify == "readable":
+        return [float(sum(len(v) for v in run_task(robot, t, "canonical").entries.values())) for t in tasks]
+    rank = {"Cqd": 3.0, "M": 2.0, "G": 1.0}
+    return [rank[t.quantity] * 100 + len(t.rows) - (t.column or 0) for t in tasks]
+
+
+def _largest_first(robot, tasks, simplify):
+    costs = estimated_costs(robot, tasks, simplify)
+    return [task for _, task in sorted(zip(costs, tasks), key=lambda pair: -pair[0])]
+
+
+# --- progress ---------------------------------------------------------------------------------------
+
+class Progress:
+    """Tasks done / total: a bar in a notebook, a line on the terminal; shown only after
+    ``delay`` seconds, so quick derivations print nothing."""
+
+    def __init__(self, total: int, label: str, delay: float = 2.0, enabled: bool = True):
+        self.total, self.label, self.delay, self.enabled = total, label, delay, enabled
+        self.start = time.perf_counter()
+        self.done = 0
+        self._widget = None
+        self._printed = False
+        self._shown = 0
+
+    def _in_notebook(self) -> bool:
+        try:
+            from IPython import get_ipython
+        except ImportError:
+            return False
+        shell = get_ipython()
+        return shell is not None and hasattr(shell, "kernel")
+
+    def update(self, done: int):
+        self.done = done
+        if not self.enabled or time.perf_counter() - self.start < self.delay:
+            return
+        if self._widget is None and self._in_notebook():
+            with contextlib.suppress(ImportError):
+                import ipywidgets
+                from IPython.display import display
+                self._widget = ipywidgets.IntProgress(min=0, max=self.total, description=self.label)
+                display(self._widget)
+        if self._widget is not None:
+            self._widget.value = done
+            self._widget.description = f"{self.label} {done}/{self.total}"
+        elif sys.stderr.isatty():
+            if done != self._shown:
+                print(f"\r{self.label}: {done}/{self.total} tasks", end="", file=sys.stderr, flush=True)
+                self._printed, self._shown = True, done
+        elif done * 4 // self.total > self._shown * 4 // self.total:  # a log: a line per quarter
+            print(f"{self.label}: {done}/{self.total} tasks", file=sys.stderr, flush=True)
+            self._shown = done
+
+    def close(self):
+        if self._printed:
+            print(file=sys.stderr)
+
+
+# --- runners ----------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class RunLog:
+    """Who ran what: per task label, the engine (or MPI rank) and seconds; for the lessons."""
+
+    assignments: dict
+    messages: list
+
+
+def client_of(view):
+    """The ``ipyparallel.Client`` behind a client or a view."""
+    return getattr(view, "client", view)
+
+
+def load_balanced(view):
+    """A load-balanced view over the engines of a client or view."""
+    import ipyparallel as ipp
+
+    if isinstance(view, ipp.LoadBalancedView):
+        return view
+    if isinstance(view, ipp.DirectView):
+        return view.client.load_balanced_view(view.targets)
+    return view.load_balanced_view()
+
+
+def run_parfor(robot: Robot, tasks: Sequence[Task], simplify: str, view, retries: int = 2,
+               progress: bool = True) -> list[TaskResult]:
+    """Algorithm 3: map the tasks over a load-balanced view, largest first.
+
+    A task whose engine dies is re-run on the remaining engines (up to ``retries`` times);
+    if it cannot be, :class:`IncompleteDerivation` names the unfinished tasks.
+    """
+    from ipyparallel import error as ipp_error
+
+    view = load_balanced(view)
+    ordered = _largest_first(robot, tasks, simplify)
+    attempts = {task: 0 for task in ordered}
+    pending = {view.apply_async(run_task, robot, task, simplify): task for task in ordered}
+    results: dict[Task, TaskResult] = {}
+    failed: dict[Task, str] = {}
+    bar = Progress(len(ordered), f"parfor ({simplify})", enabled=progress)
+    try:
+        while pending:
+            done = [ar for ar in pending if ar.ready()]
+            if not done:
+                time.sleep(0.05)
+                continue
+            for ar in done:
+                task = pending.pop(ar)
+                try:
+                    results[task] = ar.get()
+                except (ipp_error.EngineError, ipp_error.RemoteError) as error:
+                    dead_engine = isinstance(error, ipp_error.EngineError) or "EngineError" in str(error)
+                    attempts[task] += 1
+                    if dead_engine and attempts[task] <= retries and len(view.client.ids) > 0:
+                        pending[view.apply_async(run_task, robot, task, simplify)] = task
+                    else:
+                        failed[task] = str(error).splitlines()[0] if str(error) else type(error).__name__
+            bar.update(len(results))
+    except BaseException:
+        for ar in pending:  # Ctrl-C or another error: do not leave work running on the engines
+            with contextlib.suppress(Exception):
+                ar.abort()
+        raise
+    finally:
+        bar.close()
+    if failed:
+        raise IncompleteDerivation(list(failed), f"{len(failed)} task(s) failed ({next(iter(failed.values()))})")
+    return [results[task] for task in tasks]
+
+
+def mpi_master_worker(robot: Robot, tasks: Sequence[Task], simplify: str, schedule: str = "paper"):
+    """Algorithm 2, run on *every* MPI rank (through a DirectView): rank 0 returns
+    ``(results, log)``, the workers return ``None``.
+
+    ``schedule="paper"``: rank 0 partitions each quantity's tasks by J_p (:func:`paper_partition`),
+    ``MPI_Send`` s each worker its indices, then receives each worker's results.
+    ``schedule="dynamic"``: rank 0 sends one task at a time to whichever worker reports back.
+    While it waits, rank 0 polls and sleeps instead of spinning, so that it takes no core from
+    the workers.
+    """
+    from mpi4py import MPI
+
+    comm = MPI.COMM_WORLD
+    rank, size = comm.Get_rank(), comm.Get_size()
+    try:
+        from ipyparallel.datapub import publish_data
+    except ImportError:  # not on an ipyparallel engine
+        def publish_data(_):
+            return None
+
+    def wait_for(source):
+        status = MPI.Status()
+        while not comm.Iprobe(source=source, tag=RESULT, status=status):
+            time.sleep(0.005)
+        return comm.recv(source=status.Get_source(), tag=RESULT), status.Get_source()
+
+    if size == 1:  # no workers: the master computes everything itself
+        return [run_task(robot, task, simplify) for task in tasks], RunLog({t.label: 0 for t in tasks}, [])
+    if rank != 0:
+        if schedule == "paper":
+            indices = comm.recv(source=0, tag=ASSIGN)
+            comm.send([run_task(robot, tasks[i], simplify) for i in indices], dest=0, tag=RESULT)
+        else:
+            while (index := comm.recv(source=0, tag=ASSIGN)) is not None:
+                comm.send(run_task(robot, tasks[index], simplify), dest=0, tag=RESULT)
+        return None
+
+    messages, assignments, results = [], {}, {}
+    workers = size - 1
+    if schedule == "paper":
+        # the paper partitions the columns of M; G and C qd are shared out the same way after them
+        shares = {p: [] for p in range(1, size)}
+        for in_group in (lambda t: t.quantity == "M", lambda t: t.quantity != "M"):
+            group = [i for i, task in enumerate(tasks) if in_group(task)]
+            for p, part in enumerate(paper_partition(len(group), size), start=1):
+                shares[p] += [group[k] for k in part]
+        for p, indices in shares.items():
+            comm.send(indices, dest=p, tag=ASSIGN)
+            messages.append(f"rank 0 -> rank {p}: MPI_Send of {len(indices)} task(s) "
+                            f"[{', '.join(tasks[i].label for i in indices)}]")
+        for _ in range(workers):
+            batch, source = wait_for(MPI.ANY_SOURCE)
+            messages.append(f"rank {source} -> rank 0: MPI_Send of {len(batch)} result(s)")
+            for result in batch:
+                results[result.task] = result
+                assignments[result.task.label] = source
+            publish_data({"done": len(results), "total": len(tasks)})
+    else:
+        queue = list(range(len(tasks)))
+        active = 0
+        for p in range(1, size):
+            comm.send(queue.pop(0) if queue else None, dest=p, tag=ASSIGN)
+            active += 1 if p <= len(tasks) else 0
+        while active:
+            result, source = wait_for(MPI.ANY_SOURCE)
+            results[result.task] = result
+            assignments[result.task.label] = source
+            if queue:
+                comm.send(queue.pop(0), dest=source, tag=ASSIGN)
+            else:
+                comm.send(None, dest=source, tag=ASSIGN)  # no more work: the worker stops
+                active -= 1
+            publish_data({"done": len(results), "total": len(tasks)})
+        messages.append(f"rank 0 handed out {len(tasks)} tasks one at a time to {workers} workers")
+    return [results[task] for task in tasks], RunLog(assignments, messages)
+
+
+def run_mpi(robot: Robot, tasks: Sequence[Task], simplify: str, view, schedule: str = "paper",
+            progress: bool = True) -> tuple[list[TaskResult], RunLog]:
+    """Run :func:`mpi_master_worker` on every engine of ``view`` (all must be MPI ranks of one job)."""
+    from ipyparallel import error as ipp_error
+
+    if schedule not in ("paper", "dynamic"):
+        raise ValueError(f"schedule: {schedule!r} is not 'paper' or 'dynamic'")
+    if schedule == "dynamic":
+        tasks_to_send = _largest_first(robot, tasks, simplify)
+    else:
+        tasks_to_send = list(tasks)
+    direct = client_of(view)[:]
+    ranks = direct.apply_sync(_mpi_rank)
+    if sorted(ranks) != list(range(len(ranks))):
+        raise ClusterError(f"the engines are not the ranks of one MPI job (ranks {ranks}); start them with mpi_cluster")
+    async_result = direct.apply_async(mpi_master_worker, robot, tasks_to_send, simplify, schedule)
+    bar = Progress(len(tasks), f"mpi ({simplify})", enabled=progress)
+    try:
+        while not async_result.ready():
+            time.sleep(0.1)
+            data = async_result.data
+            master = data[ranks.index(0)] if isinstance(data, list) and data else {}
+            bar.update((master or {}).get("done", 0))
+        try:
+            outputs = async_result.get()
+        except (ipp_error.EngineError, ipp_error.CompositeError) as error:
+            raise IncompleteDerivation(tasks, f"an MPI rank failed ({str(error).splitlines()[0]})") from None
+    except KeyboardInterrupt:
+        with contextlib.suppress(Exception):
+            async_result.abort()
+        raise
+    finally:
+        bar.close()
+    results, log = outputs[ranks.index(0)]
+    order = {task: k for k, task in enumerate(tasks)}
+    return sorted(results, key=lambda r: order[r.task]), log
+
+
+def _mpi_rank():
+    try:
+        from mpi4py import MPI
+    except ImportError:
+        return -1
+    return MPI.COMM_WORLD.Get_rank()
