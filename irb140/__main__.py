@@ -55,6 +55,7 @@ def command_demo(args) -> int:
             "sizes": model.sizes, "checks": [check.__dict__ for check in checks],
             "G": [str(x) for x in model.G],
         }
+    summary["simulation"] = simulate_demo(out)
     path = out / "summary.json"
     temporary = path.with_suffix(".json.tmp")
     temporary.write_text(json.dumps(summary, indent=2))
@@ -63,10 +64,46 @@ def command_demo(args) -> int:
     return 1 if failed else 0
 
 
+def simulate_demo(out: Path) -> dict:
+    """Inverse dynamics of the demo trajectory for both models: Figs. 5-7 (PNG) and a CSV each."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .plots import paper_figures
+    from .simulate import inverse_dynamics
+    from .trajectory import demo_trajectory
+
+    trajectory = demo_trajectory(rate=100.0)
+    results, facts = {}, {}
+    for name, make in MODELS.items():
+        robot = make()
+        result = inverse_dynamics(load_or_derive(robot).numeric(), trajectory)
+        results[robot.name] = result
+        csv_path = result.to_csv(out / f"trajectory_{name}.csv")
+        facts[name] = {"peak_tau_Nm": [result.peak("tau", j) for j in range(robot.dof)],
+                       "peak_total_power_W": result.peak("total_power"),
+                       "drawn_energy_J": float(result.drawn_energy[-1]), "net_energy_J": float(result.net_energy[-1]),
+                       "csv": str(csv_path)}
+        print(f"{robot.name}: peak |tau_2| {facts[name]['peak_tau_Nm'][1]:.1f} N m, peak |P| "
+              f"{facts[name]['peak_total_power_W']:.1f} W, drawn {facts[name]['drawn_energy_J']:.1f} J, "
+              f"net {facts[name]['net_energy_J']:.2f} J; wrote {csv_path}")
+    for figure, stem in zip(paper_figures(results), ("fig5_torques", "fig6_power", "fig7_energy")):
+        figure.savefig(out / f"{stem}.png", dpi=110)
+        plt.close(figure)
+        print(f"wrote {out / (stem + '.png')}")
+    return facts
+
+
 def command_bench(args) -> int:
-    from .bench import bench_derive
+    from .bench import bench_derive, bench_numeric, bench_parallel
     if args.what == "derive":
         bench_derive(args.results, readable=not args.quick, naive_budget_s=0 if args.quick else args.naive_budget)
+    elif args.what == "parallel":
+        bench_parallel(args.results, simplify="canonical" if args.quick else "readable",
+                       engine_counts=tuple(range(1, args.max_engines + 1)))
+    elif args.what == "numeric":
+        bench_numeric(args.results, samples=100_000 if args.quick else 1_000_000)
     return 0
 
 
@@ -87,9 +124,11 @@ def main(argv=None) -> int:
     p.set_defaults(run=command_demo)
 
     p = commands.add_parser("bench", help="benchmarks, written to results/")
-    p.add_argument("what", choices=("derive",))
+    p.add_argument("what", choices=("derive", "parallel", "numeric"))
     p.add_argument("--results", default="results")
-    p.add_argument("--quick", action="store_true", help="skip the slow readable and naive routes")
+    p.add_argument("--quick", action="store_true",
+                   help="skip the slow readable and naive routes (parallel: use the canonical level)")
+    p.add_argument("--max-engines", type=int, default=2, help="parallel: engine counts 1..N")
     p.add_argument("--naive-budget", type=float, default=60.0, help="seconds allowed for trigsimp of raw M11")
     p.set_defaults(run=command_bench)
 

@@ -15,11 +15,20 @@ last axis) and checks its input.
 
 from __future__ import annotations
 
+import ctypes
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+import warnings
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Callable, Sequence
 
 import numpy as np
 import sympy as sp
+from sympy.printing.c import C99CodePrinter
 from sympy.printing.numpy import NumPyPrinter
 
 from .kinematics import check_joint_array, link_constants
@@ -158,6 +167,137 @@ def compile_source(source: str, name: str) -> Callable:
     return namespace[name]
 
 
+# --- the compiled backend ---------------------------------------------------------------------------
+
+BACKENDS = ("numpy", "c")
+C_FLAGS = ("-O3", "-march=native", "-fno-math-errno", "-fPIC", "-shared", "-Werror=implicit-function-declaration")
+
+
+C_BLOCK = 64  # samples per block: trigonometry first, then the arithmetic as one SIMD loop
+
+
+def c_source(name: str, program: Program, n: int, shape: tuple[int, ...]) -> str:
+    """C source of ``long name(const double *q, ..., double *out, long count)``.
+
+    Arrays are (joint, sample) in C order: element (j, k) of a batch of ``count`` samples is at
+    ``j * count + k``; the outputs likewise, with their ``shape`` flattened in front. Samples go
+    in blocks: a first loop checks the inputs and takes the cosines and sines, a second loop (no
+    calls, no branches, so the compiler can vectorise it) does the arithmetic. Blocks are shared
+    out over threads by OpenMP when the compiler has it. It returns the number of samples with a
+    NaN or infinite input, so that the caller can refuse them without a separate pass over the
+    data. ``name_single(in, out)`` does one sample whose inputs lie one after the other in ``in``.
+    """
+    printer = C99CodePrinter()
+    arguments = ", ".join(f"const double *restrict {a}" for a in program.inputs)
+    used = set().union(*(e.free_symbols for _, e in program.definitions),
+                       *(sp.sympify(o).free_symbols for o in program.outputs))
+    trig = [(i, str(symbol), function) for i, (c, s) in enumerate(program.trig)
+            for symbol, function in ((c, "cos"), (s, "sin")) if symbol in used]
+    lines = [f"long {name}({arguments}, double *restrict out, long count) {{",
+             "    long bad = 0;",
+             "    #pragma omp parallel for schedule(static) reduction(+:bad) if(count > 4096)",
+             f"    for (long start = 0; start < count; start += {C_BLOCK}) {{",
+             f"        const long size = count - start < {C_BLOCK} ? count - start : {C_BLOCK};"]
+    lines += [f"        double {symbol}_[{C_BLOCK}];" for _, symbol, _ in trig]
+    lines.append("        for (long b = 0; b < size; ++b) {")
+    lines.append("            const long k = start + b;")
+    finite = " && ".join(f"isfinite({argument}[{i} * count + k])" for argument in program.inputs for i in range(n))
+    lines.append(f"            bad += !({finite});")
+    lines += [f"            {symbol}_[b] = {function}(q[{i} * count + k]);" for i, symbol, function in trig]
+    lines += ["        }", "        #pragma omp simd", "        for (long b = 0; b < size; ++b) {",
+              "            const long k = start + b;"]
+    for argument in program.inputs:
+        for i in range(n):
+            if sp.Symbol(f"{argument}{i + 1}") in used:
+                lines.append(f"            const double {argument}{i + 1} = {argument}[{i} * count + k];")
+    lines += [f"            const double {symbol} = {symbol}_[b];" for _, symbol, _ in trig]
+    for symbol, expr in program.definitions:
+        lines.append(f"            const double {symbol} = {printer.doprint(sp.sympify(expr).evalf(17))};")
+    for index, expr in enumerate(program.outputs):
+        lines.append(f"            out[{index} * count + k] = {printer.doprint(sp.sympify(expr).evalf(17))};")
+    lines += ["        }", "    }", "    return bad;", "}", ""]
+    pointers = ", ".join(f"in + {k * n}" for k in range(len(program.inputs)))
+    lines += [f"long {name}_single(const double *restrict in, double *restrict out) {{",
+              f"    return {name}({pointers}, out, 1);", "}", ""]
+    return "\n".join(lines)
+
+
+def find_compiler() -> str | None:
+    """The C compiler to use: ``$CC``, else ``cc``, ``gcc`` or ``clang`` from PATH."""
+    for candidate in (os.environ.get("CC"), "cc", "gcc", "clang"):
+        if candidate and shutil.which(candidate):
+            return shutil.which(candidate)
+    return None
+
+
+class CompilerMissing(RuntimeError):
+    """No working C compiler: the compiled backend is not available."""
+
+
+def compile_library(source: str, directory: Path | None = None) -> Path:
+    """Build ``source`` into a shared library once, cached by a hash of source and flags.
+
+    Tries with OpenMP first, then without. The library is written under a temporary name and
+    renamed, so a half-built file is never loaded.
+    """
+    from .cache import cache_dir
+
+    compiler = find_compiler()
+    if compiler is None:
+        raise CompilerMissing("no C compiler found (set CC, or install gcc)")
+    directory = Path(directory or cache_dir() / "compiled")
+    directory.mkdir(parents=True, exist_ok=True)
+    key = hashlib.sha256((source + " ".join(C_FLAGS) + compiler).encode()).hexdigest()[:24]
+    library = directory / f"irb140_{key}.so"
+    if library.exists():
+        return library
+    with tempfile.TemporaryDirectory(dir=directory) as work:
+        source_file = Path(work) / "generated.c"
+        source_file.write_text(source)
+        built = Path(work) / library.name
+        errors = []
+        for extra in (["-fopenmp"], []):
+            result = subprocess.run([compiler, *C_FLAGS, *extra, "-o", str(built), str(source_file), "-lm"],
+                                    capture_output=True, text=True)
+            if result.returncode == 0:
+                try:
+                    ctypes.CDLL(str(built))  # only a library that loads goes into the cache
+                except OSError as error:
+                    errors.append(str(error))
+                    continue
+                os.replace(built, library)
+                return library
+            errors.append(result.stderr.strip()[-500:])
+    raise CompilerMissing(f"{compiler} could not build the generated code: {errors[-1]}")
+
+
+def load_compiled(library: Path, name: str, inputs: int, n: int, shape: tuple[int, ...]) -> Callable:
+    """A Python function calling ``name`` from ``library`` on float64 arrays of shape (n,) or
+    (n, N); it returns None when an input holds NaN or infinity (the caller then says which)."""
+    handle = ctypes.CDLL(str(library))
+    batch_function, single_function = getattr(handle, name), getattr(handle, f"{name}_single")
+    batch_function.argtypes = [ctypes.c_void_p] * (inputs + 1) + [ctypes.c_long]
+    single_function.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
+    batch_function.restype = single_function.restype = ctypes.c_long
+
+    def call(*arrays):
+        if arrays[0].ndim == 1:  # one sample: one packed input, two pointers, for a short call
+            packed = np.concatenate(arrays)
+            out = np.empty(shape)
+            bad = single_function(packed.ctypes.data, out.ctypes.data)
+        else:
+            arrays = [np.ascontiguousarray(a, dtype=np.float64) for a in arrays]
+            out = np.empty(shape + arrays[0].shape[1:])
+            bad = batch_function(*[a.ctypes.data for a in arrays], out.ctypes.data, arrays[0].shape[1])
+        return None if bad else out
+
+    return call
+
+
+ARGUMENTS = {"M": ("q",), "G": ("q",), "Cqd": ("q", "qd"), "tau": ("q", "qd", "qdd")}
+CHUNK = 2048  # samples per NumPy evaluation of a large batch
+
+
 @dataclass(frozen=True)
 class NumericDynamics:
     """Numeric callables of a derived model. Each takes arrays of shape (n,) or (n, N).
@@ -170,13 +310,30 @@ class NumericDynamics:
     functions: dict
     sources: dict
     operation_counts: dict
+    backend: str = "numpy"
 
     def _call(self, name: str, *arrays):
-        names = {"M": ("q",), "G": ("q",), "Cqd": ("q", "qd"), "tau": ("q", "qd", "qdd")}[name]
+        names = ARGUMENTS[name]
+        if self.backend == "c" and len({np.shape(a) for a in arrays}) == 1 and all(
+                type(a) is np.ndarray and a.dtype == np.float64 and a.ndim in (1, 2) and a.shape[0] == self.dof
+                for a in arrays):
+            out = self.functions[name](*arrays)  # the C code checks for NaN and infinity itself
+            if out is not None:
+                return out
         checked = [check_joint_array(a, self.dof, label) for a, label in zip(arrays, names)]
         if len({a.shape for a in checked}) > 1:
             raise ValueError(f"{', '.join(names)}: shapes differ ({[a.shape for a in checked]}); give equal shapes")
-        return self.functions[name](*checked)
+        function = self.functions[name]
+        samples = checked[0].shape[1] if checked[0].ndim == 2 else 0
+        if self.backend != "numpy" or samples <= CHUNK:
+            return function(*checked)
+        # NumPy makes a temporary array per operation: in chunks they stay in the CPU cache
+        first = function(*[a[:, :CHUNK] for a in checked])
+        out = np.empty(first.shape[:-1] + (samples,))
+        out[..., :CHUNK] = first
+        for start in range(CHUNK, samples, CHUNK):
+            out[..., start:start + CHUNK] = function(*[a[:, start:start + CHUNK] for a in checked])
+        return out
 
     def M(self, q):
         """The mass matrix M(q)."""
@@ -196,9 +353,15 @@ class NumericDynamics:
 
 
 def numeric_dynamics(model, backend: str = "numpy") -> NumericDynamics:
-    """Generate the numeric functions of a :class:`irb140.derive.DynamicsModel`."""
-    if backend != "numpy":
-        raise ValueError(f"backend: {backend!r} is not available; use 'numpy'")
+    """Generate the numeric functions of a :class:`irb140.derive.DynamicsModel`.
+
+    ``backend="numpy"`` (always available) evaluates the generated expressions on arrays;
+    ``backend="c"`` compiles the same expressions as C (cached after the first build, OpenMP when
+    the compiler has it). Without a working C compiler it says so once (a warning) and falls back
+    to NumPy; ``NumericDynamics.backend`` tells which one is in use.
+    """
+    if backend not in BACKENDS:
+        raise ValueError(f"backend: {backend!r} is not available; use one of {BACKENDS}")
     n = model.dof
     mass_entries = [model.M[i, j] for i in range(n) for j in range(n)]
     programs = {
@@ -207,7 +370,18 @@ def numeric_dynamics(model, backend: str = "numpy") -> NumericDynamics:
         "Cqd": (rnea_program(model.robot, accelerations=False, gravity=False), (n,)),
         "tau": (rnea_program(model.robot), (n,)),
     }
+    counts = {name: program.operation_count for name, (program, _) in programs.items()}
+    if backend == "c":
+        source = "#include <math.h>\n\n" + "\n".join(
+            c_source(name, program, n, shape) for name, (program, shape) in programs.items())
+        try:
+            library = compile_library(source)
+        except CompilerMissing as error:
+            warnings.warn(f"compiled backend unavailable ({error}); using the numpy backend", stacklevel=2)
+        else:
+            functions = {name: load_compiled(library, name, len(program.inputs), n, shape)
+                         for name, (program, shape) in programs.items()}
+            return NumericDynamics(n, functions, {"c": source}, counts, "c")
     sources = {name: numpy_source(name, program, n, shape) for name, (program, shape) in programs.items()}
     functions = {name: compile_source(source, name) for name, source in sources.items()}
-    counts = {name: program.operation_count for name, (program, _) in programs.items()}
-    return NumericDynamics(n, functions, sources, counts)
+    return NumericDynamics(n, functions, sources, counts, "numpy")

@@ -26,6 +26,7 @@ import contextlib
 import importlib.util
 import os
 import shutil
+import signal
 import sys
 import tempfile
 import time
@@ -33,7 +34,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterator, Sequence
 
-from .derive import Task, TaskResult, run_task
+from .derive import Task, TaskResult, run_task, task_list
 from .models import Robot
 
 LOOPBACK = "127.0.0.1"
@@ -97,6 +98,7 @@ def cluster(engines: int = 2, mpi: bool = False, ip: str = LOOPBACK, timeout: fl
         config.MPILauncher.environment = {"UCX_NET_DEVICES": "lo"} if ip == LOOPBACK else {}
     profile_dir = tempfile.mkdtemp(prefix="irb140-ipp-")
     already_running = descendants(os.getpid())
+    previous_handler = _stop_on_sigterm()
     handle = ipp.Cluster(n=engines, engines="mpi" if mpi else "local", controller_ip=ip, config=config,
                          profile_dir=profile_dir, log_level=40, shutdown_atexit=True, engine_timeout=int(timeout))
     client = None
@@ -126,6 +128,27 @@ def cluster(engines: int = 2, mpi: bool = False, ip: str = LOOPBACK, timeout: fl
             handle.stop_cluster_sync()
         _reap(started)
         shutil.rmtree(profile_dir, ignore_errors=True)
+        if previous_handler is not None:
+            signal.signal(signal.SIGTERM, previous_handler)
+
+
+def _stop_on_sigterm():
+    """Turn SIGTERM into SystemExit while a cluster runs, so that ``kill`` also stops the
+    engines (the default action would end this process and orphan them). Main thread only;
+    returns the previous handler, or None where none was installed."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    previous = signal.getsignal(signal.SIGTERM)
+    if previous not in (signal.SIG_DFL, None):
+        return None  # somebody else handles SIGTERM: leave it to them
+
+    def stop(signum, frame):
+        raise SystemExit(128 + signum)
+
+    signal.signal(signal.SIGTERM, stop)
+    return previous
 
 
 def descendants(pid: int) -> set[int]:
@@ -147,8 +170,6 @@ def descendants(pid: int) -> set[int]:
 def _reap(pids: set[int], grace: float = 5.0):
     """Wait for processes the cluster started to exit; kill those still there after ``grace`` s
     (an engine's nanny outlives a killed engine for a few seconds)."""
-    import signal
-
     def alive(pid):
         with contextlib.suppress(OSError):
             state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
@@ -162,6 +183,31 @@ def _reap(pids: set[int], grace: float = 5.0):
         if alive(pid):
             with contextlib.suppress(OSError):
                 os.kill(pid, signal.SIGKILL)
+
+
+class Cluster:
+    """A started cluster to use across notebook cells; stop it with :meth:`stop` (or ``with``).
+
+    ``Cluster(2)`` starts two local engines, ``Cluster(3, mpi=True)`` three MPI ranks (for
+    Algorithm 2: the master, rank 0, and two workers). ``client`` is the connected
+    ``ipyparallel.Client``.
+    """
+
+    def __init__(self, engines: int = 2, mpi: bool = False, **options):
+        self._context = cluster(engines, mpi=mpi, **options)
+        self.client = self._context.__enter__()
+
+    def stop(self):
+        """Stop the controller and every engine (safe to call twice)."""
+        if self._context is not None:
+            context, self._context = self._context, None
+            context.__exit__(None, None, None)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.stop()
 
 
 def local_cluster(engines: int = 2, **options):
@@ -194,14 +240,33 @@ def paper_partition(count: int, processes: int) -> list[list[int]]:
 def estimated_costs(robot: Robot, tasks: Sequence[Task], simplify: str) -> list[float]:
     """A cost estimate per task, to send the largest first.
 
-    For ``"readable"`` it is the number of terms of the task's canonical result (a quick
-    canonical pass; ``trigsimp`` time grows with it). Otherwise a fixed ranking: C qd, then M by
-    column (column 1 is the largest), then G.
+    For ``"readable"`` it is the number of terms of the task's canonical result (``trigsimp``
+    time grows with it), read off one quick canonical derivation by columns. Otherwise a fixed
+    ranking: C qd, then M by column (column 1 is the largest), then G.
     """
-    if simplify == "readable":
-        return [float(sum(len(v) for v in run_task(robot, t, "canonical").entries.values())) for t in tasks]
-    rank = {"Cqd": 3.0, "M": 2.0, "G": 1.0}
-    return [rank[t.quantity] * 100 + len(t.rows) - (t.column or 0) for t in tasks]
+    if simplify != "readable":
+        rank = {"Cqd": 3.0, "M": 2.0, "G": 1.0}
+        return [rank[t.quantity] * 100 + len(t.rows) - (t.column or 0) for t in tasks]
+    n = robot.dof
+    terms: dict = {}
+    for task in task_list(n, "columns"):
+        for key, value in run_task(robot, task, "canonical").entries.items():
+            terms[key] = len(value)
+            if key[0] == "Cqd":  # split C qd_i by its monomials qd_j qd_k
+                for exponents, _, _ in value:
+                    rates = exponents[2 * n:3 * n]
+                    pair = tuple(j for j in range(n) for _ in range(rates[j]))
+                    terms[("Cqd", key[1], *pair)] = terms.get(("Cqd", key[1], *pair), 0) + 1
+    costs = []
+    for task in tasks:
+        if task.quantity == "M":
+            keys = [("M", i, task.column) for i in task.rows]
+        elif task.velocity_pair is not None:
+            keys = [("Cqd", i, *task.velocity_pair) for i in task.rows]
+        else:
+            keys = [(task.quantity, i) for i in task.rows]
+        costs.append(float(sum(terms.get(key, 0) for key in keys)))
+    return costs
 
 
 def _largest_first(robot, tasks, simplify):

@@ -37,3 +37,82 @@ def _equal_axes(ax):
     ax.set_xlim3d(centre[0] - radius, centre[0] + radius)
     ax.set_ylim3d(centre[1] - radius, centre[1] + radius)
     ax.set_zlim3d(max(0.0, centre[2] - radius), max(0.0, centre[2] - radius) + 2 * radius)
+
+
+STYLES = ("-", "--", ":", "-.", (0, (3, 1, 1, 1)), (0, (5, 2)))
+
+
+def _axes(ax, figsize=(7, 4)):
+    import matplotlib.pyplot as plt
+
+    if ax is None:
+        _, ax = plt.subplots(figsize=figsize)
+    return ax
+
+
+def plot_torques(result, joints=(0, 1, 2), ax=None, title=None):
+    """Fig. 5: joint torques (N m) against time (s) for the chosen joints (0-based)."""
+    ax = _axes(ax)
+    for k, j in enumerate(joints):
+        ax.plot(result.t, result.tau[j], ls=STYLES[k % len(STYLES)], label=f"joint {j + 1}")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("torque (N m)")
+    ax.set_title(title or "Joint torques (Fig. 5)")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    return ax
+
+
+def plot_power(result, joints=(0, 1, 2), ax=None, title=None):
+    """Fig. 6: joint powers P_i = tau_i qd_i and their sum, the total power (W), against time."""
+    ax = _axes(ax)
+    for k, j in enumerate(joints):
+        ax.plot(result.t, result.power[j], ls=STYLES[k % len(STYLES)], label=f"joint {j + 1}")
+    ax.plot(result.t, result.total_power, color="c", ls="-.", lw=2, label="total (sum of all joints)")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("power (W)")
+    ax.set_title(title or "Joint and total power (Fig. 6)")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    return ax
+
+
+def plot_energy(result, ax=None, title=None):
+    """Fig. 7: cumulative energy (J): drawn (no regeneration) and net mechanical work."""
+    ax = _axes(ax)
+    ax.plot(result.t, result.drawn_energy, lw=2, label="drawn: integral of sum max(P_i, 0)")
+    ax.plot(result.t, result.net_energy, ls="--", label="net work: integral of P")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("energy (J)")
+    ax.set_title(title or "Cumulative energy (Fig. 7)")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    return ax
+
+
+def paper_figures(results: dict):
+    """Figs. 5-7 with one column per model: ``results`` maps a model name to its
+    :class:`irb140.simulate.InverseDynamics`. Returns the three figures."""
+    import matplotlib.pyplot as plt
+
+    figures = []
+    for draw, name in ((plot_torques, "Joint torques (Fig. 5)"), (plot_power, "Joint and total power (Fig. 6)"),
+                       (plot_energy, "Cumulative energy (Fig. 7)")):
+        fig, axes = plt.subplots(1, len(results), figsize=(6 * len(results), 4), sharex=True, squeeze=False)
+        for ax, (model_name, result) in zip(axes[0], results.items()):
+            draw(result, ax=ax, title=model_name)
+        fig.suptitle(name)
+        fig.tight_layout()
+        figures.append(fig)
+    return figures
+
+
+def plot_energy_drift(t, energy, ax=None, title="Free swing: total energy"):
+    """Relative change of the total energy (kinetic + potential) against time."""
+    ax = _axes(ax)
+    ax.plot(t, (energy - energy[0]) / abs(energy[0]))
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("(E(t) - E(0)) / |E(0)|  (1)")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    return ax

@@ -24,9 +24,16 @@ def test_derive_writes_a_model_and_prints_a_summary(tmp_path):
 def test_demo_verifies_both_models(tmp_path):
     result = run("demo", "--results", str(tmp_path / "results"), cwd=tmp_path)
     assert result.returncode == 0, result.stdout + result.stderr
-    summary = json.loads((tmp_path / "results" / "summary.json").read_text())
+    results = tmp_path / "results"
+    summary = json.loads((results / "summary.json").read_text())
     assert set(summary["models"]) == {"paper", "datasheet"}
     assert all(check["passed"] for m in summary["models"].values() for check in m["checks"])
+    for name in ("fig5_torques.png", "fig6_power.png", "fig7_energy.png", "trajectory_paper.csv",
+                 "trajectory_datasheet.csv"):
+        assert (results / name).stat().st_size > 1000, name
+    assert (results / "fig5_torques.png").read_bytes()[:4] == b"\x89PNG"
+    simulation = summary["simulation"]["datasheet"]
+    assert simulation["drawn_energy_J"] > 0 and simulation["peak_tau_Nm"][1] > simulation["peak_tau_Nm"][5]
 
 
 def test_bad_arguments_are_refused(tmp_path):

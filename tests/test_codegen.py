@@ -52,3 +52,27 @@ def test_generated_functions_check_their_input(irb140_models):
         numeric.tau(np.zeros(6), np.zeros((6, 2)), np.zeros(6))
     with pytest.raises(ValueError, match="backend: 'cuda' is not available"):
         irb140_models["paper"].numeric(backend="cuda")
+
+
+@pytest.mark.parametrize("name", ["paper", "datasheet"])
+def test_compiled_backend_equals_numpy(irb140_models, name, rng):
+    model = irb140_models[name]
+    compiled, reference = model.numeric(backend="c"), model.numeric()
+    assert compiled.backend == "c"
+    q, qd, qdd = rng.uniform(-np.pi, np.pi, size=(3, 6, 10_000))
+    for function, args in (("tau", (q, qd, qdd)), ("Cqd", (q, qd)), ("G", (q,)), ("M", (q[:, :100],))):
+        got, want = getattr(compiled, function)(*args), getattr(reference, function)(*args)
+        assert got.shape == want.shape
+        scale = np.abs(want).max()
+        assert np.abs(got - want).max() <= 1e-12 * scale
+    single = compiled.tau(q[:, 0], qd[:, 0], qdd[:, 0])
+    np.testing.assert_allclose(single, reference.tau(q[:, 0], qd[:, 0], qdd[:, 0]), rtol=1e-12, atol=1e-12)
+
+
+def test_without_a_compiler_the_numpy_backend_is_used(irb140_models, monkeypatch, tmp_path):
+    monkeypatch.delenv("CC", raising=False)
+    monkeypatch.setenv("PATH", str(tmp_path))  # a PATH with no compiler on it
+    with pytest.warns(UserWarning, match="compiled backend unavailable .*no C compiler found"):
+        numeric = irb140_models["paper"].numeric(backend="c")
+    assert numeric.backend == "numpy"
+    assert numeric.tau(np.zeros(6), np.zeros(6), np.zeros(6)).shape == (6,)

@@ -3,6 +3,7 @@
 import os
 import signal
 import subprocess
+import sys
 import threading
 
 import pytest
@@ -173,3 +174,24 @@ def test_interrupt_inside_the_block_stops_the_cluster():
 def test_unknown_method_is_refused():
     with pytest.raises(ValueError, match="method: 'gpu' is not one of"):
         derive(paper(), method="gpu")
+
+
+def test_sigterm_to_the_process_stops_its_cluster(tmp_path):
+    script = tmp_path / "hold.py"
+    script.write_text(
+        "import os, sys, time\n"
+        "from irb140 import parallel\n"
+        "with parallel.local_cluster(1) as client:\n"
+        "    print(os.getpid(), flush=True)\n"
+        "    time.sleep(120)\n")
+    before = set(stack_processes())
+    process = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True,
+                               env={**os.environ, "IPP_NONINTERACTIVE": "1"})
+    try:
+        process.stdout.readline()  # the cluster is up
+        assert set(stack_processes()) - before
+        process.send_signal(signal.SIGTERM)
+        assert process.wait(timeout=60) == 128 + signal.SIGTERM
+    finally:
+        process.kill()
+    assert set(stack_processes()) - before == set()

@@ -1,0 +1,170 @@
+"""Joint-space paths through waypoints, sampled at a rate: q(t), qd(t), qdd(t).
+
+Two time scalings of each segment between consecutive waypoints (every joint moves together,
+starting and ending each segment at rest):
+
+``"quintic"``
+    s(u) = 10u^3 - 15u^4 + 6u^5 with u = t/T: zero velocity *and* acceleration at both ends, so
+    the acceleration is continuous (no jerk spikes at the waypoints).
+``"trapezoidal"``
+    constant acceleration for a fraction ``blend`` of the segment, cruise, constant deceleration:
+    the industrial "trapezoidal velocity" profile (acceleration jumps at the corners).
+
+A :class:`JointPath` is the analytic path (it evaluates at any time); :class:`Trajectory` holds
+its samples. Paths are checked against the joint limits of the real IRB 140 unless asked not to.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+# ABB IRB 140 axis ranges (product specification), in degrees: (lower, upper) per joint. They
+# apply to the datasheet model, whose q = 0 is the arm's home pose.
+IRB140_LIMITS_DEG = ((-180, 180), (-90, 110), (-230, 50), (-200, 200), (-115, 115), (-400, 400))
+IRB140_LIMITS = tuple((np.deg2rad(lo), np.deg2rad(hi)) for lo, hi in IRB140_LIMITS_DEG)
+PROFILES = ("quintic", "trapezoidal")
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Samples of a path: times ``t`` (N,) in s; ``q`` (rad), ``qd`` (rad/s), ``qdd`` (rad/s^2),
+    each of shape (n, N)."""
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+
+    @property
+    def dt(self) -> float:
+        """The sample interval (s)."""
+        return float(self.t[1] - self.t[0]) if len(self.t) > 1 else 0.0
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1] - self.t[0])
+
+
+def _scaling(u: np.ndarray, profile: str, blend: float):
+    """s, ds/du, d2s/du2 of the normalised profile on u in [0, 1]."""
+    if profile == "quintic":
+        return (10 * u**3 - 15 * u**4 + 6 * u**5, 30 * u**2 - 60 * u**3 + 30 * u**4,
+                60 * u - 180 * u**2 + 120 * u**3)
+    # trapezoid with acceleration phases of length b at each end: peak speed 1 / (1 - b)
+    b = blend
+    v = 1.0 / (1.0 - b)
+    a = v / b
+    s = np.where(u < b, 0.5 * a * u**2,
+                 np.where(u <= 1 - b, 0.5 * a * b**2 + v * (u - b), 1 - 0.5 * a * (1 - u) ** 2))
+    ds = np.where(u < b, a * u, np.where(u <= 1 - b, v, a * (1 - u)))
+    dds = np.where(u < b, a, np.where(u <= 1 - b, 0.0, -a))
+    return s, ds, dds
+
+
+@dataclass(frozen=True)
+class JointPath:
+    """A path through ``waypoints`` (k, n) in rad, segment ``durations`` (k-1,) in s."""
+
+    waypoints: np.ndarray
+    durations: np.ndarray
+    profile: str = "quintic"
+    blend: float = 0.25
+
+    @property
+    def duration(self) -> float:
+        return float(np.sum(self.durations))
+
+    def evaluate(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """q, qd, qdd at times ``t`` (scalar or array), each of shape (n,) or (n, len(t))."""
+        times = np.atleast_1d(np.asarray(t, dtype=float))
+        starts = np.concatenate([[0.0], np.cumsum(self.durations)])
+        segment = np.clip(np.searchsorted(starts, times, side="right") - 1, 0, len(self.durations) - 1)
+        T = self.durations[segment]
+        u = np.clip((times - starts[segment]) / T, 0.0, 1.0)
+        s, ds, dds = _scaling(u, self.profile, self.blend)
+        start, step = self.waypoints[segment].T, (self.waypoints[segment + 1] - self.waypoints[segment]).T
+        q, qd, qdd = start + step * s, step * ds / T, step * dds / T**2
+        if np.ndim(t) == 0:
+            return q[:, 0], qd[:, 0], qdd[:, 0]
+        return q, qd, qdd
+
+    def sample(self, rate: float) -> Trajectory:
+        """Samples at ``rate`` Hz from 0 to the end (both included)."""
+        if not (np.isfinite(rate) and rate > 0):
+            raise ValueError(f"rate: {rate} Hz is not a positive number of samples per second")
+        count = int(round(self.duration * rate)) + 1
+        t = np.linspace(0.0, self.duration, count)
+        return Trajectory(t, *self.evaluate(t))
+
+
+def check_limits(q: np.ndarray, limits=IRB140_LIMITS, times=None):
+    """Raise ``ValueError`` naming the joint, the value and the time where ``q`` leaves ``limits``."""
+    q = np.atleast_2d(np.asarray(q, dtype=float).T).T
+    if len(limits) != q.shape[0]:
+        raise ValueError(f"limits: {len(limits)} joint ranges for {q.shape[0]} joints")
+    for joint, (low, high) in enumerate(limits):
+        outside = np.flatnonzero((q[joint] < low - 1e-12) | (q[joint] > high + 1e-12))
+        if outside.size:
+            k = outside[0]
+            when = f" at t = {times[k]:.3f} s" if times is not None else f" at waypoint {k + 1}"
+            raise ValueError(
+                f"joint {joint + 1}: {np.rad2deg(q[joint, k]):.1f} deg{when} is outside its range "
+                f"[{np.rad2deg(low):.0f}, {np.rad2deg(high):.0f}] deg; change the path, or pass "
+                "check=False to allow it"
+            )
+
+
+def joint_path(waypoints, durations, profile: str = "quintic", blend: float = 0.25,
+               limits=IRB140_LIMITS, check: bool = True) -> JointPath:
+    """A validated :class:`JointPath` (waypoints in rad, one row per waypoint).
+
+    Example:
+        >>> path = joint_path([[0] * 6, [0.5] * 6], [1.0])
+        >>> path.evaluate(0.5)[0].round(3)
+        array([0.25, 0.25, 0.25, 0.25, 0.25, 0.25])
+    """
+    if profile not in PROFILES:
+        raise ValueError(f"profile: {profile!r} is not one of {PROFILES}")
+    points = np.asarray(waypoints, dtype=float)
+    times = np.asarray(durations, dtype=float).ravel()
+    if points.ndim != 2 or points.shape[0] < 2:
+        raise ValueError(f"waypoints: expected at least 2 rows (one per waypoint), got shape {points.shape}")
+    if not np.all(np.isfinite(points)):
+        raise ValueError("waypoints: contains NaN or infinity")
+    if times.shape != (points.shape[0] - 1,):
+        raise ValueError(f"durations: expected {points.shape[0] - 1} segment durations, got {times.size}")
+    if not np.all(np.isfinite(times) & (times > 0)):
+        raise ValueError(f"durations: every segment needs a positive, finite duration in s, got {times.tolist()}")
+    if not 0 < blend <= 0.5:
+        raise ValueError(f"blend: {blend} must be in (0, 0.5] (the accelerating fraction of each segment)")
+    if check and limits is not None:
+        # each segment moves monotonically between its waypoints, so checking them suffices
+        check_limits(points.T, limits)
+    return JointPath(points, times, profile, blend)
+
+
+# The demo: a pick-and-place motion of the datasheet arm (degrees): from home, over to a pick
+# point on the right, down, up, across to a place point on the left, down, up, and back home.
+DEMO_WAYPOINTS_DEG = [
+    [0, 0, 0, 0, 0, 0],
+    [-45, 35, -10, 0, 65, -45],
+    [-45, 50, -5, 0, 45, -45],
+    [-45, 35, -10, 0, 65, -45],
+    [50, 30, -15, 20, 60, 50],
+    [50, 45, -10, 20, 45, 50],
+    [50, 30, -15, 20, 60, 50],
+    [0, 0, 0, 0, 0, 0],
+]
+DEMO_DURATIONS = [1.2, 0.6, 0.6, 1.4, 0.6, 0.6, 1.2]
+
+
+def demo_path(profile: str = "quintic") -> JointPath:
+    """The default pick-and-place path (6.2 s, within the IRB 140's joint ranges)."""
+    return joint_path(np.deg2rad(DEMO_WAYPOINTS_DEG), DEMO_DURATIONS, profile=profile)
+
+
+def demo_trajectory(rate: float = 100.0, profile: str = "quintic") -> Trajectory:
+    """The demo path sampled at ``rate`` Hz."""
+    return demo_path(profile).sample(rate)
