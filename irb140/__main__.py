@@ -56,12 +56,29 @@ def command_demo(args) -> int:
             "G": [str(x) for x in model.G],
         }
     summary["simulation"] = simulate_demo(out)
+    summary["animation"] = animation_demo(out)
     path = out / "summary.json"
     temporary = path.with_suffix(".json.tmp")
     temporary.write_text(json.dumps(summary, indent=2))
     temporary.replace(path)
     print(f"wrote {path}")
     return 1 if failed else 0
+
+
+def animation_demo(out: Path) -> str | None:
+    """The demo trajectory of the datasheet arm as an offline meshcat page in ``out``."""
+    from .trajectory import demo_trajectory
+    from .viz import Viewer, ViewerError
+
+    try:
+        with Viewer(datasheet()) as viewer:
+            viewer.animate(demo_trajectory(rate=50.0))
+            path = viewer.to_html(out / "irb140_demo.html")
+    except (ImportError, ViewerError) as error:
+        print(f"skipped the 3-D animation: {error}")
+        return None
+    print(f"wrote {path} (open it in any browser; no server needed)")
+    return str(path)
 
 
 def simulate_demo(out: Path) -> dict:

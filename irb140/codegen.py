@@ -15,6 +15,7 @@ last axis) and checks its input.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import hashlib
 import os
@@ -170,10 +171,24 @@ def compile_source(source: str, name: str) -> Callable:
 # --- the compiled backend ---------------------------------------------------------------------------
 
 BACKENDS = ("numpy", "c")
-C_FLAGS = ("-O3", "-march=native", "-fno-math-errno", "-fPIC", "-shared", "-Werror=implicit-function-declaration")
+# -ffast-math lets the compiler reorder sums (results move at the 1e-16 level) and call glibc's
+# vector sin/cos; inputs are checked with finite_bits, since it also assumes no NaN or infinity.
+# -march=native: the library is built for this processor (its flags are part of the cache key).
+C_FLAGS = ("-O3", "-march=native", "-ffast-math", "-fPIC", "-shared", "-Werror=implicit-function-declaration")
 
 
-C_BLOCK = 64  # samples per block: trigonometry first, then the arithmetic as one SIMD loop
+C_BLOCK = 64  # samples per block: checks and trigonometry first, then the arithmetic
+C_HEADER = """#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+/* finiteness by the exponent bits: -ffast-math lets the compiler assume isfinite() is true */
+static inline int finite_bits(double x) {
+    uint64_t bits;
+    memcpy(&bits, &x, sizeof bits);
+    return (bits & 0x7ff0000000000000ULL) != 0x7ff0000000000000ULL;
+}
+"""
 
 
 def c_source(name: str, program: Program, n: int, shape: tuple[int, ...]) -> str:
@@ -181,11 +196,12 @@ def c_source(name: str, program: Program, n: int, shape: tuple[int, ...]) -> str
 
     Arrays are (joint, sample) in C order: element (j, k) of a batch of ``count`` samples is at
     ``j * count + k``; the outputs likewise, with their ``shape`` flattened in front. Samples go
-    in blocks: a first loop checks the inputs and takes the cosines and sines, a second loop (no
-    calls, no branches, so the compiler can vectorise it) does the arithmetic. Blocks are shared
-    out over threads by OpenMP when the compiler has it. It returns the number of samples with a
-    NaN or infinite input, so that the caller can refuse them without a separate pass over the
-    data. ``name_single(in, out)`` does one sample whose inputs lie one after the other in ``in``.
+    in blocks: one loop checks the inputs, one SIMD loop per cosine or sine (with -ffast-math,
+    glibc's vector math library evaluates 4 or 8 at once), then one SIMD loop (no calls, no
+    branches) does the arithmetic. Blocks are shared out over threads by OpenMP when the compiler
+    has it. It returns the number of samples with a NaN or infinite input, so that the caller
+    can refuse them without a separate pass over the data. ``name_single(in, out)`` does one
+    sample whose inputs lie one after the other in ``in``.
     """
     printer = C99CodePrinter()
     arguments = ", ".join(f"const double *restrict {a}" for a in program.inputs)
@@ -193,18 +209,19 @@ def c_source(name: str, program: Program, n: int, shape: tuple[int, ...]) -> str
                        *(sp.sympify(o).free_symbols for o in program.outputs))
     trig = [(i, str(symbol), function) for i, (c, s) in enumerate(program.trig)
             for symbol, function in ((c, "cos"), (s, "sin")) if symbol in used]
+    finite = " && ".join(f"finite_bits({argument}[{i} * count + k])" for argument in program.inputs for i in range(n))
     lines = [f"long {name}({arguments}, double *restrict out, long count) {{",
              "    long bad = 0;",
              "    #pragma omp parallel for schedule(static) reduction(+:bad) if(count > 4096)",
              f"    for (long start = 0; start < count; start += {C_BLOCK}) {{",
              f"        const long size = count - start < {C_BLOCK} ? count - start : {C_BLOCK};"]
     lines += [f"        double {symbol}_[{C_BLOCK}];" for _, symbol, _ in trig]
-    lines.append("        for (long b = 0; b < size; ++b) {")
-    lines.append("            const long k = start + b;")
-    finite = " && ".join(f"isfinite({argument}[{i} * count + k])" for argument in program.inputs for i in range(n))
-    lines.append(f"            bad += !({finite});")
-    lines += [f"            {symbol}_[b] = {function}(q[{i} * count + k]);" for i, symbol, function in trig]
-    lines += ["        }", "        #pragma omp simd", "        for (long b = 0; b < size; ++b) {",
+    lines += ["        for (long b = 0; b < size; ++b) {", "            const long k = start + b;",
+              f"            bad += !({finite});", "        }"]
+    for i, symbol, function in trig:
+        lines += ["        #pragma omp simd", "        for (long b = 0; b < size; ++b)",
+                  f"            {symbol}_[b] = {function}(q[{i} * count + start + b]);"]
+    lines += ["        #pragma omp simd", "        for (long b = 0; b < size; ++b) {",
               "            const long k = start + b;"]
     for argument in program.inputs:
         for i in range(n):
@@ -220,6 +237,18 @@ def c_source(name: str, program: Program, n: int, shape: tuple[int, ...]) -> str
     lines += [f"long {name}_single(const double *restrict in, double *restrict out) {{",
               f"    return {name}({pointers}, out, 1);", "}", ""]
     return "\n".join(lines)
+
+
+def _processor() -> str:
+    """What -march=native builds for: the CPU's feature flags (a cache shared between machines
+    must not hand one a library built for another)."""
+    import platform
+
+    with contextlib.suppress(OSError):
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith(("flags", "Features")):
+                return platform.machine() + line
+    return platform.machine() + platform.processor()
 
 
 def find_compiler() -> str | None:
@@ -247,7 +276,7 @@ def compile_library(source: str, directory: Path | None = None) -> Path:
         raise CompilerMissing("no C compiler found (set CC, or install gcc)")
     directory = Path(directory or cache_dir() / "compiled")
     directory.mkdir(parents=True, exist_ok=True)
-    key = hashlib.sha256((source + " ".join(C_FLAGS) + compiler).encode()).hexdigest()[:24]
+    key = hashlib.sha256((source + " ".join(C_FLAGS) + compiler + _processor()).encode()).hexdigest()[:24]
     library = directory / f"irb140_{key}.so"
     if library.exists():
         return library
@@ -372,7 +401,7 @@ def numeric_dynamics(model, backend: str = "numpy") -> NumericDynamics:
     }
     counts = {name: program.operation_count for name, (program, _) in programs.items()}
     if backend == "c":
-        source = "#include <math.h>\n\n" + "\n".join(
+        source = C_HEADER + "\n" + "\n".join(
             c_source(name, program, n, shape) for name, (program, shape) in programs.items())
         try:
             library = compile_library(source)

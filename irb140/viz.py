@@ -1,0 +1,288 @@
+"""The robot in 3-D with meshcat: posed, animated along a trajectory, live and as an offline page.
+
+The visual model is built from the DH frames of any :class:`irb140.models.Robot`: a base, a body
+for each link between consecutive frame origins, a cylinder along each joint axis, optional
+frame triads (x red, y green, z blue; each named "frame i" in the viewer's scene tree) and a tool
+marker. Everything a link carries hangs under the scene node of its frame, so posing the robot
+is setting one transform per frame: T_0i from :func:`irb140.kinematics.forward_kinematics`.
+
+The server is started by :class:`Viewer` and bound to 127.0.0.1 only. meshcat 0.3.2's own web
+server listens on every interface (its tornado app is started with a port and no address), so
+the server here is meshcat's bridge with that one call bound to the requested host. The server is
+stopped by :meth:`Viewer.close` (or leaving a ``with`` block, or at interpreter exit).
+"""
+
+from __future__ import annotations
+
+import atexit
+import contextlib
+import io
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .kinematics import forward_kinematics
+from .models import Robot
+
+LOOPBACK = "127.0.0.1"
+COLOURS = {"base": 0x555555, "link": 0xE8731A, "joint": 0x2F5C8F, "tool": 0xD62728, "trace": 0x1F77B4}
+
+
+# --- the server ------------------------------------------------------------------------------------
+
+def serve(host: str = LOOPBACK):
+    """Run meshcat's ZMQ/websocket bridge with *both* its listeners on ``host`` (blocks).
+
+    Prints ``zmq_url=...`` and ``web_url=...`` like meshcat's own server, for the parent to read.
+    """
+    from meshcat.servers.zmqserver import ZMQWebSocketBridge
+
+    class BoundBridge(ZMQWebSocketBridge):
+        def make_app(self):
+            app = super().make_app()
+            listen = app.listen
+            app.listen = lambda port, **options: listen(port, address=self.host, **options)
+            return app
+
+    import tornado.ioloop
+
+    bridge = BoundBridge(host=host)
+    print(f"zmq_url={bridge.zmq_url}", flush=True)
+    print(f"web_url={bridge.web_url}", flush=True)
+    parent = os.getppid()
+
+    def stop_if_orphaned():  # the process that started us is gone: nobody will stop us
+        if os.getppid() != parent:
+            bridge.ioloop.stop()
+
+    tornado.ioloop.PeriodicCallback(stop_if_orphaned, 1000).start()
+    with contextlib.suppress(KeyboardInterrupt):
+        bridge.run()
+
+
+class ViewerError(RuntimeError):
+    """The meshcat server could not be started."""
+
+
+def start_server(host: str = LOOPBACK, timeout: float = 30.0):
+    """Start :func:`serve` in a child process; returns (process, zmq_url, web_url)."""
+    code = f"from irb140.viz import serve; serve({host!r})"
+    # the trailing word only names the process, for whoever lists processes (ps, the tests)
+    process = subprocess.Popen([sys.executable, "-c", code, "meshcat-server"], stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True, start_new_session=True)
+    urls, deadline = {}, time.monotonic() + timeout
+    while len(urls) < 2:
+        line = process.stdout.readline()
+        if not line:
+            if process.poll() is not None or time.monotonic() > deadline:
+                error = process.stderr.read() if process.poll() is not None else ""
+                stop_server(process)
+                raise ViewerError(f"the meshcat server did not start (is meshcat installed? pip install meshcat): "
+                                  f"{error[-800:]}")
+            continue
+        match = re.match(r"^(zmq_url|web_url)=(.*)$", line.strip())
+        if match:
+            urls[match.group(1)] = match.group(2)
+    return process, urls["zmq_url"], urls["web_url"]
+
+
+def stop_server(process: subprocess.Popen):
+    """Stop a server process (and wait for it)."""
+    if process.poll() is None:
+        process.terminate()
+        try:
+            process.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+    for stream in (process.stdout, process.stderr):
+        with contextlib.suppress(Exception):
+            stream.close()
+
+
+# --- geometry ----------------------------------------------------------------------------------------
+
+def _transform(rotation=None, translation=(0.0, 0.0, 0.0)) -> np.ndarray:
+    """A 4x4 float64 transform (built here: meshcat.transformations is not numpy-2 safe with lists)."""
+    matrix = np.eye(4)
+    if rotation is not None:
+        matrix[:3, :3] = rotation
+    matrix[:3, 3] = translation
+    return matrix
+
+
+def _y_to(direction: np.ndarray) -> np.ndarray:
+    """A rotation taking the y axis (meshcat's cylinder axis) onto ``direction``."""
+    y = np.array([0.0, 1.0, 0.0])
+    d = direction / np.linalg.norm(direction)
+    v, c = np.cross(y, d), float(np.dot(y, d))
+    if np.linalg.norm(v) < 1e-12:
+        return np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
+    k = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+    return np.eye(3) + k + k @ k / (1 + c)
+
+
+def visual_parts(robot: Robot, link_radius: float = 0.035, joint_radius: float = 0.05, triads: bool = True):
+    """The scene parts, as plain values: a list of (node, name, kind, size, local transform).
+
+    ``node`` is the frame the part hangs on (0 = base); ``kind`` is "base", "link", "joint",
+    "tool" or "triad"; ``size`` is (height, radius) for cylinders, the radius for spheres, the
+    scale for triads.
+    """
+    frames = forward_kinematics(robot, np.zeros(robot.dof))
+    parts = [(0, "base", "base", (0.04, 0.12), _transform(_y_to(np.array([0.0, 0, 1])), (0, 0, -0.02)))]
+    for i in range(1, robot.dof + 1):
+        inverse = np.linalg.inv(frames[i])
+        start = (inverse @ np.append(frames[i - 1][:3, 3], 1.0))[:3]  # previous origin, in frame i
+        length = float(np.linalg.norm(start))
+        if length > 1e-9:
+            parts.append((i, f"link {i}", "link", (length, link_radius), _transform(_y_to(-start), start / 2)))
+        # joint i turns about z_{i-1} (classic) or z_i (modified); put its cylinder on that frame
+        node = i - 1 if robot.convention == "classic" else i
+        parts.append((node, f"joint {i}", "joint", (2.2 * joint_radius, joint_radius), _transform(_y_to(np.array([0.0, 0, 1])))))
+    parts.append((robot.dof, "tool", "tool", 0.025, _transform()))
+    if triads:
+        parts += [(i, f"frame {i}", "triad", 0.08, _transform()) for i in range(robot.dof + 1)]
+    return parts
+
+
+class Viewer:
+    """A meshcat viewer of one robot, with its own server on 127.0.0.1 (``host`` to change it).
+
+    Example (not run here: it starts a server):
+        with Viewer(datasheet()) as viewer:
+            viewer.show(np.zeros(6))
+            viewer.to_html("robot.html")
+    """
+
+    def __init__(self, robot: Robot, host: str = LOOPBACK, triads: bool = True, prefix: str = "robot"):
+        import meshcat
+
+        self.robot, self.prefix = robot, prefix
+        self.process, self.zmq_url, self.web_url = start_server(host)
+        atexit.register(self.close)
+        with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints the URL on connecting
+            self.visualizer = meshcat.Visualizer(zmq_url=self.zmq_url)
+        self._build(triads)
+        self.show(np.zeros(robot.dof))
+
+    def _node(self, index: int) -> str:
+        return f"{self.prefix}/frame {index}"
+
+    def _build(self, triads: bool):
+        import meshcat.geometry as g
+
+        self.visualizer[self.prefix].delete()
+        # a light background (the robot's blue joints vanish into meshcat's default blue sky) and
+        # a camera near enough that the arm fills the view
+        self.visualizer["/Background"].set_property("top_color", [1.0, 1.0, 1.0])
+        self.visualizer["/Background"].set_property("bottom_color", [0.85, 0.87, 0.9])
+        self.visualizer["/Cameras/default/rotated/<object>"].set_property("position", [1.1, 0.8, 0.9])
+        for node, name, kind, size, local in visual_parts(self.robot, triads=triads):
+            target = self.visualizer[f"{self._node(node)}/{name}"]
+            if kind == "triad":
+                target.set_object(g.triad(size))
+            elif kind == "tool":
+                target.set_object(g.Sphere(size), g.MeshLambertMaterial(color=COLOURS["tool"]))
+            else:
+                height, radius = size
+                target.set_object(g.Cylinder(height, radius), g.MeshLambertMaterial(color=COLOURS[kind]))
+            target.set_transform(local)
+
+    def frames(self, q) -> np.ndarray:
+        """The transforms the viewer uses for the frames at pose q (those of the kinematics)."""
+        return forward_kinematics(self.robot, np.asarray(q, dtype=float))
+
+    def show(self, q):
+        """Pose the robot at joint angles ``q`` (rad)."""
+        for index, frame in enumerate(self.frames(q)):
+            self.visualizer[self._node(index)].set_transform(np.ascontiguousarray(frame, dtype=np.float64))
+
+    def animate(self, trajectory, trace: bool = True, max_rate: float = 50.0, play: bool = True):
+        """A meshcat animation of ``trajectory`` at its real time rate (samples thinned to at
+        most ``max_rate`` per second), with the tool path drawn as a line if ``trace``."""
+        import meshcat.animation
+        import meshcat.geometry as g
+
+        t = np.asarray(trajectory.t, dtype=float)
+        step = max(1, int(round((1.0 / max_rate) / (t[1] - t[0])))) if t.size > 1 else 1
+        picked = np.arange(0, t.size, step)
+        rate = 1.0 / (t[picked[1]] - t[picked[0]]) if picked.size > 1 else 1.0
+        frames = self.frames(trajectory.q[:, picked])
+        animation = meshcat.animation.Animation(default_framerate=rate)
+        for k in range(picked.size):
+            with animation.at_frame(self.visualizer, k) as frame:
+                for index in range(self.robot.dof + 1):
+                    frame[self._node(index)].set_transform(np.ascontiguousarray(frames[index, :, :, k]))
+        if trace:
+            tool = np.ascontiguousarray(forward_kinematics(self.robot, trajectory.q)[-1, :3, 3, :], dtype=np.float32)
+            self.visualizer["trace"].set_object(g.Line(g.PointsGeometry(tool), g.LineBasicMaterial(color=COLOURS["trace"])))
+        self.visualizer.set_animation(animation, play=play, repetitions=1)
+        return animation
+
+    def to_html(self, path: str | os.PathLike) -> Path:
+        """Write the scene (and the animation, if any) as one self-contained page that opens
+        offline in any browser, with no server running. Written atomically."""
+        html = self.visualizer.static_html()
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+        try:
+            with os.fdopen(handle, "w") as stream:
+                stream.write(html)
+            os.replace(temporary, path)
+        except BaseException:
+            Path(temporary).unlink(missing_ok=True)
+            raise
+        return path
+
+    def jupyter_cell(self, height: int = 400):
+        """The live viewer, for display in a notebook cell."""
+        return self.visualizer.jupyter_cell(height=height)
+
+    def close(self):
+        """Stop the server (safe to call twice)."""
+        if getattr(self, "process", None) is not None:
+            stop_server(self.process)
+            self.process = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def pose_sliders(viewer: Viewer, numeric=None, limits=None):
+    """ipywidgets sliders, one per joint (degrees), that pose ``viewer``'s robot and print the
+    gravity torques G(q) of that pose (from ``numeric``, the model's numeric functions).
+    ``limits`` are (low, high) per joint in rad (default +-180 degrees)."""
+    import ipywidgets as widgets
+    from IPython.display import display
+
+    n = viewer.robot.dof
+    limits = limits or [(-np.pi, np.pi)] * n
+    sliders = [widgets.FloatSlider(value=0.0, min=float(np.rad2deg(lo)), max=float(np.rad2deg(hi)), step=1.0,
+                                   description=f"q{i + 1} (deg)") for i, (lo, hi) in enumerate(limits)]
+    output = widgets.Output()
+
+    def update(_=None):
+        q = np.deg2rad([s.value for s in sliders])
+        viewer.show(q)
+        if numeric is not None:
+            output.clear_output(wait=True)
+            with output:
+                print("holding torques G(q) (N m):", np.round(numeric.G(q), 2) + 0.0)
+
+    for slider in sliders:
+        slider.observe(update, names="value")
+    update()
+    box = widgets.VBox(sliders + [output])
+    display(box)
+    return box

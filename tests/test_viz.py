@@ -1,0 +1,110 @@
+"""meshcat: the visual model, a real server on loopback, the offline page in a real headless browser."""
+
+import os
+import re
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from irb140.kinematics import forward_kinematics
+from irb140.models import datasheet, paper
+from irb140.trajectory import demo_trajectory
+from irb140.viz import COLOURS, Viewer, visual_parts
+
+from conftest import stack_processes
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+@pytest.fixture(scope="module")
+def viewer():
+    with Viewer(datasheet()) as live:
+        yield live
+
+
+def listeners(pid):
+    output = subprocess.run(["ss", "-ltnpH"], capture_output=True, text=True, check=True).stdout
+    return [line.split()[3] for line in output.splitlines() if f"pid={pid}," in line]
+
+
+def test_server_listens_on_loopback_only(viewer):
+    addresses = listeners(viewer.process.pid)
+    assert len(addresses) >= 2, addresses  # ZMQ and the web server
+    assert all(address.startswith("127.0.0.1:") for address in addresses), addresses
+    assert viewer.web_url.startswith("http://127.0.0.1:")
+
+
+def test_visual_frames_are_the_kinematic_frames(viewer, rng):
+    q = rng.uniform(-1, 1, 6)
+    np.testing.assert_allclose(viewer.frames(q), forward_kinematics(datasheet(), q))
+
+
+def test_visual_model_has_a_body_per_link_and_a_cylinder_per_joint():
+    for robot in (datasheet(), paper()):
+        parts = visual_parts(robot)
+        kinds = [kind for _, _, kind, _, _ in parts]
+        assert kinds.count("joint") == 6 and kinds.count("tool") == 1 and kinds.count("base") == 1
+        assert 1 <= kinds.count("link") <= 6
+    # the datasheet's upper arm is a 0.36 m body; the paper's Table I has no such link
+    lengths = {name: size[0] for _, name, kind, size, _ in visual_parts(datasheet()) if kind == "link"}
+    assert lengths["link 2"] == pytest.approx(0.36)
+    assert "link 2" in {name for _, name, kind, _, _ in visual_parts(paper()) if kind == "link"}
+
+
+def test_page_is_self_contained(viewer, tmp_path):
+    viewer.show(np.zeros(6))
+    page = viewer.to_html(tmp_path / "robot.html").read_text()
+    assert len(page) > 100_000
+    external = re.findall(r"(?:src|href)\s*=\s*[\"'](?:https?:)?//", page)
+    assert not external, external
+    assert "http://" not in page.split("<script")[0]
+
+
+def render(page: Path, out: Path, budget_ms: int) -> np.ndarray:
+    """A screenshot of ``page`` in headless Chromium (software WebGL), as an RGB array."""
+    import matplotlib.image
+
+    with tempfile.TemporaryDirectory() as profile:
+        subprocess.run([CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--use-angle=swiftshader",
+                        "--enable-unsafe-swiftshader", "--disable-quic", "--no-first-run",
+                        "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                        f"--user-data-dir={profile}", "--window-size=800,600",
+                        f"--virtual-time-budget={budget_ms}", f"--screenshot={out}", page.as_uri()],
+                       check=True, capture_output=True, timeout=120, env={**os.environ, "HOME": profile})
+    return matplotlib.image.imread(out)[:, :, :3]
+
+
+def colour_fraction(image: np.ndarray, colour: int, tolerance: float = 0.25) -> float:
+    """The fraction of pixels near ``colour`` in hue (lit surfaces vary in brightness)."""
+    target = np.array([(colour >> 16) & 255, (colour >> 8) & 255, colour & 255]) / 255
+    pixels = image.reshape(-1, 3)
+    norms = np.linalg.norm(pixels, axis=1) * np.linalg.norm(target)
+    cosine = pixels @ target / np.maximum(norms, 1e-9)
+    saturated = pixels.max(axis=1) - pixels.min(axis=1) > 0.15
+    return float(np.mean((cosine > 1 - tolerance * 0.1) & saturated))
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="headless Chromium is not installed: `apt-get install chromium` "
+                    "(as .ci/run does) to render the exported page in a real browser")
+def test_exported_animation_renders_the_robot_in_a_real_browser(viewer, tmp_path):
+    viewer.animate(demo_trajectory(rate=50))
+    page = viewer.to_html(tmp_path / "animation.html")
+    early = render(page, tmp_path / "early.png", 300)
+    late = render(page, tmp_path / "late.png", 2500)
+    assert colour_fraction(early, COLOURS["link"]) > 0.004  # the orange links are on screen (about 0.9 %)
+    assert colour_fraction(early, COLOURS["joint"]) > 0.005  # and the blue joints (about 1.2 %)
+    assert np.mean(np.abs(early - late) > 0.1) > 0.01  # the arm moved between the two times (about 2 %)
+
+
+def test_no_server_survives_close():
+    before = set(stack_processes())
+    live = Viewer(paper(), triads=False)
+    pid = live.process.pid
+    assert pid in stack_processes() or listeners(pid)
+    live.close()
+    live.close()  # twice is fine
+    assert set(stack_processes()) - before == set()
