@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
@@ -11,6 +10,7 @@ from pathlib import Path
 from . import __version__
 from .cache import load_or_derive, save_model
 from .derive import LEVELS, derive
+from .files import write_json
 from .models import datasheet, paper
 from .verify import check_model
 
@@ -57,10 +57,7 @@ def command_demo(args) -> int:
         }
     summary["simulation"] = simulate_demo(out)
     summary["animation"] = animation_demo(out)
-    path = out / "summary.json"
-    temporary = path.with_suffix(".json.tmp")
-    temporary.write_text(json.dumps(summary, indent=2))
-    temporary.replace(path)
+    path = write_json(out / "summary.json", summary)
     print(f"wrote {path}")
     return 1 if failed else 0
 

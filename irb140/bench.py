@@ -7,7 +7,6 @@ time budget), and the size of the generated code.
 
 from __future__ import annotations
 
-import json
 import multiprocessing
 import os
 import platform
@@ -18,6 +17,7 @@ import sympy as sp
 
 from . import __version__
 from .derive import assemble, derive, run_sequential, run_task, task_list
+from .files import write_json
 from .models import datasheet, paper
 
 
@@ -87,16 +87,9 @@ def bench_derive(out_dir: str | Path = "results", readable: bool = True, naive_b
             log(f"{robot.name}: naive M11 {entry['naive_trigsimp_M11']}")
         report["models"][robot.name] = entry
     path = Path(out_dir) / "bench_derive.json"
-    _write_json(report, path)
+    write_json(path, report)
     log(f"wrote {path}")
     return report
-
-
-def _write_json(report: dict, path: Path):
-    path.parent.mkdir(parents=True, exist_ok=True)
-    temporary = path.with_suffix(".json.tmp")
-    temporary.write_text(json.dumps(report, indent=2))
-    temporary.replace(path)
 
 
 def bench_parallel(out_dir: str | Path = "results", simplify: str = "readable", engine_counts=(1, 2),
@@ -156,7 +149,7 @@ def bench_parallel(out_dir: str | Path = "results", simplify: str = "readable", 
         log(f"{method} x{engines} ({granularity}{', ' + schedule if schedule else ''}): {wall:.1f} s, "
             f"speedup {run['speedup']:.2f}, with cluster start/stop {run['speedup_with_cluster']:.2f}")
     out = Path(out_dir)
-    _write_json(report, out / "bench_parallel.json")
+    write_json(out / "bench_parallel.json", report)
     plot_parallel(report, out / "bench_parallel.png")
     log(f"wrote {out / 'bench_parallel.json'} and {out / 'bench_parallel.png'}")
     return report
@@ -231,7 +224,7 @@ def bench_numeric(out_dir: str | Path = "results", samples: int = 1_000_000, log
     seconds, _ = _best_of(2, lambda: [rnea(robot, q[:, k], qd[:, k], qdd[:, k]) for k in range(loop)])
     report["python_loop_rnea"] = {"samples": loop, "samples_per_s": loop / seconds}
     log(f"Python loop over the numeric RNEA: {loop / seconds:,.0f} samples/s")
-    _write_json(report, Path(out_dir) / "bench_numeric.json")
+    write_json(Path(out_dir) / "bench_numeric.json", report)
     log(f"wrote {Path(out_dir) / 'bench_numeric.json'}")
     return report
 

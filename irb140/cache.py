@@ -13,7 +13,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import tempfile
 import warnings
 from pathlib import Path
 
@@ -21,6 +20,7 @@ import sympy as sp
 
 from . import __version__
 from .derive import DynamicsModel, TrigRing, derive, joint_symbols
+from .files import write_json
 from .models import Link, Robot
 
 FORMAT = "irb140-dynamics-model"
@@ -159,19 +159,7 @@ def save_model(model: DynamicsModel, path: str | os.PathLike) -> Path:
         "checksum": _checksum(content),
         "content": content,
     }
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "w") as stream:
-            json.dump(document, stream)
-            stream.flush()
-            os.fsync(stream.fileno())
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
-    return path
+    return write_json(path, document, indent=None)
 
 
 def load_model(path: str | os.PathLike, robot: Robot | None = None, simplify: str | None = None) -> DynamicsModel:

@@ -50,31 +50,33 @@ def _axes(ax, figsize=(7, 4)):
     return ax
 
 
-def plot_torques(result, joints=(0, 1, 2), ax=None, title=None):
-    """Fig. 5: joint torques (N m) against time (s) for the chosen joints (0-based)."""
-    ax = _axes(ax)
-    for k, j in enumerate(joints):
-        ax.plot(result.t, result.tau[j], ls=STYLES[k % len(STYLES)], label=f"joint {j + 1}")
+def _label(ax, ylabel: str, title: str):
     ax.set_xlabel("time (s)")
-    ax.set_ylabel("torque (N m)")
-    ax.set_title(title or "Joint torques (Fig. 5)")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
     ax.grid(alpha=0.3)
     ax.legend()
     return ax
+
+
+def _per_joint(ax, t, values, joints):
+    for k, j in enumerate(joints):
+        ax.plot(t, values[j], ls=STYLES[k % len(STYLES)], label=f"joint {j + 1}")
+
+
+def plot_torques(result, joints=(0, 1, 2), ax=None, title=None):
+    """Fig. 5: joint torques (N m) against time (s) for the chosen joints (0-based)."""
+    ax = _axes(ax)
+    _per_joint(ax, result.t, result.tau, joints)
+    return _label(ax, "torque (N m)", title or "Joint torques (Fig. 5)")
 
 
 def plot_power(result, joints=(0, 1, 2), ax=None, title=None):
     """Fig. 6: joint powers P_i = tau_i qd_i and their sum, the total power (W), against time."""
     ax = _axes(ax)
-    for k, j in enumerate(joints):
-        ax.plot(result.t, result.power[j], ls=STYLES[k % len(STYLES)], label=f"joint {j + 1}")
+    _per_joint(ax, result.t, result.power, joints)
     ax.plot(result.t, result.total_power, color="c", ls="-.", lw=2, label="total (sum of all joints)")
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("power (W)")
-    ax.set_title(title or "Joint and total power (Fig. 6)")
-    ax.grid(alpha=0.3)
-    ax.legend()
-    return ax
+    return _label(ax, "power (W)", title or "Joint and total power (Fig. 6)")
 
 
 def plot_energy(result, ax=None, title=None):
@@ -82,12 +84,7 @@ def plot_energy(result, ax=None, title=None):
     ax = _axes(ax)
     ax.plot(result.t, result.drawn_energy, lw=2, label="drawn: integral of sum max(P_i, 0)")
     ax.plot(result.t, result.net_energy, ls="--", label="net work: integral of P")
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("energy (J)")
-    ax.set_title(title or "Cumulative energy (Fig. 7)")
-    ax.grid(alpha=0.3)
-    ax.legend()
-    return ax
+    return _label(ax, "energy (J)", title or "Cumulative energy (Fig. 7)")
 
 
 def paper_figures(results: dict):

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import csv
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -22,6 +21,7 @@ from typing import Callable
 import numpy as np
 from scipy.integrate import cumulative_trapezoid, solve_ivp
 
+from .files import atomic_open
 from .kinematics import check_joint_array, forward_kinematics
 from .models import Robot
 from .trajectory import JointPath, Trajectory
@@ -54,7 +54,6 @@ class InverseDynamics:
     def to_csv(self, path: str | os.PathLike) -> Path:
         """Write t, q, qd, qdd, tau, P (per joint and total) and both energies, with units in the
         header; written to a temporary file and renamed, so a failed write leaves nothing half done."""
-        path = Path(path)
         n = self.q.shape[0]
         header = ["t [s]"]
         columns = [self.t]
@@ -63,18 +62,11 @@ class InverseDynamics:
             columns += list(getattr(self, name))
         header += ["P_total [W]", "E_net [J]", "E_drawn [J]"]
         columns += [self.total_power, self.net_energy, self.drawn_energy]
-        path.parent.mkdir(parents=True, exist_ok=True)
-        handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-        try:
-            with os.fdopen(handle, "w", newline="") as stream:
-                writer = csv.writer(stream)
-                writer.writerow(header)
-                writer.writerows(np.column_stack(columns).tolist())
-            os.replace(temporary, path)
-        except BaseException:
-            Path(temporary).unlink(missing_ok=True)
-            raise
-        return path
+        with atomic_open(path, newline="") as stream:
+            writer = csv.writer(stream)
+            writer.writerow(header)
+            writer.writerows(np.column_stack(columns).tolist())
+        return Path(path)
 
 
 def inverse_dynamics(numeric, trajectory: Trajectory) -> InverseDynamics:

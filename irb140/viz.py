@@ -21,12 +21,12 @@ import os
 import re
 import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
+from .files import atomic_open
 from .kinematics import forward_kinematics
 from .models import Robot
 
@@ -230,17 +230,9 @@ class Viewer:
         """Write the scene (and the animation, if any) as one self-contained page that opens
         offline in any browser, with no server running. Written atomically."""
         html = self.visualizer.static_html()
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-        try:
-            with os.fdopen(handle, "w") as stream:
-                stream.write(html)
-            os.replace(temporary, path)
-        except BaseException:
-            Path(temporary).unlink(missing_ok=True)
-            raise
-        return path
+        with atomic_open(path) as stream:
+            stream.write(html)
+        return Path(path)
 
     def jupyter_cell(self, height: int = 400):
         """The live viewer, for display in a notebook cell."""

@@ -21,8 +21,30 @@ def rng():
 STACK_PROCESSES = ("ipyparallel", "ipcontroller", "ipengine", "mpiexec", "hydra_pmi_proxy", "meshcat", "chromium")
 
 
+def _parent(pid):
+    from pathlib import Path
+    try:
+        return int(Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[1])
+    except (OSError, ValueError, IndexError):
+        return 0
+
+
+def _ours_or_orphaned(pid):
+    """Started by this test session (a descendant), or orphaned (re-parented to init): not a
+    process of some other program running beside us."""
+    import os
+    if _parent(pid) <= 1:
+        return True
+    while pid > 1:
+        pid = _parent(pid)
+        if pid == os.getpid():
+            return True
+    return False
+
+
 def stack_processes():
-    """Processes of the project's stack (ipyparallel, MPI, meshcat, browsers), by pid."""
+    """Processes of the project's stack (ipyparallel, MPI, meshcat, browsers) that this session
+    started or left orphaned, by pid."""
     from pathlib import Path
     found = {}
     for entry in Path("/proc").glob("[0-9]*"):
@@ -30,7 +52,8 @@ def stack_processes():
             command = entry.joinpath("cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
         except OSError:
             continue
-        if any(name in command for name in STACK_PROCESSES) and "pytest" not in command:
+        if any(name in command for name in STACK_PROCESSES) and "pytest" not in command \
+                and _ours_or_orphaned(int(entry.name)):
             found[int(entry.name)] = command
     return found
 

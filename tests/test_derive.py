@@ -5,7 +5,7 @@ import pytest
 import sympy as sp
 
 from irb140.derive import DynamicsModel, assemble, derive, run_sequential, task_list
-from irb140.models import datasheet, paper, planar_2link, random_chain, robot_from_rows, to_modified
+from irb140.models import paper, planar_2link, random_chain, robot_from_rows, to_modified
 from irb140.rnea import rnea
 from irb140.verify import joint1_parallel_to_gravity
 
