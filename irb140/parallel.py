@@ -326,7 +326,7 @@ class Progress:
 
 @dataclass(frozen=True)
 class RunLog:
-    """Who ran what: per task label, the engine (or MPI rank) and seconds; for the lessons."""
+    """Who ran what (task label -> MPI rank) and the messages exchanged, for the lessons."""
 
     assignments: dict
     messages: list
