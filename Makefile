@@ -18,9 +18,7 @@ $(STAMP): requirements.txt pyproject.toml
 demo: setup
 	$(PY) -m irb140 demo
 
-test: setup
-	$(PY) -m pytest -q tests
-	$(PY) -m pytest -q --nbval notebooks --nbval-sanitize-with notebooks/sanitize.cfg -p no:cacheprovider
+test: unit lessons
 
 unit: setup
 	$(PY) -m pytest -q tests

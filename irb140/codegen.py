@@ -51,9 +51,15 @@ class Program:
     trig: tuple[tuple[sp.Symbol, sp.Symbol], ...]  # (c_i, s_i) per joint
 
     @property
+    def used_symbols(self) -> set:
+        """Every symbol the definitions and outputs refer to."""
+        return set().union(*(e.free_symbols for _, e in self.definitions),
+                           *(sp.sympify(o).free_symbols for o in self.outputs))
+
+    @property
     def operation_count(self) -> int:
         """Operations (SymPy's ``count_ops``), one per cosine or sine of a joint angle included."""
-        used = set().union(*(e.free_symbols for _, e in self.definitions), *(sp.sympify(o).free_symbols for o in self.outputs))
+        used = self.used_symbols
         trig_calls = sum(1 for pair in self.trig for symbol in pair if symbol in used)
         return trig_calls + sum(int(sp.count_ops(e)) for _, e in self.definitions) + sum(
             int(sp.count_ops(o)) for o in self.outputs)
@@ -144,8 +150,7 @@ def numpy_source(name: str, program: Program, n: int, shape: tuple[int, ...]) ->
     lines = [f"def {name}({', '.join(program.inputs)}):"]
     for argument in program.inputs:  # q -> q1, q2, ...; rows of a batch unpack the same way
         lines.append(f"    {', '.join(f'{argument}{i + 1}' for i in range(n))}, = {argument}")
-    used = set().union(*(e.free_symbols for _, e in program.definitions),
-                       *(sp.sympify(o).free_symbols for o in program.outputs))
+    used = program.used_symbols
     for i, (c, s) in enumerate(program.trig):
         if c in used:
             lines.append(f"    {c} = numpy.cos(q{i + 1})")
@@ -205,8 +210,7 @@ def c_source(name: str, program: Program, n: int, shape: tuple[int, ...]) -> str
     """
     printer = C99CodePrinter()
     arguments = ", ".join(f"const double *restrict {a}" for a in program.inputs)
-    used = set().union(*(e.free_symbols for _, e in program.definitions),
-                       *(sp.sympify(o).free_symbols for o in program.outputs))
+    used = program.used_symbols
     trig = [(i, str(symbol), function) for i, (c, s) in enumerate(program.trig)
             for symbol, function in ((c, "cos"), (s, "sin")) if symbol in used]
     finite = " && ".join(f"finite_bits({argument}[{i} * count + k])" for argument in program.inputs for i in range(n))

@@ -367,8 +367,8 @@ def assemble(robot: Robot, results: Sequence[TaskResult], simplify: str, method:
         entries.update(result.entries)
     missing = [f"M[{i + 1},{j + 1}]" for j in range(n) for i in range(j, n) if ("M", i, j) not in entries]
     missing += [f"G[{i + 1}]" for i in range(n) if ("G", i) not in entries]
+    pairs = [(j, k) for j in range(n) for k in range(j, n)]  # the qd_j qd_k of a C qd entry
     for i in range(n):
-        pairs = [(j, k) for j in range(n) for k in range(j, n)]
         if ("Cqd", i) not in entries and not all(("Cqd", i, j, k) in entries for j, k in pairs):
             missing.append(f"Cqd[{i + 1}]")
     if missing:
@@ -383,11 +383,7 @@ def assemble(robot: Robot, results: Sequence[TaskResult], simplify: str, method:
 
     def cqd_entry(i):
         if ("Cqd", i) in entries:
-            value = entries[("Cqd", i)]
-            if simplify == "readable":
-                return value
-            return finish(value)
-        pairs = [(j, k) for j in range(n) for k in range(j, n)]
+            return finish(entries[("Cqd", i)])
         if simplify == "canonical":
             poly = sum((trig.from_terms(entries[("Cqd", i, j, k)]) * trig.qd[j] * trig.qd[k] for j, k in pairs),
                        trig.ring.zero)

@@ -21,6 +21,13 @@ def rng():
 STACK_PROCESSES = ("ipyparallel", "ipcontroller", "ipengine", "mpiexec", "hydra_pmi_proxy", "meshcat", "chromium")
 
 
+def listening_addresses(pids):
+    """Local addresses of the TCP listeners owned by any of ``pids`` (from ``ss -ltnp``)."""
+    import subprocess
+    output = subprocess.run(["ss", "-ltnpH"], capture_output=True, text=True, check=True).stdout
+    return [line.split()[3] for line in output.splitlines() if any(f"pid={pid}," in line for pid in pids)]
+
+
 def _parent(pid):
     from pathlib import Path
     try:

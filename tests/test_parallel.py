@@ -12,7 +12,7 @@ from irb140 import parallel
 from irb140.derive import derive, task_list
 from irb140.models import datasheet, paper, random_chain
 
-from conftest import stack_processes
+from conftest import listening_addresses, stack_processes
 
 os.environ.setdefault("IPP_NONINTERACTIVE", "1")
 
@@ -90,26 +90,14 @@ def test_an_existing_client_or_view_is_accepted(local_engines):
         assert same_model(derive(robot, method="parfor", view=view, count_ops=False), expected)
 
 
-def listening_sockets(pids):
-    """(address, pid) of every TCP listener owned by one of ``pids``."""
-    output = subprocess.run(["ss", "-ltnpH"], capture_output=True, text=True, check=True).stdout
-    found = []
-    for line in output.splitlines():
-        fields = line.split()
-        for pid in pids:
-            if f"pid={pid}," in line:
-                found.append((fields[3], pid))
-    return found
-
-
 @pytest.mark.parametrize("mpi", [False, True], ids=["local", "mpi"])
 def test_every_listener_is_on_loopback(mpi):
     with parallel.cluster(2, mpi=mpi) as client:
         pids = parallel.descendants(os.getpid())
         assert len(client.ids) == 2
-        sockets = listening_sockets(pids)
+        sockets = listening_addresses(pids)
         assert sockets, "the controller should be listening"
-        wide = [s for s in sockets if not s[0].startswith("127.")]
+        wide = [s for s in sockets if not s.startswith("127.")]
         assert not wide, f"listeners beyond loopback: {wide}"
 
 

@@ -15,7 +15,7 @@ from irb140.models import datasheet, paper
 from irb140.trajectory import demo_trajectory
 from irb140.viz import COLOURS, Viewer, visual_parts
 
-from conftest import stack_processes
+from conftest import listening_addresses, stack_processes
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
@@ -26,13 +26,8 @@ def viewer():
         yield live
 
 
-def listeners(pid):
-    output = subprocess.run(["ss", "-ltnpH"], capture_output=True, text=True, check=True).stdout
-    return [line.split()[3] for line in output.splitlines() if f"pid={pid}," in line]
-
-
 def test_server_listens_on_loopback_only(viewer):
-    addresses = listeners(viewer.process.pid)
+    addresses = listening_addresses([viewer.process.pid])
     assert len(addresses) >= 2, addresses  # ZMQ and the web server
     assert all(address.startswith("127.0.0.1:") for address in addresses), addresses
     assert viewer.web_url.startswith("http://127.0.0.1:")
@@ -104,7 +99,7 @@ def test_no_server_survives_close():
     before = set(stack_processes())
     live = Viewer(paper(), triads=False)
     pid = live.process.pid
-    assert pid in stack_processes() or listeners(pid)
+    assert pid in stack_processes() or listening_addresses([pid])
     live.close()
     live.close()  # twice is fine
     assert set(stack_processes()) - before == set()
