@@ -395,6 +395,9 @@ def numeric_dynamics(model, backend: str = "numpy") -> NumericDynamics:
     """
     if backend not in BACKENDS:
         raise ValueError(f"backend: {backend!r} is not available; use one of {BACKENDS}")
+    if model.robot.is_symbolic:
+        raise ValueError(f"robot {model.robot.name!r} has symbolic parameters; numeric functions need numbers: "
+                         "substitute them first (DynamicsModel.subs)")
     n = model.dof
     mass_entries = [model.M[i, j] for i in range(n) for j in range(n)]
     programs = {

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import contextlib
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Iterable, Sequence
 
 import sympy as sp
@@ -151,7 +151,7 @@ class TrigRing:
 
     def rnea(self, robot: Robot, qd, qdd, gravity) -> list[PolyElement]:
         """The RNEA in the ring, reduced to the canonical form."""
-        constants = link_constants(robot, self.constant)
+        constants = link_constants(robot, self.constant, barycentric=True)
         g = [0 if x == 0 else self.constant(x) for x in gravity]
         tau = rnea_generic(robot, constants, self.c, self.s, qd, qdd, g)
         return [self.reduce(self.ring(0) + t) for t in tau]
@@ -346,6 +346,23 @@ class DynamicsModel:
         gamma = self.christoffel()
         n = self.dof
         return sp.Matrix(n, n, lambda i, j: sp.expand(sum(gamma[i][j][k] * self.qd[k] for k in range(n))))
+
+    def subs(self, values: dict) -> "DynamicsModel":
+        """The model with numbers for its symbolic parameters: that of ``robot.subs(values)``.
+
+        ``values`` maps parameter symbols to exact numbers, e.g.
+        ``irb140.models.parameter_values(paper())`` for a model of ``symbolic_robot(paper())``.
+        The canonical form stays canonical (expanded), so the result can be compared exactly.
+        """
+        values = {symbol: sp.nsimplify(value, rational=True) for symbol, value in values.items()}
+        if self.simplify == "canonical":
+            def sub(e):
+                return sp.expand(e.xreplace(values))
+        else:
+            def sub(e):
+                return e.xreplace(values)
+        return replace(self, robot=self.robot.subs(values), M=self.M.applyfunc(sub), Cqd=self.Cqd.applyfunc(sub),
+                       G=self.G.applyfunc(sub))
 
     def numeric(self, backend: str = "numpy"):
         """Fast numeric callables M(q), Cqd(q, qd), G(q), tau(q, qd, qdd) (the matlabFunction step)."""

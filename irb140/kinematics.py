@@ -25,7 +25,9 @@ class LinkConstants:
     """A link's constants in the arithmetic in use (float, SymPy number, ring element...).
 
     ``cos_alpha``/``sin_alpha`` are those of the twist; ``cos_offset``/``sin_offset`` those of the
-    joint-angle offset; ``has_offset`` is False when the offset is exactly zero.
+    joint-angle offset; ``has_offset`` is False when the offset is exactly zero. ``first_moment``
+    (h = m r) and ``origin_inertia`` (the inertia about the frame origin) are set only for the
+    barycentric form of the RNEA (see :func:`link_constants`).
     """
 
     a: Scalar
@@ -38,28 +40,46 @@ class LinkConstants:
     mass: Scalar
     com: Vector
     inertia: Matrix3
+    first_moment: Vector | None = None
+    origin_inertia: Matrix3 | None = None
 
 
-def link_constants(robot: Robot, convert: Callable[[sp.Expr], Scalar]) -> list[LinkConstants]:
+def link_constants(robot: Robot, convert: Callable[[sp.Expr], Scalar], barycentric: bool = False) -> list[LinkConstants]:
     """Every link's constants, each exact value passed through ``convert`` (exact zeros stay int 0,
-    so that no arithmetic is spent on them)."""
+    so that no arithmetic is spent on them).
+
+    With ``barycentric=True`` the constants also carry the barycentric inertial parameters
+    h = m r and I_o = I_c + m (r.r E - r r^T) (the parallel-axis theorem), expanded so that a robot
+    written in symbols m_i, mx_i, ..., XX_i (:func:`irb140.models.symbolic_robot`) gives
+    polynomials in them.
+    """
 
     def conv(value: sp.Expr) -> Scalar:
-        value = sp.sympify(value)
+        value = sp.expand(sp.sympify(value))
         return 0 if value == 0 else (1 if value == 1 else convert(value))
 
-    return [
-        LinkConstants(
+    def constants(link) -> LinkConstants:
+        extra = {}
+        if barycentric:
+            r = sp.Matrix(link.com)
+            h = link.mass * r
+            origin = sp.Matrix(link.inertia) + link.mass * ((r.T * r)[0] * sp.eye(3) - r * r.T)
+            extra = {"first_moment": [conv(x) for x in h],
+                     "origin_inertia": [[conv(origin[i, j]) for j in range(3)] for i in range(3)]}
+        return LinkConstants(
             a=conv(link.a), d=conv(link.d),
             cos_alpha=conv(sp.cos(link.alpha)), sin_alpha=conv(sp.sin(link.alpha)),
             cos_offset=conv(sp.cos(link.theta_offset)), sin_offset=conv(sp.sin(link.theta_offset)),
             has_offset=link.theta_offset != 0,
             mass=conv(link.mass),
-            com=[conv(x) for x in link.com],
-            inertia=[[conv(x) for x in row] for row in link.inertia],
+            # the barycentric form does not need r and I_c (with symbolic parameters they are
+            # rational functions, which a polynomial ring cannot hold)
+            com=None if barycentric else [conv(x) for x in link.com],
+            inertia=None if barycentric else [[conv(x) for x in row] for row in link.inertia],
+            **extra,
         )
-        for link in robot.links
-    ]
+
+    return [constants(link) for link in robot.links]
 
 
 def joint_trig(constants: Sequence[LinkConstants], cos_q: Sequence[Scalar], sin_q: Sequence[Scalar]):

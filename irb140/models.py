@@ -347,7 +347,8 @@ def paper() -> Robot:
 
     The garbled alpha cells of Table I are read as 0 (links 2, 4 and 6; see ``PAPER_DH``). With
     a_3 = 0 and these twists this is *not* the geometry of the real arm: its static joint-2
-    gravity torque stays under about 14 N m, while the paper's Fig. 5 shows 80-125 N m.
+    gravity torque is 13.9 N m at q = 0 and at most 26.3 N m in any pose, while the paper's
+    Fig. 5 shows 80-125 N m.
     """
     return robot_from_rows("IRB 140 (paper, Table I)", PAPER_DH, MASSES, COMS, INERTIAS, GRAVITY)
 
@@ -419,6 +420,80 @@ def random_chain(n: int, seed: int = 0, convention: str = "classic") -> Robot:
         inertias.append((rotation * box * rotation.T).tolist())
     return robot_from_rows(f"random {n}-link (seed {seed})", dh, masses, coms, inertias,
                            gravity=GRAVITY, convention=convention)
+
+
+# --- symbolic parameters --------------------------------------------------------------------------
+
+# The ten barycentric inertial parameters of a link (Khalil's and SymPyBotics' names): the mass, the
+# first moment h = m r, and the inertia about the link frame's origin.
+INERTIAL_NAMES = ("m", "mx", "my", "mz", "XX", "XY", "XZ", "YY", "YZ", "ZZ")
+
+
+def inertial_symbols(link_number: int) -> tuple[sp.Symbol, ...]:
+    """The ten symbols m_i, mx_i, my_i, mz_i, XX_i, XY_i, XZ_i, YY_i, YZ_i, ZZ_i of link ``i`` (1-based)."""
+    return tuple(sp.Symbol(f"{name}{link_number}", real=True) for name in INERTIAL_NAMES)
+
+
+def barycentric_parameters(link: Link) -> tuple[sp.Expr, ...]:
+    """(m, m r_x, m r_y, m r_z, XX, XY, XZ, YY, YZ, ZZ) of a link, in the order of ``INERTIAL_NAMES``.
+
+    The inertia entries are about the link frame's origin, by the parallel-axis theorem
+    I_o = I_c + m (r.r E - r r^T); the dynamics is linear in these ten numbers.
+    """
+    r = sp.Matrix(link.com)
+    origin = sp.Matrix(link.inertia) + link.mass * ((r.T * r)[0] * sp.eye(3) - r * r.T)
+    h = link.mass * r
+    return tuple(sp.expand(x) for x in (link.mass, h[0], h[1], h[2], origin[0, 0], origin[0, 1], origin[0, 2],
+                                        origin[1, 1], origin[1, 2], origin[2, 2]))
+
+
+def _length_symbols(robot: Robot) -> list[tuple[sp.Expr, sp.Expr]]:
+    """Per link (a, d): a symbol a_i / d_i where the robot has a non-zero length, else 0."""
+    return [(sp.Symbol(f"a{i}", real=True) if link.a != 0 else sp.Integer(0),
+             sp.Symbol(f"d{i}", real=True) if link.d != 0 else sp.Integer(0))
+            for i, link in enumerate(robot.links, start=1)]
+
+
+def symbolic_robot(robot: Robot, lengths: bool = False) -> Robot:
+    """``robot`` with symbols for its inertial parameters (and, with ``lengths=True``, its lengths).
+
+    Each link gets the ten barycentric symbols of :func:`inertial_symbols`; its centre of mass
+    and inertia become r = h/m and I_c = I_o - (h.h E - h h^T)/m, so that the RNEA in barycentric
+    form sees exactly m, h and I_o. With ``lengths=True`` every non-zero a_i, d_i becomes a symbol
+    (zeros stay zero: they are the arm's structure). Twists, joint offsets and gravity stay
+    numeric (the canonical form needs twists that are multiples of pi/2). ``symbolic.subs(
+    parameter_values(robot, lengths))`` gives back ``robot``'s numbers exactly.
+
+    Example:
+        >>> from irb140.models import planar_2link
+        >>> symbolic_robot(planar_2link()).parameter_symbols()[:3]
+        (XX1, XX2, XY1)
+    """
+    length_symbols = _length_symbols(robot) if lengths else [(link.a, link.d) for link in robot.links]
+    links = []
+    for i, (link, (a, d)) in enumerate(zip(robot.links, length_symbols), start=1):
+        m, hx, hy, hz, xx, xy, xz, yy, yz, zz = inertial_symbols(i)
+        h = sp.Matrix([hx, hy, hz])
+        origin = sp.Matrix([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+        centre = origin - ((h.T * h)[0] * sp.eye(3) - h * h.T) / m
+        links.append(Link(a=a, d=d, alpha=link.alpha, theta_offset=link.theta_offset, mass=m,
+                          com=tuple(x / m for x in h),
+                          inertia=tuple(tuple(centre[r, c] for c in range(3)) for r in range(3))))
+    suffix = "symbolic inertial parameters and lengths" if lengths else "symbolic inertial parameters"
+    return replace(robot, name=f"{robot.name}, {suffix}", links=tuple(links))
+
+
+def parameter_values(robot: Robot, lengths: bool = False) -> dict[sp.Symbol, sp.Expr]:
+    """The exact values of :func:`symbolic_robot`'s symbols for ``robot`` (a numeric robot)."""
+    if robot.is_symbolic:
+        raise ValueError(f"robot {robot.name!r} is already symbolic; give the numeric robot")
+    values = {}
+    for i, link in enumerate(robot.links, start=1):
+        values.update(zip(inertial_symbols(i), barycentric_parameters(link)))
+    if lengths:
+        for link, (a, d) in zip(robot.links, _length_symbols(robot)):
+            values.update({symbol: value for symbol, value in ((a, link.a), (d, link.d)) if symbol != 0})
+    return values
 
 
 def to_modified(robot: Robot) -> Robot:

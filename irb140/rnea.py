@@ -38,19 +38,34 @@ def _scale(k, v):
 
 
 def _link_wrench(link: LinkConstants, w, wd, vd, keep):
-    """Eqs. (17)-(19): the centre-of-mass acceleration, then F_i = m vc_i, N_i = I wd + w x (I w)."""
+    """The force F_i and moment N_i that link i's motion needs, and the point r that N_i is about
+    (as an offset from frame i's origin).
+
+    Centre-of-mass form, eqs. (17)-(19): vc_i = vd_i + wd x r + w x (w x r), F_i = m vc_i,
+    N_i = I_c wd + w x (I_c w), about the centre of mass r.
+
+    Barycentric form (when the constants carry ``first_moment`` h = m r and ``origin_inertia``
+    I_o = I_c + m (r.r E - r r^T)): F_i = m vd_i + wd x h + w x (w x h) and
+    N_o = I_o wd + w x (I_o w) + h x vd_i, about the frame origin. The same physics, but *linear*
+    in (m, h, I_o): that is what gives tau = Y(q, qd, qdd) pi (``irb140.regressor``).
+    """
+    if link.first_moment is not None:
+        h, inertia = link.first_moment, link.origin_inertia
+        force = keep(add(_scale(link.mass, vd), cross(wd, h), cross(w, cross(w, h))))
+        moment = keep(add(matvec(inertia, wd), cross(w, matvec(inertia, w)), cross(h, vd)))
+        return force, moment, [0, 0, 0]
     r = link.com
     vc = keep(add(vd, cross(wd, r), cross(w, cross(w, r))))
     force = keep(_scale(link.mass, vc))
     moment = keep(add(matvec(link.inertia, wd), cross(w, matvec(link.inertia, w))))
-    return force, moment
+    return force, moment, r
 
 
 def _rnea_modified(links, cos_t, sin_t, qd, qdd, gravity, keep):
     """Eqs. (14)-(22) as printed (modified DH: joint i about z_i)."""
     n = len(links)
     w, wd, vd = [0, 0, 0], [0, 0, 0], _scale(-1, gravity)
-    rotations, origins, forces, moments = [], [], [], []
+    rotations, origins, forces, moments, points = [], [], [], [], []
     for i, link in enumerate(links):
         R = link_rotation(link, cos_t[i], sin_t[i], "modified")
         P = link_translation(link, cos_t[i], sin_t[i], "modified")
@@ -58,11 +73,12 @@ def _rnea_modified(links, cos_t, sin_t, qd, qdd, gravity, keep):
         w_rotated = keep(matTvec(R, w))
         w = add(w_rotated, _scale(qd[i], Z))  # (14)
         wd = keep(add(matTvec(R, wd), cross(w_rotated, _scale(qd[i], Z)), _scale(qdd[i], Z)))  # (15)
-        force, moment = _link_wrench(link, w, wd, vd, keep)
+        force, moment, point = _link_wrench(link, w, wd, vd, keep)
         rotations.append(R)
         origins.append(P)
         forces.append(force)
         moments.append(moment)
+        points.append(point)
     tau = [0] * n
     f, nm = [0, 0, 0], [0, 0, 0]
     for i in reversed(range(n)):
@@ -72,7 +88,7 @@ def _rnea_modified(links, cos_t, sin_t, qd, qdd, gravity, keep):
             lever = origins[i + 1]
         else:
             f_child, n_child, lever = [0, 0, 0], [0, 0, 0], [0, 0, 0]
-        nm = keep(add(moments[i], n_child, cross(links[i].com, forces[i]), cross(lever, f_child)))  # (21)
+        nm = keep(add(moments[i], n_child, cross(points[i], forces[i]), cross(lever, f_child)))  # (21)
         f = keep(add(forces[i], f_child))  # (20)
         tau[i] = nm[2]  # (22)
     return tau
@@ -82,18 +98,19 @@ def _rnea_classic(links, cos_t, sin_t, qd, qdd, gravity, keep):
     """The same recursions for classic DH (joint i about z_{i-1}); see the module text."""
     n = len(links)
     w, wd, vd = [0, 0, 0], [0, 0, 0], _scale(-1, gravity)
-    rotations, levers, forces, moments = [], [], [], []
+    rotations, levers, forces, moments, points = [], [], [], [], []
     for i, link in enumerate(links):
         R = link_rotation(link, cos_t[i], sin_t[i], "classic")
         p_star = [link.a, link.d * link.sin_alpha, link.d * link.cos_alpha]
         wd = keep(matTvec(R, add(wd, _scale(qdd[i], Z), cross(w, _scale(qd[i], Z)))))
         w = keep(matTvec(R, add(w, _scale(qd[i], Z))))
         vd = keep(add(matTvec(R, vd), cross(wd, p_star), cross(w, cross(w, p_star))))
-        force, moment = _link_wrench(link, w, wd, vd, keep)
+        force, moment, point = _link_wrench(link, w, wd, vd, keep)
         rotations.append(R)
         levers.append(p_star)
         forces.append(force)
         moments.append(moment)
+        points.append(point)
     tau = [0] * n
     f, nm = [0, 0, 0], [0, 0, 0]
     for i in reversed(range(n)):
@@ -102,8 +119,8 @@ def _rnea_classic(links, cos_t, sin_t, qd, qdd, gravity, keep):
             n_child = matvec(rotations[i + 1], nm)
         else:
             f_child, n_child = [0, 0, 0], [0, 0, 0]
-        to_com = add(levers[i], links[i].com)
-        nm = keep(add(moments[i], n_child, cross(to_com, forces[i]), cross(levers[i], f_child)))
+        to_point = add(levers[i], points[i])
+        nm = keep(add(moments[i], n_child, cross(to_point, forces[i]), cross(levers[i], f_child)))
         f = keep(add(forces[i], f_child))
         tau[i] = nm[1] * links[i].sin_alpha + nm[2] * links[i].cos_alpha
     return tau

@@ -1,0 +1,135 @@
+"""The dynamics as tau = Y(q, qd, qdd) pi: linear in the inertial parameters (beyond the paper).
+
+For each link the RNEA needs only ten numbers, the *barycentric* inertial parameters
+pi_i = (m, m r_x, m r_y, m r_z, XX, XY, XZ, YY, YZ, ZZ) (mass, first moment, inertia about the
+link frame's origin), and it is linear in them (``irb140.rnea._link_wrench``). Running it in the
+canonical polynomial ring with these as extra variables (:func:`irb140.models.symbolic_robot`)
+gives tau_i as a polynomial of degree one in pi, so the regressor is its derivative,
+Y_ij = d tau_i / d pi_j: a polynomial in cos q, sin q, qd, qdd (and symbolic lengths, if any).
+
+The regressor is what parameter identification fits to measured torques, and its rank tells how
+many combinations of the 10 n parameters the torques can reveal at all (the *base parameters*).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+import sympy as sp
+
+from .derive import TrigRing, joint_symbols
+from .kinematics import LinkConstants, check_joint_array, numeric_constants
+from .models import Robot, inertial_symbols, symbolic_robot
+from .rnea import rnea_generic
+
+
+@dataclass(frozen=True)
+class Regressor:
+    """Y(q, qd, qdd) (n x p, SymPy) with tau = Y pi, and the parameters pi (p symbols, link by link)."""
+
+    robot: Robot
+    parameters: tuple[sp.Symbol, ...]
+    q: tuple[sp.Symbol, ...]
+    qd: tuple[sp.Symbol, ...]
+    qdd: tuple[sp.Symbol, ...]
+    Y: sp.Matrix
+
+
+def regressor(robot: Robot) -> Regressor:
+    """The regressor Y with tau = Y(q, qd, qdd) pi, from the canonical RNEA (eqs. 14-22, barycentric form).
+
+    ``robot`` is either numeric (its geometry is kept and its inertial parameters become the
+    symbols of :func:`irb140.models.inertial_symbols`) or already symbolic
+    (:func:`irb140.models.symbolic_robot`, lengths may be symbols too). Raises ``ValueError`` if
+    the torques are not linear in the inertial symbols, e.g. for a robot written with symbols for
+    the mass and the centre of mass separately (use :func:`symbolic_robot` instead).
+
+    Example:
+        >>> from irb140.models import planar_2link
+        >>> Y = regressor(planar_2link())
+        >>> Y.Y.shape
+        (2, 20)
+    """
+    if not robot.is_symbolic:
+        robot = symbolic_robot(robot)
+    n = robot.dof
+    present = set(robot.parameter_symbols())
+    parameters = tuple(p for i in range(1, n + 1) for p in inertial_symbols(i) if p in present)
+    if not parameters:
+        raise ValueError(f"robot {robot.name!r}: no inertial symbols m1, mx1, ..., ZZ1; build it with "
+                         "irb140.models.symbolic_robot")
+    trig = TrigRing(n, robot.parameter_symbols())
+    tau = trig.rnea(robot, trig.qd, trig.qdd, list(robot.gravity))
+    position = {p: trig.parameters.index(p) for p in parameters}
+    columns = [4 * n + position[p] for p in parameters]
+    for i, poly in enumerate(tau):
+        for monomial in poly.itermonoms():
+            degree = sum(monomial[k] for k in columns)
+            if degree != 1:
+                raise ValueError(f"tau_{i + 1} has a term of degree {degree} in the inertial parameters; "
+                                 "the robot must be written in the barycentric symbols of symbolic_robot")
+    q, qd, qdd = joint_symbols(n)
+    gens = [trig.ring.gens[k] for k in columns]
+    Y = sp.Matrix(n, len(parameters), lambda i, j: trig.to_expr(tau[i].diff(gens[j]), q, qd, qdd))
+    return Regressor(robot, parameters, q, qd, qdd, Y)
+
+
+def numeric_regressor(robot: Robot, q, qd, qdd) -> np.ndarray:
+    """Y(q, qd, qdd) as numbers, without any symbolic work: column j is the RNEA's tau with pi = e_j.
+
+    Since tau is linear in pi, running the barycentric RNEA with one parameter set to 1 and the
+    other 10 n - 1 to 0 gives one column of Y (an independent route to :func:`regressor`).
+    ``robot`` supplies the geometry; ``q``, ``qd``, ``qdd`` have shape (n,) or (n, N); the result
+    has shape (n, 10 n) or (n, 10 n, N), columns in the order of ``regressor(robot).parameters``
+    for a numeric robot.
+    """
+    n = robot.dof
+    q = check_joint_array(q, n, "q")
+    qd = check_joint_array(qd, n, "qd")
+    qdd = check_joint_array(qdd, n, "qdd")
+    if not (q.shape == qd.shape == qdd.shape):
+        raise ValueError(f"q, qd, qdd: shapes differ ({q.shape}, {qd.shape}, {qdd.shape}); give equal shapes")
+    geometry = numeric_constants(robot)
+    _, gravity = robot.numeric()
+    cos_q, sin_q = list(np.cos(q)), list(np.sin(q))
+    columns = []
+    for link_index in range(n):
+        for k in range(10):
+            unit = [0.0] * 10
+            unit[k] = 1.0
+            constants = [_with_parameters(c, unit if i == link_index else [0.0] * 10) for i, c in enumerate(geometry)]
+            tau = rnea_generic(robot, constants, cos_q, sin_q, list(qd), list(qdd), list(gravity))
+            columns.append([np.broadcast_to(t, q.shape[1:]) for t in tau])
+    return np.moveaxis(np.array(columns, dtype=float), 0, 1)
+
+
+def _with_parameters(constants: LinkConstants, pi) -> LinkConstants:
+    """A link's geometry with the barycentric parameters ``pi`` (m, mx, my, mz, XX, XY, XZ, YY, YZ, ZZ)."""
+    m, hx, hy, hz, xx, xy, xz, yy, yz, zz = pi
+    return replace(constants, mass=m, first_moment=[hx, hy, hz],
+                   origin_inertia=[[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+
+
+def base_parameter_count(robot: Robot, samples: int = 100, seed: int = 0) -> dict:
+    """How many parameter combinations the torques reveal: the rank of Y stacked over random states.
+
+    Returns the number of parameters (10 n), the rank (the number of *base parameters*) and the
+    parameters whose column of Y is zero at every state (they never affect tau). Joint angles,
+    rates and accelerations are drawn uniformly from [-pi, pi], [-2, 2] rad/s and [-5, 5] rad/s^2.
+    """
+    n = robot.dof
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(-np.pi, np.pi, (n, samples))
+    qd = rng.uniform(-2, 2, (n, samples))
+    qdd = rng.uniform(-5, 5, (n, samples))
+    Y = numeric_regressor(robot, q, qd, qdd)  # (n, p, samples)
+    stacked = np.moveaxis(Y, 2, 0).reshape(n * samples, Y.shape[1])
+    singular = np.linalg.svd(stacked, compute_uv=False)
+    rank = int(np.sum(singular > singular[0] * 1e-10))
+    names = [str(p) for i in range(1, n + 1) for p in inertial_symbols(i)]
+    zero = [names[j] for j in range(Y.shape[1]) if not np.any(stacked[:, j])]
+    return {"parameters": int(Y.shape[1]), "rank": rank, "zero_columns": zero}
+
+
+__all__ = ["Regressor", "base_parameter_count", "numeric_regressor", "regressor"]
