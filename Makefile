@@ -30,7 +30,7 @@ lab: setup
 	$(VENV)/bin/jupyter lab --ip=127.0.0.1 notebooks
 
 bench: setup
-	$(PY) -m irb140 bench derive
+	$(PY) -m irb140 bench all
 
 clean:
 	rm -rf $(VENV) results .pytest_cache

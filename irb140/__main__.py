@@ -57,9 +57,20 @@ def command_demo(args) -> int:
         }
     summary["simulation"] = simulate_demo(out)
     summary["animation"] = animation_demo(out)
+    summary["performance"] = performance_demo(out)
     path = write_json(out / "summary.json", summary)
     print(f"wrote {path}")
     return 1 if failed else 0
+
+
+def performance_demo(out: Path) -> dict:
+    """A short performance study (lesson 08's, within 45 s and without clusters); prints its table."""
+    from .bench import bench_all
+
+    print("performance study, short version (the full one: python -m irb140 bench all)")
+    report = bench_all(out, budget_s=45.0, max_n=6, stages=("derive", "symbolic", "growth"), filename="bench_demo.json",
+                       log=lambda line: print(line) if "|" in line or line.startswith(("wrote", "  skipped")) else None)
+    return {"report": str(out / "bench_demo.json"), "seconds": report["seconds"], "skipped": len(report["skipped"])}
 
 
 def animation_demo(out: Path) -> str | None:
@@ -110,8 +121,21 @@ def simulate_demo(out: Path) -> dict:
 
 
 def command_bench(args) -> int:
-    from .bench import bench_derive, bench_numeric, bench_parallel
-    if args.what == "derive":
+    from .bench import bench_all, bench_derive, bench_numeric, bench_parallel
+    if args.budget <= 0:
+        print(f"--budget: {args.budget} s is not positive; give the seconds the run may take", file=sys.stderr)
+        return 2
+    if args.what == "all":
+        from .bench import STAGES
+        stages = tuple(stage.strip() for stage in args.stages.split(",") if stage.strip())
+        unknown = [stage for stage in stages if stage not in STAGES]
+        if unknown or not stages:
+            print(f"--stages: {', '.join(unknown) or 'nothing given'} is not a stage; choose from {', '.join(STAGES)}",
+                  file=sys.stderr)
+            return 2
+        bench_all(args.results, budget_s=args.budget, max_n=args.max_n, engines=args.max_engines,
+                  stages=stages)
+    elif args.what == "derive":
         bench_derive(args.results, readable=not args.quick, naive_budget_s=0 if args.quick else args.naive_budget)
     elif args.what == "parallel":
         bench_parallel(args.results, simplify="canonical" if args.quick else "readable",
@@ -138,12 +162,19 @@ def main(argv=None) -> int:
     p.set_defaults(run=command_demo)
 
     p = commands.add_parser("bench", help="benchmarks, written to results/")
-    p.add_argument("what", choices=("derive", "parallel", "numeric"))
+    p.add_argument("what", choices=("all", "derive", "parallel", "numeric"),
+                   help="all: the whole performance study within --budget, written to results/bench.json")
     p.add_argument("--results", default="results")
     p.add_argument("--quick", action="store_true",
                    help="skip the slow readable and naive routes (parallel: use the canonical level)")
     p.add_argument("--max-engines", type=int, default=2, help="parallel: engine counts 1..N")
     p.add_argument("--naive-budget", type=float, default=60.0, help="seconds allowed for trigsimp of raw M11")
+    p.add_argument("--budget", type=float, default=600.0,
+                   help="all: seconds of wall time allowed (default 600, sized for 2 cores); longer runs "
+                        "measure larger n and, from 3600 s, the readable and naive IRB 140 levels")
+    p.add_argument("--max-n", type=int, default=10, help="all: largest number of joints in the growth study")
+    p.add_argument("--stages", default="derive,numeric,symbolic,growth,parallel",
+                   help="all: which stages to run, comma-separated (default: all five)")
     p.set_defaults(run=command_bench)
 
     args = parser.parse_args(argv)

@@ -34,8 +34,18 @@ def test_demo_verifies_both_models(tmp_path):
     assert (results / "fig5_torques.png").read_bytes()[:4] == b"\x89PNG"
     simulation = summary["simulation"]["datasheet"]
     assert simulation["drawn_energy_J"] > 0 and simulation["peak_tau_Nm"][1] > simulation["peak_tau_Nm"][5]
+    # the short performance study: its table printed, its report written with what it skipped
+    assert "measurement" in result.stdout and "symbolic" in result.stdout
+    performance = json.loads((results / "bench_demo.json").read_text())
+    assert {"derive", "growth"} <= performance.keys()
+    assert {item["what"] for item in performance["skipped"]} >= {"numeric", "parallel"}
 
 
 def test_bad_arguments_are_refused(tmp_path):
     result = run("derive", "--model", "puma", cwd=tmp_path)
     assert result.returncode == 2 and "invalid choice: 'puma'" in result.stderr
+    result = run("bench", "all", "--stages", "growth,everything", "--results", str(tmp_path), cwd=tmp_path)
+    assert result.returncode == 2 and "--stages: everything is not a stage" in result.stderr
+    result = run("bench", "all", "--budget", "0", "--results", str(tmp_path), cwd=tmp_path)
+    assert result.returncode == 2 and "--budget" in result.stderr
+    assert not (tmp_path / "bench.json").exists()

@@ -1,0 +1,98 @@
+"""The benchmark runner: its time budget, its child-process measurements and the shape of what it
+writes. (How fast things are is measured by the benchmarks themselves, never asserted here.)"""
+
+import json
+import time
+from pathlib import Path
+
+import pytest
+
+from irb140.bench import bench_all, check_report, load_report, measured
+
+RESULTS = Path(__file__).resolve().parents[1] / "results" / "bench.json"
+
+
+def _sleepy(parts):
+    for k in range(parts):
+        yield {f"part{k}": k}
+        time.sleep(0.4)
+
+
+def _allocating(megabytes):
+    block = bytearray(megabytes * 1024 * 1024)
+    yield {"allocated": len(block)}
+
+
+def _failing():
+    yield {"started": True}
+    raise RuntimeError("boom")
+
+
+def test_measurement_cut_short_keeps_its_parts():
+    result = measured(_sleepy, (10,), timeout_s=1.0)
+    assert result["finished"] is False
+    assert result["timed_out_after_s"] == 1.0
+    assert result["part0"] == 0 and "part9" not in result
+    assert measured(_sleepy, (1,), timeout_s=5.0)["finished"] is True
+
+
+def test_measurement_reports_peak_memory_and_errors():
+    assert measured(_allocating, (80,), timeout_s=10)["peak_memory_mb"] >= 70
+    failed = measured(_failing, (), timeout_s=10)
+    assert failed["started"] is True and "RuntimeError: boom" in failed["error"] and not failed["finished"]
+
+
+def test_tiny_budget_stops_early_and_says_what_it_skipped(tmp_path):
+    printed = []
+    start = time.perf_counter()
+    report = bench_all(tmp_path, budget_s=6, max_n=10, log=printed.append)
+    elapsed = time.perf_counter() - start
+    assert elapsed < 6 + 5  # stages check the budget before starting; plotting takes a moment
+    skipped = {item["what"] for item in report["skipped"]}
+    assert {"derive (IRB 140 levels)", "parallel crossover"} <= skipped
+    assert any(what.startswith("growth") for what in skipped)
+    assert all(item["reason"] for item in report["skipped"])
+    summary = "\n".join(printed)
+    assert "skipped parallel crossover" in summary
+    # what did fit in the budget was measured: the smallest chain at the canonical level
+    first = report["growth"]["levels"]["canonical"][0]
+    assert first["n"] == 2 and first["seconds"] > 0 and first["terms"] > 0
+    assert json.loads((tmp_path / "bench.json").read_text()) == report
+
+
+def test_small_run_writes_a_report_of_the_documented_shape(tmp_path):
+    report = bench_all(tmp_path, budget_s=40, max_n=4, stages=("derive", "growth"), filename="small.json",
+                       log=lambda _: None)
+    loaded = load_report(tmp_path / "small.json", require=("derive", "growth"))
+    assert loaded == report
+    assert (tmp_path / "small_growth.png").stat().st_size > 10_000
+    canonical = {e["n"]: e for e in report["growth"]["levels"]["canonical"]}
+    assert sorted(canonical) == [2, 3, 4]
+    terms = [canonical[n]["terms"] for n in (2, 3, 4)]
+    assert terms == sorted(terms) and terms[0] < terms[-1]  # each n adds a link to the same chain
+    assert report["derive"]["models"]["IRB 140 (paper, Table I)"]["generated_ops_after_cse"]["tau"] > 0
+
+
+def test_damaged_or_stale_reports_get_a_clear_error(tmp_path):
+    with pytest.raises(FileNotFoundError, match="bench all"):
+        load_report(tmp_path / "absent.json")
+    (tmp_path / "junk.json").write_text("{not json")
+    with pytest.raises(ValueError, match="not valid JSON"):
+        load_report(tmp_path / "junk.json")
+    good = {"schema": 1, "machine": {}, "budget_s": 1, "seconds": 1, "skipped": []}
+    check_report(good)
+    with pytest.raises(ValueError, match="schema"):
+        check_report(dict(good, schema=0))
+    with pytest.raises(ValueError, match="growth.fits"):
+        check_report(dict(good, growth={"levels": {}, "rnea_program_ops": [], "irb140": {}, "cap_s": 1}))
+    with pytest.raises(ValueError, match="parallel is missing"):
+        check_report(good, require=("parallel",))
+    with pytest.raises(ValueError, match="stages"):
+        bench_all(tmp_path, stages=("growth", "everything"))
+
+
+def test_stored_results_are_complete():
+    """The file lesson 08 reads has every section, so the lesson shows measured numbers."""
+    report = load_report(RESULTS, require=("derive", "numeric", "symbolic", "growth", "parallel"))
+    assert report["budget_s"] >= 600
+    assert report["parallel"]["analysis"]["extrapolation"]

@@ -1,0 +1,56 @@
+"""Reading benchmark numbers: growth fits, list scheduling, break-even work, extrapolation."""
+
+import math
+
+import numpy as np
+import pytest
+
+from irb140.performance import amdahl_speedup, break_even_work, extrapolate, fit_growth, list_schedule
+
+
+def test_fit_growth_tells_exponential_from_polynomial():
+    n = np.arange(2, 9)
+    exponential = fit_growth(n, 0.01 * 3.0**n)
+    assert exponential["better"] == "exponential"
+    assert exponential["exponential"]["base"] == pytest.approx(3.0)
+    polynomial = fit_growth(n, 5 * n**2.5)
+    assert polynomial["better"] == "polynomial"
+    assert polynomial["polynomial"]["power"] == pytest.approx(2.5)
+    assert fit_growth([2, 3], [1, 2])["better"] is None  # two points fit any two-parameter curve
+
+
+def test_list_schedule_matches_hand_schedules():
+    assert list_schedule([5, 1, 1, 1], engines=2) == 5  # the big task alone is the critical path
+    assert list_schedule([1] * 10, engines=3) == 4
+    assert list_schedule([2, 2], engines=2, overhead_s=0.5) == 2.5
+    assert list_schedule([3, 2, 2, 1], engines=1) == 8
+    with pytest.raises(ValueError, match="engines"):
+        list_schedule([1], engines=0)
+
+
+def test_at_the_break_even_work_parallel_and_sequential_take_equally_long():
+    fixed, tasks, overhead = 10.7, 153, 0.008
+    for engines in (2, 4, 16):
+        work = break_even_work(fixed, tasks, overhead, engines)
+        parallel_wall = fixed + (work + tasks * overhead) / engines
+        assert parallel_wall == pytest.approx(work)
+    assert break_even_work(fixed, tasks, overhead, 1) == math.inf
+    assert break_even_work(0, tasks, 0, 2) == 0  # free parallelism pays at once
+
+
+def test_extrapolation_respects_amdahl_and_the_critical_path():
+    rng = np.random.default_rng(3)
+    tasks = list(rng.exponential(1.0, 150)) + [15.0]
+    rows = extrapolate(tasks, [1, 2, 4, 8, 16, 32, 64], serial_s=0.5, fixed_s=10.0, overhead_per_task_s=0.01)
+    assert rows[0]["speedup"] < 1  # one engine only adds the cluster's cost
+    for row in rows:
+        assert row["speedup"] <= row["amdahl_bound"] + 1e-12
+        assert row["speedup"] <= row["critical_path_bound"] + 1e-12
+    assert rows[-1]["speedup"] == pytest.approx(rows[-1]["critical_path_bound"], rel=0.02)
+    speedups = [row["speedup"] for row in rows]
+    assert speedups == sorted(speedups)
+
+
+def test_amdahl_closed_form():
+    assert amdahl_speedup(serial_s=1, parallel_s=9, engines=9) == pytest.approx(5.0)
+    assert amdahl_speedup(serial_s=0, parallel_s=9, engines=3) == pytest.approx(3.0)
