@@ -14,7 +14,6 @@ import contextlib
 import multiprocessing
 import os
 import platform
-import resource
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -25,7 +24,7 @@ import sympy as sp
 from . import __version__
 from .derive import assemble, derive, operation_counts, run_sequential, run_task, task_list
 from .files import write_json
-from .models import datasheet, paper, random_chain, symbolic_robot
+from .models import Robot, datasheet, paper, random_chain, symbolic_robot
 
 
 def machine() -> dict:
@@ -225,7 +224,8 @@ def bench_numeric(out_dir: str | Path | None = "results", samples: int = 1_000_0
         if reference is None:
             reference = tau
         else:
-            entry["max_relative_difference_to_numpy"] = float(np.max(np.abs(tau - reference)) / np.max(np.abs(reference)))
+            difference = np.max(np.abs(tau - reference)) / np.max(np.abs(reference))
+            entry["max_relative_difference_to_numpy"] = float(difference)
         report["backends"][backend] = entry
         log(f"{backend}: {samples / seconds / 1e6:.2f} M samples/s, one call {latency * 1e6:.1f} us")
     loop = 2000
@@ -354,7 +354,7 @@ def measured(measure: Callable[..., Iterator[dict]], args: tuple, timeout_s: flo
 GROWTH_LEVELS = ("canonical", "none", "readable", "naive")
 
 
-def growth_chain(n: int, seed: int = 2026) -> "Robot":
+def growth_chain(n: int, seed: int = 2026) -> Robot:
     """The first n links of one random 10-link chain (so that each n adds a link to the last)."""
     chain = random_chain(max(n, 10), seed=seed)
     return replace(chain, name=f"random chain, first {n} links (seed {seed})", links=chain.links[:n])
@@ -380,7 +380,10 @@ def _measure_level(robot, level: str) -> Iterator[dict]:
         yield {"ops": sum(int(sp.count_ops(e)) for e in simplified)}
         return
     model = derive(robot, level, granularity="entries" if level == "readable" else "columns", count_ops=False)
-    yield {"seconds": time.perf_counter() - start, **({"terms": model.sizes["terms"]} if "terms" in model.sizes else {})}
+    first = {"seconds": time.perf_counter() - start}
+    if "terms" in model.sizes:
+        first["terms"] = model.sizes["terms"]
+    yield first
     yield {"ops": operation_counts(model)["total"]}
     if level == "canonical":
         yield {"generated_ops_expressions_cse": _expression_ops_after_cse(model)}
@@ -651,9 +654,11 @@ def crossover_analysis(crossover: dict, works: dict, task_seconds: list | None, 
 
     ``works`` names derivations, each ``{"work_s": ..., "task_seconds": [...]}`` (its sequential
     seconds and the times of the tasks it splits into; optionally ``"measured_wall_s"``, per
-    method, of a run on a running cluster), e.g. the canonical and readable IRB 140 models. The break-even curves assume evenly shared work (:func:`irb140.performance.break_even_work`,
+    method, of a run on a running cluster), e.g. the canonical and readable IRB 140 models.
+    The break-even curves assume evenly shared work (:func:`irb140.performance.break_even_work`,
     a lower bound); the verdicts schedule the actual task times (largest first, measured
-    overhead per task), so a single large task counts. ``task_seconds`` (readable, entries) feed
+    overhead per task), so a single large task counts, and a measured run decides where there is
+    one. ``task_seconds`` (readable, entries) feed
     :func:`irb140.performance.extrapolate`.
     """
     from .performance import break_even_work, extrapolate, list_schedule
@@ -780,7 +785,8 @@ def _readable_task_times(budget: Budget, out_dir: Path, log) -> dict | None:
     try:
         import json
         entries = json.loads(stored.read_text())["sequential"]["entries"]
-        return {"source": f"{stored} (bench parallel, {entries['tasks']} tasks)", "task_seconds": entries["task_seconds"],
+        return {"source": f"{stored} (bench parallel, {entries['tasks']} tasks)",
+                "task_seconds": entries["task_seconds"],
                 "serial_s": max(0.0, entries["seconds"] - entries["work_s"]), "work_s": entries["work_s"]}
     except (OSError, ValueError, KeyError):
         budget.skip("readable task times", f"needs about {READABLE_TASKS_S:.0f} s and {stored} has none stored", log)
@@ -922,7 +928,8 @@ def summary_table(report: dict) -> str:
     for name, entry in report.get("symbolic", {}).get("models", {}).items():
         if "seconds" in entry:
             rows.append((f"symbolic {name} ({entry['parameters']} parameters)", f"{entry['seconds']:.1f} s",
-                         "< 10 s; equals numeric model: " + ("yes" if entry.get("equals_numeric_model") else "not checked")))
+                         "< 10 s; equals numeric model: "
+                         + ("yes" if entry.get("equals_numeric_model") else "not checked")))
         if "base_parameters" in entry:
             base = entry["base_parameters"]
             rows.append((f"symbolic {name}: base parameters", f"{base['rank']} of {base['parameters']}", "rank of Y"))
@@ -946,13 +953,14 @@ def summary_table(report: dict) -> str:
     parallel = report.get("parallel")
     if parallel:
         for method, entry in parallel["crossover"]["methods"].items():
-            rows.append((f"{method}: cluster start + stop", f"{entry['cluster_start_s'] + entry['cluster_stop_s']:.1f} s",
+            fixed = entry["cluster_start_s"] + entry["cluster_stop_s"]
+            rows.append((f"{method}: cluster start + stop", f"{fixed:.1f} s",
                          f"{entry['overhead_per_task_s'] * 1000:.1f} ms per task"))
         for verdict in parallel["analysis"]["verdicts"]:
+            predicted = verdict["predicted_wall_with_cluster_start_s"]
             rows.append((f"{verdict['method']} x{verdict['engines']} on {verdict['work']}",
                          "pays" if verdict["pays_with_cluster_start"] else "does not pay",
-                         f"{verdict['work_s']:.3g} s sequential, {verdict['predicted_wall_with_cluster_start_s']:.3g} s "
-                         "parallel with cluster start"))
+                         f"{verdict['work_s']:.3g} s sequential, {predicted:.3g} s parallel with cluster start"))
     skipped = report.get("skipped", [])
     rows.append(("skipped", str(len(skipped)), "listed below" if skipped else "nothing"))
     widths = [max(len(row[k]) for row in rows) for k in range(3)]
@@ -962,6 +970,8 @@ def summary_table(report: dict) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["Budget", "bench_all", "bench_crossover", "bench_derive", "bench_growth", "bench_numeric", "bench_parallel",
-           "bench_symbolic", "check_report", "crossover_analysis", "load_report", "growth_chain", "machine", "measured", "naive_m11", "plot_crossover",
-           "plot_growth", "plot_parallel", "spin", "summary_table"]
+__all__ = [
+    "Budget", "bench_all", "bench_crossover", "bench_derive", "bench_growth", "bench_numeric", "bench_parallel",
+    "bench_symbolic", "check_report", "crossover_analysis", "growth_chain", "load_report", "machine", "measured",
+    "naive_m11", "plot_crossover", "plot_growth", "plot_parallel", "spin", "summary_table",
+]

@@ -44,7 +44,8 @@ class LinkConstants:
     origin_inertia: Matrix3 | None = None
 
 
-def link_constants(robot: Robot, convert: Callable[[sp.Expr], Scalar], barycentric: bool = False) -> list[LinkConstants]:
+def link_constants(robot: Robot, convert: Callable[[sp.Expr], Scalar],
+                   barycentric: bool = False) -> list[LinkConstants]:
     """Every link's constants, each exact value passed through ``convert`` (exact zeros stay int 0,
     so that no arithmetic is spent on them).
 
@@ -219,3 +220,11 @@ def check_joint_array(values: Any, dof: int, name: str) -> np.ndarray:
     if not np.all(np.isfinite(array)):
         raise ValueError(f"{name}: contains NaN or infinity")
     return array
+
+
+def check_joint_state(dof: int, q: Any, qd: Any, qdd: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``q``, ``qd``, ``qdd`` checked by :func:`check_joint_array` and required to share one shape."""
+    q, qd, qdd = (check_joint_array(a, dof, name) for a, name in ((q, "q"), (qd, "qd"), (qdd, "qdd")))
+    if not (q.shape == qd.shape == qdd.shape):
+        raise ValueError(f"q, qd, qdd: shapes differ ({q.shape}, {qd.shape}, {qdd.shape}); give equal shapes")
+    return q, qd, qdd

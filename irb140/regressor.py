@@ -19,7 +19,7 @@ import numpy as np
 import sympy as sp
 
 from .derive import TrigRing, joint_symbols
-from .kinematics import LinkConstants, check_joint_array, numeric_constants
+from .kinematics import LinkConstants, check_joint_state, numeric_constants
 from .models import Robot, inertial_symbols, symbolic_robot
 from .rnea import rnea_generic
 
@@ -85,11 +85,7 @@ def numeric_regressor(robot: Robot, q, qd, qdd) -> np.ndarray:
     for a numeric robot.
     """
     n = robot.dof
-    q = check_joint_array(q, n, "q")
-    qd = check_joint_array(qd, n, "qd")
-    qdd = check_joint_array(qdd, n, "qdd")
-    if not (q.shape == qd.shape == qdd.shape):
-        raise ValueError(f"q, qd, qdd: shapes differ ({q.shape}, {qd.shape}, {qdd.shape}); give equal shapes")
+    q, qd, qdd = check_joint_state(n, q, qd, qdd)
     geometry = numeric_constants(robot)
     _, gravity = robot.numeric()
     cos_q, sin_q = list(np.cos(q)), list(np.sin(q))

@@ -25,8 +25,8 @@ import numpy as np
 import sympy as sp
 
 from .kinematics import (
-    LinkConstants, add, check_joint_array, cross, joint_trig, link_constants, link_rotation,
-    link_translation, matTvec, matvec, numeric_constants,
+    LinkConstants, add, check_joint_state, cross, joint_trig, link_constants, link_rotation, link_translation,
+    matTvec, matvec, numeric_constants,
 )
 from .models import Robot
 
@@ -158,11 +158,7 @@ def rnea(robot: Robot, q: Any, qd: Any, qdd: Any, gravity: Any = None) -> np.nda
         array([19.62 ,  4.905])
     """
     n = robot.dof
-    q = check_joint_array(q, n, "q")
-    qd = check_joint_array(qd, n, "qd")
-    qdd = check_joint_array(qdd, n, "qdd")
-    if not (q.shape == qd.shape == qdd.shape):
-        raise ValueError(f"q, qd, qdd: shapes differ ({q.shape}, {qd.shape}, {qdd.shape}); give equal shapes")
+    q, qd, qdd = check_joint_state(n, q, qd, qdd)
     links, robot_gravity = robot.numeric()
     g = robot_gravity if gravity is None else np.asarray(gravity, dtype=float)
     if g.shape != (3,):
