@@ -591,7 +591,9 @@ def bench_crossover(budget: Budget, engines: int = 2, log=print) -> dict:
     For parfor (Algorithm 3) and MPI (Algorithm 2, dynamic schedule) on ``engines`` engines:
     the cluster's start and stop, the canonical IRB 140 derivation (153 tiny "entries" tasks and
     8 "columns" tasks) against the same tasks run sequentially, and, for parfor, synthetic tasks
-    of 1, 10 and 100 ms (:func:`spin`). From these: the dispatch overhead per task. The analysis
+    of 1, 10 and 100 ms (:func:`spin`). From these: the overhead per task of real derivation tasks
+    (``overhead_per_task_s``, used by the analysis) and, for parfor, of bare messages
+    (``dispatch_overhead_per_task_s``, the median over the synthetic runs). The analysis
     (break-even work, extrapolation) is :func:`crossover_analysis`.
     """
     from . import parallel
@@ -599,7 +601,9 @@ def bench_crossover(budget: Budget, engines: int = 2, log=print) -> dict:
     robot = datasheet()
     report = {"engines": engines, "robot": robot.name, "sequential": {}, "methods": {}}
     for granularity in ("entries", "columns"):
-        results = run_sequential(robot, task_list(robot.dof, granularity), "canonical")
+        # best of two: the first run also fills SymPy's caches, which would inflate the baseline
+        results = min((run_sequential(robot, task_list(robot.dof, granularity), "canonical") for _ in range(2)),
+                      key=lambda run: sum(r.seconds for r in run))
         report["sequential"][granularity] = {"work_s": sum(r.seconds for r in results), "tasks": len(results),
                                              "task_seconds": sorted((r.seconds for r in results), reverse=True)}
     for method in ("parfor", "mpi"):
@@ -634,8 +638,12 @@ def bench_crossover(budget: Budget, engines: int = 2, log=print) -> dict:
             stopping = time.perf_counter()
             stack.__exit__(None, None, None)
             entry["cluster_stop_s"] = time.perf_counter() - stopping
-        entry["overhead_per_task_s"] = min(r["overhead_per_task_s"] for r in entry["runs"]
-                                           if r["granularity"] == "entries")
+        # what each real derivation task cost beyond its work (messages, scheduling, cold engine caches)
+        entry["overhead_per_task_s"] = next(r["overhead_per_task_s"] for r in entry["runs"]
+                                            if r["granularity"] == "entries")
+        synthetic = sorted(r["overhead_per_task_s"] for r in entry["runs"] if r["granularity"] == "synthetic")
+        if synthetic:  # messages and scheduling alone
+            entry["dispatch_overhead_per_task_s"] = synthetic[len(synthetic) // 2]
         report["methods"][method] = entry
         log(f"crossover {method}: start {entry['cluster_start_s']:.1f} s, stop {entry['cluster_stop_s']:.1f} s, "
             f"{entry['overhead_per_task_s'] * 1000:.1f} ms per task")

@@ -13,7 +13,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 import sympy as sp
 
-from .models import Robot
+from .models import Robot, barycentric_parameters
 
 Scalar = Any  # a SymPy expression, a float, a NumPy array or a polynomial-ring element
 Vector = list  # three scalars
@@ -50,7 +50,7 @@ def link_constants(robot: Robot, convert: Callable[[sp.Expr], Scalar],
     so that no arithmetic is spent on them).
 
     With ``barycentric=True`` the constants also carry the barycentric inertial parameters
-    h = m r and I_o = I_c + m (r.r E - r r^T) (the parallel-axis theorem), expanded so that a robot
+    h = m r and I_o (:func:`irb140.models.barycentric_parameters`), expanded so that a robot
     written in symbols m_i, mx_i, ..., XX_i (:func:`irb140.models.symbolic_robot`) gives
     polynomials in them.
     """
@@ -62,11 +62,8 @@ def link_constants(robot: Robot, convert: Callable[[sp.Expr], Scalar],
     def constants(link) -> LinkConstants:
         extra = {}
         if barycentric:
-            r = sp.Matrix(link.com)
-            h = link.mass * r
-            origin = sp.Matrix(link.inertia) + link.mass * ((r.T * r)[0] * sp.eye(3) - r * r.T)
-            extra = {"first_moment": [conv(x) for x in h],
-                     "origin_inertia": [[conv(origin[i, j]) for j in range(3)] for i in range(3)]}
+            _, hx, hy, hz, xx, xy, xz, yy, yz, zz = (conv(x) for x in barycentric_parameters(link))
+            extra = {"first_moment": [hx, hy, hz], "origin_inertia": [[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]}
         return LinkConstants(
             a=conv(link.a), d=conv(link.d),
             cos_alpha=conv(sp.cos(link.alpha)), sin_alpha=conv(sp.sin(link.alpha)),
