@@ -848,7 +848,8 @@ def bench_all(out_dir: str | Path = "results", budget_s: float = 600.0, max_n: i
     if "parallel" in stages and budget.allows("parallel crossover", 90.0, log):
         with _sigterm_as_exit():
             crossover = bench_crossover(budget, engines=engines, log=log)
-        readable = _readable_task_times(budget, out, log)
+        # the task times only matter if some method ran to compare them with
+        readable = _readable_task_times(budget, out, log) if crossover["methods"] else None
         columns = crossover["sequential"]["columns"]
         measured_walls = {method: run["wall_s"] for method, entry in crossover["methods"].items()
                           for run in entry["runs"] if run["granularity"] == "columns"}
