@@ -757,26 +757,6 @@ def plot_crossover(crossover: dict, analysis: dict, path: Path | None = None):
 
 # --- everything, within a budget ------------------------------------------------------------------
 
-@contextlib.contextmanager
-def _sigterm_as_exit():
-    """SIGTERM raises SystemExit meanwhile, so that ``kill`` still stops the clusters started here."""
-    import signal
-    import threading
-
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def stop(signum, frame):
-        raise SystemExit(128 + signum)
-
-    previous = signal.signal(signal.SIGTERM, stop)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-
-
 def _readable_task_times(budget: Budget, out_dir: Path, log) -> dict | None:
     """The readable IRB 140 (datasheet, entries) task times: measured if the budget allows, else
     those stored by ``bench parallel`` in ``bench_parallel.json`` (the source is recorded)."""
@@ -846,8 +826,7 @@ def bench_all(out_dir: str | Path = "results", budget_s: float = 600.0, max_n: i
         budget.skipped += growth_budget.skipped
         plot_growth(report["growth"], out / f"{Path(filename).stem}_growth.png")
     if "parallel" in stages and budget.allows("parallel crossover", 90.0, log):
-        with _sigterm_as_exit():
-            crossover = bench_crossover(budget, engines=engines, log=log)
+        crossover = bench_crossover(budget, engines=engines, log=log)  # clusters stop on SIGTERM themselves
         # the task times only matter if some method ran to compare them with
         readable = _readable_task_times(budget, out, log) if crossover["methods"] else None
         columns = crossover["sequential"]["columns"]

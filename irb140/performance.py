@@ -66,9 +66,12 @@ def list_schedule(task_seconds: Sequence[float], engines: int, overhead_s: float
     return max(loads)
 
 
-def amdahl_speedup(serial_s: float, parallel_s: float, engines: int) -> float:
-    """Amdahl's law: (serial + parallel) / (serial + parallel / engines)."""
-    return (serial_s + parallel_s) / (serial_s + parallel_s / engines)
+def amdahl_speedup(serial_s: float, parallel_s: float, engines: int, fixed_s: float = 0.0) -> float:
+    """Amdahl's law: (serial + parallel) / (fixed + serial + parallel / engines).
+
+    ``fixed_s`` is a cost only the parallel run pays (a cluster's start and stop).
+    """
+    return (serial_s + parallel_s) / (fixed_s + serial_s + parallel_s / engines)
 
 
 def break_even_work(fixed_s: float, tasks: int, overhead_per_task_s: float, engines: int) -> float:
@@ -104,7 +107,7 @@ def extrapolate(task_seconds: Sequence[float], engine_counts: Sequence[int], ser
     for engines in engine_counts:
         wall = fixed_s + serial_s + list_schedule(task_seconds, engines, overhead_per_task_s)
         rows.append({"engines": int(engines), "wall_s": wall, "speedup": sequential / wall,
-                     "amdahl_bound": sequential / (fixed_s + serial_s + work / engines),
+                     "amdahl_bound": amdahl_speedup(serial_s, work, engines, fixed_s),
                      "critical_path_bound": sequential / (fixed_s + serial_s + critical)})
     return rows
 
