@@ -1,14 +1,22 @@
 # One command each, from a fresh clone: `make demo` (the main job) and `make test` (every test).
-PYTHON ?= python3
+# The interpreter: PYTHON when given, else the first of python3, python3.13, python3.12, python3.11
+# that tools/check_python.py accepts (else python3, so that the check says what is wrong with it).
+ifeq ($(origin PYTHON),undefined)
+PYTHON := $(or $(shell for p in python3 python3.13 python3.12 python3.11; do \
+	command -v $$p >/dev/null 2>&1 && $$p tools/check_python.py --quiet 2>/dev/null && { echo $$p; break; }; \
+	done),python3)
+endif
 VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.irb140-installed
 
-.PHONY: setup demo test unit lessons lab bench clean
+.PHONY: setup demo test unit lessons lab bench check-lock clean
 
 setup: $(STAMP)
 
 $(STAMP): requirements.txt pyproject.toml
+	@command -v $(PYTHON) >/dev/null 2>&1 || { echo "make: no '$(PYTHON)' found: install Python 3.11, 3.12 or 3.13 (Debian 12: apt install python3 python3-venv), or name one with make PYTHON=/path/to/python3" >&2; exit 1; }
+	@$(PYTHON) tools/check_python.py
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -r requirements.txt
@@ -31,6 +39,9 @@ lab: setup
 
 bench: setup
 	$(PY) -m irb140 bench all
+
+check-lock: setup
+	$(PY) .ci/check_lock.py
 
 clean:
 	rm -rf $(VENV) results .pytest_cache
