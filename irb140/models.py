@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 import random
+import re
 import warnings
 from dataclasses import dataclass, replace
 from typing import Any, Iterable, Sequence
@@ -31,49 +32,91 @@ import sympy as sp
 CONVENTIONS = ("classic", "modified")
 
 
-def exact(value: Any, where: str) -> sp.Expr:
+# Text that is read as a number: an integer, a decimal (exponent allowed), a fraction p/q, or a
+# multiple or fraction of pi ("pi/2", "-pi", "3*pi/4", "0.5*pi"). Nothing else: text never reaches
+# sympify, which would evaluate it as Python.
+_NUMBER = r"(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?"
+_NUMBER_TEXT = re.compile(rf"^\s*([+-]?)\s*({_NUMBER})\s*(?:/\s*(\d+)\s*)?$")
+_PI_TEXT = re.compile(rf"^\s*([+-]?)\s*(?:({_NUMBER})\s*\*?\s*)?pi\s*(?:/\s*(\d+)\s*)?$")
+_MAX_DIGITS = 64  # a parameter needs no more; longer text is a mistake (or an attack on int())
+
+
+def parse_number(text: str, where: str) -> sp.Expr:
+    """The exact number a parameter's text stands for: integers, decimals, ``p/q`` and
+    multiples or fractions of ``pi``; anything else raises ``ValueError`` naming ``where``.
+
+    Example:
+        >>> parse_number("-3*pi/4", "alpha"), parse_number("0.352", "d"), parse_number("1/3", "m")
+        (-3*pi/4, 44/125, 1/3)
+    """
+    stripped = text.strip()
+    if len(stripped) > _MAX_DIGITS:
+        raise ValueError(f"{where}: cannot read {text[:40]!r}... as a number ({len(stripped)} characters is too "
+                         f"long for one; at most {_MAX_DIGITS})")
+    for pattern, factor in ((_NUMBER_TEXT, sp.Integer(1)), (_PI_TEXT, sp.pi)):
+        match = pattern.match(stripped)
+        if match:
+            sign, number, denominator = match.groups()
+            exponent = re.search(r"[eE]([+-]?\d+)$", number or "")
+            if exponent and abs(int(exponent.group(1))) > 300:  # beyond any float: a typo, or a trap
+                raise ValueError(f"{where}: {text!r} is out of range for a parameter (|exponent| > 300)")
+            value = sp.Rational(number) if number else sp.Integer(1)
+            if denominator is not None:
+                if int(denominator) == 0:
+                    raise ValueError(f"{where}: {text!r} divides by zero")
+                value /= int(denominator)
+            return (-value if sign == "-" else value) * factor
+    raise ValueError(f"{where}: cannot read {text!r} as a number; write an integer, a decimal, a fraction "
+                     "p/q or a multiple of pi (e.g. '0.352', '1/3', '-pi/2'); for a symbolic parameter pass "
+                     "a SymPy Symbol")
+
+
+def exact(value: Any, where: str, angle: bool = False) -> sp.Expr:
     """Return ``value`` as an exact SymPy number (floats by their decimal text: 0.352 -> 44/125).
 
-    Angles given as floats that are rational multiples of pi (``math.pi/2``) become ``pi/2``.
-    SymPy symbols and expressions pass through (symbolic parameters). ``where`` names the field
-    in the error raised for NaN, infinity or a value that is not a number.
+    Text is read by :func:`parse_number` (numbers and multiples of pi only). For an ``angle``
+    (a twist or a joint offset), a float within a relative 1e-12 of a multiple of pi/12 becomes
+    that multiple (``math.pi/2`` -> ``pi/2``); other values, and every non-angle, keep their
+    decimal value exactly (a 5e-13 inertia stays 5e-13). SymPy symbols and expressions pass
+    through (symbolic parameters). ``where`` names the field in the error raised for NaN,
+    infinity or a value that is not a number.
     """
     if isinstance(value, sp.Basic):
-        if value.has(sp.nan, sp.oo, -sp.oo, sp.zoo):
-            raise ValueError(f"{where}: {value} is not a finite number")
+        if value.has(sp.nan, sp.oo, -sp.oo, sp.zoo) or (value.is_number and not value.is_real):
+            raise ValueError(f"{where}: {value} is not a finite real number")
         return value
     if isinstance(value, str):
-        try:
-            expr = sp.sympify(value, rational=True, locals={"pi": sp.pi})
-        except (sp.SympifyError, TypeError, SyntaxError) as error:
-            raise ValueError(f"{where}: cannot read {value!r} as a number ({error})") from None
-        if not isinstance(expr, sp.Expr) or expr.free_symbols:
-            raise ValueError(f"{where}: cannot read {value!r} as a number; for a symbolic parameter pass a SymPy Symbol")
-        return exact(expr, where)
+        return parse_number(value, where)
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise ValueError(f"{where}: expected a number, got {value!r}")
     if isinstance(value, (int, np.integer)):
         return sp.Integer(int(value))
     if not math.isfinite(value):
         raise ValueError(f"{where}: {value} is not a finite number; give a finite value")
-    multiple_of_pi = sp.Rational(round(value / math.pi * 12), 12)
-    if value != 0 and math.isclose(value, float(multiple_of_pi * sp.pi), rel_tol=0, abs_tol=1e-12):
-        return multiple_of_pi * sp.pi
+    if angle and value != 0:
+        twelfths = round(value / math.pi * 12)
+        if twelfths != 0 and math.isclose(value, twelfths * math.pi / 12, rel_tol=1e-12, abs_tol=0):
+            return sp.Rational(twelfths, 12) * sp.pi
     return sp.Rational(repr(float(value)))
 
 
-def _vector(values: Any, length: int, where: str) -> tuple[sp.Expr, ...]:
+def _vector(values: Any, length: int, where: str, angles: Sequence[bool] = ()) -> tuple[sp.Expr, ...]:
+    if isinstance(values, (str, bytes)):  # list("1000") would read as 1, 0, 0, 0
+        raise ValueError(f"{where}: expected {length} numbers, got the text {values!r}; give a list")
     try:
         items = list(values)
     except TypeError:
         raise ValueError(f"{where}: expected {length} numbers, got {values!r}") from None
     if len(items) != length:
         raise ValueError(f"{where}: expected {length} numbers, got {len(items)}")
-    return tuple(exact(item, f"{where}[{k}]") for k, item in enumerate(items))
+    angles = tuple(angles) or (False,) * length
+    return tuple(exact(item, f"{where}[{k}]", angle) for k, (item, angle) in enumerate(zip(items, angles)))
 
 
 def _inertia(values: Any, where: str) -> tuple[tuple[sp.Expr, ...], ...]:
     """A 3x3 inertia from a 3x3 nested sequence or from 3 diagonal entries."""
+    if isinstance(values, (str, bytes)):
+        raise ValueError(f"{where}: expected a 3x3 matrix or 3 diagonal entries, got the text {values!r}")
     rows = np.asarray(values, dtype=object)
     if rows.shape == (3,):
         diagonal = _vector(values, 3, where)
@@ -216,25 +259,51 @@ class Robot:
         ]
         return repr((self.convention, rows, [str(g) for g in self.gravity]))
 
-    def with_gravity(self, gravity: Sequence[Any]) -> "Robot":
-        """The same robot under another gravity vector (e.g. zero gravity)."""
-        return replace(self, gravity=_vector(gravity, 3, "gravity"))
+    def subs(self, values: dict, physical: bool = True) -> "Robot":
+        """Substitute numbers for symbolic parameters; returns a new robot, validated as
+        :func:`robot_from_rows` validates one (finite, real, mass >= 0, a physical inertia unless
+        ``physical=False``)."""
 
-    def subs(self, values: dict) -> "Robot":
-        """Substitute numbers for symbolic parameters; returns a new robot."""
+        def sub(x, where):
+            if not x.free_symbols:
+                return x
+            value = sp.sympify(x).subs(values)
+            if value.free_symbols:
+                return exact(value, where)
+            if value.has(sp.nan, sp.zoo, sp.oo, -sp.oo) or not value.is_real:
+                raise ValueError(f"{where}: substituting gives {value}, not a finite real number")
+            return sp.nsimplify(value, rational=True)
 
-        def sub(x):
-            return sp.nsimplify(sp.sympify(x).subs(values), rational=True) if x.free_symbols else x
+        links = []
+        for i, link in enumerate(self.links, start=1):
+            where = f"link {i}"
+            links.append(_checked_link(Link(
+                a=sub(link.a, f"{where} a"), d=sub(link.d, f"{where} d"), alpha=sub(link.alpha, f"{where} alpha"),
+                theta_offset=sub(link.theta_offset, f"{where} theta_offset"), mass=sub(link.mass, f"{where} mass"),
+                com=tuple(sub(x, f"{where} com[{k}]") for k, x in enumerate(link.com)),
+                inertia=tuple(tuple(sub(x, f"{where} inertia[{r}][{c}]") for c, x in enumerate(row))
+                              for r, row in enumerate(link.inertia)),
+            ), where, physical, self.name))
+        return replace(self, links=tuple(links),
+                       gravity=tuple(sub(g, f"gravity[{k}]") for k, g in enumerate(self.gravity)))
 
-        links = tuple(
-            Link(
-                a=sub(link.a), d=sub(link.d), alpha=sub(link.alpha), theta_offset=sub(link.theta_offset),
-                mass=sub(link.mass), com=tuple(sub(x) for x in link.com),
-                inertia=tuple(tuple(sub(x) for x in row) for row in link.inertia),
+
+def _checked_link(link: Link, where: str, physical: bool, robot_name: str) -> Link:
+    """``link`` when its mass and inertia are possible (numeric ones: mass >= 0, an inertia some
+    real body has); a ``ValueError`` naming ``where`` otherwise. ``physical=False`` turns the
+    inertia check into a warning (lumped textbook models need that)."""
+    if not link.mass.free_symbols and link.mass < 0:
+        raise ValueError(f"{where} mass: {link.mass} is negative; a mass must be >= 0 kg")
+    if not any(x.free_symbols for r in link.inertia for x in r):
+        problems = inertia_problems([[float(x) for x in r] for r in link.inertia])
+        if problems and physical:
+            raise ValueError(
+                f"{where} inertia: {'; '.join(problems)}. No real body has this inertia; "
+                "pass physical=False to load a lumped textbook model anyway"
             )
-            for link in self.links
-        )
-        return replace(self, links=links, gravity=tuple(sub(g) for g in self.gravity))
+        for problem in problems:
+            warnings.warn(f"{robot_name}, {where} inertia is unphysical: {problem}", stacklevel=3)
+    return link
 
 
 def robot_from_rows(
@@ -273,22 +342,11 @@ def robot_from_rows(
     links = []
     for index in range(count):
         where = f"link {index + 1}"
-        row = _vector(dh[index], 4, f"{where} DH row (a, d, alpha, theta_offset)")
+        row = _vector(dh[index], 4, f"{where} DH row (a, d, alpha, theta_offset)", angles=(False, False, True, True))
         mass = exact(masses[index], f"{where} mass")
-        if not mass.free_symbols and mass < 0:
-            raise ValueError(f"{where} mass: {mass} is negative; a mass must be >= 0 kg")
         com = _vector(coms[index], 3, f"{where} com")
         inertia = _inertia(inertias[index], f"{where} inertia")
-        if not any(x.free_symbols for r in inertia for x in r):
-            problems = inertia_problems([[float(x) for x in r] for r in inertia])
-            if problems and physical:
-                raise ValueError(
-                    f"{where} inertia: {'; '.join(problems)}. No real body has this inertia; "
-                    "pass physical=False to load a lumped textbook model anyway"
-                )
-            for problem in problems:
-                warnings.warn(f"{name}, {where} inertia is unphysical: {problem}", stacklevel=2)
-        links.append(Link(*row, mass=mass, com=com, inertia=inertia))
+        links.append(_checked_link(Link(*row, mass=mass, com=com, inertia=inertia), where, physical, name))
     return Robot(name=name, links=tuple(links), gravity=gravity_exact, convention=convention)
 
 

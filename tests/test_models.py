@@ -104,3 +104,59 @@ def test_no_warning_for_physical_models():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         paper(), datasheet(), planar_2link()
+
+
+# --- trust boundaries: text is read as numbers only, and nothing is snapped silently -------------
+
+@pytest.mark.parametrize("field", ["masses", "dh", "coms", "inertias", "gravity"])
+def test_text_that_is_code_is_refused_and_never_run(tmp_path, field):
+    marker = tmp_path / "ran"
+    payload = f"__import__('pathlib').Path({str(marker)!r}).write_text('x')"
+    changes = {"masses": {"masses": [payload, 1]}, "dh": {"dh": [[0, 0, payload, 0], [1, 0, 0, 0]]},
+               "coms": {"coms": [[payload, 0, 0], [-0.5, 0, 0]]}, "inertias": {"inertias": [[payload, 1, 1], [0, 0.1, 0.1]]},
+               "gravity": {"gravity": [0, 0, payload]}}[field]
+    with pytest.raises(ValueError, match="cannot read .* as a number") as error:
+        build(**changes)
+    assert not marker.exists()
+    if field == "masses":
+        assert "link 1 mass" in str(error.value)
+
+
+@pytest.mark.parametrize("text, value", [("1000", 1000), ("-0.352", sp.Rational(-44, 125)), ("1/3", sp.Rational(1, 3)),
+                                          ("2.5e-3", sp.Rational(1, 400)), ("pi/2", sp.pi / 2), ("-pi", -sp.pi),
+                                          ("3*pi/4", 3 * sp.pi / 4), ("0.5*pi", sp.pi / 2), (" 7 ", 7)])
+def test_number_text_is_read_exactly(text, value):
+    assert build(coms=[[text, 0, 0], [-0.5, 0, 0]]).links[0].com[0] == value
+
+
+@pytest.mark.parametrize("text", ["1/0", "x", "1e400000000", "9" * 100, "pi*pi", "sin(1)", "1+1"])
+def test_other_text_is_a_clear_error(text):
+    with pytest.raises(ValueError, match="link 1 mass"):
+        build(masses=[text, 1])
+
+
+def test_a_dh_row_given_as_text_is_refused_not_split_into_digits():
+    with pytest.raises(ValueError, match=r"link 1 DH row .*got the text '1000'"):
+        build(dh=["1000", [1, 0, 0, 0]])
+
+
+def test_small_values_are_kept_and_only_angles_snap_to_pi():
+    robot = build(inertias=[[1, 1, 1], [5e-13, 0.1, 0.1]], masses=[1e300, 1])
+    assert robot.links[1].inertia[0][0] == sp.Rational("5e-13")
+    assert robot.links[0].mass == sp.Rational("1e300")
+    angles = build(dh=[[0, 0, math.pi / 2, -math.pi], [1, 0, 0.3, 5e-13]]).links
+    assert (angles[0].alpha, angles[0].theta_offset) == (sp.pi / 2, -sp.pi)
+    assert angles[1].alpha == sp.Rational("0.3") and angles[1].theta_offset == sp.Rational("5e-13")
+    length = build(dh=[[math.pi / 2, 0, 0, 0], [1, 0, 0, 0]]).links[0].a  # a length, not an angle
+    assert length == sp.Rational(repr(math.pi / 2))
+
+
+@pytest.mark.parametrize("value, message", [(sp.nan, "not a finite real number"), (sp.zoo, "not a finite real number"),
+                                            (-1, "negative"), (sp.I, "not a finite real number")])
+def test_subs_validates_like_robot_from_rows(value, message):
+    from irb140.models import symbolic_robot
+    symbolic = symbolic_robot(planar_2link())
+    values = {s: 1 for s in symbolic.parameter_symbols()}
+    values[sp.Symbol("m1", real=True)] = value
+    with pytest.raises(ValueError, match=message):
+        symbolic.subs(values)
