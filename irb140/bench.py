@@ -372,14 +372,15 @@ def _measure_level(robot, level: str) -> Iterator[dict]:
     """One growth measurement: derivation time first, then sizes (each sent as soon as known)."""
     start = time.perf_counter()
     if level == "naive":  # the paper's route: raw trees, then trigsimp entry by entry
-        raw = derive(robot, "none", count_ops=False)
+        raw = derive(robot, "none", count_ops=False, allow_long=True)  # the harness has its own timeout
         n = raw.dof
         simplified = [sp.trigsimp(e) for e in [raw.M[i, j] for j in range(n) for i in range(j, n)]
                       + list(raw.Cqd) + list(raw.G)]
         yield {"seconds": time.perf_counter() - start}
         yield {"ops": sum(int(sp.count_ops(e)) for e in simplified)}
         return
-    model = derive(robot, level, granularity="entries" if level == "readable" else "columns", count_ops=False)
+    model = derive(robot, level, granularity="entries" if level == "readable" else "columns", count_ops=False,
+                   allow_long=True)
     first = {"seconds": time.perf_counter() - start}
     if "terms" in model.sizes:
         first["terms"] = model.sizes["terms"]

@@ -13,15 +13,17 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import re
+import stat
 import warnings
 from pathlib import Path
 
 import sympy as sp
 
 from . import __version__
-from .derive import DynamicsModel, TrigRing, derive, joint_symbols
+from .derive import LEVELS, DynamicsModel, TrigRing, derive, joint_symbols
 from .files import write_json
-from .models import Link, Robot
+from .models import Robot, robot_from_rows
 
 FORMAT = "irb140-dynamics-model"
 FORMAT_VERSION = 1
@@ -58,32 +60,86 @@ def expr_to_json(expr: sp.Expr):
     raise ValueError(f"cannot store {type(expr).__name__} nodes ({expr}) in a model file")
 
 
-def expr_from_json(node, symbols: dict):
-    """Inverse of :func:`expr_to_json`; ``symbols`` maps names to the SymPy symbols to use."""
+# What a file may contain: names the package writes (joint symbols, the inertial-parameter and
+# length names of models.symbolic_robot), integers of at most MAX_DIGITS digits, exponents that
+# small, and trees at most MAX_DEPTH deep (the raw IRB 140 trees are 23 deep).
+_NAME = re.compile(r"^(q|qd|qdd|m|mx|my|mz|XX|XY|XZ|YY|YZ|ZZ|a|d)([1-9][0-9]{0,2})$")
+MAX_DEPTH = 200
+MAX_DIGITS = 100
+MAX_EXPONENT = 64
+MAX_FILE_BYTES = 256 * 2**20
+
+
+def _integer(value, what: str = "integer") -> int:
+    if isinstance(value, bool) or not isinstance(value, (str, int)):
+        raise ModelFileError(f"malformed {what} {value!r}")
+    text = str(value)
+    if len(text.lstrip("-")) > MAX_DIGITS or not re.fullmatch(r"-?[0-9]+", text):
+        raise ModelFileError(f"{what} {text[:20]!r}{'...' if len(text) > 20 else ''} is not an integer of at most "
+                             f"{MAX_DIGITS} digits")
+    return int(text)
+
+
+def expr_from_json(node, symbols: dict, depth: int = 0):
+    """Inverse of :func:`expr_to_json`; ``symbols`` maps names to the SymPy symbols to use.
+
+    Only the node types above, the names the package writes, bounded integers and exponents and
+    trees at most ``MAX_DEPTH`` deep are accepted; anything else raises :class:`ModelFileError`.
+    """
+    if depth > MAX_DEPTH:
+        raise ModelFileError(f"expression nested deeper than {MAX_DEPTH} levels")
     if not isinstance(node, list) or not node or not isinstance(node[0], str):
-        raise ModelFileError(f"malformed expression node {node!r}")
+        raise ModelFileError(f"malformed expression node {str(node)[:80]}")
     head, args = node[0], node[1:]
-    try:
-        if head == "int":
-            return sp.Integer(int(args[0]))
-        if head == "rat":
-            return sp.Rational(int(args[0]), int(args[1]))
-        if head == "pi":
-            return sp.pi
-        if head == "sym":
-            name = str(args[0])
-            return symbols.setdefault(name, sp.Symbol(name, real=True))
-        if head == "add":
-            return sp.Add(*[expr_from_json(a, symbols) for a in args], evaluate=False)
-        if head == "mul":
-            return sp.Mul(*[expr_from_json(a, symbols) for a in args], evaluate=False)
-        if head == "pow":
-            return sp.Pow(expr_from_json(args[0], symbols), expr_from_json(args[1], symbols), evaluate=False)
-        if head in _FUNCTIONS:
-            return _FUNCTIONS[head](expr_from_json(args[0], symbols))
-    except (IndexError, TypeError, ValueError) as error:
-        raise ModelFileError(f"malformed expression node {node!r}: {error}") from None
-    raise ModelFileError(f"unknown expression node type {head!r}")
+    arity = {"int": 1, "rat": 2, "pi": 0, "sym": 1, "pow": 2, "add": None, "mul": None,
+             **{name: 1 for name in _FUNCTIONS}}
+    if head not in arity:
+        raise ModelFileError(f"unknown expression node type {head[:40]!r}")
+    if arity[head] is not None and len(args) != arity[head]:
+        raise ModelFileError(f"expression node {head!r} with {len(args)} arguments (expected {arity[head]})")
+    if head == "int":
+        return sp.Integer(_integer(args[0]))
+    if head == "rat":
+        numerator, denominator = _integer(args[0], "numerator"), _integer(args[1], "denominator")
+        if denominator == 0:
+            raise ModelFileError("a rational with denominator 0")
+        return sp.Rational(numerator, denominator)
+    if head == "pi":
+        return sp.pi
+    if head == "sym":
+        name = args[0]
+        if not isinstance(name, str) or not _NAME.match(name):
+            raise ModelFileError(f"symbol name {str(name)[:60]!r} is not one the package writes")
+        return symbols.setdefault(name, sp.Symbol(name, real=True))
+    inner = [expr_from_json(a, symbols, depth + 1) for a in args]
+    if head == "add":
+        return sp.Add(*inner, evaluate=False)
+    if head == "mul":
+        return sp.Mul(*inner, evaluate=False)
+    if head == "pow":
+        exponent = inner[1]
+        if not (exponent.is_Rational and abs(exponent.p) <= MAX_EXPONENT and exponent.q <= MAX_EXPONENT):
+            raise ModelFileError(f"exponent {str(exponent)[:20]} is not a rational of at most {MAX_EXPONENT}")
+        return sp.Pow(inner[0], exponent, evaluate=False)
+    return _FUNCTIONS[head](inner[0])
+
+
+def _terms_from_json(value, generators: int) -> list[tuple[tuple[int, ...], int, int]]:
+    """Canonical-form terms (exponents, numerator, denominator), checked before they reach a ring."""
+    if not isinstance(value, list):
+        raise ModelFileError("canonical entry is not a list of terms")
+    terms = []
+    for term in value:
+        if not (isinstance(term, list) and len(term) == 3 and isinstance(term[0], list) and len(term[0]) == generators):
+            raise ModelFileError(f"malformed canonical term {str(term)[:80]}")
+        exponents = tuple(_integer(e, "exponent") for e in term[0])
+        if any(not 0 <= e <= MAX_EXPONENT for e in exponents):
+            raise ModelFileError(f"canonical term exponents {exponents} outside 0..{MAX_EXPONENT}")
+        numerator, denominator = _integer(term[1], "numerator"), _integer(term[2], "denominator")
+        if denominator <= 0:
+            raise ModelFileError(f"canonical term with denominator {denominator}")
+        terms.append((exponents, numerator, denominator))
+    return terms
 
 
 def _robot_to_json(robot: Robot) -> dict:
@@ -104,16 +160,23 @@ def _robot_to_json(robot: Robot) -> dict:
 
 
 def _robot_from_json(data: dict) -> Robot:
+    """The stored robot, validated as :func:`irb140.models.robot_from_rows` validates one; it must
+    be numeric (models of symbolic robots are never stored)."""
     symbols: dict = {}
     value = lambda node: expr_from_json(node, symbols)  # noqa: E731
-    links = tuple(
-        Link(*(value(v) for v in link["dh"]), mass=value(link["mass"]),
-             com=tuple(value(v) for v in link["com"]),
-             inertia=tuple(tuple(value(v) for v in row) for row in link["inertia"]))
-        for link in data["links"]
-    )
-    return Robot(name=data["name"], links=links, gravity=tuple(value(g) for g in data["gravity"]),
-                 convention=data["convention"])
+    links = data["links"]
+    if not isinstance(links, list) or not isinstance(data["name"], str):
+        raise ModelFileError("malformed robot description")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # lumped (physical=False) robots are stored too; the key decides
+        robot = robot_from_rows(
+            data["name"], [[value(v) for v in link["dh"]] for link in links], [value(link["mass"]) for link in links],
+            [[value(v) for v in link["com"]] for link in links],
+            [[[value(v) for v in row] for row in link["inertia"]] for link in links],
+            gravity=[value(g) for g in data["gravity"]], convention=data["convention"], physical=False)
+    if symbols:
+        raise ModelFileError(f"the stored robot has symbols {sorted(symbols)}; stored robots are numeric")
+    return robot
 
 
 def model_key(robot: Robot, simplify: str) -> str:
@@ -170,21 +233,22 @@ def load_model(path: str | os.PathLike, robot: Robot | None = None, simplify: st
     """
     path = Path(path)
     try:
-        document = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise ModelFileError(f"{path}: no such model file") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
-        raise ModelFileError(f"{path}: not a readable model file ({error})") from None
+        document = json.loads(_read_regular_file(path))
+    except (ValueError, RecursionError) as error:  # not JSON, an integer past Python's limit, too deep
+        raise ModelFileError(f"{path}: not a readable model file ({str(error)[:200]})") from None
     if not isinstance(document, dict) or document.get("format") != FORMAT:
         raise ModelFileError(f"{path}: not an irb140 model file")
+    if document.get("format_version") != FORMAT_VERSION:
+        raise ModelFileError(f"{path}: format version {str(document.get('format_version'))[:20]}, this package "
+                             f"reads {FORMAT_VERSION}; derive it again")
     content = document.get("content")
     if not isinstance(content, dict) or document.get("checksum") != _checksum(content):
         raise ModelFileError(f"{path}: damaged (checksum mismatch)")
     try:
         stored_robot = _robot_from_json(content["robot"])
         level = content["simplify"]
-    except (KeyError, TypeError, ValueError) as error:
-        raise ModelFileError(f"{path}: damaged robot description ({error})") from None
+    except (KeyError, TypeError, ValueError, ZeroDivisionError, RecursionError) as error:
+        raise ModelFileError(f"{path}: damaged robot description ({str(error)[:300]})") from None
     if document.get("key") != model_key(stored_robot, level):
         raise ModelFileError(
             f"{path}: written by irb140 {document.get('package_version')} (this is {__version__}); derive it again")
@@ -194,8 +258,31 @@ def load_model(path: str | os.PathLike, robot: Robot | None = None, simplify: st
         raise ModelFileError(f"{path}: holds the {level!r} level, not {simplify!r}")
     try:
         return _model_from_content(stored_robot if robot is None else robot, content)
-    except (KeyError, IndexError, TypeError, ValueError) as error:
-        raise ModelFileError(f"{path}: damaged expressions ({error})") from None
+    except (KeyError, IndexError, TypeError, ValueError, ZeroDivisionError, RecursionError) as error:
+        raise ModelFileError(f"{path}: damaged expressions ({str(error)[:300]})") from None
+
+
+def _read_regular_file(path: Path) -> str:
+    """The text of ``path`` if it is a regular file of at most ``MAX_FILE_BYTES``; a directory, FIFO,
+    device or socket is refused without being read (opening a FIFO for reading would block)."""
+    try:
+        descriptor = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    except FileNotFoundError:
+        raise ModelFileError(f"{path}: no such model file") from None
+    except OSError as error:
+        raise ModelFileError(f"{path}: cannot be opened ({error.strerror})") from None
+    status = os.fstat(descriptor)
+    if not stat.S_ISREG(status.st_mode):
+        os.close(descriptor)
+        raise ModelFileError(f"{path}: not a regular file; remove it (the cache writes files only)")
+    if status.st_size > MAX_FILE_BYTES:
+        os.close(descriptor)
+        raise ModelFileError(f"{path}: {status.st_size} bytes, more than a model file can hold")
+    with os.fdopen(descriptor, "rb") as stream:
+        try:
+            return stream.read(MAX_FILE_BYTES + 1).decode()
+        except (OSError, UnicodeDecodeError) as error:
+            raise ModelFileError(f"{path}: not a readable model file ({error})") from None
 
 
 def _model_from_content(robot: Robot, content: dict) -> DynamicsModel:
@@ -207,8 +294,12 @@ def _model_from_content(robot: Robot, content: dict) -> DynamicsModel:
 
     def decode(value):
         if trig is not None:
-            return trig.to_expr(trig.from_terms(value), q, qd, qdd)
-        return expr_from_json(value, symbols)
+            return trig.to_expr(trig.from_terms(_terms_from_json(value, len(trig.ring.gens))), q, qd, qdd)
+        expr = expr_from_json(value, symbols)
+        unknown = expr.free_symbols - set(q) - set(qd) - set(qdd)
+        if unknown:
+            raise ModelFileError(f"expression in symbols {sorted(map(str, unknown))}, not this robot's joints")
+        return expr
 
     M = sp.zeros(n, n)
     for i in range(n):
@@ -218,7 +309,9 @@ def _model_from_content(robot: Robot, content: dict) -> DynamicsModel:
     G = sp.Matrix([decode(x) for x in content["G"]])
     if Cqd.shape != (n, 1) or G.shape != (n, 1):
         raise ValueError("wrong number of entries")
-    return DynamicsModel(robot, level, q, qd, qdd, M, Cqd, G, content.get("method", "sequential"),
+    if level not in LEVELS:
+        raise ValueError(f"unknown level {str(level)[:20]!r}")
+    return DynamicsModel(robot, level, q, qd, qdd, M, Cqd, G, str(content.get("method", "sequential")),
                          dict(content.get("timings", {})), dict(content.get("sizes", {})))
 
 
@@ -240,16 +333,24 @@ def load_or_derive(robot: Robot, simplify: str = "canonical", directory: str | o
                    **derive_options) -> DynamicsModel:
     """The derived model of ``robot`` from the cache, or derived now (sequentially) and cached.
 
-    A damaged or mismatched cache file is reported with a warning, never trusted, and replaced.
+    A damaged, mismatched or unreadable cache file is reported with a warning, never trusted, and
+    replaced. Where the cache cannot be written (a read-only folder, say) the model is returned
+    uncached, with a warning. Models of symbolic robots are derived and returned, never cached.
     """
+    if robot.is_symbolic:
+        return derive(robot, simplify=simplify, **derive_options)
     path = cache_path(robot, simplify, directory)
-    if path.exists():
+    if os.path.lexists(path):
         try:
             return load_model(path, robot=robot, simplify=simplify)
         except ModelFileError as error:
             warnings.warn(f"ignoring the cached model: {error}; deriving it again", stacklevel=2)
     model = derive(robot, simplify=simplify, **derive_options)
-    save_model(model, path)
+    try:
+        save_model(model, path)
+    except OSError as error:
+        warnings.warn(f"could not cache the model at {path} ({error.strerror or error}); returning it uncached",
+                      stacklevel=2)
     return model
 
 

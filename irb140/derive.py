@@ -441,10 +441,61 @@ def run_sequential(robot: Robot, tasks: Sequence[Task], simplify: str) -> list[T
 
 METHODS = ("sequential", "parfor", "mpi")
 
+# How long a derivation may be expected to take before derive() asks for allow_long=True, and the
+# growth laws behind the estimate: least-squares fits t = a b^n over the dense random chains of the
+# performance study (results/bench.json, 2-core machine; dense chains are the worst case, so these
+# are upper bounds for real arms), and the readable level's cost per canonical term (trigsimp:
+# 0.05-0.1 s a term for those chains and the IRB 140).
+LONG_DERIVATION_S = 600.0
+GROWTH_LAWS = {"canonical": (0.00086, 4.40), "none": (0.0133, 2.48)}
+READABLE_SECONDS_PER_TERM = 0.1
+
+
+class DerivationTooLong(ValueError):
+    """A derivation estimated to take longer than the limit; ``derive(..., allow_long=True)`` runs it."""
+
+
+def estimated_seconds(robot: Robot, simplify: str) -> float:
+    """The growth-law estimate of a sequential derivation's time on a 2-core machine (an upper
+    bound: it is the law of dense chains). The readable level is estimated from the number of
+    terms of the canonical form, which is derived for that (quick where the estimate is small)."""
+    if simplify == "readable":
+        canonical = estimated_seconds(robot, "canonical")
+        if canonical > LONG_DERIVATION_S:
+            return canonical
+        terms = derive(robot, "canonical", count_ops=False).sizes["terms"]
+        return canonical + READABLE_SECONDS_PER_TERM * terms
+    factor, base = GROWTH_LAWS[simplify]
+    return factor * base ** robot.dof
+
+
+def _check_derivable(robot: Robot, simplify: str):
+    """A clear error for what the canonical form cannot hold (before any work starts)."""
+    if simplify == "none":
+        return
+    for i, link in enumerate(robot.links, start=1):
+        for name in ("alpha", "theta_offset"):
+            value = getattr(link, name)
+            if value.free_symbols or not (value / sp.pi * 2).is_Integer:
+                raise ValueError(
+                    f"link {i} {name}: {value} is not a multiple of pi/2; the {simplify!r} level works in "
+                    "polynomials of cos and sin of the joints and needs numeric twists and joint offsets that "
+                    "are multiples of pi/2 (use simplify='none' for others)")
+
+
+def _human(seconds: float) -> str:
+    if seconds < 120:
+        return f"{seconds:.0f} s"
+    if seconds < 7200:
+        return f"{seconds / 60:.0f} min"
+    if seconds < 2 * 86400:
+        return f"{seconds / 3600:.0f} h"
+    return f"{seconds / 86400:.0f} days"
+
 
 def derive(robot: Robot, simplify: str = "canonical", granularity: str = "columns",
            count_ops: bool = True, method: str = "sequential", engines: int = 2, view=None,
-           schedule: str = "paper", progress: bool = True) -> DynamicsModel:
+           schedule: str = "paper", progress: bool = True, allow_long: bool = False) -> DynamicsModel:
     """Derive M(q), C(q, qd) qd and G(q) of ``robot`` by Algorithm 1.
 
     ``method``: ``"sequential"`` (Algorithm 1, in this process), ``"parfor"`` (Algorithm 3, a
@@ -453,6 +504,10 @@ def derive(robot: Robot, simplify: str = "canonical", granularity: str = "column
     of a running cluster) or, without one, start a local cluster of ``engines`` engines (MPI:
     ``engines`` workers plus the master rank) and stop it again. ``schedule`` is MPI's
     ``"paper"`` (static J_p partition) or ``"dynamic"``. All methods give identical models.
+
+    Before starting, the time is estimated from the growth law (:func:`estimated_seconds`); above
+    ``LONG_DERIVATION_S`` it raises :class:`DerivationTooLong` with the estimate, unless
+    ``allow_long=True``.
 
     Example:
         >>> from irb140.models import planar_2link
@@ -464,6 +519,14 @@ def derive(robot: Robot, simplify: str = "canonical", granularity: str = "column
         raise ValueError(f"simplify: {simplify!r} is not one of {LEVELS}")
     if method not in METHODS:
         raise ValueError(f"method: {method!r} is not one of {METHODS}")
+    _check_derivable(robot, simplify)
+    if not allow_long:
+        estimate = estimated_seconds(robot, simplify)
+        if estimate > LONG_DERIVATION_S:
+            raise DerivationTooLong(
+                f"{robot.name}: a {simplify!r} derivation of {robot.dof} joints is estimated at about "
+                f"{_human(estimate)} of computing (growth law of dense chains on 2 cores; the limit is "
+                f"{LONG_DERIVATION_S:.0f} s); pass allow_long=True to run it anyway, or use fewer joints")
     start = time.perf_counter()
     tasks = task_list(robot.dof, granularity)
     timings = {}

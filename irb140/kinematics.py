@@ -206,8 +206,13 @@ def forward_kinematics(robot: Robot, q: Any) -> np.ndarray:
 def check_joint_array(values: Any, dof: int, name: str) -> np.ndarray:
     """``values`` as a float array of shape (dof,) or (dof, N); a clear error otherwise."""
     try:
-        array = np.asarray(values, dtype=float)
-    except (TypeError, ValueError):
+        raw = np.asarray(values)
+        if np.iscomplexobj(raw):  # a cast would drop the imaginary part with only a warning
+            raise ValueError(f"{name}: complex values are not joint angles or rates; give real numbers")
+        array = raw.astype(float)
+    except (TypeError, ValueError) as error:
+        if "complex values" in str(error):
+            raise
         raise ValueError(f"{name}: expected numbers, got {values!r}") from None
     if array.ndim not in (1, 2) or array.shape[0] != dof:
         raise ValueError(

@@ -95,3 +95,126 @@ def test_failed_write_keeps_the_old_file(tmp_path, monkeypatch):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         load_model(path)
+
+
+# --- trust boundaries: a model file from elsewhere can only fail to load -------------------------
+
+def forged(path, change):
+    """Apply ``change`` to a stored document and recompute its checksum, as anyone who can edit
+    the file can."""
+    from irb140.cache import _checksum
+    document = json.loads(path.read_text())
+    change(document)
+    document["checksum"] = _checksum(document["content"])
+    path.write_text(json.dumps(document))
+
+
+def raw_model_file(tmp_path):
+    robot = planar_2link()
+    load_or_derive(robot, simplify="none", directory=tmp_path)
+    return robot, cache_path(robot, "none", tmp_path)
+
+
+def nested(depth):
+    node = ["sym", "q1"]
+    for _ in range(depth):
+        node = ["add", node, ["int", "1"]]
+    return node
+
+
+@pytest.mark.parametrize("payload, message", [
+    (["sym", "__import__('os').system('touch MARKER')"], "not one the package writes"),
+    (["sym", "({ extern int system(const char*); system(\"touch MARKER\"); 0; })"], "not one the package writes"),
+    (["sym", "qd9"], "not this robot's joints"),
+    (nested(300), "deeper than 200"),
+    (["int", "9" * 4300], "at most 100 digits"),
+    (["rat", "1", "0"], "denominator 0"),
+    (["pow", ["sym", "q1"], ["int", "1000000000"]], "not a rational of at most 64"),
+    (["cos"], "arguments"),
+])
+def test_forged_expressions_are_refused_with_a_warning_and_derived_again(tmp_path, monkeypatch, payload, message):
+    monkeypatch.chdir(tmp_path)
+    robot, path = raw_model_file(tmp_path)
+    expected = derive(robot, simplify="none", count_ops=False)
+    forged(path, lambda d: d["content"]["G"].__setitem__(0, payload))
+    with pytest.raises(ModelFileError, match=message):
+        load_model(path, robot=robot)
+    with pytest.warns(UserWarning, match="ignoring the cached model"):
+        model = load_or_derive(robot, simplify="none", directory=tmp_path)
+    assert model.G == expected.G
+    model.numeric().G([0.1, 0.2])
+    assert not (tmp_path / "MARKER").exists()
+
+
+def test_forged_canonical_terms_are_refused(tmp_path):
+    robot = planar_2link()
+    load_or_derive(robot, directory=tmp_path)
+    path = cache_path(robot, "canonical", tmp_path)
+    for bad in ([[[0] * 8, 1, 0]], [[[0] * 3, 1, 1]], [[[99] * 8, 1, 1]], [[[0] * 8, "1" * 200, 1]]):
+        forged(path, lambda d: d["content"]["G"].__setitem__(0, bad))
+        with pytest.raises(ModelFileError):
+            load_model(path, robot=robot)
+
+
+def test_a_forged_robot_is_validated(tmp_path):
+    robot, path = raw_model_file(tmp_path)
+    forged(path, lambda d: d["content"]["robot"]["links"][0].__setitem__("mass", ["int", "-5"]))
+    with pytest.raises(ModelFileError, match="negative"):
+        load_model(path)
+
+
+def test_another_format_version_is_refused(tmp_path):
+    robot, path = raw_model_file(tmp_path)
+    document = json.loads(path.read_text())
+    document["format_version"] = 99
+    path.write_text(json.dumps(document))
+    with pytest.raises(ModelFileError, match="format version 99"):
+        load_model(path)
+
+
+@pytest.mark.parametrize("kind", ["directory", "fifo"])
+def test_a_directory_or_fifo_at_the_cache_path_is_refused_not_opened(tmp_path, kind):
+    import os
+    robot = planar_2link()
+    path = cache_path(robot, "canonical", tmp_path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.mkdir() if kind == "directory" else os.mkfifo(path)
+    with pytest.raises(ModelFileError, match="not a regular file"):
+        load_model(path)  # a FIFO opened for reading would block here
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        model = load_or_derive(robot, directory=tmp_path)
+    assert model.G == derive(robot).G
+    texts = [str(w.message) for w in caught]
+    assert any("ignoring the cached model" in t for t in texts)
+    if kind == "directory":  # it cannot be replaced by a file: the model comes back uncached
+        assert any("returning it uncached" in t for t in texts)
+
+
+def unwritable_directory(tmp_path):
+    import os
+    if os.geteuid() == 0:  # root writes through file modes; nothing can be created under /proc
+        return "/proc/irb140-cache-test"
+    folder = tmp_path / "read-only"
+    folder.mkdir(mode=0o555)
+    return folder
+
+
+def test_a_read_only_cache_returns_the_model_uncached(tmp_path):
+    robot = planar_2link()
+    with pytest.warns(UserWarning, match="returning it uncached"):
+        model = load_or_derive(robot, directory=unwritable_directory(tmp_path))
+    assert model.G == derive(robot).G
+
+
+def test_symbolic_models_are_derived_and_returned_not_cached(tmp_path):
+    from irb140.models import symbolic_robot
+    model = load_or_derive(symbolic_robot(planar_2link()), directory=tmp_path)
+    assert model.robot.is_symbolic and list(tmp_path.iterdir()) == []
+
+
+def test_json_nested_past_the_parsers_limit_is_refused(tmp_path):
+    robot, path = raw_model_file(tmp_path)
+    path.write_text('{"format": "irb140-dynamics-model", "content": ' + "[" * 100000 + "]" * 100000 + "}")
+    with pytest.raises(ModelFileError, match="not a readable model file"):
+        load_model(path)
