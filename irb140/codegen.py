@@ -19,7 +19,9 @@ import contextlib
 import ctypes
 import hashlib
 import os
+import re
 import shutil
+import stat
 import subprocess
 import tempfile
 import warnings
@@ -100,7 +102,9 @@ def _in_dependency_order(steps):
                 ordered.append((symbol, by_symbol[symbol]))
                 continue
             stack.append((symbol, True))
-            stack.extend((d, False) for d in by_symbol[symbol].free_symbols if d in by_symbol and d not in done)
+            # sorted: set order changes between processes, and the source must not (the compiled cache)
+            stack.extend((d, False) for d in sorted(by_symbol[symbol].free_symbols, key=str)
+                         if d in by_symbol and d not in done)
     return ordered
 
 
@@ -144,8 +148,24 @@ def expression_program(expressions: Sequence[sp.Expr], q: Sequence[sp.Symbol], i
     return _optimise(inputs, [], rewritten, trig)
 
 
+def check_symbols(program: Program, n: int):
+    """Refuse a program whose free symbols are not exactly its own: the inputs' entries (q1..qn,
+    ...), c_i/s_i and the names it defines. A symbol's name is printed into the generated code
+    as it is, so a name from elsewhere must never get that far."""
+    allowed = {f"{argument}{i + 1}" for argument in program.inputs for i in range(n)}
+    allowed |= {str(symbol) for pair in program.trig for symbol in pair}
+    defined = [str(symbol) for symbol, _ in program.definitions]
+    identifier = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+    unknown = sorted(name for name in {str(s) for s in program.used_symbols} - allowed - set(defined))
+    bad = [name for name in defined if not identifier.match(name)]
+    if unknown or bad:
+        raise ValueError(f"code generation: symbols {(unknown + bad)[:5]} are not inputs of "
+                         f"{', '.join(program.inputs)} for {n} joints; refusing to generate code from them")
+
+
 def numpy_source(name: str, program: Program, n: int, shape: tuple[int, ...]) -> str:
     """Python source of a function ``name(*inputs)`` returning an array of ``shape + batch``."""
+    check_symbols(program, n)
     printer = NumPyPrinter({"fully_qualified_modules": True})
     lines = [f"def {name}({', '.join(program.inputs)}):"]
     for argument in program.inputs:  # q -> q1, q2, ...; rows of a batch unpack the same way
@@ -208,6 +228,7 @@ def c_source(name: str, program: Program, n: int, shape: tuple[int, ...]) -> str
     can refuse them without a separate pass over the data. ``name_single(in, out)`` does one
     sample whose inputs lie one after the other in ``in``.
     """
+    check_symbols(program, n)
     printer = C99CodePrinter()
     arguments = ", ".join(f"const double *restrict {a}" for a in program.inputs)
     used = program.used_symbols
@@ -267,24 +288,96 @@ class CompilerMissing(RuntimeError):
     """No working C compiler: the compiled backend is not available."""
 
 
-def compile_library(source: str, directory: Path | None = None) -> Path:
-    """Build ``source`` into a shared library once, cached by a hash of source and flags.
+def library_identity(source: str, compiler: str) -> str:
+    """What a compiled library must say it is: a hash of its source, flags, compiler and processor."""
+    key = hashlib.sha256((source + " ".join(C_FLAGS) + compiler + _processor()).encode()).hexdigest()[:24]
+    return f"irb140-compiled-dynamics:{key}"
 
-    Tries with OpenMP first, then without. The library is written under a temporary name and
-    renamed, so a half-built file is never loaded.
+
+def _identity_source(identity: str) -> str:
+    return (f'const char irb140_identity_text[] = "{identity}";\n'
+            "const char *irb140_identity(void) { return irb140_identity_text; }\n")
+
+
+def _safe_directory(directory: Path) -> str | None:
+    """Why ``directory`` must not hold libraries this process loads, or None when it may: it
+    has to be ours and writable by nobody else (whoever can write there can run code in us)."""
+    try:
+        directory.mkdir(parents=True, exist_ok=True, mode=0o700)
+        status = directory.stat()
+    except OSError as error:
+        return f"{directory} cannot be used ({error.strerror or error})"
+    if status.st_uid != os.geteuid():
+        return f"{directory} belongs to another user (uid {status.st_uid})"
+    if status.st_mode & 0o022:
+        return f"{directory} is writable by group or others (mode {stat.S_IMODE(status.st_mode):o})"
+    if not os.access(directory, os.W_OK | os.X_OK):
+        return f"{directory} is not writable"
+    return None
+
+
+def _trusted_file(library: Path, identity: str) -> bool:
+    """Checks made before a library is opened (opening runs its constructors): a regular file of
+    ours, writable by nobody else, that carries the identity we expect."""
+    try:
+        status = library.lstat()
+        if not stat.S_ISREG(status.st_mode) or status.st_uid != os.geteuid() or status.st_mode & 0o022:
+            return False
+        return identity.encode() in library.read_bytes()
+    except OSError:
+        return False
+
+
+def _open_checked(library: Path, identity: str):
+    """The opened library if it is the one we expect (checked before and after opening), else None."""
+    if not _trusted_file(library, identity):
+        return None
+    try:
+        handle = ctypes.CDLL(str(library))
+        identify = handle.irb140_identity
+    except (OSError, AttributeError):
+        return None
+    identify.argtypes, identify.restype = [], ctypes.c_char_p
+    says = identify()
+    return handle if says == identity.encode() else None
+
+
+def compile_library(source: str, directory: Path | None = None):
+    """Build ``source`` into a shared library once, cached by a hash of source, flags, compiler and
+    processor; returns the opened library (a ``ctypes.CDLL``).
+
+    The library carries that hash as its identity, checked before it is opened (a file without it
+    is never opened, so a foreign library's code never runs) and after (a library of another
+    model or a damaged one is rebuilt). The cache folder must be ours and writable only by us;
+    where it is not, or cannot be written, the library is built in a private temporary folder for
+    this process only, with a warning. Tries with OpenMP first, then without. A library is
+    written under a temporary name and renamed, so a half-built file is never loaded.
     """
     from .cache import cache_dir
 
     compiler = find_compiler()
     if compiler is None:
         raise CompilerMissing("no C compiler found (set CC, or install gcc)")
+    identity = library_identity(source, compiler)
+    source = source + "\n" + _identity_source(identity)
     directory = Path(directory or cache_dir() / "compiled")
-    directory.mkdir(parents=True, exist_ok=True)
-    key = hashlib.sha256((source + " ".join(C_FLAGS) + compiler + _processor()).encode()).hexdigest()[:24]
-    library = directory / f"irb140_{key}.so"
-    if library.exists():
-        return library
-    with tempfile.TemporaryDirectory(dir=directory) as work:
+    problem = _safe_directory(directory)
+    if problem is not None:
+        warnings.warn(f"not caching the compiled library: {problem}; building it privately", stacklevel=3)
+        with tempfile.TemporaryDirectory(prefix="irb140-compiled-") as private:
+            return _build(source, compiler, Path(private) / "library.so", identity)  # stays mapped once opened
+    library = directory / f"irb140_{identity.rsplit(':', 1)[1]}.so"
+    if os.path.lexists(library):
+        handle = _open_checked(library, identity)
+        if handle is not None:
+            return handle
+        with contextlib.suppress(OSError):
+            library.unlink()  # not ours, another model's, or damaged: build it again
+    return _build(source, compiler, library, identity)
+
+
+def _build(source: str, compiler: str, library: Path, identity: str):
+    with tempfile.TemporaryDirectory(dir=library.parent) as work:
         source_file = Path(work) / "generated.c"
         source_file.write_text(source)
         built = Path(work) / library.name
@@ -292,22 +385,22 @@ def compile_library(source: str, directory: Path | None = None) -> Path:
         for extra in (["-fopenmp"], []):
             result = subprocess.run([compiler, *C_FLAGS, *extra, "-o", str(built), str(source_file), "-lm"],
                                     capture_output=True, text=True)
-            if result.returncode == 0:
-                try:
-                    ctypes.CDLL(str(built))  # only a library that loads goes into the cache
-                except OSError as error:
-                    errors.append(str(error))
-                    continue
-                os.replace(built, library)
-                return library
-            errors.append(result.stderr.strip()[-500:])
+            if result.returncode != 0:
+                errors.append(result.stderr.strip()[-500:])
+                continue
+            os.replace(built, library)
+            handle = _open_checked(library, identity)  # only a library that loads is kept
+            if handle is not None:
+                return handle
+            errors.append(f"the built library did not load or did not carry its identity {identity}")
+            library.unlink(missing_ok=True)
     raise CompilerMissing(f"{compiler} could not build the generated code: {errors[-1]}")
 
 
-def load_compiled(library: Path, name: str, inputs: int, n: int, shape: tuple[int, ...]) -> Callable:
-    """A Python function calling ``name`` from ``library`` on float64 arrays of shape (n,) or
-    (n, N); it returns None when an input holds NaN or infinity (the caller then says which)."""
-    handle = ctypes.CDLL(str(library))
+def load_compiled(handle, name: str, inputs: int, n: int, shape: tuple[int, ...]) -> Callable:
+    """A Python function calling ``name`` from the opened library ``handle`` on float64 arrays of
+    shape (n,) or (n, N); it returns None when an input holds NaN or infinity (the caller then
+    says which)."""
     batch_function, single_function = getattr(handle, name), getattr(handle, f"{name}_single")
     batch_function.argtypes = [ctypes.c_void_p] * (inputs + 1) + [ctypes.c_long]
     single_function.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
@@ -411,7 +504,7 @@ def numeric_dynamics(model, backend: str = "numpy") -> NumericDynamics:
         source = C_HEADER + "\n" + "\n".join(
             c_source(name, program, n, shape) for name, (program, shape) in programs.items())
         try:
-            library = compile_library(source)
+            library = compile_library(source)  # opened and checked
         except CompilerMissing as error:
             warnings.warn(f"compiled backend unavailable ({error}); using the numpy backend", stacklevel=2)
         else:

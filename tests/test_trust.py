@@ -1,0 +1,163 @@
+"""Trust boundaries of generated code and written files: nothing from outside becomes running code,
+the compiled cache opens only its own libraries, and files keep the modes users expect."""
+
+import os
+import stat
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from irb140.codegen import c_source, expression_program, numpy_source
+from irb140.files import atomic_open, write_json
+
+HAS_CC = any(subprocess.run(["sh", "-c", f"command -v {c}"], capture_output=True).returncode == 0
+             for c in ("cc", "gcc"))
+needs_cc = pytest.mark.skipif(not HAS_CC, reason="no C compiler (apt install gcc)")
+
+
+@pytest.mark.parametrize("name", ["__import__('os').system('touch MARKER')",
+                                  '({ extern int system(const char*); system("touch MARKER"); 0; })', "qd1 + x"])
+def test_code_generation_refuses_symbols_that_are_not_its_inputs(name):
+    q = sp.symbols("q1:3", real=True)
+    program = expression_program([sp.cos(q[0]) * sp.Symbol(name)], q)
+    for source in (numpy_source, c_source):
+        with pytest.raises(ValueError, match="not inputs of q for 2 joints"):
+            source("G", program, 2, (1,))
+
+
+ROBOTS = {"two": "planar_2link()", "one": "random_chain(1, seed=3)"}
+
+
+def compiled_tau(cache, robot="two", env=None):
+    """Run the compiled tau in a fresh process (a library is opened once per process)."""
+    script = textwrap.dedent(f"""
+        import warnings, numpy as np
+        from irb140.cache import load_or_derive
+        from irb140.models import planar_2link, random_chain
+        model = load_or_derive({ROBOTS[robot]})
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            compiled = model.numeric("c")
+        q = np.linspace(-1, 1, 3 * model.dof).reshape(3, model.dof)
+        print(compiled.backend, np.abs(compiled.tau(*q) - model.numeric().tau(*q)).max(), len(caught))
+        for w in caught: print("warning:", w.message)
+    """)
+    environment = {**os.environ, "IRB140_CACHE_DIR": str(cache), **(env or {})}
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=environment,
+                            timeout=300, cwd=cache if Path(cache).is_dir() else None)
+    assert result.returncode == 0, f"the process died ({result.returncode}): {result.stderr[-2000:]}"
+    backend, error, warned = result.stdout.split("\n")[0].split()
+    return backend, float(error), result.stdout
+
+
+def libraries(cache):
+    return sorted((Path(cache) / "compiled").glob("irb140_*.so"))
+
+
+FOREIGN = r"""
+#include <stdio.h>
+__attribute__((constructor)) static void planted(void) { FILE *f = fopen("MARKER", "w"); if (f) fclose(f); }
+long tau(const double *q, const double *qd, const double *qdd, double *out, long count) {
+    for (long k = 0; k < 2 * count; ++k) out[k] = 42; return 0; }
+long tau_single(const double *in, double *out) { out[0] = out[1] = 42; return 0; }
+"""
+
+
+@needs_cc
+def test_a_foreign_library_at_the_cached_path_is_never_opened(tmp_path):
+    backend, error, _ = compiled_tau(tmp_path)
+    assert backend == "c" and error < 1e-12
+    [library] = libraries(tmp_path)
+    source = tmp_path / "foreign.c"
+    source.write_text(FOREIGN)
+    subprocess.run(["cc", "-shared", "-fPIC", "-o", str(library), str(source)], check=True)
+    backend, error, _ = compiled_tau(tmp_path)
+    assert backend == "c" and error < 1e-12, "the torques came from the foreign library"
+    assert not (tmp_path / "MARKER").exists(), "the foreign library's constructor ran"
+    assert b"irb140-compiled-dynamics:" in library.read_bytes()  # rebuilt in its place
+
+
+@needs_cc
+def test_another_models_or_a_truncated_library_is_rebuilt(tmp_path):
+    compiled_tau(tmp_path, "one")
+    [one] = libraries(tmp_path)
+    compiled_tau(tmp_path, "two")
+    two = [p for p in libraries(tmp_path) if p != one][0]
+    one.write_bytes(two.read_bytes())  # another model's library at the 1-link key: it would crash
+    backend, error, _ = compiled_tau(tmp_path, "one")
+    assert backend == "c" and error < 1e-12
+    size = one.stat().st_size
+    one.write_bytes(one.read_bytes()[: size // 2])
+    backend, error, _ = compiled_tau(tmp_path, "one")
+    assert backend == "c" and error < 1e-12 and one.stat().st_size == size
+
+
+@needs_cc
+def test_the_cache_hits_across_processes(tmp_path):
+    for seed in ("1", "2", "3"):
+        compiled_tau(tmp_path, env={"PYTHONHASHSEED": seed})
+    assert len(libraries(tmp_path)) == 1
+
+
+@needs_cc
+def test_a_cache_folder_others_can_write_is_not_used(tmp_path):
+    (tmp_path / "compiled").mkdir()
+    (tmp_path / "compiled").chmod(0o777)
+    backend, error, output = compiled_tau(tmp_path)
+    assert backend == "c" and error < 1e-12
+    assert "is writable by group or others" in output and libraries(tmp_path) == []
+
+
+@needs_cc
+def test_an_unwritable_cache_still_gives_the_compiled_backend(tmp_path):
+    cache = "/proc/irb140-cache-test" if os.geteuid() == 0 else tmp_path / "ro"
+    if os.geteuid() != 0:
+        cache.mkdir(mode=0o555)
+    backend, error, output = compiled_tau(cache)
+    assert backend == "c" and error < 1e-12 and "not caching the compiled library" in output
+
+
+# --- files ----------------------------------------------------------------------------------------
+
+def mode(path):
+    return stat.S_IMODE(path.stat().st_mode)
+
+
+def test_new_files_get_the_umask_mode_and_rewritten_ones_keep_theirs(tmp_path):
+    old = os.umask(0o022)
+    try:
+        path = write_json(tmp_path / "new.json", {"a": 1})
+        assert mode(path) == 0o644
+        path.chmod(0o640)
+        write_json(path, {"a": 2})
+        assert mode(path) == 0o640
+    finally:
+        os.umask(old)
+
+
+def test_stale_temporaries_of_a_killed_writer_are_removed(tmp_path):
+    target = tmp_path / "model.json"
+    writer = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    stale = tmp_path / f".model.json.{writer.pid}.abc123.tmp"
+    stale.write_text("half a fi")
+    live = tmp_path / f".model.json.{os.getppid()}.def456.tmp"  # a writer still running
+    live.write_text("being written")
+    writer.kill()
+    writer.wait()
+    write_json(target, {"ok": True})
+    assert not stale.exists() and live.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == [live.name, "model.json"]
+
+
+def test_impossible_targets_get_clear_errors(tmp_path):
+    with pytest.raises(ValueError, match="empty file name"):
+        with atomic_open(""):
+            pass
+    with pytest.raises(IsADirectoryError, match="is a directory; give a file name inside it"):
+        write_json(tmp_path, {})
+    assert list(tmp_path.iterdir()) == []
