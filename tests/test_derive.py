@@ -142,9 +142,25 @@ def test_task_lists_cover_every_entry_once():
 
 def test_canonical_needs_rational_trigonometry():
     robot = robot_from_rows("odd twist", [[0.1, 0, 0.3, 0]], [1], [[0, 0, 0]], [[1, 1, 1]])
-    with pytest.raises(ValueError, match="twists and joint offsets must be multiples of pi/2"):
+    with pytest.raises(ValueError, match="link 1 alpha: 3/10 is not a multiple of pi/2.*simplify='none'"):
         derive(robot)
     assert derive(robot, simplify="none").M.shape == (1, 1)
+
+
+def test_a_symbolic_twist_is_a_clear_error_not_a_polynomial_error():
+    alpha = sp.Symbol("alpha1", real=True)
+    robot = robot_from_rows("symbolic twist", [[0.1, 0, alpha, 0]], [1], [[0, 0, 0]], [[1, 1, 1]])
+    with pytest.raises(ValueError, match="link 1 alpha: alpha1 is not a multiple of pi/2"):
+        derive(robot)
+
+
+def test_a_derivation_estimated_at_hours_is_refused_before_it_starts():
+    import time
+    from irb140.derive import DerivationTooLong
+    start = time.perf_counter()
+    with pytest.raises(DerivationTooLong, match=r"estimated at about 13 h .*allow_long=True"):
+        derive(random_chain(12))
+    assert time.perf_counter() - start < 5
 
 
 def test_unknown_level_is_refused():

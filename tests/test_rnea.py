@@ -118,3 +118,12 @@ def test_bad_state_gives_a_clear_error(argument, value, message):
     state = {"q": [0, 0], "qd": [0, 0], "qdd": [0, 0], argument: value}
     with pytest.raises(ValueError, match=message):
         rnea(planar_2link(), **state)
+
+
+def test_complex_joint_values_are_refused_not_cast():
+    import warnings
+    from irb140.models import planar_2link
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a cast would only warn (ComplexWarning)
+        with pytest.raises(ValueError, match="q: complex values are not joint angles"):
+            rnea(planar_2link(), np.array([0.1 + 1e-3j, 0.2]), np.zeros(2), np.zeros(2))
