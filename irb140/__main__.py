@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 from . import __version__
 from .cache import load_or_derive, save_model
-from .derive import LEVELS, derive
+from .derive import LEVELS, DerivationTooLong, derive
 from .files import write_json
 from .models import datasheet, paper
 from .verify import check_model
@@ -27,18 +29,94 @@ def _summary(model, path=None) -> str:
     return "\n".join(lines)
 
 
+class UsageError(Exception):
+    """A command-line value that cannot work: one line to the user, exit code 2, nothing written."""
+
+
+def _probe_writable(folder: Path, what: str):
+    """Fail now, before any work, when nothing can be written in ``folder``."""
+    try:
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as error:
+        raise UsageError(f"{what}: cannot write in {folder} ({error.strerror or error})") from None
+
+
+def output_file(text: str, what: str = "--out") -> Path:
+    """A file the command can write: a non-empty name, not a directory, in a writable folder."""
+    if not text.strip():
+        raise UsageError(f"{what}: an empty file name; give the file to write, e.g. {what} model.json")
+    path = Path(text)
+    if path.is_dir():
+        raise UsageError(f"{what}: {path} is a directory; give a file name inside it")
+    if path.exists() and not path.is_file():
+        raise UsageError(f"{what}: {path} is not a regular file; give another name")
+    if not path.parent.is_dir():
+        raise UsageError(f"{what}: the folder {path.parent} does not exist; create it first")
+    _probe_writable(path.parent, what)
+    return path
+
+
+def output_folder(text: str, what: str = "--results") -> Path:
+    """A folder the command can write in (created when missing)."""
+    if not text.strip():
+        raise UsageError(f"{what}: an empty folder name; give the folder to write to")
+    path = Path(text)
+    if path.exists() and not path.is_dir():
+        raise UsageError(f"{what}: {path} exists and is not a folder; give a folder")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise UsageError(f"{what}: cannot create {path} ({error.strerror or error})") from None
+    _probe_writable(path, what)
+    return path
+
+
+def positive_number(text: str) -> float:
+    """argparse type: a finite number > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"{text} is not a finite positive number of seconds")
+    return value
+
+
+def at_least(low: int):
+    """argparse type: an integer >= ``low``."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+        if value < low:
+            raise argparse.ArgumentTypeError(f"{value} is less than {low}")
+        return value
+    parse.__name__ = f"integer >= {low}"
+    return parse
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """argparse with its errors on one line (the usage is one --help away)."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def command_derive(args) -> int:
+    if args.out is not None:
+        output_file(args.out)
     robot = MODELS[args.model]()
     model = derive(robot, simplify=args.simplify, granularity=args.granularity)
-    path = save_model(model, args.out) if args.out else None
+    path = save_model(model, args.out) if args.out is not None else None
     print(_summary(model, path))
     return 0
 
 
 def command_demo(args) -> int:
     """The main headless job: derive both IRB 140 models, verify them, write a summary."""
-    out = Path(args.results)
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_folder(args.results)
     summary = {"irb140": __version__, "models": {}}
     failed = False
     for name, make in MODELS.items():
@@ -122,9 +200,7 @@ def simulate_demo(out: Path) -> dict:
 
 def command_bench(args) -> int:
     from .bench import bench_all, bench_derive, bench_numeric, bench_parallel
-    if args.budget <= 0:
-        print(f"--budget: {args.budget} s is not positive; give the seconds the run may take", file=sys.stderr)
-        return 2
+    output_folder(args.results)
     if args.what == "all":
         from .bench import STAGES
         stages = tuple(stage.strip() for stage in args.stages.split(",") if stage.strip())
@@ -146,9 +222,9 @@ def command_bench(args) -> int:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m irb140", description=__doc__)
+    parser = OneLineParser(prog="python -m irb140", description=__doc__)
     parser.add_argument("--version", action="version", version=__version__)
-    commands = parser.add_subparsers(dest="command", required=True)
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
 
     p = commands.add_parser("derive", help="derive M, C qd, G of an IRB 140 model and print a summary")
     p.add_argument("--model", choices=sorted(MODELS), default="datasheet")
@@ -167,12 +243,12 @@ def main(argv=None) -> int:
     p.add_argument("--results", default="results")
     p.add_argument("--quick", action="store_true",
                    help="skip the slow readable and naive routes (parallel: use the canonical level)")
-    p.add_argument("--max-engines", type=int, default=2, help="parallel: engine counts 1..N")
-    p.add_argument("--naive-budget", type=float, default=60.0, help="seconds allowed for trigsimp of raw M11")
-    p.add_argument("--budget", type=float, default=600.0,
+    p.add_argument("--max-engines", type=at_least(1), default=2, help="parallel: engine counts 1..N")
+    p.add_argument("--naive-budget", type=positive_number, default=60.0, help="seconds allowed for trigsimp of raw M11")
+    p.add_argument("--budget", type=positive_number, default=600.0,
                    help="all: seconds of wall time allowed (default 600, sized for 2 cores); longer runs "
                         "measure larger n and, from 3600 s, the readable and naive IRB 140 levels")
-    p.add_argument("--max-n", type=int, default=10, help="all: largest number of joints in the growth study")
+    p.add_argument("--max-n", type=at_least(2), default=10, help="all: largest number of joints in the growth study")
     p.add_argument("--stages", default="derive,numeric,symbolic,growth,parallel",
                    help="all: which stages to run, comma-separated (default: all five)")
     p.set_defaults(run=command_bench)
@@ -183,6 +259,9 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except (UsageError, DerivationTooLong, OSError) as error:  # what the user can fix: one line, no traceback
+        print(f"python -m irb140 {args.command}: error: {error}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

@@ -49,3 +49,24 @@ def test_bad_arguments_are_refused(tmp_path):
     result = run("bench", "all", "--budget", "0", "--results", str(tmp_path), cwd=tmp_path)
     assert result.returncode == 2 and "--budget" in result.stderr
     assert not (tmp_path / "bench.json").exists()
+
+
+def test_unusable_arguments_get_one_line_and_exit_code_2_with_nothing_written(tmp_path):
+    (tmp_path / "folder").mkdir()
+    cases = [
+        (("derive", "--out", "/proc/irb140-x"), "--out: cannot write in /proc"),
+        (("derive", "--out", str(tmp_path / "folder")), "is a directory; give a file name inside it"),
+        (("derive", "--out", ""), "--out: an empty file name"),
+        (("derive", "--out", str(tmp_path / "missing" / "m.json")), "does not exist; create it first"),
+        (("bench", "parallel", "--max-engines", "0", "--results", str(tmp_path)), "--max-engines: 0 is less than 1"),
+        (("bench", "all", "--max-n", "-3", "--results", str(tmp_path)), "--max-n: -3 is less than 2"),
+        (("bench", "all", "--budget", "nan", "--results", str(tmp_path)), "nan is not a finite positive number"),
+        (("demo", "--results", "/dev/null"), "/dev/null exists and is not a folder"),
+    ]
+    for arguments, message in cases:
+        result = run(*arguments, cwd=tmp_path)
+        assert result.returncode == 2, (arguments, result.stdout, result.stderr)
+        lines = result.stderr.strip().splitlines()
+        assert len(lines) == 1 and message in lines[0], (arguments, result.stderr)
+        assert "Traceback" not in result.stderr
+    assert sorted(p.name for p in tmp_path.rglob("*")) == ["folder"]
