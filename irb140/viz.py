@@ -26,11 +26,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .files import atomic_open
+from .files import atomic_open, checked_target
 from .kinematics import forward_kinematics
 from .models import Robot
 
 LOOPBACK = "127.0.0.1"
+ANSWER_TIMEOUT_S = 60  # how long a call waits for the server before it says the server is gone
 COLOURS = {"base": 0x555555, "link": 0xE8731A, "joint": 0x2F5C8F, "tool": 0xD62728, "trace": 0x1F77B4}
 
 
@@ -169,8 +170,29 @@ class Viewer:
         atexit.register(self.close)
         with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints the URL on connecting
             self.visualizer = meshcat.Visualizer(zmq_url=self.zmq_url)
-        self._build(triads)
+        # a receive with no server behind it would wait forever: bound it
+        import zmq
+        for option in (zmq.RCVTIMEO, zmq.SNDTIMEO):
+            self.visualizer.window.zmq_socket.setsockopt(option, ANSWER_TIMEOUT_S * 1000)
+        with self._talking():
+            self._build(triads)
         self.show(np.zeros(robot.dof))
+
+    @contextlib.contextmanager
+    def _talking(self):
+        """Around every exchange with the server: a clear error when it is closed, gone or silent."""
+        import zmq
+
+        if getattr(self, "process", None) is None:
+            raise ViewerError("this viewer is closed; open a new Viewer(robot) to show the robot again")
+        if self.process.poll() is not None:
+            raise ViewerError(f"the meshcat server has stopped (exit code {self.process.returncode}); "
+                              "open a new Viewer(robot)")
+        try:
+            yield self.visualizer
+        except zmq.error.ZMQError as error:
+            raise ViewerError(f"the meshcat server did not answer within {ANSWER_TIMEOUT_S} s ({error}); "
+                              "close this viewer and open a new one") from None
 
     def _node(self, index: int) -> str:
         return f"{self.prefix}/frame {index}"
@@ -201,20 +223,26 @@ class Viewer:
 
     def show(self, q):
         """Pose the robot at joint angles ``q`` (rad)."""
-        for index, frame in enumerate(self.frames(q)):
-            self.visualizer[self._node(index)].set_transform(np.ascontiguousarray(frame, dtype=np.float64))
+        frames = self.frames(q)
+        with self._talking() as visualizer:
+            for index, frame in enumerate(frames):
+                visualizer[self._node(index)].set_transform(np.ascontiguousarray(frame, dtype=np.float64))
 
     def animate(self, trajectory, trace: bool = True, max_rate: float = 50.0, play: bool = True):
         """A meshcat animation of ``trajectory`` at its real time rate (samples thinned to at
         most ``max_rate`` per second), with the tool path drawn as a line if ``trace``."""
-        import meshcat.animation
-        import meshcat.geometry as g
-
         t = np.asarray(trajectory.t, dtype=float)
         step = max(1, int(round((1.0 / max_rate) / (t[1] - t[0])))) if t.size > 1 else 1
         picked = np.arange(0, t.size, step)
         rate = 1.0 / (t[picked[1]] - t[picked[0]]) if picked.size > 1 else 1.0
         frames = self.frames(trajectory.q[:, picked])
+        with self._talking():
+            return self._send_animation(trajectory, frames, picked, rate, trace, play)
+
+    def _send_animation(self, trajectory, frames, picked, rate, trace, play):
+        import meshcat.animation
+        import meshcat.geometry as g
+
         animation = meshcat.animation.Animation(default_framerate=rate)
         for k in range(picked.size):
             with animation.at_frame(self.visualizer, k) as frame:
@@ -229,14 +257,17 @@ class Viewer:
     def to_html(self, path: str | os.PathLike) -> Path:
         """Write the scene (and the animation, if any) as one self-contained page that opens
         offline in any browser, with no server running. Written atomically."""
-        html = self.visualizer.static_html()
+        path = checked_target(path)
+        with self._talking() as visualizer:
+            html = visualizer.static_html()
         with atomic_open(path) as stream:
             stream.write(html)
         return Path(path)
 
     def jupyter_cell(self, height: int = 400):
         """The live viewer, for display in a notebook cell."""
-        return self.visualizer.jupyter_cell(height=height)
+        with self._talking() as visualizer:
+            return visualizer.jupyter_cell(height=height)
 
     def close(self):
         """Stop the server (safe to call twice)."""

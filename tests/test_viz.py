@@ -103,3 +103,43 @@ def test_no_server_survives_close():
     live.close()
     live.close()  # twice is fine
     assert set(stack_processes()) - before == set()
+
+
+def test_a_closed_viewer_says_so_instead_of_waiting_forever(tmp_path):
+    import threading
+    from irb140.viz import ViewerError
+    closed = Viewer(paper(), triads=False)
+    closed.close()
+    outcome = {}
+
+    def use_it():
+        for name, call in (("show", lambda: closed.show(np.zeros(6))),
+                           ("to_html", lambda: closed.to_html(tmp_path / "x.html")),
+                           ("animate", lambda: closed.animate(demo_trajectory(rate=10.0)))):
+            try:
+                call()
+                outcome[name] = "returned"
+            except ViewerError as error:
+                outcome[name] = str(error)
+    worker = threading.Thread(target=use_it, daemon=True)
+    worker.start()
+    worker.join(10)
+    assert not worker.is_alive(), "a call on a closed viewer blocked"
+    assert all("this viewer is closed" in text for text in outcome.values()) and len(outcome) == 3, outcome
+    assert not (tmp_path / "x.html").exists()
+
+
+def test_a_viewer_whose_server_died_says_so(tmp_path):
+    from irb140.viz import ViewerError
+    with Viewer(paper(), triads=False) as orphan:
+        orphan.process.kill()
+        orphan.process.wait()
+        with pytest.raises(ViewerError, match="meshcat server has stopped"):
+            orphan.show(np.zeros(6))
+
+
+def test_to_html_refuses_an_empty_name_or_a_folder(viewer, tmp_path):
+    with pytest.raises(ValueError, match="empty file name"):
+        viewer.to_html("")
+    with pytest.raises(IsADirectoryError, match="is a directory"):
+        viewer.to_html(tmp_path)
