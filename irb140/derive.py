@@ -520,6 +520,13 @@ def derive(robot: Robot, simplify: str = "canonical", granularity: str = "column
     if method not in METHODS:
         raise ValueError(f"method: {method!r} is not one of {METHODS}")
     _check_derivable(robot, simplify)
+    if method != "sequential" and view is None:  # before any work: a count we would refuse to start
+        import warnings
+
+        from . import parallel
+        with warnings.catch_warnings():  # the cluster itself warns about oversubscription
+            warnings.simplefilter("ignore")
+            parallel.check_engine_count(engines, "MPI workers" if method == "mpi" else "engines")
     if not allow_long:
         estimate = estimated_seconds(robot, simplify)
         if estimate > LONG_DERIVATION_S:

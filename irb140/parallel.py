@@ -25,11 +25,14 @@ from __future__ import annotations
 import contextlib
 import importlib.util
 import os
+import select
 import shutil
 import signal
+import subprocess
 import sys
 import tempfile
 import time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterator, Sequence
@@ -39,6 +42,8 @@ from .models import Robot
 
 LOOPBACK = "127.0.0.1"
 ASSIGN, RESULT = 11, 12  # MPI message tags
+WATCHDOG = "irb140-cluster-watchdog"  # names the watchdog process (for ps, and so watchdogs spare each other)
+NO_ENGINES_GRACE_S = 3.0  # how long a run waits for an engine to come back before giving up
 
 
 class ClusterError(RuntimeError):
@@ -76,33 +81,67 @@ def _check_mpi(launcher: str) -> Path:
     return path
 
 
+def engine_cap() -> int:
+    """The most engines this package starts on this machine: 4 per core (more only slow it down:
+    100 engines on 2 cores took 11 GB and a load of 67 for half a second of work)."""
+    return 4 * (os.cpu_count() or 1)
+
+
+def check_engine_count(engines, what: str = "engines", busy: int | None = None):
+    """A clear error for a count that cannot be started here, a warning when more than one per
+    core would compute at once (``busy``, default all; MPI's master rank mostly waits)."""
+    if isinstance(engines, bool) or not isinstance(engines, int):
+        raise ValueError(f"{what}: expected a whole number, got {engines!r}")
+    if engines < 1:
+        raise ValueError(f"{what}: need at least 1, got {engines}")
+    if engines > engine_cap():
+        raise ValueError(
+            f"{what}: {engines} is more than this machine's cap of {engine_cap()} (4 per core, "
+            f"{os.cpu_count()} cores); to run that many, start your own cluster (e.g. `ipcluster start -n "
+            f"{engines}` on machines that have the cores) and pass its client as view=")
+    if (engines if busy is None else busy) > (os.cpu_count() or 1):
+        warnings.warn(f"{what}: {engines} engines on {os.cpu_count()} cores; more engines than cores only "
+                      "share the same cores", stacklevel=3)
+
+
 @contextlib.contextmanager
 def cluster(engines: int = 2, mpi: bool = False, ip: str = LOOPBACK, timeout: float = 60.0,
-            launcher: str = "gforker") -> Iterator:
+            launcher: str = "gforker", engine_prefix: Sequence[str] = ()) -> Iterator:
     """Start an ipyparallel controller and ``engines`` engines; yield a connected ``Client``.
 
     With ``mpi=True`` the engines are MPI ranks started by the MPICH ``mpiexec`` of this
     environment (``launcher``: ``"gforker"`` keeps everything on 127.0.0.1, ``"hydra"`` does
-    not). The controller binds ``ip`` (loopback unless asked). The cluster is stopped on leaving
-    the block, whatever happened inside it. Engines not up within ``timeout`` seconds raise a
-    :class:`ClusterError` that shows their output.
+    not). The controller binds ``ip`` (loopback unless asked). ``engine_prefix`` runs each local
+    engine under a command, e.g. ``["ip", "netns", "exec", "hostB"]`` for engines in another network
+    namespace (they find the controller through the connection files, so they need this file
+    system). Engines not up within ``timeout`` seconds raise a :class:`ClusterError` that shows
+    their output.
+
+    The cluster is stopped on leaving the block, whatever happened inside it, and it dies with
+    its owner: SIGTERM and SIGHUP stop it like an exception, and a watchdog process stops every
+    process it started and removes its folder when the owner is killed outright (SIGKILL).
+    Counts above :func:`engine_cap` are refused; start such clusters yourself and pass ``view=``.
     """
     import ipyparallel as ipp
     from traitlets.config import Config
 
-    if engines < 1:
-        raise ValueError(f"engines: need at least 1, got {engines}")
+    check_engine_count(engines, "MPI ranks" if mpi else "engines", busy=engines - 1 if mpi else engines)
     config = Config()
     if mpi:
         config.MPILauncher.mpi_cmd = [str(_check_mpi(launcher))]
         config.MPILauncher.environment = {"UCX_NET_DEVICES": "lo"} if ip == LOOPBACK else {}
+    if engine_prefix:
+        config.LocalEngineLauncher.engine_cmd = [*engine_prefix, sys.executable, "-m", "ipyparallel.engine"]
     profile_dir = tempfile.mkdtemp(prefix="irb140-ipp-")
     already_running = descendants(os.getpid())
-    previous_handler = _stop_on_sigterm()
-    handle = ipp.Cluster(n=engines, engines="mpi" if mpi else "local", controller_ip=ip, config=config,
-                         profile_dir=profile_dir, log_level=40, shutdown_atexit=True, engine_timeout=int(timeout))
-    client = None
+    guard = _start_watchdog(profile_dir, already_running)
+    previous_handlers = _stop_on_signals()
+    started: dict[int, int] = {}
+    client = handle = None
     try:
+        handle = ipp.Cluster(n=engines, engines="mpi" if mpi else "local", controller_ip=ip, config=config,
+                             profile_dir=profile_dir, log_level=40, shutdown_atexit=True,
+                             engine_timeout=int(timeout))
         handle.start_controller_sync()
         handle.start_engines_sync()
         client = handle.connect_client_sync()
@@ -118,47 +157,139 @@ def cluster(engines: int = 2, mpi: bool = False, ip: str = LOOPBACK, timeout: fl
                 + (", that mpi4py and mpiexec work (`mpiexec -n 2 python -c 'import mpi4py.MPI'`)" if mpi else "")
                 + " and that no firewall blocks ports on " + ip + ". Engine output:\n" + output
             ) from None
+        started.update(_identities(descendants(os.getpid()) - already_running - {guard.pid}))
         yield client
     finally:
-        started = descendants(os.getpid()) - already_running
+        # everything started for this cluster, also what was re-parented since (an engine whose
+        # mpiexec was killed belongs to init now)
+        started.update(_identities(descendants(os.getpid()) - already_running - {guard.pid}))
         if client is not None:
             with contextlib.suppress(Exception):
                 client.close()
-        with contextlib.suppress(Exception):
-            handle.stop_cluster_sync()
+        if handle is not None:
+            with contextlib.suppress(Exception):
+                handle.stop_cluster_sync()
         _reap(started)
         shutil.rmtree(profile_dir, ignore_errors=True)
-        if previous_handler is not None:
-            signal.signal(signal.SIGTERM, previous_handler)
+        _stop_watchdog(guard)
+        _restore_signals(previous_handlers)
 
 
-def _stop_on_sigterm():
-    """Turn SIGTERM into SystemExit while a cluster runs, so that ``kill`` also stops the
-    engines (the default action would end this process and orphan them). Main thread only;
-    returns the previous handler, or None where none was installed."""
+# --- processes --------------------------------------------------------------------------------------
+
+def _start_time(pid: int) -> int | None:
+    """When ``pid`` started (clock ticks since boot), or None when it does not run: a pid and its
+    start time name one process, even after the pid is reused."""
+    try:
+        return int(Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[19])
+    except (OSError, ValueError, IndexError):
+        return None
+
+
+def _identities(pids) -> dict[int, int]:
+    return {pid: start for pid in pids if (start := _start_time(pid)) is not None}
+
+
+def _same_process(pid: int, start: int) -> bool:
+    return _start_time(pid) == start
+
+
+def _start_watchdog(profile_dir: str, already_running: set[int]) -> subprocess.Popen:
+    """A small process that outlives this one: if this process dies without stopping its cluster
+    (SIGKILL, a crash), it kills every process the cluster started and removes ``profile_dir``.
+    It learns of this process's death from the end of its stdin pipe. Its own session keeps it
+    out of the terminal's SIGHUP and SIGINT."""
+    code = (f"from irb140.parallel import watchdog; watchdog({os.getpid()}, {profile_dir!r}, "
+            f"{sorted(already_running)!r})")
+    return subprocess.Popen([sys.executable, "-c", code, WATCHDOG], stdin=subprocess.PIPE,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+
+
+def _stop_watchdog(guard: subprocess.Popen):
+    with contextlib.suppress(OSError, ValueError):
+        guard.stdin.write(b"done\n")
+        guard.stdin.close()
+    try:
+        guard.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        guard.kill()
+        guard.wait()
+
+
+def _is_watchdog(pid: int) -> bool:
+    with contextlib.suppress(OSError):
+        return WATCHDOG.encode() in Path(f"/proc/{pid}/cmdline").read_bytes()
+    return False
+
+
+def watchdog(owner: int, profile_dir: str, already_running, poll_s: float = 0.5):
+    """The watchdog's loop (run in its own process by :func:`cluster`): every ``poll_s`` seconds
+    note the processes ``owner`` has started since (and their descendants, wherever they were
+    re-parented); when ``owner`` dies without saying "done", stop them all and remove the folder."""
+    me, before, tracked = os.getpid(), set(already_running), {}
+    while True:
+        ready, _, _ = select.select([sys.stdin], [], [], poll_s)
+        if ready:
+            line = sys.stdin.readline()
+            if line.strip() == "done":
+                return
+            if line == "":
+                break  # the pipe's other end closed: the owner is gone
+        if os.getppid() != owner:
+            break
+        tree = _children()
+        found = _descendants_in(tree, [owner]) - before - {me}
+        found |= _descendants_in(tree, [p for p, s in tracked.items() if _same_process(p, s)])
+        for pid in found:
+            if pid not in tracked and not _is_watchdog(pid):
+                start = _start_time(pid)
+                if start is not None:
+                    tracked[pid] = start
+    tree = _children()
+    tracked.update(_identities(_descendants_in(tree, list(tracked)) - {me}))
+    _reap(tracked, grace=3.0, terminate_first=True)
+    shutil.rmtree(profile_dir, ignore_errors=True)
+
+
+def _stop_on_signals() -> dict:
+    """Turn SIGTERM and SIGHUP (a dropped SSH session) into SystemExit while a cluster runs, so
+    that they also stop the engines (their default action would end this process and orphan
+    them). Main thread only, and only where nobody else handles the signal; returns the
+    handlers to put back."""
     import threading
 
     if threading.current_thread() is not threading.main_thread():
-        return None
-    previous = signal.getsignal(signal.SIGTERM)
-    if previous not in (signal.SIG_DFL, None):
-        return None  # somebody else handles SIGTERM: leave it to them
+        return {}
+    previous = {}
 
     def stop(signum, frame):
         raise SystemExit(128 + signum)
 
-    signal.signal(signal.SIGTERM, stop)
+    for number in (signal.SIGTERM, signal.SIGHUP):
+        handler = signal.getsignal(number)
+        if handler in (signal.SIG_DFL, None):
+            signal.signal(number, stop)
+            previous[number] = handler
     return previous
 
 
-def descendants(pid: int) -> set[int]:
-    """Process ids of every descendant of ``pid`` (from /proc; empty where there is none)."""
+def _restore_signals(previous: dict):
+    for number, handler in previous.items():
+        signal.signal(number, handler)
+
+
+def _children() -> dict[int, list[int]]:
+    """parent pid -> child pids, for every process (from /proc)."""
     children: dict[int, list[int]] = {}
     for entry in Path("/proc").glob("[0-9]*"):
         with contextlib.suppress(OSError, ValueError, IndexError):
             parent = int(entry.joinpath("stat").read_text().rsplit(")", 1)[1].split()[1])
             children.setdefault(parent, []).append(int(entry.name))
-    found, stack = set(), [pid]
+    return children
+
+
+def _descendants_in(children: dict[int, list[int]], roots) -> set[int]:
+    found, stack = set(), list(roots)
     while stack:
         for child in children.get(stack.pop(), []):
             if child not in found:
@@ -167,19 +298,31 @@ def descendants(pid: int) -> set[int]:
     return found
 
 
-def _reap(pids: set[int], grace: float = 5.0):
-    """Wait for processes the cluster started to exit; kill those still there after ``grace`` s
-    (an engine's nanny outlives a killed engine for a few seconds)."""
+def descendants(pid: int) -> set[int]:
+    """Process ids of every descendant of ``pid`` (from /proc; empty where there is none)."""
+    return _descendants_in(_children(), [pid])
+
+
+def _reap(processes: dict[int, int], grace: float = 5.0, terminate_first: bool = False):
+    """Wait for the processes (pid -> start time) to exit, optionally asking them first (SIGTERM);
+    kill those still there after ``grace`` s (an engine's nanny outlives a killed engine for a
+    few seconds). A pid that now names another process is left alone."""
     def alive(pid):
+        if not _same_process(pid, processes[pid]):
+            return False
         with contextlib.suppress(OSError):
-            state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-            return state != "Z"
+            return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
         return False
 
+    if terminate_first:
+        for pid in processes:
+            if alive(pid):
+                with contextlib.suppress(OSError):
+                    os.kill(pid, signal.SIGTERM)
     deadline = time.monotonic() + grace
-    while any(alive(p) for p in pids) and time.monotonic() < deadline:
+    while any(alive(p) for p in processes) and time.monotonic() < deadline:
         time.sleep(0.1)
-    for pid in pids:
+    for pid in processes:
         if alive(pid):
             with contextlib.suppress(OSError):
                 os.kill(pid, signal.SIGKILL)
@@ -217,6 +360,9 @@ def local_cluster(engines: int = 2, **options):
 
 def mpi_cluster(workers: int = 2, **options):
     """MPI engines for Algorithm 2: ``workers`` worker ranks plus the master, rank 0."""
+    with warnings.catch_warnings():  # cluster() warns, counting the busy ranks
+        warnings.simplefilter("ignore")
+        check_engine_count(workers, "MPI workers")
     return cluster(workers + 1, mpi=True, **options)
 
 
@@ -364,10 +510,14 @@ def run_parfor(robot: Robot, tasks: Sequence[Task], simplify: str, view, retries
     results: dict[Task, TaskResult] = {}
     failed: dict[Task, str] = {}
     bar = Progress(len(ordered), f"parfor ({simplify})", enabled=progress)
+    alone_since = None  # when the last engine went away
     try:
         while pending:
             done = [ar for ar in pending if ar.ready()]
             if not done:
+                alone_since = None if view.client.ids else (alone_since or time.monotonic())
+                if alone_since is not None and time.monotonic() - alone_since > NO_ENGINES_GRACE_S:
+                    raise IncompleteDerivation([*pending.values(), *failed], "no engine is left to run them")
                 time.sleep(0.05)
                 continue
             for ar in done:
@@ -488,9 +638,19 @@ def run_mpi(robot: Robot, tasks: Sequence[Task], simplify: str, view, schedule: 
         raise ClusterError(f"the engines are not the ranks of one MPI job (ranks {ranks}); start them with mpi_cluster")
     async_result = direct.apply_async(mpi_master_worker, robot, tasks_to_send, simplify, schedule)
     bar = Progress(len(tasks), f"mpi ({simplify})", enabled=progress)
+    engines = set(direct.targets if isinstance(direct.targets, list) else client_of(view).ids)
+    gone_since = None
     try:
         while not async_result.ready():
             time.sleep(0.1)
+            # one rank gone and the others wait for its messages forever: say so instead
+            missing = engines - set(client_of(view).ids)
+            gone_since = (gone_since or time.monotonic()) if missing else None
+            if gone_since is not None and time.monotonic() - gone_since > NO_ENGINES_GRACE_S:
+                with contextlib.suppress(Exception):
+                    async_result.abort()
+                raise IncompleteDerivation(tasks, f"MPI rank engine(s) {sorted(missing)} stopped, and MPI cannot go on "
+                                                  "without them (the other ranks stay busy until their cluster stops)")
             data = async_result.data
             master = data[ranks.index(0)] if isinstance(data, list) and data else {}
             bar.update((master or {}).get("done", 0))

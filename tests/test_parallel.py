@@ -124,8 +124,9 @@ def test_an_engine_that_dies_mid_derivation_has_its_tasks_rerun():
 def test_a_failing_task_is_reported_by_name(local_engines):
     from irb140.models import robot_from_rows
     odd = robot_from_rows("odd twist", [[0.1, 0, 0.3, 0]], [1], [[0, 0, 0]], [[1, 1, 1]])
+    # derive() refuses this robot up front; the runner itself must name the task that failed remotely
     with pytest.raises(parallel.IncompleteDerivation, match=r"unfinished tasks: .*M\[1; 1\]"):
-        derive(odd, method="parfor", view=local_engines, progress=False)
+        parallel.run_parfor(odd, task_list(1), "canonical", local_engines, progress=False)
 
 
 def test_engines_that_do_not_start_in_time_give_a_clear_error():

@@ -1,0 +1,107 @@
+"""Clusters die with their owner, and a run whose engines are gone ends with an error, not a hang.
+Every test starts real ipyparallel clusters (local engines and MPI ranks under mpiexec)."""
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from irb140 import parallel
+from irb140.derive import derive
+from irb140.models import datasheet, paper
+
+os.environ.setdefault("IPP_NONINTERACTIVE", "1")
+
+HOLD = """
+import os, sys, time
+from irb140 import parallel
+with parallel.cluster(2, mpi={mpi}) as client:
+    print(" ".join(str(p) for p in parallel.descendants(os.getpid())), flush=True)
+    time.sleep(300)
+"""
+
+
+def alive(pid):
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.mark.parametrize("mpi", [False, True], ids=["local", "mpi"])
+@pytest.mark.parametrize("how", [signal.SIGKILL, signal.SIGHUP], ids=["SIGKILL", "SIGHUP"])
+def test_a_cluster_dies_with_its_owner_and_leaves_no_folder(tmp_path, mpi, how):
+    owner = subprocess.Popen([sys.executable, "-c", HOLD.format(mpi=mpi)], stdout=subprocess.PIPE, text=True,
+                             env={**os.environ, "TMPDIR": str(tmp_path), "IPP_NONINTERACTIVE": "1"})
+    try:
+        started = [int(p) for p in owner.stdout.readline().split()]
+        assert len(started) >= (6 if mpi else 5), started  # controller, engines (mpiexec), nannies, watchdog
+        assert list(tmp_path.glob("irb140-ipp-*")), "the cluster's folder should exist while it runs"
+        owner.send_signal(how)
+        owner.wait(timeout=60)
+        deadline = time.monotonic() + 30
+        while (left := [p for p in started if alive(p)]) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert not left, f"still running 30 s after the owner's {how.name}: {left}"
+        assert not list(tmp_path.glob("irb140-ipp-*")), "the cluster's folder was left behind"
+    finally:
+        owner.kill()
+        owner.wait()
+
+
+def test_all_engines_killed_mid_derivation_raises_within_seconds():
+    with parallel.local_cluster(2) as client:
+        engines = client[:].apply_sync(os.getpid)
+        threading.Timer(2.0, lambda: [os.kill(p, signal.SIGKILL) for p in engines]).start()
+        start = time.monotonic()
+        with pytest.raises(parallel.IncompleteDerivation, match=r"no engine is left.*unfinished tasks: .*M\["):
+            derive(datasheet(), simplify="readable", method="parfor", view=client, granularity="entries",
+                   count_ops=False, progress=False)
+        assert time.monotonic() - start < 2.0 + 30  # it used to wait for ever
+        assert not any(alive(p) for p in engines)
+
+
+def test_ranks_outliving_a_killed_mpiexec_are_stopped_with_the_cluster():
+    with pytest.raises(KeyboardInterrupt):
+        with parallel.mpi_cluster(2) as client:
+            ranks = client[:].apply_sync(os.getpid)
+            started = parallel.descendants(os.getpid())
+            mpiexec = [p for p in started if b"mpiexec" in Path(f"/proc/{p}/cmdline").read_bytes()]
+            os.kill(mpiexec[0], signal.SIGKILL)
+            time.sleep(1.0)
+            assert all(alive(p) for p in ranks)  # re-parented, still running
+            raise KeyboardInterrupt  # Ctrl-C
+    deadline = time.monotonic() + 10
+    while any(alive(p) for p in started) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert not [p for p in started if alive(p)]
+
+
+def test_a_dead_mpi_rank_ends_the_run_with_an_error():
+    with parallel.mpi_cluster(2) as client:
+        worker = client[:].apply_sync(os.getpid)[1]
+        threading.Timer(2.0, os.kill, (worker, signal.SIGKILL)).start()
+        start = time.monotonic()
+        with pytest.raises(parallel.IncompleteDerivation, match="unfinished tasks"):
+            derive(datasheet(), simplify="readable", method="mpi", view=client, granularity="entries",
+                   schedule="dynamic", count_ops=False, progress=False)
+        assert time.monotonic() - start < 30
+
+
+def test_engine_counts_are_checked_before_anything_starts():
+    before = parallel.descendants(os.getpid())
+    with pytest.raises(ValueError, match=r"engines: 100 is more than this machine's cap .*pass its client as view="):
+        derive(paper(), method="parfor", engines=100)
+    with pytest.raises(ValueError, match="MPI workers: need at least 1, got -1"):
+        derive(paper(), method="mpi", engines=-1)
+    with pytest.raises(ValueError, match="MPI workers: need at least 1, got 0"):
+        with parallel.mpi_cluster(0):
+            pass
+    assert parallel.descendants(os.getpid()) == before
+    with pytest.warns(UserWarning, match="more engines than cores"):
+        parallel.check_engine_count((os.cpu_count() or 1) + 1)
