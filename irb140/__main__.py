@@ -212,9 +212,9 @@ def command_bench(args) -> int:
         bench_all(args.results, budget_s=args.budget, max_n=args.max_n, engines=args.max_engines,
                   stages=stages)
     elif args.what == "derive":
-        bench_derive(args.results, readable=not args.quick, naive_budget_s=0 if args.quick else args.naive_budget)
+        bench_derive(args.results, trigsimp=not args.quick, naive_budget_s=0 if args.quick else args.naive_budget)
     elif args.what == "parallel":
-        bench_parallel(args.results, simplify="canonical" if args.quick else "readable",
+        bench_parallel(args.results, simplify="canonical" if args.quick else "trigsimp",
                        engine_counts=tuple(range(1, args.max_engines + 1)))
     elif args.what == "numeric":
         bench_numeric(args.results, samples=100_000 if args.quick else 1_000_000)
@@ -242,12 +242,12 @@ def main(argv=None) -> int:
                    help="all: the whole performance study within --budget, written to results/bench.json")
     p.add_argument("--results", default="results")
     p.add_argument("--quick", action="store_true",
-                   help="skip the slow readable and naive routes (parallel: use the canonical level)")
+                   help="skip the slow trigsimp and naive routes (parallel: use the canonical level)")
     p.add_argument("--max-engines", type=at_least(1), default=2, help="parallel: engine counts 1..N")
     p.add_argument("--naive-budget", type=positive_number, default=60.0, help="seconds allowed for trigsimp of raw M11")
     p.add_argument("--budget", type=positive_number, default=600.0,
                    help="all: seconds of wall time allowed (default 600, sized for 2 cores); longer runs "
-                        "measure larger n and, from 3600 s, the readable and naive IRB 140 levels")
+                        "measure larger n and, from 3600 s, the trigsimp and naive IRB 140 levels")
     p.add_argument("--max-n", type=at_least(2), default=10, help="all: largest number of joints in the growth study")
     p.add_argument("--stages", default="derive,numeric,symbolic,growth,parallel",
                    help="all: which stages to run, comma-separated (default: all five)")

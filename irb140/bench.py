@@ -68,11 +68,15 @@ def naive_m11(robot, budget_s: float) -> dict:
     return {"finished": True, "seconds": seconds, "ops": ops, "wall_s": time.perf_counter() - start}
 
 
-def bench_derive(out_dir: str | Path | None = "results", readable: bool = True, naive_budget_s: float = 60.0,
+def bench_derive(out_dir: str | Path | None = "results", trigsimp: bool = True, naive_budget_s: float = 60.0,
                  log=print) -> dict:
-    """Measure the derivation and write ``bench_derive.json`` (unless ``out_dir`` is None); returns the report."""
+    """Measure the derivation and write ``bench_derive.json`` (unless ``out_dir`` is None); returns the report.
+
+    Per IRB 140 model: canonical (best of 3, no cache: the RNEA in the ring and the SymPy
+    matrices), raw trees, readable (sum-of-angles, best of 3), the generated code's size, and with
+    ``trigsimp`` the paper's slow route (minutes)."""
     report = {"machine": machine(), "models": {}, "targets": {
-        "canonical_full_model_s": 1.0, "tau_ops_after_cse": 600}}
+        "canonical_full_model_s": 0.2, "readable_full_model_s": 5.0, "tau_ops_after_cse": 600}}
     for robot in (paper(), datasheet()):
         entry = {}
         seconds, model = _best_of(3, lambda: derive(robot, "canonical", count_ops=False))
@@ -84,10 +88,13 @@ def bench_derive(out_dir: str | Path | None = "results", readable: bool = True, 
         numeric = model.numeric()
         entry["generated_ops_after_cse"] = numeric.operation_counts
         log(f"{robot.name}: generated code {numeric.operation_counts} operations after CSE")
-        if readable:
-            seconds, nice = _best_of(1, lambda: derive(robot, "readable", granularity="entries", count_ops=True))
-            entry["readable"] = {"seconds": seconds, "ops": nice.sizes["total"]}
-            log(f"{robot.name}: readable {seconds:.1f} s, {nice.sizes['total']} operations")
+        seconds, nice = _best_of(3, lambda: derive(robot, "readable", count_ops=False))
+        entry["readable"] = {"seconds": seconds, "ops": operation_counts(nice)["total"]}
+        log(f"{robot.name}: readable (sum of angles) {seconds:.2f} s, {entry['readable']['ops']} operations")
+        if trigsimp:
+            seconds, slow = _best_of(1, lambda: derive(robot, "trigsimp", granularity="entries", count_ops=True))
+            entry["trigsimp"] = {"seconds": seconds, "ops": slow.sizes["total"]}
+            log(f"{robot.name}: trigsimp {seconds:.1f} s, {slow.sizes['total']} operations")
         if naive_budget_s > 0:
             entry["naive_trigsimp_M11"] = naive_m11(robot, naive_budget_s)
             log(f"{robot.name}: naive M11 {entry['naive_trigsimp_M11']}")
@@ -99,7 +106,7 @@ def bench_derive(out_dir: str | Path | None = "results", readable: bool = True, 
     return report
 
 
-def bench_parallel(out_dir: str | Path = "results", simplify: str = "readable", engine_counts=(1, 2),
+def bench_parallel(out_dir: str | Path = "results", simplify: str = "trigsimp", engine_counts=(1, 2),
                    robot=None, log=print) -> dict:
     """Sequential against parfor and MPI, per engine count and task granularity.
 
@@ -351,7 +358,7 @@ def measured(measure: Callable[..., Iterator[dict]], args: tuple, timeout_s: flo
 
 # --- growth with the number of joints -------------------------------------------------------------
 
-GROWTH_LEVELS = ("canonical", "none", "readable", "naive")
+GROWTH_LEVELS = ("canonical", "none", "readable", "trigsimp", "naive")
 
 
 def growth_chain(n: int, seed: int = 2026) -> Robot:
@@ -379,7 +386,7 @@ def _measure_level(robot, level: str) -> Iterator[dict]:
         yield {"seconds": time.perf_counter() - start}
         yield {"ops": sum(int(sp.count_ops(e)) for e in simplified)}
         return
-    model = derive(robot, level, granularity="entries" if level == "readable" else "columns", count_ops=False,
+    model = derive(robot, level, granularity="entries" if level == "trigsimp" else "columns", count_ops=False,
                    allow_long=True)
     first = {"seconds": time.perf_counter() - start}
     if "terms" in model.sizes:
@@ -476,7 +483,7 @@ def plot_growth(growth: dict, path: Path | None = None):
     import numpy as np
 
     fig, (ax_time, ax_size) = plt.subplots(1, 2, figsize=(11, 4.2))
-    markers = {"canonical": "o", "none": "s", "readable": "^", "naive": "v"}
+    markers = {"canonical": "o", "none": "s", "readable": "D", "trigsimp": "^", "naive": "v"}
     for level, entries in growth["levels"].items():
         done = [e for e in entries if "seconds" in e]
         if not done:
@@ -663,11 +670,11 @@ def crossover_analysis(crossover: dict, works: dict, task_seconds: list | None, 
 
     ``works`` names derivations, each ``{"work_s": ..., "task_seconds": [...]}`` (its sequential
     seconds and the times of the tasks it splits into; optionally ``"measured_wall_s"``, per
-    method, of a run on a running cluster), e.g. the canonical and readable IRB 140 models.
+    method, of a run on a running cluster), e.g. the canonical and trigsimp IRB 140 models.
     The break-even curves assume evenly shared work (:func:`irb140.performance.break_even_work`,
     a lower bound); the verdicts schedule the actual task times (largest first, measured
     overhead per task), so a single large task counts, and a measured run decides where there is
-    one. ``task_seconds`` (readable, entries) feed
+    one. ``task_seconds`` (trigsimp, entries) feed
     :func:`irb140.performance.extrapolate`.
     """
     from .performance import break_even_work, extrapolate, list_schedule
@@ -758,16 +765,16 @@ def plot_crossover(crossover: dict, analysis: dict, path: Path | None = None):
 
 # --- everything, within a budget ------------------------------------------------------------------
 
-def _readable_task_times(budget: Budget, out_dir: Path, log) -> dict | None:
-    """The readable IRB 140 (datasheet, entries) task times: measured if the budget allows, else
+def _trigsimp_task_times(budget: Budget, out_dir: Path, log) -> dict | None:
+    """The trigsimp IRB 140 (datasheet, entries) task times: measured if the budget allows, else
     those stored by ``bench parallel`` in ``bench_parallel.json`` (the source is recorded)."""
-    if budget.remaining() > READABLE_TASKS_S:
+    if budget.remaining() > TRIGSIMP_TASKS_S:
         robot = datasheet()
         start = time.perf_counter()
-        results = run_sequential(robot, task_list(robot.dof, "entries"), "readable")
+        results = run_sequential(robot, task_list(robot.dof, "entries"), "trigsimp")
         work = time.perf_counter() - start
         assembling = time.perf_counter()
-        assemble(robot, results, "readable", "sequential")
+        assemble(robot, results, "trigsimp", "sequential")
         return {"source": "measured in this run", "task_seconds": sorted((r.seconds for r in results), reverse=True),
                 "serial_s": time.perf_counter() - assembling, "work_s": work}
     stored = out_dir / "bench_parallel.json"
@@ -778,11 +785,11 @@ def _readable_task_times(budget: Budget, out_dir: Path, log) -> dict | None:
                 "task_seconds": entries["task_seconds"],
                 "serial_s": max(0.0, entries["seconds"] - entries["work_s"]), "work_s": entries["work_s"]}
     except (OSError, ValueError, KeyError):
-        budget.skip("readable task times", f"needs about {READABLE_TASKS_S:.0f} s and {stored} has none stored", log)
+        budget.skip("trigsimp task times", f"needs about {TRIGSIMP_TASKS_S:.0f} s and {stored} has none stored", log)
         return None
 
 
-READABLE_TASKS_S = 240.0  # the readable IRB 140, entry by entry, takes about 190 s here
+TRIGSIMP_TASKS_S = 240.0  # the trigsimp IRB 140, entry by entry, takes about 190 s here
 
 
 STAGES = ("derive", "numeric", "symbolic", "growth", "parallel")
@@ -793,7 +800,7 @@ def bench_all(out_dir: str | Path = "results", budget_s: float = 600.0, max_n: i
     """The performance study of lesson 08, within ``budget_s`` seconds of wall time.
 
     Stages, in order, each skipped (and recorded in ``skipped`` with the reason) when the budget
-    left is too small: the IRB 140 derivation levels (``bench_derive``; its readable and naive
+    left is too small: the IRB 140 derivation levels (``bench_derive``; its trigsimp and naive
     routes only in runs of an hour or more), the numeric backends, symbolic parameters,
     growth with n = 2..``max_n``, and when parallel pays (``bench_crossover``, then
     ``crossover_analysis``). Writes ``filename`` (checked by :func:`check_report`) and the plots
@@ -812,7 +819,7 @@ def bench_all(out_dir: str | Path = "results", budget_s: float = 600.0, max_n: i
         if stage not in stages:
             budget.skip(stage, "not asked for", log)
     if "derive" in stages and budget.allows("derive (IRB 140 levels)", 15.0 + (900.0 if long_run else 0.0), log):
-        report["derive"] = bench_derive(None, readable=long_run, naive_budget_s=300.0 if long_run else 0.0, log=log)
+        report["derive"] = bench_derive(None, trigsimp=long_run, naive_budget_s=300.0 if long_run else 0.0, log=log)
     if "numeric" in stages and budget.allows("numeric backends", 10.0, log):
         report["numeric"] = bench_numeric(None, samples=1_000_000, log=log)
     if "symbolic" in stages and budget.allows("symbolic parameters", 15.0, log):
@@ -820,7 +827,7 @@ def bench_all(out_dir: str | Path = "results", budget_s: float = 600.0, max_n: i
     # keep back what the parallel stage needs, if it can run at all
     reserve = 0.0
     if "parallel" in stages and budget.remaining() > 300.0:
-        reserve = 150.0 + (READABLE_TASKS_S if budget.remaining() > 3 * READABLE_TASKS_S else 0.0)
+        reserve = 150.0 + (TRIGSIMP_TASKS_S if budget.remaining() > 3 * TRIGSIMP_TASKS_S else 0.0)
     if "growth" in stages and budget.allows("growth", 3.0 + reserve, log):
         growth_budget = Budget(budget.remaining() - reserve)
         report["growth"] = bench_growth(growth_budget, max_n=max_n, cap_s=max(60.0, budget_s / 10), log=log)
@@ -829,17 +836,17 @@ def bench_all(out_dir: str | Path = "results", budget_s: float = 600.0, max_n: i
     if "parallel" in stages and budget.allows("parallel crossover", 90.0, log):
         crossover = bench_crossover(budget, engines=engines, log=log)  # clusters stop on SIGTERM themselves
         # the task times only matter if some method ran to compare them with
-        readable = _readable_task_times(budget, out, log) if crossover["methods"] else None
+        slow = _trigsimp_task_times(budget, out, log) if crossover["methods"] else None
         columns = crossover["sequential"]["columns"]
         measured_walls = {method: run["wall_s"] for method, entry in crossover["methods"].items()
                           for run in entry["runs"] if run["granularity"] == "columns"}
         works = {"canonical IRB 140": {"work_s": columns["work_s"], "task_seconds": columns["task_seconds"],
                                        "measured_wall_s": measured_walls}}
-        if readable:
-            works["readable IRB 140"] = {"work_s": readable["work_s"], "task_seconds": readable["task_seconds"]}
-        analysis = crossover_analysis(crossover, works, readable and readable["task_seconds"],
-                                      serial_s=readable["serial_s"] if readable else 0.0)
-        report["parallel"] = {"crossover": crossover, "readable_tasks": readable, "analysis": analysis}
+        if slow:
+            works["trigsimp IRB 140"] = {"work_s": slow["work_s"], "task_seconds": slow["task_seconds"]}
+        analysis = crossover_analysis(crossover, works, slow and slow["task_seconds"],
+                                      serial_s=slow["serial_s"] if slow else 0.0)
+        report["parallel"] = {"crossover": crossover, "trigsimp_tasks": slow, "analysis": analysis}
         if crossover["methods"]:
             plot_crossover(crossover, analysis, out / f"{Path(filename).stem}_crossover.png")
     report["skipped"] = budget.skipped
@@ -850,14 +857,14 @@ def bench_all(out_dir: str | Path = "results", budget_s: float = 600.0, max_n: i
     return report
 
 
-BENCH_SCHEMA_VERSION = 1
+BENCH_SCHEMA_VERSION = 2  # 2: the flint core; "readable" is the sum-of-angles level, "trigsimp" the paper's
 
 SECTIONS = {  # what each section of bench.json holds (checked by load_report)
     "derive": ("machine", "models"),
     "numeric": ("backends", "samples"),
     "symbolic": ("models", "targets"),
     "growth": ("levels", "fits", "rnea_program_ops", "irb140", "cap_s"),
-    "parallel": ("crossover", "analysis", "readable_tasks"),
+    "parallel": ("crossover", "analysis", "trigsimp_tasks"),
 }
 
 
@@ -912,7 +919,9 @@ def summary_table(report: dict) -> str:
     """The headline numbers of a ``bench_all`` report as a text table, each beside its target."""
     rows = [("measurement", "measured", "target / note")]
     for name, entry in report.get("derive", {}).get("models", {}).items():
-        rows.append((f"{name}: canonical model", f"{entry['canonical']['seconds']:.2f} s", "< 1 s"))
+        rows.append((f"{name}: canonical model", f"{entry['canonical']['seconds']:.2f} s", "<= 0.2 s"))
+        if "readable" in entry:
+            rows.append((f"{name}: readable (sum of angles)", f"{entry['readable']['seconds']:.2f} s", "<= 5 s"))
         rows.append((f"{name}: generated tau", f"{entry['generated_ops_after_cse']['tau']} ops", "< 600 ops"))
     for name, entry in report.get("symbolic", {}).get("models", {}).items():
         if "seconds" in entry:

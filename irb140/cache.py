@@ -21,12 +21,14 @@ from pathlib import Path
 import sympy as sp
 
 from . import __version__
-from .derive import LEVELS, DynamicsModel, TrigRing, derive, joint_symbols
+from .derive import LEVELS, DynamicsModel, derive
+from .ring import TrigRing
+from .symbols import joint_symbols
 from .files import write_json
 from .models import Robot, robot_from_rows
 
 FORMAT = "irb140-dynamics-model"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # 2: 'readable' is the sum-of-angles form, 'trigsimp' the paper's
 
 
 class ModelFileError(ValueError):
@@ -294,7 +296,7 @@ def _model_from_content(robot: Robot, content: dict) -> DynamicsModel:
 
     def decode(value):
         if trig is not None:
-            return trig.to_expr(trig.from_terms(_terms_from_json(value, len(trig.ring.gens))), q, qd, qdd)
+            return trig.to_expr(trig.from_terms(_terms_from_json(value, trig.generators)), q, qd, qdd)
         expr = expr_from_json(value, symbols)
         unknown = expr.free_symbols - set(q) - set(qd) - set(qdd)
         if unknown:

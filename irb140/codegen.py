@@ -2,12 +2,13 @@
 
 Two sources of code, both through common-subexpression elimination (CSE):
 
-* ``M(q)`` and ``G(q)`` are generated from the derived model's own expressions;
-* ``tau(q, qd, qdd)`` and ``Cqd(q, qd)`` are generated from the RNEA run once on symbols as a
-  *straight-line program*: every intermediate vector (velocities, accelerations, forces,
-  moments) gets a name instead of being expanded, which keeps the operation count linear in the
-  number of links (about 550 operations for the IRB 140's tau, against about 4,000 for the
-  expanded M qdd + C qd + G after CSE).
+* ``M(q)``, ``Cqd(q, qd)`` and ``G(q)`` are generated from the derived model's own expressions
+  (what the paper's ``matlabFunction`` does): whatever the model says, these say;
+* ``tau(q, qd, qdd)`` is generated from the RNEA run once on symbols as a *straight-line
+  program*: every intermediate vector (velocities, accelerations, forces, moments) gets a name
+  instead of being expanded, which keeps the operation count linear in the number of links
+  (about 550 operations for the IRB 140's tau, against about 4,000 for the expanded
+  M qdd + C qd + G after CSE). :func:`irb140.verify.check_model` checks that the two agree.
 
 Every function accepts one state of shape (n,) or a batch of shape (n, N) (samples along the
 last axis) and checks its input.
@@ -37,6 +38,7 @@ from sympy.printing.numpy import NumPyPrinter
 from .kinematics import check_joint_array, link_constants
 from .models import Robot
 from .rnea import rnea_generic
+from .symbols import joint_symbols
 
 
 @dataclass(frozen=True)
@@ -114,8 +116,8 @@ def rnea_program(robot: Robot, accelerations: bool = True, gravity: bool = True)
     With ``accelerations=False, gravity=False`` it computes C(q, qd) qd, with inputs (q, qd).
     """
     n = robot.dof
-    qd = [sp.Symbol(f"qd{i + 1}") for i in range(n)]
-    qdd = [sp.Symbol(f"qdd{i + 1}") for i in range(n)] if accelerations else [0] * n
+    _, qd, qdd = joint_symbols(n)
+    qd, qdd = list(qd), list(qdd) if accelerations else [0] * n
     trig = _trig_symbols(n)
     definitions: list = []
 
@@ -248,9 +250,10 @@ def c_source(name: str, program: Program, n: int, shape: tuple[int, ...]) -> str
                   f"            {symbol}_[b] = {function}(q[{i} * count + start + b]);"]
     lines += ["        #pragma omp simd", "        for (long b = 0; b < size; ++b) {",
               "            const long k = start + b;"]
+    used_names = {str(symbol) for symbol in used}  # by name: the model's symbols are real=True ones
     for argument in program.inputs:
         for i in range(n):
-            if sp.Symbol(f"{argument}{i + 1}") in used:
+            if f"{argument}{i + 1}" in used_names:
                 lines.append(f"            const double {argument}{i + 1} = {argument}[{i} * count + k];")
     lines += [f"            const double {symbol} = {symbol}_[b];" for _, symbol, _ in trig]
     for symbol, expr in program.definitions:
@@ -428,7 +431,9 @@ CHUNK = 2048  # samples per NumPy evaluation of a large batch
 class NumericDynamics:
     """Numeric callables of a derived model. Each takes arrays of shape (n,) or (n, N).
 
-    ``M(q)`` -> (n, n[, N]); ``Cqd(q, qd)``, ``G(q)`` -> (n[, N]); ``tau(q, qd, qdd)`` -> (n[, N]).
+    ``M(q)`` -> (n, n[, N]); ``Cqd(q, qd)``, ``G(q)`` -> (n[, N]), evaluating the model's own
+    expressions; ``tau(q, qd, qdd)`` -> (n[, N]), the RNEA's straight-line program (fast; checked
+    against M qdd + Cqd + G by :func:`irb140.verify.check_model`).
     ``sources`` holds the generated code and ``operation_counts`` its size after CSE.
     """
 
@@ -474,12 +479,13 @@ class NumericDynamics:
         return self._call("G", q)
 
     def tau(self, q, qd, qdd):
-        """Inverse dynamics tau = M qdd + C qd + G."""
+        """Inverse dynamics tau = M qdd + C qd + G, by the RNEA's straight-line program."""
         return self._call("tau", q, qd, qdd)
 
 
 def numeric_dynamics(model, backend: str = "numpy") -> NumericDynamics:
-    """Generate the numeric functions of a :class:`irb140.derive.DynamicsModel`.
+    """Generate the numeric functions of a :class:`irb140.derive.DynamicsModel`: M, Cqd and G
+    from the model's own expressions, tau from the RNEA's straight-line program.
 
     ``backend="numpy"`` (always available) evaluates the generated expressions on arrays;
     ``backend="c"`` compiles the same expressions as C (cached after the first build, OpenMP when
@@ -496,7 +502,7 @@ def numeric_dynamics(model, backend: str = "numpy") -> NumericDynamics:
     programs = {
         "M": (expression_program(mass_entries, model.q), (n, n)),
         "G": (expression_program(list(model.G), model.q), (n,)),
-        "Cqd": (rnea_program(model.robot, accelerations=False, gravity=False), (n,)),
+        "Cqd": (expression_program(list(model.Cqd), model.q, inputs=("q", "qd")), (n,)),
         "tau": (rnea_program(model.robot), (n,)),
     }
     counts = {name: program.operation_count for name, (program, _) in programs.items()}

@@ -17,10 +17,14 @@ Simplification levels:
     a unique normal form. A revolute chain's dynamics is a polynomial in c_i = cos q_i,
     s_i = sin q_i, qd, qdd with rational coefficients; with s_i^2 -> 1 - c_i^2 reduced away, two
     derivations are equal exactly when their expressions are identical (and G_1 of the IRB 140 is
-    exactly 0). The RNEA runs directly in a sparse polynomial ring (``sympy.polys.rings``).
+    exactly 0). The RNEA runs directly in that polynomial ring (python-flint, :mod:`irb140.ring`).
 ``"readable"``
-    the canonical form with each coefficient passed through ``trigsimp`` (sums of angles such as
-    sin(q2 + q3)): for display, and the slow, per-entry part that is worth doing in parallel.
+    the sum-of-angles normal form, the closed form a textbook prints (a cos q2 + b cos(q2 + q3)
+    ...), computed from the canonical polynomial by product-to-sum: unique too, and quick.
+``"trigsimp"``
+    the paper's route to readable expressions: ``trigsimp`` of each coefficient (grouped by its qd
+    monomial). Slow (minutes for the IRB 140): the heavy, per-entry work that the lessons fan
+    out over engines.
 """
 
 from __future__ import annotations
@@ -31,130 +35,14 @@ from dataclasses import dataclass, field, replace
 from typing import Iterable, Sequence
 
 import sympy as sp
-from sympy.polys.rings import PolyElement, ring
 
-from .kinematics import link_constants
 from .models import Robot
-from .rnea import rnea_generic, rnea_symbolic
+from .ring import TrigRing, sum_of_angles
+from .rnea import rnea_in_ring, rnea_symbolic
+from .symbols import joint_symbols
 
-LEVELS = ("none", "canonical", "readable")
+LEVELS = ("none", "canonical", "readable", "trigsimp")
 GRANULARITIES = ("columns", "entries")
-
-
-def joint_symbols(n: int) -> tuple[tuple[sp.Symbol, ...], tuple[sp.Symbol, ...], tuple[sp.Symbol, ...]]:
-    """The symbols q1..qn, qd1..qdn, qdd1..qddn (real)."""
-    make = lambda prefix: tuple(sp.symbols(f"{prefix}1:{n + 1}", real=True))  # noqa: E731
-    return make("q"), make("qd"), make("qdd")
-
-
-# --- the trigonometric polynomial ring -----------------------------------------------------------
-
-class TrigRing:
-    """The ring Q[c_1..c_n, s_1..s_n, qd_1..qd_n, qdd_1..qdd_n (, parameters)] with s_i^2 = 1 - c_i^2.
-
-    Elements are SymPy ``PolyElement`` s; :meth:`reduce` brings one to the canonical form (every s_i
-    of degree at most 1). Terms travel as plain tuples (:meth:`to_terms`), since ring elements do
-    not pickle.
-    """
-
-    def __init__(self, n: int, parameters: Sequence[sp.Symbol] = ()):
-        self.n = n
-        self.parameters = tuple(parameters)
-        names = ([f"c{i}" for i in range(1, n + 1)] + [f"s{i}" for i in range(1, n + 1)]
-                 + [f"qd{i}" for i in range(1, n + 1)] + [f"qdd{i}" for i in range(1, n + 1)]
-                 + [p.name for p in self.parameters])
-        self.ring, *gens = ring(names, sp.QQ)
-        self.c, self.s = gens[:n], gens[n:2 * n]
-        self.qd, self.qdd = gens[2 * n:3 * n], gens[3 * n:4 * n]
-        self.parameter_gens = gens[4 * n:]
-        self._one_minus_c2 = [1 - c**2 for c in self.c]
-
-    def constant(self, value: sp.Expr) -> PolyElement:
-        """An exact SymPy value (a rational, or a polynomial in the parameter symbols) in the ring."""
-        value = sp.expand(value)
-        if not value.free_symbols:
-            if not value.is_Rational:
-                raise ValueError(
-                    f"the canonical form needs rational constants, got {value}; twists and joint "
-                    "offsets must be multiples of pi/2 (use simplify='none' for other values)"
-                )
-            return self.ring(sp.QQ(int(value.p), int(value.q)))
-        unknown = value.free_symbols - set(self.parameters)
-        if unknown:
-            raise ValueError(f"parameter symbols {sorted(map(str, unknown))} are not in the ring")
-        poly = sp.Poly(value, *self.parameters)
-        result = self.ring.zero
-        offset = 4 * self.n
-        for monomial, coefficient in poly.terms():
-            if not coefficient.is_Rational:
-                raise ValueError(f"the canonical form needs rational coefficients, got {coefficient}")
-            exponents = [0] * offset + list(monomial)
-            result += self.ring({tuple(exponents): sp.QQ(int(coefficient.p), int(coefficient.q))})
-        return result
-
-    def reduce(self, poly: PolyElement) -> PolyElement:
-        """The canonical form: every s_i^(2k+r) replaced by s_i^r (1 - c_i^2)^k."""
-        n = self.n
-        if all(all(e < 2 for e in monomial[n:2 * n]) for monomial in poly.itermonoms()):
-            return poly
-        result = self.ring.zero
-        for monomial, coefficient in poly.iterterms():
-            high = [k for k in range(n) if monomial[n + k] >= 2]
-            if not high:
-                result += self.ring({monomial: coefficient})
-                continue
-            exponents = list(monomial)
-            factor = self.ring.one
-            for k in high:
-                half, rest = divmod(monomial[n + k], 2)
-                exponents[n + k] = rest
-                factor *= self._one_minus_c2[k] ** half
-            result += self.ring({tuple(exponents): coefficient}) * factor
-        return result
-
-    def to_terms(self, poly: PolyElement) -> list[tuple[tuple[int, ...], int, int]]:
-        """Plain (exponents, numerator, denominator) triples, sorted: picklable and JSON-able."""
-        return sorted((tuple(m), int(c.numerator), int(c.denominator)) for m, c in poly.iterterms())
-
-    def from_terms(self, terms: Iterable[Sequence]) -> PolyElement:
-        """Inverse of :meth:`to_terms`."""
-        return self.ring({tuple(m): sp.QQ(int(num), int(den)) for m, num, den in terms})
-
-    def expr_symbols(self, q, qd, qdd) -> list[sp.Expr]:
-        """What each generator stands for in an expression: cos q_i, sin q_i, qd_i, qdd_i, parameters."""
-        return ([sp.cos(x) for x in q] + [sp.sin(x) for x in q] + list(qd) + list(qdd)
-                + list(self.parameters))
-
-    def to_expr(self, poly: PolyElement, q, qd, qdd) -> sp.Expr:
-        """The SymPy expression of a ring element, in cos q_i, sin q_i, qd_i, qdd_i."""
-        return poly.as_expr(*self.expr_symbols(q, qd, qdd))
-
-    def from_expr(self, expr: sp.Expr, q, qd, qdd) -> PolyElement:
-        """A SymPy expression in sin/cos of the joints (sums of angles allowed) back into the ring."""
-        gens = [sp.Dummy(str(g)) for g in self.ring.gens]
-        mapping = dict(zip(self.expr_symbols(q, qd, qdd), gens))
-        expanded = sp.expand(sp.expand_trig(sp.sympify(expr))).xreplace(mapping)
-        leftover = expanded.free_symbols - set(gens)
-        if leftover or expanded.has(sp.cos, sp.sin):
-            raise ValueError(f"not a polynomial in cos/sin of the joints: {sorted(map(str, leftover))}")
-        poly = sp.Poly(expanded, *gens) if expanded != 0 else None
-        result = self.ring.zero
-        if poly is not None:
-            for monomial, coefficient in poly.terms():
-                result += self.ring({monomial: sp.QQ(int(coefficient.p), int(coefficient.q))})
-        return self.reduce(result)
-
-    def diff_q(self, poly: PolyElement, k: int) -> PolyElement:
-        """d/dq_k, using dc_k/dq_k = -s_k and ds_k/dq_k = c_k."""
-        c, s = self.c[k], self.s[k]
-        return self.reduce(-s * poly.diff(c) + c * poly.diff(s))
-
-    def rnea(self, robot: Robot, qd, qdd, gravity) -> list[PolyElement]:
-        """The RNEA in the ring, reduced to the canonical form."""
-        constants = link_constants(robot, self.constant, barycentric=True)
-        g = [0 if x == 0 else self.constant(x) for x in gravity]
-        tau = rnea_generic(robot, constants, self.c, self.s, qd, qdd, g)
-        return [self.reduce(self.ring(0) + t) for t in tau]
 
 
 # --- tasks ----------------------------------------------------------------------------------------
@@ -258,36 +146,38 @@ def run_task(robot: Robot, task: Task, simplify: str = "canonical") -> TaskResul
         trig = TrigRing(n, robot.parameter_symbols())
 
         def rnea_pass(qd, qdd, gravity):
-            return trig.rnea(robot, trig.qd if qd is None else qd, qdd, gravity)
+            return rnea_in_ring(trig, robot, trig.qd if qd is None else qd, qdd, gravity)
         torques = _task_torques(robot, task, rnea_pass)
         entries = {}
         for i in task.rows:
-            poly = trig.reduce(trig.ring(0) + torques[i])
+            poly = trig.reduce(torques[i])
             if simplify == "canonical":
                 entries[_key(task, i)] = trig.to_terms(poly)
+            elif simplify == "readable":
+                entries[_key(task, i)] = sum_of_angles(trig, poly, *joint_symbols(n))
             else:
-                entries[_key(task, i)] = readable(trig, poly, *joint_symbols(n))
+                entries[_key(task, i)] = trigsimp_by_rates(trig, poly, *joint_symbols(n))
     return TaskResult(task, entries, time.perf_counter() - start)
 
 
-def readable(trig: TrigRing, poly: PolyElement, q, qd, qdd) -> sp.Expr:
-    """``trigsimp`` of each coefficient of a canonical polynomial, grouped by its qd/qdd monomials.
+def trigsimp_by_rates(trig: TrigRing, poly, q, qd, qdd) -> sp.Expr:
+    """The paper's route: ``trigsimp`` of each coefficient of a canonical polynomial, grouped by its
+    qd/qdd monomials.
 
     The grouping makes the result independent of how the work was split into tasks, and keeps
     each ``trigsimp`` call small.
     """
     n = trig.n
-    groups: dict[tuple, dict] = {}  # rates-and-parameters exponents -> {trig-only monomial: coefficient}
-    for monomial, coefficient in poly.iterterms():
-        rates = tuple(monomial[2 * n:])
-        trig_only = tuple(monomial[:2 * n]) + (0,) * len(rates)
-        groups.setdefault(rates, {})[trig_only] = coefficient
+    groups: dict[tuple, list] = {}  # rates-and-parameters exponents -> [(trig-only exponents, coefficient)]
+    for exponents, coefficient in trig.terms(poly):
+        rates = exponents[2 * n:]
+        groups.setdefault(rates, []).append((exponents[:2 * n] + (0,) * len(rates), coefficient))
     rate_symbols = list(qd) + list(qdd) + list(trig.parameters)
     total = sp.Integer(0)
     for rates in sorted(groups):
-        coefficient = trig.ring(groups[rates]).as_expr(*trig.expr_symbols(q, qd, qdd))
+        part = trig.from_terms([(e, c.numerator, c.denominator) for e, c in groups[rates]])
         factor = sp.Mul(*[x**e for x, e in zip(rate_symbols, rates)])
-        total += sp.trigsimp(coefficient) * factor
+        total += sp.trigsimp(trig.to_expr(part, q, qd, qdd)) * factor
     return total
 
 
@@ -322,7 +212,7 @@ class DynamicsModel:
         """M qdd + C qd + G, the right-hand side of eq. (1)."""
         return self.M * sp.Matrix(self.qdd) + self.Cqd + self.G
 
-    def canonical_ring(self) -> tuple[TrigRing, list[list[PolyElement]], list[PolyElement], list[PolyElement]]:
+    def canonical_ring(self) -> tuple[TrigRing, list, list, list]:
         """M, Cqd and G as canonical ring elements (whatever this model's simplification level)."""
         trig = TrigRing(self.dof, self.robot.parameter_symbols())
         to_ring = lambda e: trig.from_expr(e, self.q, self.qd, self.qdd)  # noqa: E731
@@ -336,8 +226,7 @@ class DynamicsModel:
         trig, M, _, _ = self.canonical_ring()
         n = self.dof
         dM = [[[trig.diff_q(M[i][j], k) for k in range(n)] for j in range(n)] for i in range(n)]
-        half = sp.QQ(1, 2)
-        return [[[trig.to_expr((dM[i][j][k] + dM[i][k][j] - dM[j][k][i]) * half, self.q, self.qd, self.qdd)
+        return [[[trig.to_expr((dM[i][j][k] + dM[i][k][j] - dM[j][k][i]) / 2, self.q, self.qd, self.qdd)
                   for k in range(n)] for j in range(n)] for i in range(n)]
 
     def coriolis_matrix(self) -> sp.Matrix:
@@ -403,9 +292,11 @@ def assemble(robot: Robot, results: Sequence[TaskResult], simplify: str, method:
             return finish(entries[("Cqd", i)])
         if simplify == "canonical":
             poly = sum((trig.from_terms(entries[("Cqd", i, j, k)]) * trig.qd[j] * trig.qd[k] for j, k in pairs),
-                       trig.ring.zero)
+                       trig.zero)
             return trig.to_expr(poly, q, qd, qdd)
-        return sum((entries[("Cqd", i, j, k)] * qd[j] * qd[k] for j, k in pairs), sp.Integer(0))
+        total = sum((entries[("Cqd", i, j, k)] * qd[j] * qd[k] for j, k in pairs), sp.Integer(0))
+        # the sum-of-angles form multiplies its rate monomials out, as a whole entry does
+        return sp.expand(total) if simplify == "readable" else total
 
     M = sp.zeros(n, n)
     for j in range(n):
@@ -444,11 +335,12 @@ METHODS = ("sequential", "parfor", "mpi")
 # How long a derivation may be expected to take before derive() asks for allow_long=True, and the
 # growth laws behind the estimate: least-squares fits t = a b^n over the dense random chains of the
 # performance study (results/bench.json, 2-core machine; dense chains are the worst case, so these
-# are upper bounds for real arms), and the readable level's cost per canonical term (trigsimp:
-# 0.05-0.1 s a term for those chains and the IRB 140).
+# are upper bounds for real arms), and the trigsimp level's cost per canonical term (0.05-0.1 s a
+# term for those chains and the IRB 140). The readable (sum-of-angles) level costs about what the
+# canonical one does.
 LONG_DERIVATION_S = 600.0
 GROWTH_LAWS = {"canonical": (0.00086, 4.40), "none": (0.0133, 2.48)}
-READABLE_SECONDS_PER_TERM = 0.1
+TRIGSIMP_SECONDS_PER_TERM = 0.1
 
 
 class DerivationTooLong(ValueError):
@@ -457,15 +349,15 @@ class DerivationTooLong(ValueError):
 
 def estimated_seconds(robot: Robot, simplify: str) -> float:
     """The growth-law estimate of a sequential derivation's time on a 2-core machine (an upper
-    bound: it is the law of dense chains). The readable level is estimated from the number of
+    bound: it is the law of dense chains). The trigsimp level is estimated from the number of
     terms of the canonical form, which is derived for that (quick where the estimate is small)."""
-    if simplify == "readable":
+    if simplify == "trigsimp":
         canonical = estimated_seconds(robot, "canonical")
         if canonical > LONG_DERIVATION_S:
             return canonical
         terms = derive(robot, "canonical", count_ops=False).sizes["terms"]
-        return canonical + READABLE_SECONDS_PER_TERM * terms
-    factor, base = GROWTH_LAWS[simplify]
+        return canonical + TRIGSIMP_SECONDS_PER_TERM * terms
+    factor, base = GROWTH_LAWS["none" if simplify == "none" else "canonical"]
     return factor * base ** robot.dof
 
 

@@ -386,11 +386,11 @@ def paper_partition(count: int, processes: int) -> list[list[int]]:
 def estimated_costs(robot: Robot, tasks: Sequence[Task], simplify: str) -> list[float]:
     """A cost estimate per task, to send the largest first.
 
-    For ``"readable"`` it is the number of terms of the task's canonical result (``trigsimp``
+    For ``"trigsimp"`` it is the number of terms of the task's canonical result (``trigsimp``
     time grows with it), read off one quick canonical derivation by columns. Otherwise a fixed
     ranking: C qd, then M by column (column 1 is the largest), then G.
     """
-    if simplify != "readable":
+    if simplify != "trigsimp":
         rank = {"Cqd": 3.0, "M": 2.0, "G": 1.0}
         return [rank[t.quantity] * 100 + len(t.rows) - (t.column or 0) for t in tasks]
     n = robot.dof

@@ -18,7 +18,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 import sympy as sp
 
-from .derive import TrigRing, joint_symbols
+from .ring import TrigRing
+from .rnea import rnea_in_ring
+from .symbols import joint_symbols
 from .kinematics import LinkConstants, check_joint_state, numeric_constants
 from .models import Robot, inertial_symbols, symbolic_robot
 from .rnea import rnea_generic
@@ -60,18 +62,17 @@ def regressor(robot: Robot) -> Regressor:
         raise ValueError(f"robot {robot.name!r}: no inertial symbols m1, mx1, ..., ZZ1; build it with "
                          "irb140.models.symbolic_robot")
     trig = TrigRing(n, robot.parameter_symbols())
-    tau = trig.rnea(robot, trig.qd, trig.qdd, list(robot.gravity))
+    tau = rnea_in_ring(trig, robot, trig.qd, trig.qdd, list(robot.gravity))
     position = {p: trig.parameters.index(p) for p in parameters}
     columns = [4 * n + position[p] for p in parameters]
     for i, poly in enumerate(tau):
-        for monomial in poly.itermonoms():
+        for monomial, _ in trig.terms(poly):
             degree = sum(monomial[k] for k in columns)
             if degree != 1:
                 raise ValueError(f"tau_{i + 1} has a term of degree {degree} in the inertial parameters; "
                                  "the robot must be written in the barycentric symbols of symbolic_robot")
     q, qd, qdd = joint_symbols(n)
-    gens = [trig.ring.gens[k] for k in columns]
-    Y = sp.Matrix(n, len(parameters), lambda i, j: trig.to_expr(tau[i].diff(gens[j]), q, qd, qdd))
+    Y = sp.Matrix(n, len(parameters), lambda i, j: trig.to_expr(trig.derivative(tau[i], columns[j]), q, qd, qdd))
     return Regressor(robot, parameters, q, qd, qdd, Y)
 
 

@@ -179,3 +179,13 @@ def rnea_symbolic(robot: Robot, q, qd, qdd, gravity=None) -> list[sp.Expr]:
     tau = rnea_generic(robot, constants, [sp.cos(x) for x in q], [sp.sin(x) for x in q],
                        list(qd), list(qdd), g)
     return [sp.sympify(t) for t in tau]
+
+
+def rnea_in_ring(ring, robot: Robot, qd, qdd, gravity) -> list:
+    """The RNEA (eqs. 14-22) in the trigonometric polynomial ring ``ring`` (an
+    :class:`irb140.ring.TrigRing`), in barycentric form, every intermediate vector reduced to the
+    canonical form as it is made (so that nothing grows past what the result needs)."""
+    constants = link_constants(robot, ring.constant, barycentric=True)
+    g = [0 if x == 0 else ring.constant(x) for x in gravity]
+    keep = lambda vector: [ring.reduce(x) for x in vector]  # noqa: E731
+    return [ring.reduce(t) for t in rnea_generic(robot, constants, ring.c, ring.s, qd, qdd, g, keep=keep)]

@@ -1,8 +1,9 @@
 """Physical checks of a derived model, for the demo and the lessons.
 
 Each check compares the model with something it must satisfy whatever the robot: M symmetric and
-positive definite, G_1 = 0 when joint 1 is parallel to gravity, and M qdd + C qd + G equal to an
-independent numeric RNEA at random states.
+positive definite, G_1 = 0 when joint 1 is parallel to gravity, the model's own M qdd + C qd + G
+(evaluated from its expressions) equal to an independent numeric RNEA at random states, and the
+generated straight-line tau equal to both.
 """
 
 from __future__ import annotations
@@ -35,10 +36,11 @@ def joint1_parallel_to_gravity(model: DynamicsModel) -> bool:
     return bool(np.linalg.norm(np.cross(axis, gravity)) < 1e-12 * max(1.0, np.linalg.norm(gravity)))
 
 
-def check_model(model: DynamicsModel, samples: int = 20, seed: int = 0) -> list[Check]:
-    """Run the checks; ``samples`` random states drawn with ``seed``."""
+def check_model(model: DynamicsModel, samples: int = 20, seed: int = 0, backend: str = "numpy") -> list[Check]:
+    """Run the checks; ``samples`` random states drawn with ``seed``; the numeric functions of
+    ``backend``. A model whose M, C qd or G is wrong (a C qd set to zero, say) fails."""
     n = model.dof
-    numeric = model.numeric()
+    numeric = model.numeric(backend)
     rng = np.random.default_rng(seed)
     q, qd, qdd = rng.uniform(-np.pi, np.pi, size=(3, n, samples))
     checks = []
@@ -54,6 +56,10 @@ def check_model(model: DynamicsModel, samples: int = 20, seed: int = 0) -> list[
     from_model = np.einsum("ijk,jk->ik", mass, qdd) + numeric.Cqd(q, qd) + numeric.G(q)
     reference = rnea(model.robot, q, qd, qdd)
     error = float(np.max(np.abs(from_model - reference)) / max(1.0, np.max(np.abs(reference))))
-    checks.append(Check("M qdd + C qd + G equals the numeric RNEA", bool(error < 1e-10),
-                        f"largest relative difference over {samples} random states: {error:.2e}"))
+    checks.append(Check("the model's M qdd + C qd + G equals the numeric RNEA", bool(error < 1e-10),
+                        f"largest relative difference over {samples} random states: {error:.2e} (tolerance 1e-10)"))
+    generated = numeric.tau(q, qd, qdd)
+    gap = float(np.max(np.abs(generated - from_model)) / max(1.0, np.max(np.abs(reference))))
+    checks.append(Check("the generated tau program equals the model", bool(gap < 1e-10),
+                        f"largest relative difference over {samples} random states: {gap:.2e} (tolerance 1e-10)"))
     return checks

@@ -12,7 +12,7 @@ from irb140.models import paper, planar_2link, random_chain
 
 def test_round_trip_is_exact_for_each_level(tmp_path):
     robot = random_chain(3, seed=2)
-    for level in ("none", "canonical", "readable"):
+    for level in ("none", "canonical", "readable", "trigsimp"):
         model = derive(robot, simplify=level, count_ops=False)
         path = save_model(model, tmp_path / f"{level}.json")
         loaded = load_model(path, robot=robot, simplify=level)

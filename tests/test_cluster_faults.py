@@ -60,7 +60,7 @@ def test_all_engines_killed_mid_derivation_raises_within_seconds():
         threading.Timer(2.0, lambda: [os.kill(p, signal.SIGKILL) for p in engines]).start()
         start = time.monotonic()
         with pytest.raises(parallel.IncompleteDerivation, match=r"no engine is left.*unfinished tasks: .*M\["):
-            derive(datasheet(), simplify="readable", method="parfor", view=client, granularity="entries",
+            derive(datasheet(), simplify="trigsimp", method="parfor", view=client, granularity="entries",
                    count_ops=False, progress=False)
         assert time.monotonic() - start < 2.0 + 30  # it used to wait for ever
         assert not any(alive(p) for p in engines)
@@ -88,7 +88,7 @@ def test_a_dead_mpi_rank_ends_the_run_with_an_error():
         threading.Timer(2.0, os.kill, (worker, signal.SIGKILL)).start()
         start = time.monotonic()
         with pytest.raises(parallel.IncompleteDerivation, match="unfinished tasks"):
-            derive(datasheet(), simplify="readable", method="mpi", view=client, granularity="entries",
+            derive(datasheet(), simplify="trigsimp", method="mpi", view=client, granularity="entries",
                    schedule="dynamic", count_ops=False, progress=False)
         assert time.monotonic() - start < 30
 

@@ -76,3 +76,25 @@ def test_without_a_compiler_the_numpy_backend_is_used(irb140_models, monkeypatch
         numeric = irb140_models["paper"].numeric(backend="c")
     assert numeric.backend == "numpy"
     assert numeric.tau(np.zeros(6), np.zeros(6), np.zeros(6)).shape == (6,)
+
+
+@pytest.mark.parametrize("backend", ["numpy", "c"])
+@pytest.mark.parametrize("factor", [0, 3])
+def test_a_wrong_coriolis_term_fails_the_checks(irb140_models, backend, factor):
+    from dataclasses import replace
+    from irb140.verify import check_model
+    model = irb140_models["datasheet"]
+    assert all(check.passed for check in check_model(model, backend=backend))
+    wrong = replace(model, Cqd=model.Cqd * factor)
+    failed = {check.name for check in check_model(wrong, backend=backend) if not check.passed}
+    assert failed == {"the model's M qdd + C qd + G equals the numeric RNEA",
+                      "the generated tau program equals the model"}, failed
+
+
+def test_numeric_functions_evaluate_the_models_own_expressions(irb140_models, rng):
+    from dataclasses import replace
+    model = irb140_models["paper"]
+    q, qd = rng.uniform(-1, 1, size=(2, 6))
+    doubled = replace(model, Cqd=model.Cqd * 2, G=model.G * 2)
+    np.testing.assert_allclose(doubled.numeric().Cqd(q, qd), 2 * model.numeric().Cqd(q, qd), rtol=1e-12)
+    np.testing.assert_allclose(doubled.numeric("c").G(q), 2 * model.numeric().G(q), rtol=1e-12, atol=1e-12)

@@ -95,9 +95,10 @@ def test_coriolis_matrix_reproduces_cqd_and_makes_mdot_minus_2c_skew(robot):
     assert np.abs(value).max() > 1e-3  # N itself is not zero: the identity is not trivially true
 
 
-def test_three_levels_agree_numerically(rng):
+def test_all_levels_agree_numerically(rng):
     robot = random_chain(3, seed=11)
-    models = {level: derive(robot, simplify=level, count_ops=False) for level in ("none", "canonical", "readable")}
+    models = {level: derive(robot, simplify=level, count_ops=False)
+              for level in ("none", "canonical", "readable", "trigsimp")}
     for _ in range(10):
         q, qd = rng.uniform(-np.pi, np.pi, size=(2, 3))
         values = {}
@@ -106,11 +107,35 @@ def test_three_levels_agree_numerically(rng):
             values[level] = np.concatenate([np.ravel(M_f(q, qd)), np.ravel(C_f(q, qd)), np.ravel(G_f(q, qd))])
         np.testing.assert_allclose(values["none"], values["canonical"], rtol=1e-11, atol=1e-12)
         np.testing.assert_allclose(values["readable"], values["canonical"], rtol=1e-11, atol=1e-12)
+        np.testing.assert_allclose(values["trigsimp"], values["canonical"], rtol=1e-11, atol=1e-12)
 
 
 def test_readable_level_uses_sums_of_angles():
     model = derive(planar_2link(), simplify="readable")
     assert model.G[0].has(sp.cos(model.q[0] + model.q[1]))
+    assert derive(planar_2link(), simplify="trigsimp").G[0].has(sp.cos(model.q[0] + model.q[1]))
+
+
+def test_readable_form_is_the_textbook_closed_form_of_the_two_link_arm():
+    # Spong, Hutchinson & Vidyasagar 7.4: m11 = m1 lc1^2 + m2 (l1^2 + lc2^2 + 2 l1 lc2 cos q2) + I1 + I2
+    l1, lc1, lc2, m1, m2, i1, i2, g = (1, sp.Rational(1, 2), sp.Rational(1, 2), 1, 1, sp.Rational(1, 10),
+                                       sp.Rational(1, 10), sp.Rational(981, 100))
+    model = derive(planar_2link(), simplify="readable")
+    q1, q2 = model.q
+    qd1, qd2 = model.qd
+    h = -m2 * l1 * lc2
+    assert model.M[0, 0] == m1 * lc1**2 + m2 * (l1**2 + lc2**2) + i1 + i2 + 2 * m2 * l1 * lc2 * sp.cos(q2)
+    assert model.M[0, 1] == m2 * lc2**2 + i2 + m2 * l1 * lc2 * sp.cos(q2)
+    assert model.G[1] == m2 * lc2 * g * sp.cos(q1 + q2)
+    assert sp.expand(model.Cqd[0] - (2 * h * sp.sin(q2) * qd1 * qd2 + h * sp.sin(q2) * qd2**2)) == 0
+
+
+def test_the_sum_of_angles_form_is_unique_whatever_the_route():
+    robot = random_chain(4, seed=9)
+    readable = derive(robot, simplify="readable", count_ops=False)
+    for other in (derive(robot, simplify="readable", granularity="entries", count_ops=False),
+                  derive(to_modified(robot), simplify="readable", count_ops=False)):
+        assert other.M == readable.M and other.Cqd == readable.Cqd and other.G == readable.G
 
 
 def test_canonical_form_is_unique_across_granularity_and_convention():

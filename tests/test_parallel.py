@@ -57,13 +57,13 @@ def test_all_three_methods_give_identical_canonical_models(robot, irb140_models,
         assert (parfor.method, mpi.method) == ("parfor", "mpi")
 
 
-def test_readable_level_in_parallel_has_the_same_canonical_form(local_engines, mpi_engines):
+def test_trigsimp_level_in_parallel_has_the_same_canonical_form(local_engines, mpi_engines):
     # trigsimp may choose different (equal) forms in different processes, so compare the unique
-    # canonical forms of the readable results
+    # canonical forms of the results
     robot = random_chain(3, seed=4)
     expected = derive(robot, count_ops=False)
-    for model in (derive(robot, simplify="readable", method="parfor", view=local_engines, count_ops=False),
-                  derive(robot, simplify="readable", method="mpi", view=mpi_engines, schedule="dynamic",
+    for model in (derive(robot, simplify="trigsimp", method="parfor", view=local_engines, count_ops=False),
+                  derive(robot, simplify="trigsimp", method="mpi", view=mpi_engines, schedule="dynamic",
                          granularity="entries", count_ops=False)):
         trig, M, Cqd, G = model.canonical_ring()
         to_expr = lambda p: trig.to_expr(p, model.q, model.qd, model.qdd)  # noqa: E731
