@@ -6,6 +6,7 @@ channels:
 dependencies:
   - python=3.11
   - sympy=1.14.0
+  - python-flint=0.9.0
   - numpy=2.4.6
   - scipy=1.17.1
   - matplotlib=3.11.2
