@@ -30,6 +30,7 @@ test: unit lessons
 
 unit: setup
 	$(PY) -m pytest -q tests
+	$(PY) -m pytest -q --doctest-modules irb140 -p no:cacheprovider
 
 lessons: setup
 	$(PY) -m pytest -q --nbval notebooks --nbval-sanitize-with notebooks/sanitize.cfg -p no:cacheprovider

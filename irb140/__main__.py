@@ -10,11 +10,16 @@ import time
 from pathlib import Path
 
 from . import __version__
+from .bench import STAGES, bench_all, bench_derive, bench_numeric, bench_parallel, measured_markdown
 from .cache import load_or_derive, save_model
 from .derive import LEVELS, DerivationTooLong, derive
 from .files import write_json
 from .models import datasheet, paper
+from .plots import paper_figures
+from .simulate import inverse_dynamics
+from .trajectory import demo_trajectory
 from .verify import check_model
+from .viz import Viewer, ViewerError
 
 MODELS = {"paper": paper, "datasheet": datasheet}
 
@@ -143,7 +148,6 @@ def command_demo(args) -> int:
 
 def performance_demo(out: Path) -> dict:
     """A short performance study (lesson 08's, within 45 s and without clusters); prints its table."""
-    from .bench import bench_all
 
     print("performance study, short version (the full one: python -m irb140 bench all)")
     report = bench_all(out, budget_s=45.0, max_n=6, stages=("derive", "symbolic", "growth"), filename="bench_demo.json",
@@ -153,8 +157,6 @@ def performance_demo(out: Path) -> dict:
 
 def animation_demo(out: Path) -> str | None:
     """The demo trajectory of the datasheet arm as an offline meshcat page in ``out``."""
-    from .trajectory import demo_trajectory
-    from .viz import Viewer, ViewerError
 
     try:
         with Viewer(datasheet()) as viewer:
@@ -173,9 +175,6 @@ def simulate_demo(out: Path) -> dict:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .plots import paper_figures
-    from .simulate import inverse_dynamics
-    from .trajectory import demo_trajectory
 
     trajectory = demo_trajectory(rate=100.0)
     results, facts = {}, {}
@@ -199,10 +198,11 @@ def simulate_demo(out: Path) -> dict:
 
 
 def command_bench(args) -> int:
-    from .bench import bench_all, bench_derive, bench_numeric, bench_parallel
+    if args.what == "report":
+        print(measured_markdown(args.results))
+        return 0
     output_folder(args.results)
     if args.what == "all":
-        from .bench import STAGES
         stages = tuple(stage.strip() for stage in args.stages.split(",") if stage.strip())
         unknown = [stage for stage in stages if stage not in STAGES]
         if unknown or not stages:
@@ -238,8 +238,9 @@ def main(argv=None) -> int:
     p.set_defaults(run=command_demo)
 
     p = commands.add_parser("bench", help="benchmarks, written to results/")
-    p.add_argument("what", choices=("all", "derive", "parallel", "numeric"),
-                   help="all: the whole performance study within --budget, written to results/bench.json")
+    p.add_argument("what", choices=("all", "derive", "parallel", "numeric", "report"),
+                   help="all: the whole performance study within --budget, written to results/bench.json; "
+                        "report: print the README's table of measured figures from the stored results")
     p.add_argument("--results", default="results")
     p.add_argument("--quick", action="store_true",
                    help="skip the slow trigsimp and naive routes (parallel: use the canonical level)")

@@ -21,10 +21,15 @@ from typing import Callable, Iterator
 
 import sympy as sp
 
-from . import __version__
+from . import __version__, parallel
+from .cache import load_or_derive
+from .codegen import expression_program, rnea_program
 from .derive import assemble, derive, operation_counts, run_sequential, run_task, task_list
 from .files import write_json
-from .models import Robot, datasheet, paper, random_chain, symbolic_robot
+from .models import Robot, datasheet, panda, paper, parameter_values, random_chain, symbolic_robot
+from .performance import break_even_work, extrapolate, fit_growth, list_schedule
+from .regressor import base_parameter_count, regressor
+from .rnea import rnea
 
 
 def machine() -> dict:
@@ -80,8 +85,10 @@ def bench_derive(out_dir: str | Path | None = "results", trigsimp: bool = True, 
     for robot in (paper(), datasheet()):
         entry = {}
         seconds, model = _best_of(3, lambda: derive(robot, "canonical", count_ops=False))
-        entry["canonical"] = {"seconds": seconds, "terms": model.sizes["terms"]}
-        log(f"{robot.name}: canonical {seconds:.3f} s, {model.sizes['terms']} terms")
+        with_matrices, _ = _best_of(3, lambda: (lambda m: (m.M, m.Cqd, m.G))(derive(robot, "canonical", count_ops=False)))
+        entry["canonical"] = {"seconds": seconds, "with_sympy_matrices_s": with_matrices, "terms": model.sizes["terms"]}
+        log(f"{robot.name}: canonical {seconds:.3f} s ({with_matrices:.3f} s with the SymPy matrices), "
+            f"{model.sizes['terms']} terms")
         seconds, raw = _best_of(1, lambda: derive(robot, "none", count_ops=True))
         entry["none"] = {"seconds": seconds, "tree_ops": raw.sizes["total"]}
         log(f"{robot.name}: none {seconds:.3f} s, tree {raw.sizes['total']} operations")
@@ -91,14 +98,27 @@ def bench_derive(out_dir: str | Path | None = "results", trigsimp: bool = True, 
         seconds, nice = _best_of(3, lambda: derive(robot, "readable", count_ops=False))
         entry["readable"] = {"seconds": seconds, "ops": operation_counts(nice)["total"]}
         log(f"{robot.name}: readable (sum of angles) {seconds:.2f} s, {entry['readable']['ops']} operations")
-        if trigsimp:
-            seconds, slow = _best_of(1, lambda: derive(robot, "trigsimp", granularity="entries", count_ops=True))
-            entry["trigsimp"] = {"seconds": seconds, "ops": slow.sizes["total"]}
-            log(f"{robot.name}: trigsimp {seconds:.1f} s, {slow.sizes['total']} operations")
+        if trigsimp:  # entry by entry, keeping each task's time for the parallel analysis
+            start = time.perf_counter()
+            results = run_sequential(robot, task_list(robot.dof, "entries"), "trigsimp")
+            work = time.perf_counter() - start
+            slow = assemble(robot, results, "trigsimp", "sequential")
+            seconds = time.perf_counter() - start
+            entry["trigsimp"] = {"seconds": seconds, "ops": operation_counts(slow)["total"], "work_s": work,
+                                 "serial_s": seconds - work,
+                                 "task_seconds": sorted((r.seconds for r in results), reverse=True)}
+            log(f"{robot.name}: trigsimp {seconds:.1f} s, {entry['trigsimp']['ops']} operations")
         if naive_budget_s > 0:
             entry["naive_trigsimp_M11"] = naive_m11(robot, naive_budget_s)
             log(f"{robot.name}: naive M11 {entry['naive_trigsimp_M11']}")
         report["models"][robot.name] = entry
+    robot = panda()  # a 7-axis arm in modified DH (Robotics Toolbox's parameters)
+    seconds, model = _best_of(3, lambda: derive(robot, "canonical", count_ops=False))
+    with_matrices, _ = _best_of(1, lambda: (lambda m: (m.M, m.Cqd, m.G))(derive(robot, "canonical", count_ops=False)))
+    report["panda"] = {"robot": robot.name, "canonical_s": seconds, "with_sympy_matrices_s": with_matrices,
+                       "terms": model.sizes["terms"], "target_s": 2.0}
+    log(f"{robot.name}: canonical {seconds:.3f} s ({with_matrices:.2f} s with the SymPy matrices), "
+        f"{model.sizes['terms']} terms")
     if out_dir is not None:
         path = Path(out_dir) / "bench_derive.json"
         write_json(path, report)
@@ -115,7 +135,6 @@ def bench_parallel(out_dir: str | Path = "results", simplify: str = "trigsimp", 
     tasks, cluster start excluded; also against the faster of the two sequential runs), and the
     critical path (largest task) with the bound it sets on any speedup.
     """
-    from . import parallel
 
     robot = robot or datasheet()
     report = {"machine": machine(), "robot": robot.name, "simplify": simplify, "targets": {
@@ -209,8 +228,6 @@ def bench_numeric(out_dir: str | Path | None = "results", samples: int = 1_000_0
 
     import numpy as np
 
-    from .cache import load_or_derive
-    from .rnea import rnea
 
     robot = datasheet()
     model = load_or_derive(robot)
@@ -369,7 +386,6 @@ def growth_chain(n: int, seed: int = 2026) -> Robot:
 
 def _expression_ops_after_cse(model) -> int:
     """Operations of M (lower triangle), C qd and G after CSE: the expressions route to code."""
-    from .codegen import expression_program
     n = model.dof
     entries = [model.M[i, j] for j in range(n) for i in range(j, n)] + list(model.Cqd) + list(model.G)
     return expression_program(entries, model.q, inputs=("q", "qd")).operation_count
@@ -410,8 +426,6 @@ def bench_growth(budget: Budget, max_n: int = 10, levels=GROWTH_LEVELS, cap_s: f
     Also records the operation count of the generated tau program (the straight-line RNEA after
     CSE) for every n, and fits of the growth (:func:`irb140.performance.fit_growth`).
     """
-    from .codegen import rnea_program
-    from .performance import fit_growth
 
     report = {"chains": "growth_chain(n): first n links of random_chain(10, seed=2026)", "cap_s": cap_s,
               "levels": {level: [] for level in levels}, "irb140": {}, "rnea_program_ops": [], "fits": {}}
@@ -540,8 +554,6 @@ def _draw_fit(ax, fit: dict, n_values, color) -> None:
 # --- symbolic parameters --------------------------------------------------------------------------
 
 def _measure_symbolic(robot, lengths: bool) -> Iterator[dict]:
-    from .models import parameter_values
-    from .regressor import base_parameter_count, regressor
 
     symbolic = symbolic_robot(robot, lengths=lengths)
     start = time.perf_counter()
@@ -604,7 +616,6 @@ def bench_crossover(budget: Budget, engines: int = 2, log=print) -> dict:
     (``dispatch_overhead_per_task_s``, the median over the synthetic runs). The analysis
     (break-even work, extrapolation) is :func:`crossover_analysis`.
     """
-    from . import parallel
 
     robot = datasheet()
     report = {"engines": engines, "robot": robot.name, "sequential": {}, "methods": {}}
@@ -677,7 +688,6 @@ def crossover_analysis(crossover: dict, works: dict, task_seconds: list | None, 
     one. ``task_seconds`` (trigsimp, entries) feed
     :func:`irb140.performance.extrapolate`.
     """
-    from .performance import break_even_work, extrapolate, list_schedule
 
     analysis = {"break_even_work_s": [], "works": {name: {"work_s": w["work_s"], "tasks": len(w["task_seconds"])}
                                                    for name, w in works.items()},
@@ -777,16 +787,21 @@ def _trigsimp_task_times(budget: Budget, out_dir: Path, log) -> dict | None:
         assemble(robot, results, "trigsimp", "sequential")
         return {"source": "measured in this run", "task_seconds": sorted((r.seconds for r in results), reverse=True),
                 "serial_s": time.perf_counter() - assembling, "work_s": work}
+    import json
     stored = out_dir / "bench_parallel.json"
-    try:
-        import json
+    with contextlib.suppress(OSError, ValueError, KeyError):
         entries = json.loads(stored.read_text())["sequential"]["entries"]
         return {"source": f"{stored} (bench parallel, {entries['tasks']} tasks)",
                 "task_seconds": entries["task_seconds"],
                 "serial_s": max(0.0, entries["seconds"] - entries["work_s"]), "work_s": entries["work_s"]}
-    except (OSError, ValueError, KeyError):
-        budget.skip("trigsimp task times", f"needs about {TRIGSIMP_TASKS_S:.0f} s and {stored} has none stored", log)
-        return None
+    derived = out_dir / "bench_derive.json"
+    with contextlib.suppress(OSError, ValueError, KeyError):
+        entry = json.loads(derived.read_text())["models"][datasheet().name]["trigsimp"]
+        return {"source": f"{derived} (bench derive, {len(entry['task_seconds'])} tasks)",
+                "task_seconds": entry["task_seconds"], "serial_s": entry["serial_s"], "work_s": entry["work_s"]}
+    budget.skip("trigsimp task times", f"needs about {TRIGSIMP_TASKS_S:.0f} s and neither {stored} nor {derived} "
+                "has them stored", log)
+    return None
 
 
 TRIGSIMP_TASKS_S = 240.0  # the trigsimp IRB 140, entry by entry, takes about 190 s here
@@ -968,8 +983,89 @@ def summary_table(report: dict) -> str:
     return "\n".join(lines)
 
 
+def measured_markdown(results: str | Path = "results") -> str:
+    """The README's table of measured figures, printed from the stored results (``bench.json``,
+    ``bench_derive.json``, ``bench_parallel.json``) so that the two cannot drift apart:
+    ``python -m irb140 bench report``; a test compares it with the README."""
+    import json
+    results = Path(results)
+    report = load_report(results / "bench.json")
+    slow = json.loads((results / "bench_derive.json").read_text())
+    runs = json.loads((results / "bench_parallel.json").read_text())
+    rows = [("what", "target", "measured")]
+    models = report["derive"]["models"]
+    short = {"IRB 140 (paper, Table I)": "paper", "IRB 140 (datasheet geometry)": "datasheet"}
+
+    def each(text, values):
+        return ", ".join(f"{text.format(v)} ({short[name]})" for name, v in values.items())
+
+    rows.append(("canonical model (M, Cq̇, G) of the IRB 140, no cache: polynomials; with the SymPy matrices",
+                 "≤ 0.2 s", each("{:.2f} s", {n: m["canonical"]["seconds"] for n, m in models.items()}) + "; "
+                 + each("{:.2f} s", {n: m["canonical"]["with_sympy_matrices_s"] for n, m in models.items()})
+                 + ", best of 3"))
+    if "panda" in report["derive"]:
+        entry = report["derive"]["panda"]
+        rows.append((f"{entry['robot']}, 7 joints, modified DH, canonical: polynomials; with the SymPy matrices",
+                     "≤ 2 s", f"{entry['canonical_s']:.2f} s; {entry['with_sympy_matrices_s']:.1f} s "
+                              f"({entry['terms']:,} terms)"))
+    rows.append(("readable model (sums of angles) of the IRB 140", "≤ 5 s",
+                 each("{:.2f} s", {n: m["readable"]["seconds"] for n, m in models.items()})))
+    rows.append(("raw trees (`\"none\"`)", "report",
+                 each("{:.2f} s", {n: m["none"]["seconds"] for n, m in models.items()})))
+    rows.append(("generated τ after CSE (straight-line RNEA)", "< 600 operations",
+                 each("{}", {n: m["generated_ops_after_cse"]["tau"] for n, m in models.items()})))
+    trigsimp = {n: m["trigsimp"]["seconds"] for n, m in slow["models"].items() if "trigsimp" in m}
+    if trigsimp:
+        rows.append(("the paper's route, `trigsimp` per coefficient, sequential (`bench derive`)", "report",
+                     each("{:.0f} s", trigsimp)))
+    naive = {n: m["naive_trigsimp_M11"] for n, m in slow["models"].items() if "naive_trigsimp_M11" in m}
+    if naive:
+        rows.append(("naive route: `trigsimp` of the raw M₁₁ tree", "report",
+                     ", ".join((f"{v['seconds']:.0f} s" if v["finished"] else f"over {v['budget_s']:.0f} s")
+                               + f" ({short[n]})" for n, v in naive.items())))
+    for name, entry in report.get("symbolic", {}).get("models", {}).items():
+        if name in ("paper", "datasheet") and "seconds" in entry:
+            base = entry.get("base_parameters", {})
+            rows.append((f"{name} IRB 140 with its {entry['parameters']} inertial parameters symbolic; regressor",
+                         "≤ 1 s each", f"{entry['seconds']:.1f} s; regressor {entry.get('regressor_s', 0):.1f} s; "
+                         f"{base.get('rank', '?')} base parameters"))
+    backends = report.get("numeric", {}).get("backends", {})
+    for backend, target in (("numpy", "≥ 0.5 M samples/s"), ("c", "≥ 10 M samples/s")):
+        if backend in backends:
+            entry = backends[backend]
+            rows.append((f"{backend} backend, τ over 10⁶ samples; one call", target,
+                         f"{entry['samples_per_s'] / 1e6:.1f} M samples/s; {entry['single_call_us']:.1f} µs"))
+    loop = report.get("numeric", {}).get("python_loop_rnea")
+    if loop:
+        rows.append(("Python loop over the numeric RNEA", "report", f"{loop['samples_per_s']:,.0f} samples/s"))
+    growth = report.get("growth", {})
+    for level, fits in growth.get("fits", {}).items():
+        fit = fits.get("seconds") if isinstance(fits, dict) and "seconds" in fits else None
+        finished = [e["n"] for e in growth["levels"].get(level, []) if "seconds" in e]
+        if fit and fit.get("better") == "exponential" and finished:
+            largest = max(finished)
+            seconds = next(e["seconds"] for e in growth["levels"][level] if e["n"] == largest)
+            rows.append((f"growth, dense chains: {level}", "report",
+                         f"time ≈ {fit['exponential']['base']:.1f}ⁿ; n ≤ {largest} ({seconds:.1f} s at n = {largest})"))
+    best = {}
+    for run in runs["runs"]:
+        if run["granularity"] == "entries":
+            best[run["method"]] = max(best.get(run["method"], 0.0), run["speedup"])
+    if best:
+        rows.append((f"`trigsimp` datasheet model on 2 engines (`bench parallel`, "
+                     f"{runs['sequential']['entries']['seconds']:.0f} s sequential)", "≥ 1.8× parfor, ≥ 1.7× MPI",
+                     ", ".join(f"{method} {speedup:.2f}×" for method, speedup in best.items())))
+    for method, entry in report.get("parallel", {}).get("crossover", {}).get("methods", {}).items():
+        rows.append((f"{method}: cluster start + stop, 2 engines; per task", "report",
+                     f"{entry['cluster_start_s'] + entry['cluster_stop_s']:.1f} s; "
+                     f"{entry['overhead_per_task_s'] * 1000:.0f} ms"))
+    lines = ["| " + " | ".join(row) + " |" for row in rows]
+    lines.insert(1, "|---|---|---|")
+    return "\n".join(lines)
+
+
 __all__ = [
-    "Budget", "bench_all", "bench_crossover", "bench_derive", "bench_growth", "bench_numeric", "bench_parallel",
+    "Budget", "measured_markdown", "bench_all", "bench_crossover", "bench_derive", "bench_growth", "bench_numeric", "bench_parallel",
     "bench_symbolic", "check_report", "crossover_analysis", "growth_chain", "load_report", "machine", "measured",
     "naive_m11", "plot_crossover", "plot_growth", "plot_parallel", "spin", "summary_table",
 ]

@@ -24,11 +24,11 @@ from . import __version__
 from .derive import LEVELS, DynamicsModel, derive
 from .ring import TrigRing
 from .symbols import joint_symbols
-from .files import write_json
+from .files import cache_dir, write_json
 from .models import Robot, robot_from_rows
 
 FORMAT = "irb140-dynamics-model"
-FORMAT_VERSION = 2  # 2: 'readable' is the sum-of-angles form, 'trigsimp' the paper's
+FORMAT_VERSION = 3  # 3: canonical terms in FLINT's generator order (s, c, rates); levels readable (sums of angles) and trigsimp
 
 
 class ModelFileError(ValueError):
@@ -199,20 +199,18 @@ def save_model(model: DynamicsModel, path: str | os.PathLike) -> Path:
     if model.robot.is_symbolic:
         raise ValueError("save_model: models with symbolic parameters are not stored; derive them afresh")
     n = model.dof
-    trig = TrigRing(n) if model.simplify == "canonical" else None
-
-    def encode(expr):
-        if trig is not None:
-            return trig.to_terms(trig.from_expr(expr, model.q, model.qd, model.qdd))
-        return expr_to_json(expr)
-
+    if model.simplify == "canonical":
+        trig, M, Cqd, G = model.canonical_ring()  # the stored polynomials, when the model has them
+        encode = trig.to_terms
+    else:
+        M, Cqd, G, encode = model.M.tolist(), list(model.Cqd), list(model.G), expr_to_json
     content = {
         "robot": _robot_to_json(model.robot),
         "simplify": model.simplify,
         "method": model.method,
-        "M": [[encode(model.M[i, j]) for j in range(i + 1)] for i in range(n)],
-        "Cqd": [encode(x) for x in model.Cqd],
-        "G": [encode(x) for x in model.G],
+        "M": [[encode(M[i][j]) for j in range(i + 1)] for i in range(n)],
+        "Cqd": [encode(x) for x in Cqd],
+        "G": [encode(x) for x in G],
         "timings": model.timings,
         "sizes": model.sizes,
     }
@@ -292,11 +290,23 @@ def _model_from_content(robot: Robot, content: dict) -> DynamicsModel:
     q, qd, qdd = joint_symbols(n)
     level = content["simplify"]
     symbols = {s.name: s for s in (*q, *qd, *qdd)}
-    trig = TrigRing(n) if level == "canonical" else None
+    if level not in LEVELS:
+        raise ValueError(f"unknown level {str(level)[:20]!r}")
+    method, timings, sizes = (str(content.get("method", "sequential")), dict(content.get("timings", {})),
+                              dict(content.get("sizes", {})))
+    if not (len(content["M"]) == n and all(len(row) == i + 1 for i, row in enumerate(content["M"]))
+            and len(content["Cqd"]) == n and len(content["G"]) == n):
+        raise ValueError("wrong number of entries")
+    if level == "canonical":  # checked terms; the SymPy matrices are built when first used
+        generators = TrigRing(n).generators
+        polynomials = {("M", i, j): _terms_from_json(content["M"][i][j], generators)
+                       for i in range(n) for j in range(i + 1)}
+        polynomials.update({(name, i): _terms_from_json(content[name][i], generators)
+                            for name in ("Cqd", "G") for i in range(n)})
+        return DynamicsModel(robot, level, q, qd, qdd, method=method, timings=timings, sizes=sizes,
+                             polynomials=polynomials)
 
     def decode(value):
-        if trig is not None:
-            return trig.to_expr(trig.from_terms(_terms_from_json(value, trig.generators)), q, qd, qdd)
         expr = expr_from_json(value, symbols)
         unknown = expr.free_symbols - set(q) - set(qd) - set(qdd)
         if unknown:
@@ -307,23 +317,8 @@ def _model_from_content(robot: Robot, content: dict) -> DynamicsModel:
     for i in range(n):
         for j in range(i + 1):
             M[i, j] = M[j, i] = decode(content["M"][i][j])
-    Cqd = sp.Matrix([decode(x) for x in content["Cqd"]])
-    G = sp.Matrix([decode(x) for x in content["G"]])
-    if Cqd.shape != (n, 1) or G.shape != (n, 1):
-        raise ValueError("wrong number of entries")
-    if level not in LEVELS:
-        raise ValueError(f"unknown level {str(level)[:20]!r}")
-    return DynamicsModel(robot, level, q, qd, qdd, M, Cqd, G, str(content.get("method", "sequential")),
-                         dict(content.get("timings", {})), dict(content.get("sizes", {})))
-
-
-def cache_dir() -> Path:
-    """Where derived models are kept: ``$IRB140_CACHE_DIR``, else ``$XDG_CACHE_HOME/irb140``,
-    else ``~/.cache/irb140``."""
-    if os.environ.get("IRB140_CACHE_DIR"):
-        return Path(os.environ["IRB140_CACHE_DIR"])
-    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
-    return base / "irb140"
+    return DynamicsModel(robot, level, q, qd, qdd, M, sp.Matrix([decode(x) for x in content["Cqd"]]),
+                         sp.Matrix([decode(x) for x in content["G"]]), method, timings, sizes)
 
 
 def cache_path(robot: Robot, simplify: str, directory: str | os.PathLike | None = None) -> Path:

@@ -35,6 +35,7 @@ import sympy as sp
 from sympy.printing.c import C99CodePrinter
 from sympy.printing.numpy import NumPyPrinter
 
+from .files import cache_dir
 from .kinematics import check_joint_array, link_constants
 from .models import Robot
 from .rnea import rnea_generic
@@ -85,7 +86,27 @@ def _optimise(inputs, definitions, outputs, trig) -> Program:
     names = (sp.Symbol(f"x{k}") for k in range(10**9))
     replacements, reduced = sp.cse([e for _, e in kept] + [sp.sympify(o) for o in outputs], symbols=names)
     steps = list(replacements) + [(symbol, reduced[k]) for k, (symbol, _) in enumerate(kept)]
-    return Program(tuple(inputs), tuple(_in_dependency_order(steps)), tuple(reduced[len(kept):]), trig)
+    parts, partial_sums = (sp.Symbol(f"p{k}") for k in range(10**9)), []
+    steps = [(symbol, _split_sum(expr, parts, partial_sums)) for symbol, expr in steps]
+    results = [_split_sum(expr, parts, partial_sums) for expr in reduced[len(kept):]]
+    return Program(tuple(inputs), tuple(_in_dependency_order(steps + partial_sums)), tuple(results), trig)
+
+
+SUM_CHUNK = 64  # terms per partial sum: a long sum printed on one line is too deep for Python's compiler
+
+
+def _split_sum(expr, names, steps: list):
+    """``expr`` with its long top-level sums cut into named partial sums (appended to ``steps``)."""
+    expr = sp.sympify(expr)
+    while expr.is_Add and len(expr.args) > SUM_CHUNK:
+        args = expr.args
+        chunks = []
+        for start in range(0, len(args), SUM_CHUNK):
+            symbol = next(names)
+            steps.append((symbol, sp.Add(*args[start:start + SUM_CHUNK])))
+            chunks.append(symbol)
+        expr = sp.Add(*chunks)
+    return expr
 
 
 def _in_dependency_order(steps):
@@ -356,8 +377,6 @@ def compile_library(source: str, directory: Path | None = None):
     this process only, with a warning. Tries with OpenMP first, then without. A library is
     written under a temporary name and renamed, so a half-built file is never loaded.
     """
-    from .cache import cache_dir
-
     compiler = find_compiler()
     if compiler is None:
         raise CompilerMissing("no C compiler found (set CC, or install gcc)")

@@ -86,3 +86,12 @@ def write_json(path: str | os.PathLike, data, indent: int | None = 2) -> Path:
     with atomic_open(path) as stream:
         json.dump(data, stream, indent=indent)
     return Path(path)
+
+
+def cache_dir() -> Path:
+    """Where derived models are kept: ``$IRB140_CACHE_DIR``, else ``$XDG_CACHE_HOME/irb140``,
+    else ``~/.cache/irb140``."""
+    if os.environ.get("IRB140_CACHE_DIR"):
+        return Path(os.environ["IRB140_CACHE_DIR"])
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    return base / "irb140"

@@ -421,6 +421,40 @@ def datasheet() -> Robot:
     return robot_from_rows("IRB 140 (datasheet geometry)", DATASHEET_DH, MASSES, COMS, INERTIAS, GRAVITY)
 
 
+# The Franka Emika Panda as Robotics Toolbox for Python models it (roboticstoolbox.models.DH.Panda,
+# modified DH, P. Corke et al.): rows (a_{i-1}, d_i, alpha_{i-1}, offset), masses (kg) and inertias
+# [Ixx, Iyy, Izz, Ixy, Iyz, Ixz] (kg m^2) about each centre of mass; that model gives no centres of
+# mass, so they are at the frame origins here too.
+PANDA_DH = [["0", "0.333", "0", "0"], ["0", "0", "-pi/2", "0"], ["0", "0.316", "pi/2", "0"],
+            ["0.0825", "0", "pi/2", "0"], ["-0.0825", "0.384", "-pi/2", "0"], ["0", "0", "pi/2", "0"],
+            ["0.088", "0.107", "pi/2", "0"]]
+PANDA_MASSES = ["4.970684", "0.646926", "3.228604", "3.587895", "1.225946", "1.666555", "0.735522"]
+PANDA_INERTIAS = [  # Ixx, Iyy, Izz, Ixy, Iyz, Ixz
+    ["7.03370e-01", "7.06610e-01", "9.11700e-03", "-1.39000e-04", "1.91690e-02", "6.77200e-03"],
+    ["7.96200e-03", "2.81100e-02", "2.59950e-02", "-3.92500e-03", "7.04000e-04", "1.02540e-02"],
+    ["3.72420e-02", "3.61550e-02", "1.08300e-02", "-4.76100e-03", "-1.28050e-02", "-1.13960e-02"],
+    ["2.58530e-02", "1.95520e-02", "2.83230e-02", "7.79600e-03", "8.64100e-03", "-1.33200e-03"],
+    ["3.55490e-02", "2.94740e-02", "8.62700e-03", "-2.11700e-03", "2.29000e-04", "-4.03700e-03"],
+    ["1.96400e-03", "4.35400e-03", "5.43300e-03", "1.09000e-04", "3.41000e-04", "-1.15800e-03"],
+    ["1.25160e-02", "1.00270e-02", "4.81500e-03", "-4.28000e-04", "-7.41000e-04", "-1.19600e-03"],
+]
+
+
+def panda() -> Robot:
+    """The 7-joint Franka Emika Panda in modified DH, with the parameters of Robotics Toolbox for
+    Python's ``models.DH.Panda`` (kinematics from Franka's documentation; masses and inertias about
+    the centres of mass as that model gives them, centres of mass at the frame origins since it
+    gives none; the massless tool offset left out). A 7-axis arm for the derivation benchmarks.
+
+    Example:
+        >>> panda().dof, panda().convention
+        (7, 'modified')
+    """
+    inertias = [[[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]] for xx, yy, zz, xy, yz, xz in PANDA_INERTIAS]
+    return robot_from_rows("Franka Emika Panda (Robotics Toolbox parameters)", PANDA_DH, PANDA_MASSES,
+                           [["0", "0", "0"]] * 7, inertias, GRAVITY, convention="modified")
+
+
 def planar_2link(
     l1: Any = "1", l2: Any = "1", lc1: Any = "0.5", lc2: Any = "0.5",
     m1: Any = "1", m2: Any = "1", i1: Any = "0.1", i2: Any = "0.1", g: Any = "9.81",

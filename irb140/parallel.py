@@ -12,7 +12,7 @@ Two flavours, the paper's two parallel methods:
     out one task at a time to whichever worker is free (self-scheduling).
 
 A runner only decides *who runs which task*; every task is the same pure function
-:func:`irb140.derive.run_task`, so all methods give identical models by construction.
+:func:`irb140.tasks.run_task`, so all methods give identical models by construction.
 
 Clusters are context managers that always stop what they started (controller, engines, mpiexec),
 also on errors and Ctrl-C. Everything listens on 127.0.0.1 unless ``ip`` says otherwise. To use
@@ -37,7 +37,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterator, Sequence
 
-from .derive import Task, TaskResult, run_task, task_list
+from .tasks import Task, TaskResult, run_task, task_list
 from .models import Robot
 
 LOOPBACK = "127.0.0.1"

@@ -29,9 +29,9 @@ class TrigRing:
     """The ring Q[c_1..c_n, s_1..s_n, qd_1..qd_n, qdd_1..qdd_n (, parameters)] with s_i^2 = 1 - c_i^2.
 
     Elements are ``flint.fmpq_mpoly``; :meth:`reduce` brings one to the canonical form. Elements
-    travel (between processes, into files) as plain terms, :meth:`to_terms`: sorted tuples of
-    (exponents, numerator, denominator), the exponents in the order c_1..c_n, s_1..s_n, qd, qdd,
-    parameters ("stored order").
+    travel (between processes, into files) as plain terms, :meth:`to_terms`: (exponents, numerator,
+    denominator) in FLINT's (lex, deterministic) order, the exponents in the order of the
+    generators s_1..s_n, c_1..c_n, qd_1..qd_n, qdd_1..qdd_n, parameters.
 
     Example:
         >>> import sympy as sp
@@ -56,9 +56,6 @@ class TrigRing:
         self.zero = self.context.from_dict({})
         self.one = self.context.constant(1)
         self._circles = [s**2 + c**2 - 1 for s, c in zip(self.s, self.c)]
-        # stored position k holds flint's exponent _to_stored[k]; flint's j is stored at _from_stored[j]
-        self._to_stored = list(range(n, 2 * n)) + list(range(n)) + list(range(2 * n, len(gens)))
-        self._from_stored = [self._to_stored.index(j) for j in range(len(gens))]
 
     # --- building elements ---------------------------------------------------------------------------
     def lift(self, value) -> Poly:
@@ -96,20 +93,18 @@ class TrigRing:
 
     # --- plain terms ---------------------------------------------------------------------------------
     def terms(self, poly: Poly) -> Iterable[tuple[tuple[int, ...], Fraction]]:
-        """(exponents in stored order, coefficient) of each term."""
-        order = self._to_stored
-        for exponents, coefficient in poly.terms():
-            yield tuple(int(exponents[k]) for k in order), Fraction(int(coefficient.numer()), int(coefficient.denom()))
+        """(exponents, coefficient) of each term."""
+        for exponents, coefficient in zip(poly.monoms(), poly.coeffs()):
+            yield tuple(map(int, exponents)), Fraction(int(coefficient.numer()), int(coefficient.denom()))
 
     def to_terms(self, poly: Poly) -> list[tuple[tuple[int, ...], int, int]]:
-        """Plain (exponents, numerator, denominator) triples, sorted: picklable and JSON-able."""
-        return sorted((exponents, c.numerator, c.denominator) for exponents, c in self.terms(poly))
+        """Plain (exponents, numerator, denominator) triples in FLINT's order: picklable and JSON-able."""
+        return [(tuple(map(int, exponents)), int(c.numer()), int(c.denom()))
+                for exponents, c in zip(poly.monoms(), poly.coeffs())]
 
     def from_terms(self, terms: Iterable[Sequence]) -> Poly:
         """Inverse of :meth:`to_terms`."""
-        order = self._from_stored
-        return self.context.from_dict({tuple(int(m[k]) for k in order): flint.fmpq(int(num), int(den))
-                                       for m, num, den in terms})
+        return self.context.from_dict({tuple(m): flint.fmpq(int(num), int(den)) for m, num, den in terms})
 
     def term_count(self, poly: Poly) -> int:
         """The number of terms."""
@@ -117,8 +112,8 @@ class TrigRing:
 
     # --- SymPy expressions ---------------------------------------------------------------------------
     def expr_symbols(self, q, qd, qdd) -> list[sp.Expr]:
-        """What each stored exponent stands for: cos q_i, sin q_i, qd_i, qdd_i, the parameters."""
-        return [sp.cos(x) for x in q] + [sp.sin(x) for x in q] + list(qd) + list(qdd) + list(self.parameters)
+        """What each exponent stands for: sin q_i, cos q_i, qd_i, qdd_i, the parameters."""
+        return [sp.sin(x) for x in q] + [sp.cos(x) for x in q] + list(qd) + list(qdd) + list(self.parameters)
 
     def to_expr(self, poly: Poly, q, qd, qdd) -> sp.Expr:
         """The expanded SymPy expression of a ring element, in cos q_i, sin q_i, qd_i, qdd_i."""
@@ -145,9 +140,9 @@ class TrigRing:
         """d/dq_k, using dc_k/dq_k = -s_k and ds_k/dq_k = c_k."""
         return self.reduce(-self.s[k] * poly.derivative(self.n + k) + self.c[k] * poly.derivative(k))
 
-    def derivative(self, poly: Poly, stored_index: int) -> Poly:
-        """The partial derivative by the generator at ``stored_index`` (the order of :meth:`to_terms`)."""
-        return poly.derivative(self._to_stored[stored_index])
+    def derivative(self, poly: Poly, index: int) -> Poly:
+        """The partial derivative by the generator at ``index`` (the order of :meth:`to_terms`)."""
+        return poly.derivative(index)
 
 
 # --- the sum-of-angles normal form -----------------------------------------------------------------
@@ -210,7 +205,7 @@ def sum_of_angles(trig: TrigRing, poly: Poly, q, qd, qdd) -> sp.Expr:
     expansions: dict = {}
     grouped: dict = {}  # (rate exponents, k) -> [A, B]
     for exponents, coefficient in trig.terms(poly):
-        trig_part = (exponents[:n], exponents[n:2 * n])
+        trig_part = (exponents[n:2 * n], exponents[:n])  # (cosines, sines)
         if trig_part not in expansions:
             expansions[trig_part] = angle_expansion(*trig_part)
         rates = exponents[2 * n:]

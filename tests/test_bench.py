@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from irb140.bench import bench_all, check_report, load_report, measured
+from irb140.bench import BENCH_SCHEMA_VERSION, bench_all, check_report, load_report, measured
 
 RESULTS = Path(__file__).resolve().parents[1] / "results" / "bench.json"
 
@@ -79,7 +79,7 @@ def test_damaged_or_stale_reports_get_a_clear_error(tmp_path):
     (tmp_path / "junk.json").write_text("{not json")
     with pytest.raises(ValueError, match="not valid JSON"):
         load_report(tmp_path / "junk.json")
-    good = {"schema": 1, "machine": {}, "budget_s": 1, "seconds": 1, "skipped": []}
+    good = {"schema": BENCH_SCHEMA_VERSION, "machine": {}, "budget_s": 1, "seconds": 1, "skipped": []}
     check_report(good)
     with pytest.raises(ValueError, match="schema"):
         check_report(dict(good, schema=0))

@@ -59,6 +59,10 @@ def test_two_link_model_is_the_textbook_closed_form():
     expected_G = sp.Matrix([sp.Rational(3, 2) * g * sp.cos(q1) + g / 2 * sp.cos(q1 + q2), g / 2 * sp.cos(q1 + q2)])
     for got, want in ((model.M, expected_M), (model.Cqd, expected_C), (model.G, expected_G)):
         assert sp.simplify(sp.expand_trig(got - want)) == sp.zeros(*want.shape)
+    # the textbook writes these in sums of angles: the readable level gives them letter for letter
+    readable = derive(planar_2link(), simplify="readable")
+    for got, want in ((readable.M, expected_M), (readable.Cqd, expected_C), (readable.G, expected_G)):
+        assert got == want.applyfunc(sp.expand)
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -116,20 +120,6 @@ def test_readable_level_uses_sums_of_angles():
     assert derive(planar_2link(), simplify="trigsimp").G[0].has(sp.cos(model.q[0] + model.q[1]))
 
 
-def test_readable_form_is_the_textbook_closed_form_of_the_two_link_arm():
-    # Spong, Hutchinson & Vidyasagar 7.4: m11 = m1 lc1^2 + m2 (l1^2 + lc2^2 + 2 l1 lc2 cos q2) + I1 + I2
-    l1, lc1, lc2, m1, m2, i1, i2, g = (1, sp.Rational(1, 2), sp.Rational(1, 2), 1, 1, sp.Rational(1, 10),
-                                       sp.Rational(1, 10), sp.Rational(981, 100))
-    model = derive(planar_2link(), simplify="readable")
-    q1, q2 = model.q
-    qd1, qd2 = model.qd
-    h = -m2 * l1 * lc2
-    assert model.M[0, 0] == m1 * lc1**2 + m2 * (l1**2 + lc2**2) + i1 + i2 + 2 * m2 * l1 * lc2 * sp.cos(q2)
-    assert model.M[0, 1] == m2 * lc2**2 + i2 + m2 * l1 * lc2 * sp.cos(q2)
-    assert model.G[1] == m2 * lc2 * g * sp.cos(q1 + q2)
-    assert sp.expand(model.Cqd[0] - (2 * h * sp.sin(q2) * qd1 * qd2 + h * sp.sin(q2) * qd2**2)) == 0
-
-
 def test_the_sum_of_angles_form_is_unique_whatever_the_route():
     robot = random_chain(4, seed=9)
     readable = derive(robot, simplify="readable", count_ops=False)
@@ -183,8 +173,9 @@ def test_a_derivation_estimated_at_hours_is_refused_before_it_starts():
     import time
     from irb140.derive import DerivationTooLong
     start = time.perf_counter()
-    with pytest.raises(DerivationTooLong, match=r"estimated at about 13 h .*allow_long=True"):
-        derive(random_chain(12))
+    with pytest.raises(DerivationTooLong, match=r"a 'canonical' derivation of 16 joints is estimated at about \d+ h"
+                                                r".*allow_long=True"):
+        derive(random_chain(16))
     assert time.perf_counter() - start < 5
 
 
@@ -197,3 +188,27 @@ def test_operation_counts_are_reported():
     model = derive(planar_2link())
     assert model.sizes["total"] == model.sizes["M"] + model.sizes["Cqd"] + model.sizes["G"] > 0
     assert set(model.timings) >= {"M", "G", "Cqd", "total"}
+
+
+def evaluate_terms(terms, values):
+    """A canonical polynomial at numbers (its terms, in the ring's generator order) with NumPy alone."""
+    if not terms:
+        return 0.0
+    exponents = np.array([e for e, _, _ in terms], dtype=float)
+    coefficients = np.array([num / den for _, num, den in terms])
+    return float(np.prod(np.power(values, exponents), axis=1) @ coefficients)
+
+
+def test_the_panda_in_modified_dh_equals_the_numeric_rnea(rng):
+    from irb140.models import panda
+    model = derive(panda(), count_ops=False)
+    assert model.G[0] == 0  # joint 1 vertical
+    assert model.sizes["terms"] > 10_000
+    for _ in range(3):
+        q, qd, qdd = rng.uniform(-2, 2, size=(3, 7))
+        values = np.concatenate([np.sin(q), np.cos(q), qd, qdd])
+        entry = lambda *key: evaluate_terms(model.polynomials[key], values)  # noqa: E731
+        M = np.array([[entry("M", max(i, j), min(i, j)) for j in range(7)] for i in range(7)])
+        tau = M @ qdd + np.array([entry("Cqd", i) + entry("G", i) for i in range(7)])
+        np.testing.assert_allclose(tau, rnea(model.robot, q, qd, qdd), rtol=1e-10, atol=1e-10)
+        assert np.linalg.eigvalsh(M).min() > 0

@@ -1,0 +1,150 @@
+"""The derived dynamics as a value: :class:`DynamicsModel`, tau = M(q) qdd + C(q, qd) qd + G(q) (eq. 1).
+
+A model holds its SymPy matrices, or, when it was derived in the canonical form, the canonical
+polynomials from which the matrices are built on first use; it knows its Christoffel symbols and
+Coriolis matrix, substitutes numbers for symbolic parameters, and turns itself into numeric
+functions (:meth:`DynamicsModel.numeric`, the paper's ``matlabFunction`` step).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import sympy as sp
+
+from .codegen import numeric_dynamics
+from .models import Robot
+from .ring import TrigRing
+
+
+class _FromPolynomials:
+    """A matrix field of :class:`DynamicsModel` that, when the model was made from canonical
+    polynomials, is turned into SymPy expressions on first use (for a dense 10-link chain that
+    conversion costs far more than the derivation, and much work never needs it)."""
+
+    def __set_name__(self, owner, name):
+        self.name, self.slot = name, f"_{name}"
+
+    def __get__(self, model, owner=None):
+        if model is None:
+            return None  # the dataclass default
+        value = model.__dict__.get(self.slot)
+        if value is None and model.polynomials is not None:
+            value = model.__dict__[self.slot] = model._matrix_from_polynomials(self.name)
+        return value
+
+    def __set__(self, model, value):
+        model.__dict__[self.slot] = value
+
+
+@dataclass(frozen=True)
+class DynamicsModel:
+    """The derived dynamics tau = M(q) qdd + C(q, qd) qd + G(q) (eq. 1) and facts about its making.
+
+    ``M`` is n x n (symmetric), ``Cqd`` and ``G`` are n x 1, all SymPy matrices in the symbols
+    ``q``, ``qd``. ``timings`` holds seconds per phase, ``sizes`` operation counts (and, for the
+    canonical level, the number of terms of the canonical polynomials). A canonical model also
+    keeps its ``polynomials`` (plain terms keyed ``("M", i, j)`` for i >= j, ``("Cqd", i)``,
+    ``("G", i)``); its SymPy matrices are built from them when first used. A model given explicit
+    matrices (``dataclasses.replace(model, Cqd=...)``) drops the polynomials, so the two never
+    disagree.
+    """
+
+    robot: Robot
+    simplify: str
+    q: tuple[sp.Symbol, ...]
+    qd: tuple[sp.Symbol, ...]
+    qdd: tuple[sp.Symbol, ...]
+    M: sp.Matrix = _FromPolynomials()
+    Cqd: sp.Matrix = _FromPolynomials()
+    G: sp.Matrix = _FromPolynomials()
+    method: str = "sequential"
+    timings: dict = field(default_factory=dict)
+    sizes: dict = field(default_factory=dict)
+    polynomials: dict | None = field(default=None, repr=False, compare=False)
+
+    def __post_init__(self):
+        given = [self.__dict__.get(f"_{name}") is not None for name in ("M", "Cqd", "G")]
+        if any(given) and self.polynomials is not None:
+            object.__setattr__(self, "polynomials", None)
+        elif not all(given) and self.polynomials is None:
+            raise ValueError("DynamicsModel: give M, Cqd and G, or the canonical polynomials")
+
+    def _matrix_from_polynomials(self, name: str) -> sp.Matrix:
+        trig, n = TrigRing(self.dof, self.robot.parameter_symbols()), self.dof
+
+        def entry(*key):
+            return trig.to_expr(trig.from_terms(self.polynomials[key]), self.q, self.qd, self.qdd)
+        if name == "M":
+            lower = {(i, j): entry("M", i, j) for j in range(n) for i in range(j, n)}
+            return sp.Matrix(n, n, lambda i, j: lower[(max(i, j), min(i, j))])
+        return sp.Matrix([entry(name, i) for i in range(n)])
+
+    @property
+    def dof(self) -> int:
+        return self.robot.dof
+
+    def tau(self) -> sp.Matrix:
+        """M qdd + C qd + G, the right-hand side of eq. (1)."""
+        return self.M * sp.Matrix(self.qdd) + self.Cqd + self.G
+
+    def canonical_ring(self) -> tuple[TrigRing, list, list, list]:
+        """M, Cqd and G as canonical ring elements (whatever this model's simplification level)."""
+        trig = TrigRing(self.dof, self.robot.parameter_symbols())
+        n = self.dof
+        if self.polynomials is not None:
+            poly = lambda *key: trig.from_terms(self.polynomials[key])  # noqa: E731
+            M = [[poly("M", max(i, j), min(i, j)) for j in range(n)] for i in range(n)]
+            return trig, M, [poly("Cqd", i) for i in range(n)], [poly("G", i) for i in range(n)]
+        to_ring = lambda e: trig.from_expr(e, self.q, self.qd, self.qdd)  # noqa: E731
+        M = [[to_ring(self.M[i, j]) if i >= j else None for j in range(n)] for i in range(n)]
+        M = [[M[i][j] if i >= j else M[j][i] for j in range(n)] for i in range(n)]
+        return trig, M, [to_ring(x) for x in self.Cqd], [to_ring(x) for x in self.G]
+
+    def christoffel(self) -> list[list[list[sp.Expr]]]:
+        """Christoffel symbols of the first kind, Gamma[i][j][k] = 1/2 (dM_ij/dq_k + dM_ik/dq_j - dM_jk/dq_i)."""
+        trig, M, _, _ = self.canonical_ring()
+        n = self.dof
+        dM = [[[trig.diff_q(M[i][j], k) for k in range(n)] for j in range(n)] for i in range(n)]
+        return [[[trig.to_expr((dM[i][j][k] + dM[i][k][j] - dM[j][k][i]) / 2, self.q, self.qd, self.qdd)
+                  for k in range(n)] for j in range(n)] for i in range(n)]
+
+    def coriolis_matrix(self) -> sp.Matrix:
+        """C(q, qd) with C_ij = sum_k Gamma_ijk qd_k (beyond the paper): C qd equals Cqd and
+        dM/dt - 2C is skew-symmetric for this choice. Canonical form."""
+        gamma = self.christoffel()
+        n = self.dof
+        return sp.Matrix(n, n, lambda i, j: sp.expand(sum(gamma[i][j][k] * self.qd[k] for k in range(n))))
+
+    def subs(self, values: dict) -> "DynamicsModel":
+        """The model with numbers for its symbolic parameters: that of ``robot.subs(values)``.
+
+        ``values`` maps parameter symbols to exact numbers, e.g.
+        ``irb140.models.parameter_values(paper())`` for a model of ``symbolic_robot(paper())``.
+        The canonical form stays canonical (expanded), so the result can be compared exactly.
+        """
+        values = {symbol: sp.nsimplify(value, rational=True) for symbol, value in values.items()}
+        if self.simplify == "canonical":
+            def sub(e):
+                return sp.expand(e.xreplace(values))
+        else:
+            def sub(e):
+                return e.xreplace(values)
+        return replace(self, robot=self.robot.subs(values), M=self.M.applyfunc(sub), Cqd=self.Cqd.applyfunc(sub),
+                       G=self.G.applyfunc(sub), polynomials=None)
+
+    def numeric(self, backend: str = "numpy"):
+        """Fast numeric callables M(q), Cqd(q, qd), G(q), tau(q, qd, qdd) (the matlabFunction step)."""
+        return numeric_dynamics(self, backend=backend)
+
+
+def operation_counts(model: DynamicsModel) -> dict:
+    """Operation counts (SymPy's ``count_ops``) of M (lower triangle), Cqd and G, and their sum."""
+    n = model.dof
+    counts = {
+        "M": sum(int(sp.count_ops(model.M[i, j])) for j in range(n) for i in range(j, n)),
+        "Cqd": sum(int(sp.count_ops(x)) for x in model.Cqd),
+        "G": sum(int(sp.count_ops(x)) for x in model.G),
+    }
+    counts["total"] = sum(counts.values())
+    return counts

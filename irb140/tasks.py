@@ -1,0 +1,237 @@
+"""Algorithm 1 of the paper as a list of independent tasks, and the levels of simplification.
+
+Algorithm 1 extracts each part of tau = M qdd + C qd + G (eq. 1) by running the RNEA with chosen
+inputs: a column j of M with qdd = e_j, qd = 0, g = 0; G with qd = qdd = 0; C qd with qdd = 0,
+g = 0. Each piece of that work is a :class:`Task`, and :func:`run_task` is a pure function of
+``(robot, task, simplify)``: a runner (``irb140.derive``'s sequential loop, ``irb140.parallel``'s
+engines) only decides who runs which task; :func:`assemble` puts the results together.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Sequence
+
+import sympy as sp
+
+from .model import DynamicsModel
+from .models import Robot
+from .ring import TrigRing, sum_of_angles
+from .rnea import rnea_in_ring, rnea_symbolic
+from .symbols import joint_symbols
+
+LEVELS = ("none", "canonical", "readable", "trigsimp")
+GRANULARITIES = ("columns", "entries")
+
+
+# --- tasks ----------------------------------------------------------------------------------------
+
+@dataclass(frozen=True, order=True)
+class Task:
+    """One independent piece of Algorithm 1 (indices are 0-based).
+
+    ``quantity`` is ``"M"``, ``"G"`` or ``"Cqd"``; ``rows`` the entries it produces; ``column``
+    the unit-acceleration column j for M; ``velocity_pair`` (j, k), j <= k, for one coefficient
+    of qd_j qd_k in C qd (a Christoffel-type term). Results are keyed ``("M", i, j)``,
+    ``("G", i)``, ``("Cqd", i)`` or ``("Cqd", i, j, k)``.
+    """
+
+    quantity: str
+    rows: tuple[int, ...]
+    column: int | None = None
+    velocity_pair: tuple[int, int] | None = None
+
+    @property
+    def label(self) -> str:
+        rows = ",".join(str(r + 1) for r in self.rows)
+        if self.quantity == "M":
+            return f"M[{rows}; {self.column + 1}]"
+        if self.velocity_pair is not None:
+            j, k = self.velocity_pair
+            return f"Cqd[{rows}] qd{j + 1}*qd{k + 1}"
+        return f"{self.quantity}[{rows}]"
+
+
+def task_list(n: int, granularity: str = "columns") -> list[Task]:
+    """The tasks of Algorithm 1 for an n-joint robot.
+
+    ``"columns"``: the paper's unit, one task per column of M (lower triangle, since M is
+    symmetric), one for G and one for C qd. ``"entries"``: one task per entry of M's lower
+    triangle, per entry of G, and per coefficient of qd_j qd_k in each entry of C qd.
+    """
+    if granularity not in GRANULARITIES:
+        raise ValueError(f"granularity: {granularity!r} is not one of {GRANULARITIES}")
+    every = tuple(range(n))
+    if granularity == "columns":
+        return ([Task("M", tuple(range(j, n)), column=j) for j in range(n)]
+                + [Task("G", every), Task("Cqd", every)])
+    return ([Task("M", (i,), column=j) for j in range(n) for i in range(j, n)]
+            + [Task("G", (i,)) for i in range(n)]
+            + [Task("Cqd", (i,), velocity_pair=(j, k)) for i in range(n) for j in range(n) for k in range(j, n)])
+
+
+@dataclass(frozen=True)
+class TaskResult:
+    """What a task returns: its entries (term lists for canonical, SymPy expressions otherwise).
+
+    ``simplify`` and ``dof`` say how to read them: :meth:`expressions` gives SymPy expressions
+    whatever the level (canonical terms are plain data, so that results travel between processes).
+    """
+
+    task: Task
+    entries: dict
+    seconds: float
+    simplify: str = "canonical"
+    dof: int = 0
+
+    def expressions(self) -> dict:
+        """The entries as SymPy expressions in the joint symbols, keyed like ``entries``."""
+        if self.simplify != "canonical":
+            return dict(self.entries)
+        trig, symbols = TrigRing(self.dof), joint_symbols(self.dof)
+        return {key: trig.to_expr(trig.from_terms(terms), *symbols) for key, terms in self.entries.items()}
+
+
+def _unit(n: int, *indices: int) -> list[int]:
+    vector = [0] * n
+    for index in indices:
+        vector[index] += 1
+    return vector
+
+
+def _task_torques(robot: Robot, task: Task, rnea_pass):
+    """Run the RNEA passes a task needs; ``rnea_pass(qd, qdd, gravity)`` is the arithmetic."""
+    n = robot.dof
+    zero_g = [0, 0, 0]
+    if task.quantity == "M":
+        return rnea_pass([0] * n, _unit(n, task.column), zero_g)
+    if task.quantity == "G":
+        return rnea_pass([0] * n, [0] * n, list(robot.gravity))
+    if task.velocity_pair is None:
+        return rnea_pass(None, [0] * n, zero_g)  # None: symbolic velocities
+    j, k = task.velocity_pair
+    if j == k:
+        return rnea_pass(_unit(n, j), [0] * n, zero_g)
+    both, first, second = (rnea_pass(v, [0] * n, zero_g) for v in (_unit(n, j, k), _unit(n, j), _unit(n, k)))
+    return [b - f - s for b, f, s in zip(both, first, second)]
+
+
+def _key(task: Task, row: int):
+    if task.quantity == "M":
+        return ("M", row, task.column)
+    if task.velocity_pair is not None:
+        return ("Cqd", row, *task.velocity_pair)
+    return (task.quantity, row)
+
+
+def run_task(robot: Robot, task: Task, simplify: str = "canonical") -> TaskResult:
+    """Compute one task: a pure function of its arguments (it runs the same anywhere)."""
+    start = time.perf_counter()
+    n = robot.dof
+    q, qd_symbols, _ = joint_symbols(n)
+    if simplify == "none":
+        def rnea_pass(qd, qdd, gravity):
+            return rnea_symbolic(robot, q, qd_symbols if qd is None else qd, qdd, gravity)
+        torques = _task_torques(robot, task, rnea_pass)
+        entries = {_key(task, i): sp.sympify(torques[i]) for i in task.rows}
+    else:
+        trig = TrigRing(n, robot.parameter_symbols())
+
+        def rnea_pass(qd, qdd, gravity):
+            return rnea_in_ring(trig, robot, trig.qd if qd is None else qd, qdd, gravity)
+        torques = _task_torques(robot, task, rnea_pass)
+        entries = {}
+        for i in task.rows:
+            poly = trig.reduce(torques[i])
+            if simplify == "canonical":
+                entries[_key(task, i)] = trig.to_terms(poly)
+            elif simplify == "readable":
+                entries[_key(task, i)] = sum_of_angles(trig, poly, *joint_symbols(n))
+            else:
+                entries[_key(task, i)] = trigsimp_by_rates(trig, poly, *joint_symbols(n))
+    return TaskResult(task, entries, time.perf_counter() - start, simplify, n)
+
+
+def trigsimp_by_rates(trig: TrigRing, poly, q, qd, qdd) -> sp.Expr:
+    """The paper's route: ``trigsimp`` of each coefficient of a canonical polynomial, grouped by its
+    qd/qdd monomials.
+
+    The grouping makes the result independent of how the work was split into tasks, and keeps
+    each ``trigsimp`` call small.
+    """
+    n = trig.n
+    groups: dict[tuple, list] = {}  # rates-and-parameters exponents -> [(trig-only exponents, coefficient)]
+    for exponents, coefficient in trig.terms(poly):
+        rates = exponents[2 * n:]
+        groups.setdefault(rates, []).append((exponents[:2 * n] + (0,) * len(rates), coefficient))
+    rate_symbols = list(qd) + list(qdd) + list(trig.parameters)
+    total = sp.Integer(0)
+    for rates in sorted(groups):
+        part = trig.from_terms([(e, c.numerator, c.denominator) for e, c in groups[rates]])
+        factor = sp.Mul(*[x**e for x, e in zip(rate_symbols, rates)])
+        total += sp.trigsimp(trig.to_expr(part, q, qd, qdd)) * factor
+    return total
+
+
+# --- assembling a model ---------------------------------------------------------------------------
+
+def assemble(robot: Robot, results: Sequence[TaskResult], simplify: str, method: str,
+             timings: dict | None = None) -> DynamicsModel:
+    """Put task results together into a :class:`DynamicsModel` (any runner's last step).
+
+    Refuses, naming them, to build a model with entries missing.
+    """
+    start = time.perf_counter()
+    n = robot.dof
+    q, qd, qdd = joint_symbols(n)
+    entries: dict = {}
+    for result in results:
+        entries.update(result.entries)
+    missing = [f"M[{i + 1},{j + 1}]" for j in range(n) for i in range(j, n) if ("M", i, j) not in entries]
+    missing += [f"G[{i + 1}]" for i in range(n) if ("G", i) not in entries]
+    pairs = [(j, k) for j in range(n) for k in range(j, n)]  # the qd_j qd_k of a C qd entry
+    for i in range(n):
+        if ("Cqd", i) not in entries and not all(("Cqd", i, j, k) in entries for j, k in pairs):
+            missing.append(f"Cqd[{i + 1}]")
+    if missing:
+        raise ValueError(f"incomplete derivation: no result for {', '.join(missing)}")
+
+    phase = dict(timings or {})
+    for result in results:
+        name = result.task.quantity
+        phase[name] = phase.get(name, 0.0) + result.seconds
+    if simplify == "canonical":  # keep the polynomials; SymPy matrices are built when first used
+        trig = TrigRing(n, robot.parameter_symbols())
+        polynomials = {key: value for key, value in entries.items() if len(key) == 3 and key[0] == "M"
+                       or len(key) == 2}
+        for i in range(n):
+            if ("Cqd", i) not in entries:
+                poly = sum((trig.from_terms(entries[("Cqd", i, j, k)]) * trig.qd[j] * trig.qd[k] for j, k in pairs),
+                           trig.zero)
+                polynomials[("Cqd", i)] = trig.to_terms(poly)
+        phase["assemble"] = time.perf_counter() - start
+        sizes = {"terms": sum(len(v) for v in entries.values())}
+        return DynamicsModel(robot, simplify, q, qd, qdd, method=method, timings=phase, sizes=sizes,
+                             polynomials=polynomials)
+
+    def cqd_entry(i):
+        if ("Cqd", i) in entries:
+            return entries[("Cqd", i)]
+        total = sum((entries[("Cqd", i, j, k)] * qd[j] * qd[k] for j, k in pairs), sp.Integer(0))
+        # the sum-of-angles form multiplies its rate monomials out, as a whole entry does
+        return sp.expand(total) if simplify == "readable" else total
+
+    M = sp.zeros(n, n)
+    for j in range(n):
+        for i in range(j, n):
+            M[i, j] = M[j, i] = entries[("M", i, j)]
+    G = sp.Matrix([entries[("G", i)] for i in range(n)])
+    Cqd = sp.Matrix([cqd_entry(i) for i in range(n)])
+    phase["assemble"] = time.perf_counter() - start
+    return DynamicsModel(robot, simplify, q, qd, qdd, M, Cqd, G, method, phase, {})
+
+
+def run_sequential(robot: Robot, tasks: Sequence[Task], simplify: str) -> list[TaskResult]:
+    """Algorithm 1's runner: every task in turn, in this process."""
+    return [run_task(robot, task, simplify) for task in tasks]

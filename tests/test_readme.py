@@ -1,0 +1,20 @@
+"""The README's measured figures are the stored results, printed by `python -m irb140 bench report`."""
+
+import re
+from pathlib import Path
+
+from irb140.bench import measured_markdown
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_the_readme_table_is_what_bench_report_prints_from_the_stored_results():
+    readme = (ROOT / "README.md").read_text()
+    block = re.search(r"<!-- measured:begin -->\n(.*?)\n<!-- measured:end -->", readme, re.DOTALL)
+    assert block, "README.md lacks the <!-- measured:begin --> ... <!-- measured:end --> block"
+    assert block.group(1) == measured_markdown(ROOT / "results"), \
+        "README.md's measured table differs from `python -m irb140 bench report`: paste its output"
+
+
+def test_the_readme_points_at_nothing_outside_the_repository():
+    assert "../shared" not in (ROOT / "README.md").read_text()
