@@ -1,13 +1,15 @@
-"""Symbolic derivation of M(q), C(q, qd) qd and G(q): Algorithm 1 of the paper, as a list of tasks.
+"""Symbolic derivation of M(q), C(q, qd) qd and G(q): the front door, for every method of the paper.
 
 Algorithm 1 extracts each part of tau = M qdd + C qd + G (eq. 1) by running the RNEA with chosen
 inputs: a column j of M with qdd = e_j, qd = 0, g = 0; G with qd = qdd = 0; C qd with qdd = 0,
 g = 0. (As printed, Algorithm 1 leaves qd symbolic while it takes the M columns, which would fold
 the Coriolis terms into M; here qd = 0 there, as the method needs.)
 
-Each piece of that work is a :class:`Task`, a pure function of ``(robot, task, simplify)``, so a
-runner only decides *who* runs which task: :func:`derive` runs them in turn (Algorithm 1); the
-parallel runners (``irb140.parallel``) fan the same list out to engines (Algorithms 2 and 3).
+Each piece of that work is a task (:mod:`irb140.tasks`), a pure function of ``(robot, task,
+simplify)``, so a runner only decides *who* runs which task: :func:`derive` runs them in turn
+(Algorithm 1) or hands the same list to the parallel runners (:mod:`irb140.parallel`, Algorithms 2
+and 3), then assembles a :class:`irb140.model.DynamicsModel`. The names of those modules are
+importable from here too.
 
 Simplification levels:
 
