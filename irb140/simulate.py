@@ -19,7 +19,6 @@ from pathlib import Path
 from typing import Callable
 
 import numpy as np
-from scipy.integrate import cumulative_trapezoid, solve_ivp
 
 from .files import atomic_open
 from .kinematics import check_joint_array, forward_kinematics
@@ -72,6 +71,7 @@ class InverseDynamics:
 def inverse_dynamics(numeric, trajectory: Trajectory) -> InverseDynamics:
     """Torques along a trajectory from the generated functions (vectorised over all samples),
     with joint and total power and the net and drawn energy."""
+    from scipy.integrate import cumulative_trapezoid  # SciPy's integrators cost 0.4 s to import: only when used
     t = np.asarray(trajectory.t, dtype=float)
     if t.ndim != 1 or t.size < 2 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
         raise ValueError("t: sample times must be finite and strictly increasing (a positive dt)")
@@ -122,6 +122,7 @@ def forward_dynamics(numeric, q0, qd0, duration: float, torque: Callable | None 
     ``torque(t, q, qd)`` gives the applied torques (default zero: a free swing under gravity).
     The state is reported at ``rate`` Hz. Uses ``solve_ivp`` (DOP853) with tight tolerances.
     """
+    from scipy.integrate import solve_ivp  # SciPy's integrators cost 0.4 s to import: only when used
     n = numeric.dof
     q0 = check_joint_array(q0, n, "q0")
     qd0 = check_joint_array(qd0, n, "qd0")
