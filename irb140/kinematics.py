@@ -207,13 +207,12 @@ def check_joint_array(values: Any, dof: int, name: str) -> np.ndarray:
     """``values`` as a float array of shape (dof,) or (dof, N); a clear error otherwise."""
     try:
         raw = np.asarray(values)
-        if np.iscomplexobj(raw):  # a cast would drop the imaginary part with only a warning
-            raise ValueError(f"{name}: complex values are not joint angles or rates; give real numbers")
-        array = raw.astype(float)
-    except (TypeError, ValueError) as error:
-        if "complex values" in str(error):
-            raise
+        complex_values = np.iscomplexobj(raw)
+        array = None if complex_values else raw.astype(float)
+    except (TypeError, ValueError):
         raise ValueError(f"{name}: expected numbers, got {values!r}") from None
+    if complex_values:  # a cast would drop the imaginary part with only a warning
+        raise ValueError(f"{name}: complex values are not joint angles or rates; give real numbers")
     if array.ndim not in (1, 2) or array.shape[0] != dof:
         raise ValueError(
             f"{name}: expected shape ({dof},) or ({dof}, samples), got {array.shape}; "

@@ -51,10 +51,8 @@ class TrigRing:
         gens = self.context.gens()
         self.s, self.c = list(gens[:n]), list(gens[n:2 * n])
         self.qd, self.qdd = list(gens[2 * n:3 * n]), list(gens[3 * n:4 * n])
-        self.parameter_gens = list(gens[4 * n:])
         self.generators = len(gens)
         self.zero = self.context.from_dict({})
-        self.one = self.context.constant(1)
         self._circles = [s**2 + c**2 - 1 for s, c in zip(self.s, self.c)]
 
     # --- building elements ---------------------------------------------------------------------------
@@ -105,10 +103,6 @@ class TrigRing:
     def from_terms(self, terms: Iterable[Sequence]) -> Poly:
         """Inverse of :meth:`to_terms`."""
         return self.context.from_dict({tuple(m): flint.fmpq(int(num), int(den)) for m, num, den in terms})
-
-    def term_count(self, poly: Poly) -> int:
-        """The number of terms."""
-        return len(poly)
 
     # --- SymPy expressions ---------------------------------------------------------------------------
     def expr_symbols(self, q, qd, qdd) -> list[sp.Expr]:
