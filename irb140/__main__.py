@@ -10,7 +10,8 @@ import time
 from pathlib import Path
 
 from . import __version__
-from .bench import STAGES, bench_all, bench_derive, bench_numeric, bench_parallel, measured_markdown
+from .bench import STAGES, bench_all, bench_derive, bench_numeric, bench_parallel
+from .report import measured_markdown
 from .cache import load_or_derive, save_model
 from .derive import LEVELS, DerivationTooLong, derive
 from .files import write_json

@@ -1,5 +1,8 @@
 """Benchmarks, written as JSON to ``results/`` (speed is measured here, never in tests).
 
+The stages of the study; the harness they run in is :mod:`irb140.measure`, and what reads their
+results (schema, tables, figures) is :mod:`irb140.report`.
+
 ``bench_derive`` measures the sequential derivation (Algorithm 1) of both IRB 140 models at each
 simplification level, the naive route (raw trees through ``trigsimp`` entry by entry, stopped at a
 time budget), and the size of the generated code. ``bench_parallel`` and ``bench_numeric`` measure
@@ -11,17 +14,16 @@ parallel pays (``bench_crossover``), and writes ``bench.json`` and its plots.
 from __future__ import annotations
 
 import contextlib
+import json
 import multiprocessing
-import os
-import platform
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from pathlib import Path
-from typing import Callable, Iterator
+from typing import Iterator
 
 import sympy as sp
 
-from . import __version__, parallel
+from . import parallel
 from .cache import load_or_derive
 from .codegen import expression_program, rnea_program
 from .derive import assemble, derive, operation_counts, run_sequential, run_task, task_list
@@ -30,22 +32,8 @@ from .models import Robot, datasheet, panda, paper, parameter_values, random_cha
 from .performance import break_even_work, extrapolate, fit_growth, list_schedule
 from .regressor import base_parameter_count, regressor
 from .rnea import rnea
-
-
-def machine() -> dict:
-    """What the numbers were measured on."""
-    return {"python": platform.python_version(), "machine": platform.machine(),
-            "processor": platform.processor() or platform.machine(), "cpus": os.cpu_count(),
-            "sympy": sp.__version__, "irb140": __version__}
-
-
-def _best_of(repeats: int, action):
-    times, result = [], None
-    for _ in range(repeats):
-        start = time.perf_counter()
-        result = action()
-        times.append(time.perf_counter() - start)
-    return min(times), result
+from .measure import Budget, best_of, machine, measured, spin
+from .report import BENCH_SCHEMA_VERSION, check_report, plot_crossover, plot_growth, plot_parallel, summary_table
 
 
 def _naive_entry(robot, queue):
@@ -84,18 +72,18 @@ def bench_derive(out_dir: str | Path | None = "results", trigsimp: bool = True, 
         "canonical_full_model_s": 0.2, "readable_full_model_s": 5.0, "tau_ops_after_cse": 600}}
     for robot in (paper(), datasheet()):
         entry = {}
-        seconds, model = _best_of(3, lambda: derive(robot, "canonical", count_ops=False))
-        with_matrices, _ = _best_of(3, lambda: (lambda m: (m.M, m.Cqd, m.G))(derive(robot, "canonical", count_ops=False)))
+        seconds, model = best_of(3, lambda: derive(robot, "canonical", count_ops=False))
+        with_matrices, _ = best_of(3, lambda: (lambda m: (m.M, m.Cqd, m.G))(derive(robot, "canonical", count_ops=False)))
         entry["canonical"] = {"seconds": seconds, "with_sympy_matrices_s": with_matrices, "terms": model.sizes["terms"]}
         log(f"{robot.name}: canonical {seconds:.3f} s ({with_matrices:.3f} s with the SymPy matrices), "
             f"{model.sizes['terms']} terms")
-        seconds, raw = _best_of(1, lambda: derive(robot, "none", count_ops=True))
+        seconds, raw = best_of(1, lambda: derive(robot, "none", count_ops=True))
         entry["none"] = {"seconds": seconds, "tree_ops": raw.sizes["total"]}
         log(f"{robot.name}: none {seconds:.3f} s, tree {raw.sizes['total']} operations")
         numeric = model.numeric()
         entry["generated_ops_after_cse"] = numeric.operation_counts
         log(f"{robot.name}: generated code {numeric.operation_counts} operations after CSE")
-        seconds, nice = _best_of(3, lambda: derive(robot, "readable", count_ops=False))
+        seconds, nice = best_of(3, lambda: derive(robot, "readable", count_ops=False))
         entry["readable"] = {"seconds": seconds, "ops": operation_counts(nice)["total"]}
         log(f"{robot.name}: readable (sum of angles) {seconds:.2f} s, {entry['readable']['ops']} operations")
         if trigsimp:  # entry by entry, keeping each task's time for the parallel analysis
@@ -113,8 +101,8 @@ def bench_derive(out_dir: str | Path | None = "results", trigsimp: bool = True, 
             log(f"{robot.name}: naive M11 {entry['naive_trigsimp_M11']}")
         report["models"][robot.name] = entry
     robot = panda()  # a 7-axis arm in modified DH (Robotics Toolbox's parameters)
-    seconds, model = _best_of(3, lambda: derive(robot, "canonical", count_ops=False))
-    with_matrices, _ = _best_of(1, lambda: (lambda m: (m.M, m.Cqd, m.G))(derive(robot, "canonical", count_ops=False)))
+    seconds, model = best_of(3, lambda: derive(robot, "canonical", count_ops=False))
+    with_matrices, _ = best_of(1, lambda: (lambda m: (m.M, m.Cqd, m.G))(derive(robot, "canonical", count_ops=False)))
     report["panda"] = {"robot": robot.name, "canonical_s": seconds, "with_sympy_matrices_s": with_matrices,
                        "terms": model.sizes["terms"], "target_s": 2.0}
     log(f"{robot.name}: canonical {seconds:.3f} s ({with_matrices:.2f} s with the SymPy matrices), "
@@ -188,46 +176,12 @@ def bench_parallel(out_dir: str | Path = "results", simplify: str = "trigsimp", 
     return report
 
 
-def plot_parallel(report: dict, path: Path | None = None):
-    """Speedup against engines for each method, with the ideal line and the critical-path bound."""
-    import matplotlib
-    if path is not None:
-        matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6, 4))
-    runs = [r for r in report["runs"] if r["granularity"] == "entries" and r["schedule"] in (None, "dynamic")]
-    counts = sorted({r["engines"] for r in runs})
-    for method, marker in (("parfor", "o"), ("mpi", "s")):
-        mine = sorted((r["engines"], r["speedup"]) for r in runs if r["method"] == method)
-        if mine:
-            ax.plot(*zip(*mine), marker=marker, label=f"{method}, load-balanced entries")
-    paper_rows = [r for r in report["runs"] if r["schedule"] == "paper" or r["granularity"] == "columns"]
-    for r in paper_rows:
-        ax.plot(r["engines"], r["speedup"], "x", ms=9,
-                label=f"{r['method']}, {r['granularity']}{' (paper J_p)' if r['schedule'] == 'paper' else ''}")
-    ax.plot(counts, counts, "k--", lw=1, label="ideal (speedup = engines)")
-    bound = report["sequential"]["entries"]["bound_on_speedup"]  # entries: the finest split
-    ax.axhline(bound, color="grey", lw=1, ls=":", label=f"critical-path bound ({bound:.1f}x)")
-    ax.set_xlabel("engines (MPI: worker ranks)")
-    ax.set_ylabel("speedup over sequential (cluster start excluded)")
-    ax.set_title(f"Parallel derivation, {report['simplify']} level, {report['robot']}")
-    ax.set_ylim(0, max(max(counts) + 0.5, 2.5))
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    if path is not None:
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-    return fig
-
-
 def bench_numeric(out_dir: str | Path | None = "results", samples: int = 1_000_000, log=print) -> dict:
     """Samples per second of tau along a batch, per backend, beside a Python loop over the numeric
     RNEA; and the latency of one call. Writes ``bench_numeric.json`` (unless ``out_dir`` is None)."""
     import timeit
 
     import numpy as np
-
 
     robot = datasheet()
     model = load_or_derive(robot)
@@ -240,7 +194,7 @@ def bench_numeric(out_dir: str | Path | None = "results", samples: int = 1_000_0
     for backend in ("numpy", "c"):
         numeric = model.numeric(backend=backend)
         numeric.tau(q[:, :10], qd[:, :10], qdd[:, :10])  # warm up (and build, for C)
-        seconds, tau = _best_of(3, lambda: numeric.tau(q, qd, qdd))
+        seconds, tau = best_of(3, lambda: numeric.tau(q, qd, qdd))
         single = [q[:, 0].copy(), qd[:, 0].copy(), qdd[:, 0].copy()]
         latency = min(timeit.repeat(lambda: numeric.tau(*single), number=2000, repeat=5)) / 2000
         entry = {"backend_in_use": numeric.backend, "batch_seconds": seconds, "samples_per_s": samples / seconds,
@@ -253,124 +207,13 @@ def bench_numeric(out_dir: str | Path | None = "results", samples: int = 1_000_0
         report["backends"][backend] = entry
         log(f"{backend}: {samples / seconds / 1e6:.2f} M samples/s, one call {latency * 1e6:.1f} us")
     loop = 2000
-    seconds, _ = _best_of(2, lambda: [rnea(robot, q[:, k], qd[:, k], qdd[:, k]) for k in range(loop)])
+    seconds, _ = best_of(2, lambda: [rnea(robot, q[:, k], qd[:, k], qdd[:, k]) for k in range(loop)])
     report["python_loop_rnea"] = {"samples": loop, "samples_per_s": loop / seconds}
     log(f"Python loop over the numeric RNEA: {loop / seconds:,.0f} samples/s")
     if out_dir is not None:
         write_json(Path(out_dir) / "bench_numeric.json", report)
         log(f"wrote {Path(out_dir) / 'bench_numeric.json'}")
     return report
-
-
-# --- budgets and measurements in a child process --------------------------------------------------
-
-@dataclass
-class Budget:
-    """Wall-clock seconds allowed for a benchmark run, and a record of what it skipped."""
-
-    seconds: float
-    started: float = field(default_factory=time.perf_counter)
-    skipped: list = field(default_factory=list)
-
-    def remaining(self) -> float:
-        """Seconds left."""
-        return self.seconds - (time.perf_counter() - self.started)
-
-    def allows(self, what: str, needs_s: float, log=print) -> bool:
-        """True if about ``needs_s`` seconds are left; otherwise records ``what`` as skipped."""
-        left = self.remaining()
-        if left >= needs_s:
-            return True
-        self.skip(what, f"needs about {needs_s:.0f} s, {max(left, 0.0):.0f} s of the budget left", log)
-        return False
-
-    def skip(self, what: str, reason: str, log=print) -> None:
-        """Record that ``what`` did not run, and why."""
-        self.skipped.append({"what": what, "reason": reason})
-        log(f"skipped {what}: {reason}")
-
-
-def _memory_kib(field_name: str) -> int:
-    with open("/proc/self/status") as status:
-        for line in status:
-            if line.startswith(field_name + ":"):
-                return int(line.split()[1])
-    raise OSError(f"no {field_name} in /proc/self/status")
-
-
-def _die_with_parent() -> None:
-    """Ask Linux to kill this process when its parent dies (so a killed benchmark leaves nothing)."""
-    import ctypes
-    import signal
-    with contextlib.suppress(OSError, AttributeError):
-        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL))  # PR_SET_PDEATHSIG
-
-
-def _child(measure: Callable[..., Iterator[dict]], args: tuple, connection) -> None:
-    """Run in a forked child: send each dict ``measure`` yields, with the peak memory so far."""
-    _die_with_parent()
-    try:
-        with open("/proc/self/clear_refs", "w") as clear:  # restart the peak (VmHWM) at this point
-            clear.write("5")
-        baseline = _memory_kib("VmRSS")
-    except OSError:
-        baseline = None
-    try:
-        for part in measure(*args):
-            if baseline is not None:
-                part = dict(part, peak_memory_mb=(_memory_kib("VmHWM") - baseline) / 1024)
-            connection.send(("part", part))
-        connection.send(("done", None))
-    except Exception as error:  # reported to the parent, which records it
-        connection.send(("error", f"{type(error).__name__}: {error}"))
-    finally:
-        connection.close()
-
-
-def measured(measure: Callable[..., Iterator[dict]], args: tuple, timeout_s: float) -> dict:
-    """Run the generator ``measure(*args)`` in a forked child process, stopped after ``timeout_s``.
-
-    The child runs alone (its own memory, no state left behind) and sends each dict it yields as
-    it goes, so a measurement cut short keeps what it had (say, the derivation time but not the
-    operation count). The result merges the parts and adds ``finished`` (every part arrived),
-    ``peak_memory_mb`` (resident memory above the child's start) and, when stopped,
-    ``timed_out_after_s``.
-    """
-    context = multiprocessing.get_context("fork")
-    receiver, sender = context.Pipe(duplex=False)
-    child = context.Process(target=_child, args=(measure, args, sender), daemon=True)
-    deadline = time.perf_counter() + timeout_s
-    child.start()
-    sender.close()
-    result: dict = {"finished": False}
-    try:
-        while True:
-            left = deadline - time.perf_counter()
-            if left <= 0 or not receiver.poll(left):
-                result["timed_out_after_s"] = timeout_s
-                break
-            try:
-                kind, payload = receiver.recv()
-            except EOFError:
-                result["error"] = f"the measuring process ended unexpectedly (exit code {child.exitcode})"
-                break
-            if kind == "part":
-                result.update(payload)
-            elif kind == "error":
-                result["error"] = payload
-                break
-            else:
-                result["finished"] = True
-                break
-    finally:
-        if child.is_alive():
-            child.terminate()
-        child.join(5)
-        if child.is_alive():
-            child.kill()
-            child.join()
-        receiver.close()
-    return result
 
 
 # --- growth with the number of joints -------------------------------------------------------------
@@ -488,69 +331,6 @@ def _next_time(entries: list[dict]) -> float | None:
     return times[-1] * times[-1] / times[-2]
 
 
-def plot_growth(growth: dict, path: Path | None = None):
-    """Derivation time and expression size against n on log axes, with the better growth fit drawn."""
-    import matplotlib
-    if path is not None:
-        matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import numpy as np
-
-    fig, (ax_time, ax_size) = plt.subplots(1, 2, figsize=(11, 4.2))
-    markers = {"canonical": "o", "none": "s", "readable": "D", "trigsimp": "^", "naive": "v"}
-    for level, entries in growth["levels"].items():
-        done = [e for e in entries if "seconds" in e]
-        if not done:
-            continue
-        line, = ax_time.semilogy([e["n"] for e in done], [e["seconds"] for e in done], markers[level],
-                                 label=f"{level}")
-        _draw_fit(ax_time, growth["fits"][level]["seconds"], [e["n"] for e in done], line.get_color())
-        sized = [e for e in done if "ops" in e]
-        if sized:
-            ax_size.semilogy([e["n"] for e in sized], [e["ops"] for e in sized], markers[level],
-                             color=line.get_color(), label=f"{level}: count_ops")
-    canonical = [e for e in growth["levels"].get("canonical", []) if "terms" in e]
-    if canonical:
-        ax_size.semilogy([e["n"] for e in canonical], [e["terms"] for e in canonical], "o", mfc="none",
-                         color="k", label="canonical: terms")
-    programs = growth["rnea_program_ops"]
-    ax_size.semilogy([e["n"] for e in programs], [e["ops"] for e in programs], "D-", color="tab:purple",
-                     label="generated tau program (after CSE)")
-    for name, levels in growth["irb140"].items():
-        for level, entry in levels.items():
-            if "seconds" in entry:
-                ax_time.semilogy(6, entry["seconds"], "*" if level == "canonical" else "X", ms=11,
-                                 color="k" if name == "paper" else "grey", label=f"IRB 140 {name}, {level}")
-    for ax in (ax_time, ax_size):
-        ax.set_xlabel("number of joints n")
-        ax.set_xticks(np.arange(2, max(e["n"] for e in programs) + 1))
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7)
-    ax_time.set_ylabel("derivation time (s)")
-    ax_time.set_title("Derivation time against n (dashed: the better fit)")
-    ax_size.set_ylabel("size (operations or terms)")
-    ax_size.set_title("Expression size against n")
-    fig.tight_layout()
-    if path is not None:
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-    return fig
-
-
-def _draw_fit(ax, fit: dict, n_values, color) -> None:
-    import numpy as np
-    if not fit.get("better"):
-        return
-    x = np.linspace(min(n_values), max(n_values), 50)
-    if fit["better"] == "exponential":
-        y = fit["exponential"]["factor"] * fit["exponential"]["base"] ** x
-        label = f"~ {fit['exponential']['base']:.2f}^n"
-    else:
-        y = fit["polynomial"]["factor"] * x ** fit["polynomial"]["power"]
-        label = f"~ n^{fit['polynomial']['power']:.1f}"
-    ax.semilogy(x, y, "--", color=color, lw=1, label=label)
-
-
 # --- symbolic parameters --------------------------------------------------------------------------
 
 def _measure_symbolic(robot, lengths: bool) -> Iterator[dict]:
@@ -570,7 +350,7 @@ def _measure_symbolic(robot, lengths: bool) -> Iterator[dict]:
         return
     start = time.perf_counter()
     Y = regressor(robot)
-    yield {"regressor_s": time.perf_counter() - start, "regressor_shape": list(Y.Y.shape)}
+    yield {"regressor_s": time.perf_counter() - start, "regressor_shape": list(Y.shape)}
     yield {"base_parameters": base_parameter_count(robot)}
 
 
@@ -591,14 +371,6 @@ def bench_symbolic(budget: Budget, cap_s: float = 90.0, log=print) -> dict:
 
 
 # --- when parallel pays ---------------------------------------------------------------------------
-
-def spin(seconds: float) -> float:
-    """Busy work for ``seconds`` of wall time (a synthetic task of known size, run on engines)."""
-    end = time.perf_counter() + seconds
-    count = 0
-    while time.perf_counter() < end:
-        count += 1
-    return seconds
 
 
 SPIN_SECONDS = (0.001, 0.01, 0.1)
@@ -719,60 +491,6 @@ def crossover_analysis(crossover: dict, works: dict, task_seconds: list | None, 
     return analysis
 
 
-def plot_crossover(crossover: dict, analysis: dict, path: Path | None = None):
-    """Left: the total work above which parallel pays, against engines. Right: extrapolated speedup."""
-    import matplotlib
-    if path is not None:
-        matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, (ax_even, ax_speed) = plt.subplots(1, 2, figsize=(11, 4.4))
-    styles = {("parfor", 153): "o-", ("mpi", 153): "s-", ("parfor", 8): "o:", ("mpi", 8): "s:"}
-    for (method, tasks), style in styles.items():
-        rows = [r for r in analysis["break_even_work_s"] if r["method"] == method and r["tasks"] == tasks]
-        if not rows:
-            continue
-        line, = ax_even.plot([r["engines"] for r in rows], [r["cold_cluster_s"] for r in rows], style,
-                             label=f"{method}, {tasks} tasks, cluster started for it")
-        if tasks == 153:
-            ax_even.plot([r["engines"] for r in rows], [r["warm_cluster_s"] for r in rows], style, mfc="none",
-                         color=line.get_color(), alpha=0.6, label=f"{method}, {tasks} tasks, running cluster")
-    for (name, work), color in zip(analysis["works"].items(), ("tab:green", "tab:red", "tab:brown")):
-        ax_even.axhline(work["work_s"], color=color, lw=1, ls="--", label=f"{name}: {work['work_s']:.3g} s of work")
-    ax_even.set_yscale("log")
-    ax_even.set_xlabel("engines")
-    ax_even.set_ylabel("break-even sequential work (s)")
-    ax_even.set_title("Parallel pays above the curve (work shared evenly)")
-    ax_even.legend(fontsize=6, loc="lower left")
-    bounds = []
-    for method, rows in analysis["extrapolation"].items():
-        ax_speed.plot([r["engines"] for r in rows], [r["speedup"] for r in rows], "-", marker=".",
-                      label=f"{method}" if "running" in method else f"{method}, cluster started for it")
-        bounds.append((method, rows[-1]["critical_path_bound"]))
-    rows = next(iter(analysis["extrapolation"].values()), None)
-    if rows:
-        counts = [r["engines"] for r in rows]
-        ax_speed.plot(counts, counts, "k--", lw=1, label="ideal (speedup = engines)")
-        for (method, bound), style in zip(bounds[:2], (":", "-.")):
-            ax_speed.axhline(bound, color="grey", ls=style, lw=1, label=f"critical-path bound, {method}: {bound:.1f}x")
-        ax_speed.set_ylim(0, max(bound for _, bound in bounds) * 1.25)
-    ax_speed.set_xlabel("engines")
-    ax_speed.set_ylabel("speedup over sequential")
-    ax_speed.set_title("Readable IRB 140, extrapolated from measured task times")
-    ax_speed.legend(fontsize=6, loc="lower right")
-    for ax in (ax_even, ax_speed):
-        ax.set_xscale("log", base=2)
-        ticks = sorted({r["engines"] for r in analysis["break_even_work_s"]} | {1})
-        ax.set_xticks(ticks, [str(t) for t in ticks])
-        ax.tick_params(axis="x", which="minor", bottom=False, labelbottom=False)
-    for ax in (ax_even, ax_speed):
-        ax.grid(True, which="both", alpha=0.3)
-    fig.tight_layout()
-    if path is not None:
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-    return fig
-
 # --- everything, within a budget ------------------------------------------------------------------
 
 def _trigsimp_task_times(budget: Budget, out_dir: Path, log) -> dict | None:
@@ -787,7 +505,6 @@ def _trigsimp_task_times(budget: Budget, out_dir: Path, log) -> dict | None:
         assemble(robot, results, "trigsimp", "sequential")
         return {"source": "measured in this run", "task_seconds": sorted((r.seconds for r in results), reverse=True),
                 "serial_s": time.perf_counter() - assembling, "work_s": work}
-    import json
     stored = out_dir / "bench_parallel.json"
     with contextlib.suppress(OSError, ValueError, KeyError):
         entries = json.loads(stored.read_text())["sequential"]["entries"]
@@ -855,8 +572,12 @@ def bench_all(out_dir: str | Path = "results", budget_s: float = 600.0, max_n: i
         columns = crossover["sequential"]["columns"]
         measured_walls = {method: run["wall_s"] for method, entry in crossover["methods"].items()
                           for run in entry["runs"] if run["granularity"] == "columns"}
+        readable = min((run_sequential(datasheet(), task_list(6, "columns"), "readable") for _ in range(2)),
+                       key=lambda run: sum(r.seconds for r in run))  # best of two, as for canonical
         works = {"canonical IRB 140": {"work_s": columns["work_s"], "task_seconds": columns["task_seconds"],
-                                       "measured_wall_s": measured_walls}}
+                                       "measured_wall_s": measured_walls},
+                 "readable IRB 140": {"work_s": sum(r.seconds for r in readable),
+                                      "task_seconds": sorted((r.seconds for r in readable), reverse=True)}}
         if slow:
             works["trigsimp IRB 140"] = {"work_s": slow["work_s"], "task_seconds": slow["task_seconds"]}
         analysis = crossover_analysis(crossover, works, slow and slow["task_seconds"],
@@ -872,200 +593,7 @@ def bench_all(out_dir: str | Path = "results", budget_s: float = 600.0, max_n: i
     return report
 
 
-BENCH_SCHEMA_VERSION = 2  # 2: the flint core; "readable" is the sum-of-angles level, "trigsimp" the paper's
-
-SECTIONS = {  # what each section of bench.json holds (checked by load_report)
-    "derive": ("machine", "models"),
-    "numeric": ("backends", "samples"),
-    "symbolic": ("models", "targets"),
-    "growth": ("levels", "fits", "rnea_program_ops", "irb140", "cap_s"),
-    "parallel": ("crossover", "analysis", "trigsimp_tasks"),
-}
-
-
-def check_report(report: dict, require: tuple[str, ...] = ()) -> dict:
-    """Check that ``report`` has the shape ``bench_all`` writes; raise ``ValueError`` naming the
-    first field that is missing or wrong. ``require`` names sections that must be present."""
-    fix = "rerun `python -m irb140 bench all` to write it afresh"
-
-    def need(condition, field_name, what):
-        if not condition:
-            raise ValueError(f"bench report: {field_name} {what}; {fix}")
-
-    need(isinstance(report, dict), "the report", "is not a JSON object")
-    need(report.get("schema") == BENCH_SCHEMA_VERSION, "schema",
-         f"is {report.get('schema')!r}, this version of irb140 reads {BENCH_SCHEMA_VERSION}")
-    for name, kind in (("machine", dict), ("budget_s", (int, float)), ("seconds", (int, float)), ("skipped", list)):
-        need(isinstance(report.get(name), kind), name, "is missing or of the wrong type")
-    for k, item in enumerate(report["skipped"]):
-        need(isinstance(item, dict) and {"what", "reason"} <= item.keys(), f"skipped[{k}]", "lacks what/reason")
-    for section in require:
-        need(section in report, section, "is missing (it was skipped or not run)")
-    for section, keys in SECTIONS.items():
-        if section in report:
-            for key in keys:
-                need(key in report[section], f"{section}.{key}", "is missing")
-    for level, entries in report.get("growth", {}).get("levels", {}).items():
-        for k, entry in enumerate(entries):
-            where = f"growth.levels.{level}[{k}]"
-            need(isinstance(entry.get("n"), int) and isinstance(entry.get("finished"), bool), where, "lacks n/finished")
-            need("seconds" in entry or "timed_out_after_s" in entry or "error" in entry, where,
-                 "has neither seconds, timed_out_after_s nor error")
-    for method, entry in report.get("parallel", {}).get("crossover", {}).get("methods", {}).items():
-        for key in ("cluster_start_s", "cluster_stop_s", "overhead_per_task_s", "runs"):
-            need(key in entry, f"parallel.crossover.methods.{method}.{key}", "is missing")
-    return report
-
-
-def load_report(path: str | Path = "results/bench.json", require: tuple[str, ...] = ()) -> dict:
-    """Read and check a ``bench.json`` (:func:`check_report`); a clear error if it is absent or damaged."""
-    import json
-    path = Path(path)
-    try:
-        report = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise FileNotFoundError(f"{path}: no benchmark results; run `python -m irb140 bench all`") from None
-    except (ValueError, UnicodeDecodeError) as error:
-        raise ValueError(f"{path}: not valid JSON ({error}); rerun `python -m irb140 bench all`") from None
-    return check_report(report, require)
-
-
-def summary_table(report: dict) -> str:
-    """The headline numbers of a ``bench_all`` report as a text table, each beside its target."""
-    rows = [("measurement", "measured", "target / note")]
-    for name, entry in report.get("derive", {}).get("models", {}).items():
-        rows.append((f"{name}: canonical model", f"{entry['canonical']['seconds']:.2f} s", "<= 0.2 s"))
-        if "readable" in entry:
-            rows.append((f"{name}: readable (sum of angles)", f"{entry['readable']['seconds']:.2f} s", "<= 5 s"))
-        rows.append((f"{name}: generated tau", f"{entry['generated_ops_after_cse']['tau']} ops", "< 600 ops"))
-    for name, entry in report.get("symbolic", {}).get("models", {}).items():
-        if "seconds" in entry:
-            rows.append((f"symbolic {name} ({entry['parameters']} parameters)", f"{entry['seconds']:.1f} s",
-                         "< 10 s; equals numeric model: "
-                         + ("yes" if entry.get("equals_numeric_model") else "not checked")))
-        if "base_parameters" in entry:
-            base = entry["base_parameters"]
-            rows.append((f"symbolic {name}: base parameters", f"{base['rank']} of {base['parameters']}", "rank of Y"))
-    for backend, entry in report.get("numeric", {}).get("backends", {}).items():
-        rows.append((f"numeric tau, {backend}", f"{entry['samples_per_s'] / 1e6:.1f} M samples/s",
-                     "> 0.5 M (numpy), > 10 M (C)"))
-    growth = report.get("growth")
-    if growth:
-        for level, fits in growth["fits"].items():
-            fit = fits.get("seconds", fits) if isinstance(fits, dict) else {}
-            if fit.get("better") == "exponential":
-                text = f"time ~ {fit['exponential']['base']:.2f}^n"
-            elif fit.get("better") == "polynomial":
-                text = f"time ~ n^{fit['polynomial']['power']:.1f}"
-            else:
-                continue
-            if level in ("canonical_terms", "rnea_program_ops"):
-                text = text.replace("time", "size")
-            largest = max((e["n"] for e in growth["levels"].get(level, []) if "seconds" in e), default=None)
-            rows.append((f"growth: {level}", text, f"finished up to n = {largest}" if largest else "n = 2..max"))
-    parallel = report.get("parallel")
-    if parallel:
-        for method, entry in parallel["crossover"]["methods"].items():
-            fixed = entry["cluster_start_s"] + entry["cluster_stop_s"]
-            rows.append((f"{method}: cluster start + stop", f"{fixed:.1f} s",
-                         f"{entry['overhead_per_task_s'] * 1000:.1f} ms per task"))
-        for verdict in parallel["analysis"]["verdicts"]:
-            predicted = verdict["predicted_wall_with_cluster_start_s"]
-            rows.append((f"{verdict['method']} x{verdict['engines']} on {verdict['work']}",
-                         "pays" if verdict["pays_with_cluster_start"] else "does not pay",
-                         f"{verdict['work_s']:.3g} s sequential, {predicted:.3g} s parallel with cluster start"))
-    skipped = report.get("skipped", [])
-    rows.append(("skipped", str(len(skipped)), "listed below" if skipped else "nothing"))
-    widths = [max(len(row[k]) for row in rows) for k in range(3)]
-    lines = [" | ".join(cell.ljust(width) for cell, width in zip(row, widths)).rstrip() for row in rows]
-    lines.insert(1, "-+-".join("-" * width for width in widths))
-    lines += [f"  skipped {item['what']}: {item['reason']}" for item in skipped]
-    return "\n".join(lines)
-
-
-def measured_markdown(results: str | Path = "results") -> str:
-    """The README's table of measured figures, printed from the stored results (``bench.json``,
-    ``bench_derive.json``, ``bench_parallel.json``) so that the two cannot drift apart:
-    ``python -m irb140 bench report``; a test compares it with the README."""
-    import json
-    results = Path(results)
-    report = load_report(results / "bench.json")
-    slow = json.loads((results / "bench_derive.json").read_text())
-    runs = json.loads((results / "bench_parallel.json").read_text())
-    rows = [("what", "target", "measured")]
-    models = report["derive"]["models"]
-    short = {"IRB 140 (paper, Table I)": "paper", "IRB 140 (datasheet geometry)": "datasheet"}
-
-    def each(text, values):
-        return ", ".join(f"{text.format(v)} ({short[name]})" for name, v in values.items())
-
-    rows.append(("canonical model (M, Cq̇, G) of the IRB 140, no cache: polynomials; with the SymPy matrices",
-                 "≤ 0.2 s", each("{:.2f} s", {n: m["canonical"]["seconds"] for n, m in models.items()}) + "; "
-                 + each("{:.2f} s", {n: m["canonical"]["with_sympy_matrices_s"] for n, m in models.items()})
-                 + ", best of 3"))
-    if "panda" in report["derive"]:
-        entry = report["derive"]["panda"]
-        rows.append((f"{entry['robot']}, 7 joints, modified DH, canonical: polynomials; with the SymPy matrices",
-                     "≤ 2 s", f"{entry['canonical_s']:.2f} s; {entry['with_sympy_matrices_s']:.1f} s "
-                              f"({entry['terms']:,} terms)"))
-    rows.append(("readable model (sums of angles) of the IRB 140", "≤ 5 s",
-                 each("{:.2f} s", {n: m["readable"]["seconds"] for n, m in models.items()})))
-    rows.append(("raw trees (`\"none\"`)", "report",
-                 each("{:.2f} s", {n: m["none"]["seconds"] for n, m in models.items()})))
-    rows.append(("generated τ after CSE (straight-line RNEA)", "< 600 operations",
-                 each("{}", {n: m["generated_ops_after_cse"]["tau"] for n, m in models.items()})))
-    trigsimp = {n: m["trigsimp"]["seconds"] for n, m in slow["models"].items() if "trigsimp" in m}
-    if trigsimp:
-        rows.append(("the paper's route, `trigsimp` per coefficient, sequential (`bench derive`)", "report",
-                     each("{:.0f} s", trigsimp)))
-    naive = {n: m["naive_trigsimp_M11"] for n, m in slow["models"].items() if "naive_trigsimp_M11" in m}
-    if naive:
-        rows.append(("naive route: `trigsimp` of the raw M₁₁ tree", "report",
-                     ", ".join((f"{v['seconds']:.0f} s" if v["finished"] else f"over {v['budget_s']:.0f} s")
-                               + f" ({short[n]})" for n, v in naive.items())))
-    for name, entry in report.get("symbolic", {}).get("models", {}).items():
-        if name in ("paper", "datasheet") and "seconds" in entry:
-            base = entry.get("base_parameters", {})
-            rows.append((f"{name} IRB 140 with its {entry['parameters']} inertial parameters symbolic; regressor",
-                         "≤ 1 s each", f"{entry['seconds']:.1f} s; regressor {entry.get('regressor_s', 0):.1f} s; "
-                         f"{base.get('rank', '?')} base parameters"))
-    backends = report.get("numeric", {}).get("backends", {})
-    for backend, target in (("numpy", "≥ 0.5 M samples/s"), ("c", "≥ 10 M samples/s")):
-        if backend in backends:
-            entry = backends[backend]
-            rows.append((f"{backend} backend, τ over 10⁶ samples; one call", target,
-                         f"{entry['samples_per_s'] / 1e6:.1f} M samples/s; {entry['single_call_us']:.1f} µs"))
-    loop = report.get("numeric", {}).get("python_loop_rnea")
-    if loop:
-        rows.append(("Python loop over the numeric RNEA", "report", f"{loop['samples_per_s']:,.0f} samples/s"))
-    growth = report.get("growth", {})
-    for level, fits in growth.get("fits", {}).items():
-        fit = fits.get("seconds") if isinstance(fits, dict) and "seconds" in fits else None
-        finished = [e["n"] for e in growth["levels"].get(level, []) if "seconds" in e]
-        if fit and fit.get("better") == "exponential" and finished:
-            largest = max(finished)
-            seconds = next(e["seconds"] for e in growth["levels"][level] if e["n"] == largest)
-            rows.append((f"growth, dense chains: {level}", "report",
-                         f"time ≈ {fit['exponential']['base']:.1f}ⁿ; n ≤ {largest} ({seconds:.1f} s at n = {largest})"))
-    best = {}
-    for run in runs["runs"]:
-        if run["granularity"] == "entries":
-            best[run["method"]] = max(best.get(run["method"], 0.0), run["speedup"])
-    if best:
-        rows.append((f"`trigsimp` datasheet model on 2 engines (`bench parallel`, "
-                     f"{runs['sequential']['entries']['seconds']:.0f} s sequential)", "≥ 1.8× parfor, ≥ 1.7× MPI",
-                     ", ".join(f"{method} {speedup:.2f}×" for method, speedup in best.items())))
-    for method, entry in report.get("parallel", {}).get("crossover", {}).get("methods", {}).items():
-        rows.append((f"{method}: cluster start + stop, 2 engines; per task", "report",
-                     f"{entry['cluster_start_s'] + entry['cluster_stop_s']:.1f} s; "
-                     f"{entry['overhead_per_task_s'] * 1000:.0f} ms"))
-    lines = ["| " + " | ".join(row) + " |" for row in rows]
-    lines.insert(1, "|---|---|---|")
-    return "\n".join(lines)
-
-
 __all__ = [
-    "Budget", "measured_markdown", "bench_all", "bench_crossover", "bench_derive", "bench_growth", "bench_numeric", "bench_parallel",
-    "bench_symbolic", "check_report", "crossover_analysis", "growth_chain", "load_report", "machine", "measured",
-    "naive_m11", "plot_crossover", "plot_growth", "plot_parallel", "spin", "summary_table",
+    "STAGES", "bench_all", "bench_crossover", "bench_derive", "bench_growth", "bench_numeric", "bench_parallel",
+    "bench_symbolic", "crossover_analysis", "growth_chain", "naive_m11",
 ]

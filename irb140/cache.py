@@ -298,11 +298,10 @@ def _model_from_content(robot: Robot, content: dict) -> DynamicsModel:
             and len(content["Cqd"]) == n and len(content["G"]) == n):
         raise ValueError("wrong number of entries")
     if level == "canonical":  # checked terms; the SymPy matrices are built when first used
-        generators = TrigRing(n).generators
-        polynomials = {("M", i, j): _terms_from_json(content["M"][i][j], generators)
-                       for i in range(n) for j in range(i + 1)}
-        polynomials.update({(name, i): _terms_from_json(content[name][i], generators)
-                            for name in ("Cqd", "G") for i in range(n)})
+        trig = TrigRing(n)
+        read = lambda value: trig.from_terms(_terms_from_json(value, trig.generators))  # noqa: E731
+        polynomials = {("M", i, j): read(content["M"][i][j]) for i in range(n) for j in range(i + 1)}
+        polynomials.update({(name, i): read(content[name][i]) for name in ("Cqd", "G") for i in range(n)})
         return DynamicsModel(robot, level, q, qd, qdd, method=method, timings=timings, sizes=sizes,
                              polynomials=polynomials)
 

@@ -44,7 +44,7 @@ class DynamicsModel:
     ``M`` is n x n (symmetric), ``Cqd`` and ``G`` are n x 1, all SymPy matrices in the symbols
     ``q``, ``qd``. ``timings`` holds seconds per phase, ``sizes`` operation counts (and, for the
     canonical level, the number of terms of the canonical polynomials). A canonical model also
-    keeps its ``polynomials`` (plain terms keyed ``("M", i, j)`` for i >= j, ``("Cqd", i)``,
+    keeps its ``polynomials`` (elements of :class:`irb140.ring.TrigRing` keyed ``("M", i, j)`` for i >= j, ``("Cqd", i)``,
     ``("G", i)``); its SymPy matrices are built from them when first used. A model given explicit
     matrices (``dataclasses.replace(model, Cqd=...)``) drops the polynomials, so the two never
     disagree.
@@ -74,7 +74,7 @@ class DynamicsModel:
         trig, n = TrigRing(self.dof, self.robot.parameter_symbols()), self.dof
 
         def entry(*key):
-            return trig.to_expr(trig.from_terms(self.polynomials[key]), self.q, self.qd, self.qdd)
+            return trig.to_expr(self.polynomials[key], self.q, self.qd, self.qdd)
         if name == "M":
             lower = {(i, j): entry("M", i, j) for j in range(n) for i in range(j, n)}
             return sp.Matrix(n, n, lambda i, j: lower[(max(i, j), min(i, j))])
@@ -93,9 +93,9 @@ class DynamicsModel:
         trig = TrigRing(self.dof, self.robot.parameter_symbols())
         n = self.dof
         if self.polynomials is not None:
-            poly = lambda *key: trig.from_terms(self.polynomials[key])  # noqa: E731
-            M = [[poly("M", max(i, j), min(i, j)) for j in range(n)] for i in range(n)]
-            return trig, M, [poly("Cqd", i) for i in range(n)], [poly("G", i) for i in range(n)]
+            poly = self.polynomials
+            M = [[poly["M", max(i, j), min(i, j)] for j in range(n)] for i in range(n)]
+            return trig, M, [poly["Cqd", i] for i in range(n)], [poly["G", i] for i in range(n)]
         to_ring = lambda e: trig.from_expr(e, self.q, self.qd, self.qdd)  # noqa: E731
         M = [[to_ring(self.M[i, j]) if i >= j else None for j in range(n)] for i in range(n)]
         M = [[M[i][j] if i >= j else M[j][i] for j in range(n)] for i in range(n)]
@@ -139,12 +139,22 @@ class DynamicsModel:
 
 
 def operation_counts(model: DynamicsModel) -> dict:
-    """Operation counts (SymPy's ``count_ops``) of M (lower triangle), Cqd and G, and their sum."""
+    """Operation counts (SymPy's ``count_ops``) of M (lower triangle), Cqd and G, and their sum.
+
+    A canonical model counts from its polynomials' terms (:meth:`TrigRing.operation_count`, the
+    same numbers without building the SymPy expressions).
+    """
     n = model.dof
-    counts = {
-        "M": sum(int(sp.count_ops(model.M[i, j])) for j in range(n) for i in range(j, n)),
-        "Cqd": sum(int(sp.count_ops(x)) for x in model.Cqd),
-        "G": sum(int(sp.count_ops(x)) for x in model.G),
-    }
+    if model.polynomials is not None:
+        trig = TrigRing(n, model.robot.parameter_symbols())
+        count = lambda *key: trig.operation_count(model.polynomials[key])  # noqa: E731
+        counts = {"M": sum(count("M", i, j) for j in range(n) for i in range(j, n)),
+                  "Cqd": sum(count("Cqd", i) for i in range(n)), "G": sum(count("G", i) for i in range(n))}
+    else:
+        counts = {
+            "M": sum(int(sp.count_ops(model.M[i, j])) for j in range(n) for i in range(j, n)),
+            "Cqd": sum(int(sp.count_ops(x)) for x in model.Cqd),
+            "G": sum(int(sp.count_ops(x)) for x in model.G),
+        }
     counts["total"] = sum(counts.values())
     return counts

@@ -399,8 +399,8 @@ def estimated_costs(robot: Robot, tasks: Sequence[Task], simplify: str) -> list[
         for key, value in run_task(robot, task, "canonical").entries.items():
             terms[key] = len(value)
             if key[0] == "Cqd":  # split C qd_i by its monomials qd_j qd_k
-                for exponents, _, _ in value:
-                    rates = exponents[2 * n:3 * n]
+                for exponents in value.monoms():
+                    rates = [int(e) for e in exponents[2 * n:3 * n]]
                     pair = tuple(j for j in range(n) for _ in range(rates[j]))
                     terms[("Cqd", key[1], *pair)] = terms.get(("Cqd", key[1], *pair), 0) + 1
     costs = []

@@ -13,7 +13,8 @@ many combinations of the 10 n parameters the torques can reveal at all (the *bas
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
+from functools import cached_property
 
 import numpy as np
 import sympy as sp
@@ -28,14 +29,34 @@ from .rnea import rnea_generic
 
 @dataclass(frozen=True)
 class Regressor:
-    """Y(q, qd, qdd) (n x p, SymPy) with tau = Y pi, and the parameters pi (p symbols, link by link)."""
+    """Y(q, qd, qdd) (n x p) with tau = Y pi, and the parameters pi (p symbols, link by link).
+
+    The entries are kept as canonical polynomials (``polynomials[i][j]``, plain terms);
+    :attr:`Y`, the SymPy matrix, is built on first use, since that conversion costs some twenty
+    times the derivation itself. :meth:`depends_on` answers structural questions without it.
+    """
 
     robot: Robot
     parameters: tuple[sp.Symbol, ...]
     q: tuple[sp.Symbol, ...]
     qd: tuple[sp.Symbol, ...]
     qdd: tuple[sp.Symbol, ...]
-    Y: sp.Matrix
+    polynomials: tuple[tuple[list, ...], ...] = field(repr=False, compare=False)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return (len(self.polynomials), len(self.parameters))
+
+    def depends_on(self, row: int) -> list[sp.Symbol]:
+        """The parameters that torque ``row`` (0-based) depends on: its non-zero entries of Y."""
+        return [p for p, terms in zip(self.parameters, self.polynomials[row]) if terms]
+
+    @cached_property
+    def Y(self) -> sp.Matrix:
+        """The regressor as a SymPy matrix in ``q``, ``qd``, ``qdd`` (built once, on first use)."""
+        trig = TrigRing(self.robot.dof, self.robot.parameter_symbols())
+        return sp.Matrix([[trig.to_expr(trig.from_terms(terms), self.q, self.qd, self.qdd) for terms in row]
+                          for row in self.polynomials])
 
 
 def regressor(robot: Robot) -> Regressor:
@@ -50,8 +71,10 @@ def regressor(robot: Robot) -> Regressor:
     Example:
         >>> from irb140.models import planar_2link
         >>> Y = regressor(planar_2link())
-        >>> Y.Y.shape
+        >>> Y.shape
         (2, 20)
+        >>> [str(p) for p in Y.depends_on(1)]
+        ['m2', 'mx2', 'my2', 'ZZ2']
     """
     if not robot.is_symbolic:
         robot = symbolic_robot(robot)
@@ -72,8 +95,8 @@ def regressor(robot: Robot) -> Regressor:
                 raise ValueError(f"tau_{i + 1} has a term of degree {degree} in the inertial parameters; "
                                  "the robot must be written in the barycentric symbols of symbolic_robot")
     q, qd, qdd = joint_symbols(n)
-    Y = sp.Matrix(n, len(parameters), lambda i, j: trig.to_expr(trig.derivative(tau[i], columns[j]), q, qd, qdd))
-    return Regressor(robot, parameters, q, qd, qdd, Y)
+    polynomials = tuple(tuple(trig.to_terms(trig.derivative(poly, column)) for column in columns) for poly in tau)
+    return Regressor(robot, parameters, q, qd, qdd, polynomials)
 
 
 def numeric_regressor(robot: Robot, q, qd, qdd) -> np.ndarray:

@@ -129,6 +129,28 @@ class TrigRing:
         terms = [(monomial, int(c.p), int(c.q)) for monomial, c in sp.Poly(expanded, *gens).terms()]
         return self.reduce(self.from_terms(terms))
 
+    def operation_count(self, poly: Poly) -> int:
+        """``sympy.count_ops`` of :meth:`to_expr`'s expression, counted from the terms alone.
+
+        Each term c x1^e1 ... costs a multiplication per factor after the first (the integer
+        numerator of c counts as a factor), a division when c is not an integer, a power per
+        exponent above 1 and a sin or cos per trigonometric factor; the sum costs one addition or
+        subtraction per term after the first, and a negation if every term is negative.
+        """
+        trig_generators = 2 * self.n
+        total = negative = count = 0
+        for exponents, coefficient in zip(poly.monoms(), poly.coeffs()):
+            numerator, denominator = int(coefficient.numer()), int(coefficient.denom())
+            count += 1
+            negative += numerator < 0
+            factors = sum(1 for e in exponents if e)
+            total += (denominator != 1) + max(factors + (abs(numerator) != 1) - 1, 0)
+            total += sum(1 for e in exponents if e > 1)
+            total += sum(1 for e in exponents[:trig_generators] if e)
+        if count == 0:
+            return 0
+        return total + count - 1 + (negative == count)
+
     # --- calculus ------------------------------------------------------------------------------------
     def diff_q(self, poly: Poly, k: int) -> Poly:
         """d/dq_k, using dc_k/dq_k = -s_k and ds_k/dq_k = c_k."""

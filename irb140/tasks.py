@@ -73,10 +73,11 @@ def task_list(n: int, granularity: str = "columns") -> list[Task]:
 
 @dataclass(frozen=True)
 class TaskResult:
-    """What a task returns: its entries (term lists for canonical, SymPy expressions otherwise).
+    """What a task returns: its entries (canonical ring elements, or SymPy expressions).
 
-    ``simplify`` and ``dof`` say how to read them: :meth:`expressions` gives SymPy expressions
-    whatever the level (canonical terms are plain data, so that results travel between processes).
+    ``simplify``, ``dof`` and ``parameters`` say how to read them: :meth:`expressions` gives SymPy
+    expressions whatever the level. A canonical result travels between processes as plain terms
+    (FLINT's polynomials cannot be pickled), converted back on arrival.
     """
 
     task: Task
@@ -84,13 +85,31 @@ class TaskResult:
     seconds: float
     simplify: str = "canonical"
     dof: int = 0
+    parameters: tuple = ()
+
+    def ring(self) -> TrigRing:
+        """The ring a canonical result's polynomials live in."""
+        return TrigRing(self.dof, self.parameters)
 
     def expressions(self) -> dict:
         """The entries as SymPy expressions in the joint symbols, keyed like ``entries``."""
         if self.simplify != "canonical":
             return dict(self.entries)
-        trig, symbols = TrigRing(self.dof), joint_symbols(self.dof)
-        return {key: trig.to_expr(trig.from_terms(terms), *symbols) for key, terms in self.entries.items()}
+        trig, symbols = self.ring(), joint_symbols(self.dof)
+        return {key: trig.to_expr(poly, *symbols) for key, poly in self.entries.items()}
+
+    def __reduce__(self):
+        if self.simplify != "canonical":
+            return (TaskResult, (self.task, self.entries, self.seconds, self.simplify, self.dof, self.parameters))
+        trig = self.ring()
+        terms = {key: trig.to_terms(poly) for key, poly in self.entries.items()}
+        return (_canonical_result, (self.task, terms, self.seconds, self.dof, self.parameters))
+
+
+def _canonical_result(task, terms, seconds, dof, parameters) -> TaskResult:
+    trig = TrigRing(dof, parameters)
+    entries = {key: trig.from_terms(value) for key, value in terms.items()}
+    return TaskResult(task, entries, seconds, "canonical", dof, parameters)
 
 
 def _unit(n: int, *indices: int) -> list[int]:
@@ -145,12 +164,12 @@ def run_task(robot: Robot, task: Task, simplify: str = "canonical") -> TaskResul
         for i in task.rows:
             poly = trig.reduce(torques[i])
             if simplify == "canonical":
-                entries[_key(task, i)] = trig.to_terms(poly)
+                entries[_key(task, i)] = poly
             elif simplify == "readable":
                 entries[_key(task, i)] = sum_of_angles(trig, poly, *joint_symbols(n))
             else:
                 entries[_key(task, i)] = trigsimp_by_rates(trig, poly, *joint_symbols(n))
-    return TaskResult(task, entries, time.perf_counter() - start, simplify, n)
+    return TaskResult(task, entries, time.perf_counter() - start, simplify, n, robot.parameter_symbols())
 
 
 def trigsimp_by_rates(trig: TrigRing, poly, q, qd, qdd) -> sp.Expr:
@@ -207,9 +226,8 @@ def assemble(robot: Robot, results: Sequence[TaskResult], simplify: str, method:
                        or len(key) == 2}
         for i in range(n):
             if ("Cqd", i) not in entries:
-                poly = sum((trig.from_terms(entries[("Cqd", i, j, k)]) * trig.qd[j] * trig.qd[k] for j, k in pairs),
-                           trig.zero)
-                polynomials[("Cqd", i)] = trig.to_terms(poly)
+                polynomials[("Cqd", i)] = sum((entries[("Cqd", i, j, k)] * trig.qd[j] * trig.qd[k] for j, k in pairs),
+                                              trig.zero)
         phase["assemble"] = time.perf_counter() - start
         sizes = {"terms": sum(len(v) for v in entries.values())}
         return DynamicsModel(robot, simplify, q, qd, qdd, method=method, timings=phase, sizes=sizes,

@@ -7,7 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from irb140.bench import BENCH_SCHEMA_VERSION, bench_all, check_report, load_report, measured
+from irb140.bench import bench_all
+from irb140.measure import measured
+from irb140.report import BENCH_SCHEMA_VERSION, check_report, load_report
 
 RESULTS = Path(__file__).resolve().parents[1] / "results" / "bench.json"
 

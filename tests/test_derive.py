@@ -6,6 +6,7 @@ import sympy as sp
 
 from irb140.derive import DynamicsModel, assemble, derive, run_sequential, task_list
 from irb140.models import paper, planar_2link, random_chain, robot_from_rows, to_modified
+from irb140.ring import TrigRing
 from irb140.rnea import rnea
 from irb140.verify import joint1_parallel_to_gravity
 
@@ -202,13 +203,40 @@ def evaluate_terms(terms, values):
 def test_the_panda_in_modified_dh_equals_the_numeric_rnea(rng):
     from irb140.models import panda
     model = derive(panda(), count_ops=False)
+    trig = TrigRing(7)
     assert model.G[0] == 0  # joint 1 vertical
     assert model.sizes["terms"] > 10_000
     for _ in range(3):
         q, qd, qdd = rng.uniform(-2, 2, size=(3, 7))
         values = np.concatenate([np.sin(q), np.cos(q), qd, qdd])
-        entry = lambda *key: evaluate_terms(model.polynomials[key], values)  # noqa: E731
+        entry = lambda *key: evaluate_terms(trig.to_terms(model.polynomials[key]), values)  # noqa: E731
         M = np.array([[entry("M", max(i, j), min(i, j)) for j in range(7)] for i in range(7)])
         tau = M @ qdd + np.array([entry("Cqd", i) + entry("G", i) for i in range(7)])
         np.testing.assert_allclose(tau, rnea(model.robot, q, qd, qdd), rtol=1e-10, atol=1e-10)
         assert np.linalg.eigvalsh(M).min() > 0
+
+
+def test_operation_counts_from_the_polynomials_equal_sympys_count_ops():
+    """The canonical model counts from its terms; the same model without polynomials counts the
+    SymPy expressions: the two must agree entry for entry."""
+    from dataclasses import replace
+
+    from irb140.model import operation_counts
+    model = derive(paper(), count_ops=False)
+    assert model.polynomials is not None
+    from_terms = operation_counts(model)
+    from_expressions = operation_counts(replace(model, M=model.M, Cqd=model.Cqd, G=model.G))
+    assert from_terms == from_expressions, (from_terms, from_expressions)
+    assert from_terms["total"] > 1000
+
+
+def test_a_canonical_task_result_travels_as_plain_terms_and_comes_back_equal():
+    import pickle
+
+    from irb140.tasks import run_task
+    robot = paper()
+    result = run_task(robot, task_list(6)[0], "canonical")
+    back = pickle.loads(pickle.dumps(result))
+    assert back.entries.keys() == result.entries.keys()
+    assert all(back.entries[key] == result.entries[key] for key in result.entries)
+    assert len(back.entries[("M", 0, 0)]) > 10

@@ -13,7 +13,7 @@ PACKAGE = Path(__file__).resolve().parent.parent / "irb140"
 # runners, what uses a derived model, pictures, measurements, the command line
 LAYERS = ["__init__", "files", "symbols", "ring", "performance", "models", "kinematics", "trajectory", "rnea",
           "codegen", "model", "tasks", "parallel", "derive", "cache", "verify", "regressor", "simulate", "plots",
-          "viz", "bench", "__main__"]
+          "viz", "exercises", "measure", "report", "bench", "__main__"]
 
 
 def own_imports(path, inside_functions_only=False):

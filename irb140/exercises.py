@@ -1,0 +1,678 @@
+"""Checkers for the lessons' exercises: one function per exercise, each giving specific feedback.
+
+A checker takes what the student wrote (a function, or a value), compares it with the package's
+own result on a few inputs, and returns a :class:`Feedback`: *not done yet* with a hint while
+the stub is unfilled, *correct* with the largest difference it measured and the tolerance, or
+*not yet right* naming the entry, joint or sample that is off, by how much, and, where it
+recognises one, the typical mistake behind it (each checker knows a few, computed as
+deliberately wrong answers and compared with the student's).
+
+Example:
+    >>> from irb140.exercises import check_critical_path_bound
+    >>> check_critical_path_bound(None, [3.0, 1.0, 1.0, 1.0]).status
+    'not done'
+    >>> print(check_critical_path_bound(2.0, [3.0, 1.0, 1.0, 1.0]))
+    [correct] critical-path bound: 2 (exact: 2, tolerance 1e-09)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Callable, Sequence
+
+import numpy as np
+
+from .kinematics import LinkConstants, forward_kinematics, link_rotation, link_translation
+from .models import Robot, datasheet, robot_from_rows
+from .parallel import paper_partition
+from .performance import fit_growth
+from .rnea import rnea
+from .simulate import inverse_dynamics
+from .tasks import TaskResult, assemble, task_list
+from .trajectory import Trajectory
+
+NOT_DONE, CORRECT, WRONG = "not done", "correct", "not yet right"
+
+
+@dataclass(frozen=True)
+class Feedback:
+    """What a checker found: ``status`` (``"not done"``, ``"correct"``, ``"not yet right"``), the
+    message for the student, and the largest difference measured with its tolerance."""
+
+    exercise: str
+    status: str
+    message: str
+    measured: float | None = None
+    tolerance: float | None = None
+
+    @property
+    def passed(self) -> bool:
+        return self.status == CORRECT
+
+    def __str__(self) -> str:
+        return f"[{self.status}] {self.exercise}: {self.message}"
+
+    def _repr_pretty_(self, printer, cycle):  # what IPython shows when a cell ends with a check
+        printer.text(str(self))
+
+    __repr__ = __str__
+
+
+# --- shared pieces ---------------------------------------------------------------------------------
+
+class _NotDone(Exception):
+    """The student's answer is still the stub."""
+
+
+def _call(function: Callable | None, *args):
+    """Call the student's function; an unfilled stub (None, or returning None/Ellipsis, or raising
+    NotImplementedError) is "not done", anything else it raises is reported."""
+    if function is None or function is Ellipsis:
+        raise _NotDone
+    try:
+        value = function(*args)
+    except NotImplementedError:
+        raise _NotDone from None
+    if value is None or value is Ellipsis:
+        raise _NotDone
+    return value
+
+
+def _run(exercise: str, hint: str, body: Callable[[], Feedback]) -> Feedback:
+    try:
+        return body()
+    except _NotDone:
+        return Feedback(exercise, NOT_DONE, f"not done yet. {hint}")
+    except _Wrong as wrong:
+        return Feedback(exercise, WRONG, str(wrong))
+    except Exception as error:  # the student's code raised: say what, without a traceback wall
+        return Feedback(exercise, WRONG, f"your code raised {type(error).__name__}: {error}")
+
+
+class _Wrong(Exception):
+    """An answer of the wrong kind (shape, type), with the message to show."""
+
+
+def _array(value, shape: tuple, what: str) -> np.ndarray:
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise _Wrong(f"{what} should be numbers of shape {shape}, got {type(value).__name__}") from None
+    if array.shape != shape:
+        raise _Wrong(f"{what} should have shape {shape}, got {array.shape}")
+    if not np.all(np.isfinite(array)):
+        raise _Wrong(f"{what} contains NaN or infinity")
+    return array
+
+
+def _matches(answer: np.ndarray, expected: np.ndarray, tolerance: float) -> bool:
+    return answer.shape == expected.shape and float(np.max(np.abs(answer - expected), initial=0.0)) <= tolerance
+
+
+def _diagnose(answer: np.ndarray, mistakes: dict[str, np.ndarray], tolerance: float) -> str:
+    """The typical mistake that reproduces ``answer``, as a sentence (empty if none does)."""
+    for mistake, wrong in mistakes.items():
+        if _matches(answer, np.asarray(wrong, dtype=float), tolerance):
+            return f" This is exactly what {mistake} gives."
+    return ""
+
+
+def _compare(exercise: str, answer: np.ndarray, expected: np.ndarray, tolerance: float, where: Callable[[tuple], str],
+             unit: str, mistakes: dict[str, np.ndarray] | None = None, what_right: str = "") -> Feedback:
+    """Correct, or the worst entry named by ``where(index)``, its error and the mistake if recognised."""
+    error = np.abs(answer - expected)
+    worst = float(np.max(error, initial=0.0))
+    if worst <= tolerance:
+        return Feedback(exercise, CORRECT, f"{what_right}largest difference {worst:.1e}{unit} "
+                                           f"(tolerance {tolerance:.0e}{unit})", worst, tolerance)
+    index = np.unravel_index(int(np.argmax(error)), error.shape)
+    message = (f"{where(index)} is {answer[index]:.6g}{unit}, expected {expected[index]:.6g}{unit} "
+               f"(off by {worst:.3g}{unit}; {int(np.sum(error > tolerance))} of {error.size} values off)."
+               + _diagnose(answer, mistakes or {}, max(tolerance, 1e-9)))
+    return Feedback(exercise, WRONG, message, worst, tolerance)
+
+
+def _dh(a, d, alpha, theta, convention="classic") -> np.ndarray:
+    link = LinkConstants(a, d, np.cos(alpha), np.sin(alpha), 1.0, 0.0, False, 0.0, [0.0] * 3, [[0.0] * 3] * 3)
+    R = link_rotation(link, np.cos(theta), np.sin(theta), convention)
+    p = link_translation(link, np.cos(theta), np.sin(theta), convention)
+    return np.array([[*R[0], p[0]], [*R[1], p[1]], [*R[2], p[2]], [0.0, 0.0, 0.0, 1.0]], dtype=float)
+
+
+def _transposed_rotation(T: np.ndarray) -> np.ndarray:
+    out = T.copy()
+    out[:3, :3] = T[:3, :3].T
+    return out
+
+
+# --- lesson 01: DH transforms and forward kinematics ---------------------------------------------
+
+DH_SAMPLES = [(0.07, 0.352, -np.pi / 2, 0.4), (0.36, 0.0, 0.0, -1.1), (0.0, 0.38, np.pi / 2, 2.0),
+              (0.2, -0.1, 0.7, 0.3)]
+
+
+def check_dh_transform(dh_transform: Callable | None) -> Feedback:
+    """Lesson 01: ``dh_transform(a, d, alpha, theta)`` -> the 4x4 classic-DH transform
+    Rot_z(theta) Trans_z(d) Trans_x(a) Rot_x(alpha) (the convention of Table I), as numbers."""
+    exercise = "classic DH transform"
+
+    def body():
+        for a, d, alpha, theta in DH_SAMPLES:
+            answer = _array(_call(dh_transform, a, d, alpha, theta), (4, 4), f"dh_transform{(a, d, alpha, theta)}")
+            expected = _dh(a, d, alpha, theta)
+            mistakes = {
+                "the modified-DH transform Rot_x(alpha) Trans_x(a) Rot_z(theta) Trans_z(d)":
+                    _dh(a, d, alpha, theta, "modified"),
+                "treating the angles as degrees (np.radians applied to radians)":
+                    _dh(a, d, np.radians(alpha), np.radians(theta)),
+                "a transposed rotation block (R^T instead of R)": _transposed_rotation(expected),
+                "swapping a and d": _dh(d, a, alpha, theta),
+            }
+            row = f"row (a, d, alpha, theta) = ({a}, {d}, {alpha:.3f}, {theta})"
+            result = _compare(exercise, answer, expected, 1e-9, lambda i: f"entry T[{i[0]}, {i[1]}] for {row}", "",
+                              mistakes)
+            if not result.passed:
+                return result
+        return replace(result, message=f"all {len(DH_SAMPLES)} rows agree; " + result.message)
+    return _run(exercise, "Build Rot_z(theta) @ Trans_z(d) @ Trans_x(a) @ Rot_x(alpha) with NumPy and return it.", body)
+
+
+THREE_LINK_ROWS = [(0.07, 0.352, -np.pi / 2, 0.0), (0.36, 0.0, 0.0, -np.pi / 2), (0.0, 0.0, -np.pi / 2, 0.0)]
+"""The first three rows (a, d, alpha, theta_offset) of the datasheet IRB 140: base, upper arm, elbow."""
+
+FK_SAMPLES = [(0.0, 0.0, 0.0), (0.5, -0.3, 0.8), (-1.2, 0.9, -0.4), (2.0, 0.2, 1.5)]
+
+
+def _three_link_robot(rows=THREE_LINK_ROWS) -> Robot:
+    return robot_from_rows("three-link arm", [list(r) for r in rows], [1] * 3, [[0, 0, 0]] * 3, [[0.1, 0.1, 0.1]] * 3)
+
+
+def _chain(rows, q, convention="classic", order="forward", offsets=True) -> np.ndarray:
+    transforms = [_dh(a, d, alpha, angle + (offset if offsets else 0.0), convention)
+                  for (a, d, alpha, offset), angle in zip(rows, q)]
+    if order == "reversed":
+        transforms = transforms[::-1]
+    T = np.eye(4)
+    for step in transforms:
+        T = T @ step
+    return T
+
+
+def check_forward_kinematics(forward_kinematics_function: Callable | None, rows=THREE_LINK_ROWS) -> Feedback:
+    """Lesson 01: ``forward_kinematics_function(rows, q)`` -> the 4x4 pose of the last frame,
+    T_03 = T_01 T_12 T_23, for DH ``rows`` (a, d, alpha, theta_offset) and joint angles ``q``
+    (theta_i = q_i + theta_offset_i). Compared with :func:`irb140.kinematics.forward_kinematics`."""
+    exercise = "forward kinematics of a 3-link arm"
+    robot = _three_link_robot(rows)
+
+    def body():
+        for q in FK_SAMPLES:
+            answer = _array(_call(forward_kinematics_function, rows, list(q)), (4, 4), f"the pose at q = {q}")
+            expected = forward_kinematics(robot, np.array(q))[-1]
+            mistakes = {
+                "the modified-DH recursion applied to classic rows": _chain(rows, q, "modified"),
+                "multiplying the link transforms in reverse order (T_23 T_12 T_01)": _chain(rows, q, order="reversed"),
+                "forgetting the joint offsets theta_offset": _chain(rows, q, offsets=False),
+                "treating q as degrees": _chain(rows, np.radians(q)),
+            }
+            name = {(r, 3): f"position {'xyz'[r]} of frame 3" for r in range(3)}
+            result = _compare(exercise, answer, expected, 1e-9,
+                              lambda i: f"{name.get(tuple(i), f'entry T_03[{i[0]}, {i[1]}]')} at q = {q}", "",
+                              mistakes)
+            if not result.passed:
+                return result
+        return replace(result, message=f"all {len(FK_SAMPLES)} poses agree; " + result.message)
+    return _run(exercise, "Multiply your dh_transform of each row, with theta = q_i + theta_offset_i, from the base out.",
+                body)
+
+
+# --- lesson 02: the RNEA -----------------------------------------------------------------------------
+
+def _states(n: int, count: int = 3, seed: int = 2):
+    rng = np.random.default_rng(seed)
+    return [tuple(rng.uniform(-1.5, 1.5, n) for _ in range(3)) for _ in range(count)]
+
+
+def _without_parallel_axis(robot: Robot) -> Callable:
+    """RNEA of a robot whose link inertias were taken about the frame origin instead of the centre of
+    mass (the m (r.r I - r r^T) term dropped): what a missing parallel-axis term amounts to."""
+    links, _ = robot.numeric()
+    rows = [[lk.a, lk.d, lk.alpha, lk.theta_offset] for lk in links]
+    inertias = [lk.inertia - lk.mass * (np.dot(lk.com, lk.com) * np.eye(3) - np.outer(lk.com, lk.com))
+                for lk in links]
+    shifted = robot_from_rows("no parallel axis", rows, [lk.mass for lk in links], [list(lk.com) for lk in links],
+                              [x.tolist() for x in inertias], list(robot.numeric()[1]), physical=False)
+    return lambda q, qd, qdd: rnea(shifted, q, qd, qdd)
+
+
+def _modified_reading(robot: Robot) -> Robot:
+    links, gravity = robot.numeric()
+    return robot_from_rows("classic rows read as modified", [[lk.a, lk.d, lk.alpha, lk.theta_offset] for lk in links],
+                           [lk.mass for lk in links], [list(lk.com) for lk in links],
+                           [lk.inertia.tolist() for lk in links], list(gravity), convention="modified", physical=False)
+
+
+def check_rnea(rnea_function: Callable | None, robot: Robot | None = None) -> Feedback:
+    """Lesson 02: ``rnea_function(robot, q, qd, qdd)`` -> the joint torques (n,) of the classic-DH
+    RNEA (outward: velocities and accelerations; inward: forces and moments), for one state.
+
+    Checked part by part at random states: gravity alone (qd = qdd = 0), then accelerations,
+    then velocities, so that the feedback says which recursion term is off."""
+    exercise = "classic-DH RNEA"
+    robot = robot or _three_link_robot_with_masses()
+    n = robot.dof
+    zero = np.zeros(n)
+    no_parallel_axis = _without_parallel_axis(robot)
+    modified = _modified_reading(robot)
+    flipped = robot_from_rows("gravity flipped", [[lk.a, lk.d, lk.alpha, lk.theta_offset] for lk in robot.numeric()[0]],
+                              [lk.mass for lk in robot.numeric()[0]], [list(lk.com) for lk in robot.numeric()[0]],
+                              [lk.inertia.tolist() for lk in robot.numeric()[0]], list(-robot.numeric()[1]))
+
+    def body():
+        result = None
+        for q, qd, qdd in _states(n):
+            for part, state in (("gravity part (qd = qdd = 0)", (q, zero, zero)),
+                                ("acceleration part (qd = 0)", (q, zero, qdd)),
+                                ("velocity part (Coriolis and centrifugal terms)", (q, qd, zero)),
+                                ("full torque", (q, qd, qdd))):
+                answer = _array(_call(rnea_function, robot, *state), (n,), "the torques")
+                expected = rnea(robot, *state)
+                mistakes = {"leaving out the parallel-axis term m(r.r I - r r^T) of the link inertia":
+                            no_parallel_axis(*state),
+                            "the modified-DH recursion applied to classic rows": rnea(modified, *state),
+                            "a gravity vector of the wrong sign (use vd_0 = -g)": rnea(flipped, *state)}
+                result = _compare(exercise, answer, expected, 1e-8,
+                                  lambda i: f"joint {i[0] + 1}, {part}, at q = {np.round(q, 2).tolist()}", " N m",
+                                  mistakes)
+                if not result.passed:
+                    return result
+        return replace(result, message="gravity, acceleration, velocity and full torques agree at 3 states; "
+                                       + result.message)
+    return _run(exercise, "Loop i = 1..n for w, dw, dv (frame i), then i = n..1 for f, n; tau_i = n_i . z.", body)
+
+
+def _three_link_robot_with_masses() -> Robot:
+    arm = datasheet()
+    return replace(arm, name="IRB 140, first three links", links=arm.links[:3])
+
+
+def check_pendulum_torque(pendulum_torque: Callable | None, mass: float = 2.0, length: float = 0.5) -> Feedback:
+    """Lesson 02: ``pendulum_torque(m, l, q, qdd, g)`` -> the torque of a point mass m at distance
+    l on a horizontal-axis joint (q = 0 horizontal), by hand: m l^2 qdd + m g l cos q.
+    Compared with the RNEA on a one-link robot (the closed form the recursion must reproduce)."""
+    exercise = "single pendulum by hand"
+    g = 9.81
+    robot = robot_from_rows("pendulum", [[length, 0, 0, 0]], [mass], [[0, 0, 0]], [[0, 0, 0]],
+                            gravity=[0, -g, 0], physical=False)
+    angles = np.array([0.0, 0.6, -1.0, 2.5])
+    accelerations = np.array([0.0, 1.5, -2.0, 0.7])
+
+    def body():
+        answer = _array([_call(pendulum_torque, mass, length, q, a, g) for q, a in zip(angles, accelerations)],
+                        (4,), "the torques")
+        expected = rnea(robot, angles[None, :], np.zeros((1, 4)), accelerations[None, :])[0]
+        mistakes = {"sin q where cos q belongs (q measured from the vertical)":
+                    mass * length**2 * accelerations + mass * g * length * np.sin(angles),
+                    "leaving out the m l^2 qdd term (the inertia about the joint)": mass * g * length * np.cos(angles),
+                    "m l qdd instead of m l^2 qdd": mass * length * accelerations + mass * g * length * np.cos(angles)}
+        return _compare(exercise, answer, expected, 1e-9,
+                        lambda i: f"the torque at q = {angles[i[0]]}, qdd = {accelerations[i[0]]}", " N m", mistakes,
+                        "equals the RNEA; ")
+    return _run(exercise, "Newton's second law about the joint: inertia m l^2 times qdd, plus the weight's moment.",
+                body)
+
+
+# --- lesson 03: Algorithm 1 --------------------------------------------------------------------------
+
+def check_mass_matrix(mass_matrix: Callable | None, robot: Robot | None = None) -> Feedback:
+    """Lesson 03: ``mass_matrix(robot, q)`` -> M(q) (n x n) from n RNEA calls, column j with
+    qdd = e_j, qd = 0 and gravity 0 (Algorithm 1, lines 3-9, with the slips fixed)."""
+    exercise = "M(q) by Algorithm 1"
+    robot = robot or datasheet()
+    n = robot.dof
+
+    def body():
+        result = None
+        for q, qd, _ in _states(n, 2, seed=3):
+            answer = _array(_call(mass_matrix, robot, q), (n, n), "M(q)")
+            columns = [rnea(robot, q, np.zeros(n), np.eye(n)[j], np.zeros(3)) for j in range(n)]
+            expected = np.array(columns).T
+            gravity_left = np.array([rnea(robot, q, np.zeros(n), np.eye(n)[j]) for j in range(n)]).T
+            mistakes = {"leaving gravity on in the M loop (each column then holds G too)": gravity_left,
+                        "putting column j in row j (M transposed), harmless only because M is symmetric": expected.T,
+                        "e_i for e_j (every column the same unit vector)":
+                            np.tile(rnea(robot, q, np.zeros(n), np.eye(n)[0], np.zeros(3))[:, None], (1, n))}
+            result = _compare(exercise, answer, expected, 1e-9,
+                              lambda i: f"M[{i[0] + 1},{i[1] + 1}] at q = {np.round(q, 2).tolist()}", " kg m^2",
+                              mistakes)
+            if not result.passed:
+                return result
+        asymmetry = float(np.max(np.abs(answer - answer.T)))
+        return replace(result, message=result.message + f"; symmetric to {asymmetry:.1e}")
+    return _run(exercise, "Column j is rnea(robot, q, zeros, e_j, gravity=zeros); stack the n columns.", body)
+
+
+def check_gravity_and_coriolis(gravity_and_coriolis: Callable | None, robot: Robot | None = None) -> Feedback:
+    """Lesson 03: ``gravity_and_coriolis(robot, q, qd)`` -> (G(q), C(q, qd) qd), two vectors (n,):
+    G with qd = qdd = 0 and the robot's gravity; C qd with qdd = 0 and gravity 0 (Algorithm 1,
+    lines 11-18, with the paper's third slip fixed: its gravity loop keeps qd symbolic)."""
+    exercise = "G and C qd by Algorithm 1"
+    robot = robot or datasheet()
+    n = robot.dof
+    zero = np.zeros(n)
+
+    def body():
+        result = None
+        for q, qd, _ in _states(n, 2, seed=4):
+            answer = _call(gravity_and_coriolis, robot, q, qd)
+            if not isinstance(answer, (tuple, list)) or len(answer) != 2:
+                raise _Wrong("return two vectors: (G, Cqd)")
+            G, Cqd = _array(answer[0], (n,), "G"), _array(answer[1], (n,), "Cqd")
+            expected_G, expected_C = rnea(robot, q, zero, zero), rnea(robot, q, qd, zero, np.zeros(3))
+            where = np.round(q, 2).tolist()
+            result = _compare(exercise, G, expected_G, 1e-9, lambda i: f"G[{i[0] + 1}] at q = {where}", " N m",
+                              {"keeping qd in the gravity call (the paper's slip: G absorbs C qd)":
+                               rnea(robot, q, qd, zero)})
+            if not result.passed:
+                return result
+            result = _compare(exercise, Cqd, expected_C, 1e-9, lambda i: f"Cqd[{i[0] + 1}] at q = {where}", " N m",
+                              {"subtracting G from a call that already had qd (Cqd then comes out zero)": zero,
+                               "leaving gravity on in the Cqd call (it then holds G too)": rnea(robot, q, qd, zero)})
+            if not result.passed:
+                return result
+        return replace(result, message="G and C qd agree at 2 states; " + result.message)
+    return _run(exercise, "G: rnea(robot, q, zeros, zeros); Cqd: rnea(robot, q, qd, zeros, gravity=zeros).", body)
+
+
+# --- lesson 04: the task list on engines -------------------------------------------------------------
+
+def check_parfor_results(results: Sequence | None, robot: Robot, reference) -> Feedback:
+    """Lesson 04: ``results`` is what mapping :func:`irb140.tasks.run_task` over
+    ``task_list(robot.dof)`` on the engines returned; they must assemble into ``reference`` (the
+    sequentially derived model of the same level)."""
+    exercise = "Algorithm 1's tasks on engines"
+    n = robot.dof
+
+    def body():
+        if results is None or results is Ellipsis:
+            raise _NotDone
+        items = list(results)
+        if not items:
+            raise _NotDone
+        strangers = [type(r).__name__ for r in items if not isinstance(r, TaskResult)]
+        if strangers:
+            raise _Wrong(f"expected TaskResult values (what run_task returns), got {strangers[0]}")
+        expected_tasks = set(task_list(n, "columns")) | set(task_list(n, "entries"))
+        foreign = [r.task.label for r in items if r.task not in expected_tasks]
+        if foreign:
+            raise _Wrong(f"task {foreign[0]} is not one of this robot's tasks")
+        labels = [r.task.label for r in items]
+        twice = sorted({label for label in labels if labels.count(label) > 1})
+        try:
+            model = assemble(robot, items, items[0].simplify, "parfor")
+        except ValueError as error:
+            raise _Wrong(f"{error} (did you map over every task of task_list(robot.dof)?)") from None
+        differences = [f"{name}[{i + 1}]" for name in ("Cqd", "G") for i in range(n)
+                       if getattr(model, name)[i] != getattr(reference, name)[i]]
+        differences += [f"M[{i + 1},{j + 1}]" for i in range(n) for j in range(i + 1) if model.M[i, j] != reference.M[i, j]]
+        if differences:
+            return Feedback(exercise, WRONG, f"{len(differences)} entries differ from the sequential model, first "
+                                             f"{differences[0]} (same level? same robot?)", float(len(differences)), 0.0)
+        note = f"; {len(twice)} task(s) computed twice" if twice else ""
+        return Feedback(exercise, CORRECT, f"{len(items)} results assemble into the sequential model exactly "
+                                           f"(0 of {n * (n + 1) // 2 + 2 * n} entries differ){note}", 0.0, 0.0)
+    return _run(exercise, "results = view.map_sync(lambda task: run_task(robot, task, 'canonical'), tasks)", body)
+
+
+def check_speedup(speedup: float | None, efficiency: float | None, sequential_s: float, parallel_s: float,
+                  engines: int) -> Feedback:
+    """Lesson 04: speedup S = T_sequential / T_parallel and efficiency E = S / P from measured times."""
+    exercise = "speedup and efficiency"
+
+    def body():
+        if speedup is None or efficiency is None:
+            raise _NotDone
+        expected_s = sequential_s / parallel_s
+        expected_e = expected_s / engines
+        answer = _array([speedup, efficiency], (2,), "(speedup, efficiency)")
+        mistakes = {"T_parallel / T_sequential (the ratio upside down)": [parallel_s / sequential_s,
+                                                                          parallel_s / sequential_s / engines],
+                    "multiplying by the engine count instead of dividing": [expected_s, expected_s * engines]}
+        return _compare(exercise, answer, np.array([expected_s, expected_e]), 1e-6 * max(1.0, expected_s),
+                        lambda i: ("the speedup", "the efficiency")[i[0]], "", mistakes,
+                        f"S = {expected_s:.2f}, E = {expected_e:.2f}; ")
+    return _run(exercise, "S = sequential seconds / parallel seconds; E = S / engines.", body)
+
+
+# --- lesson 05: Algorithm 2's split ------------------------------------------------------------------
+
+def check_partition(partition: Callable | None) -> Feedback:
+    """Lesson 05: ``partition(count, processes)`` -> one list of 0-based column indices per worker
+    p = 1 .. processes - 1: the corrected J_p (divide by the number of workers, not numProcs),
+    every column exactly once, contiguous, sizes within one of each other."""
+    exercise = "corrected J_p partition"
+    cases = [(6, 2), (6, 3), (6, 4), (6, 5), (8, 3), (6, 7)]
+
+    def body():
+        for count, processes in cases:
+            answer = _call(partition, count, processes)
+            try:
+                answer = [[int(x) for x in part] for part in answer]
+            except (TypeError, ValueError):
+                raise _Wrong(f"partition({count}, {processes}) should be a list of lists of ints, "
+                             f"got {answer!r}") from None
+            expected = paper_partition(count, processes)
+            where = f"partition({count}, {processes})"
+            if len(answer) != len(expected):
+                raise _Wrong(f"{where} has {len(answer)} parts; there are {processes - 1} workers "
+                             f"(rank 0 is the master)")
+            flat = sorted(x for part in answer for x in part)
+            if flat and min(flat) >= 1 and max(flat) == count:
+                raise _Wrong(f"{where} = {answer} counts columns from 1; Python indexes from 0")
+            missing = sorted(set(range(count)) - set(flat))
+            if missing:
+                paper = [list(range((p - 1) * count // processes, p * count // processes)) for p in range(1, processes)]
+                hint = " That is the paper's J_p, which divides by numProcs." if answer == paper else ""
+                raise _Wrong(f"{where} = {answer} assigns columns {missing} to nobody.{hint}")
+            repeated = sorted({x for x in flat if flat.count(x) > 1})
+            if repeated:
+                raise _Wrong(f"{where} = {answer} gives columns {repeated} to more than one worker")
+            sizes = [len(part) for part in answer]
+            if max(sizes) - min(sizes) > 1 or any(part != list(range(part[0], part[0] + len(part))) for part in answer if part):
+                raise _Wrong(f"{where} = {answer}: give each worker a contiguous block, sizes within one "
+                             f"(expected {expected})")
+        return Feedback(exercise, CORRECT, f"every column assigned exactly once in all {len(cases)} cases "
+                                           f"(e.g. partition(6, 5) = {paper_partition(6, 5)})", 0.0, 0.0)
+    return _run(exercise, "Worker p (1..P-1) gets range((p-1)*count//workers, p*count//workers), workers = P-1.", body)
+
+
+# --- lesson 06: power and energy ---------------------------------------------------------------------
+
+def _sample_motion(samples: int = 201):
+    t = np.linspace(0.0, 2.0, samples)
+    rng = np.random.default_rng(6)
+    tau = np.array([a * np.sin(w * t + p) for a, w, p in rng.uniform(0.5, 3.0, (3, 3))]) * 20
+    qd = np.array([a * np.cos(w * t + p) for a, w, p in rng.uniform(0.5, 3.0, (3, 3))])
+    return t, tau, qd
+
+
+def check_power(joint_power: Callable | None) -> Feedback:
+    """Lesson 06: ``joint_power(tau, qd)`` -> (P per joint (n, N), total P (N,)), P_i = tau_i qd_i, W."""
+    exercise = "joint and total power"
+    t, tau, qd = _sample_motion()
+
+    def body():
+        answer = _call(joint_power, tau, qd)
+        if not isinstance(answer, (tuple, list)) or len(answer) != 2:
+            raise _Wrong("return two arrays: (power per joint, total power)")
+        per_joint = _array(answer[0], tau.shape, "the power per joint")
+        total = _array(answer[1], t.shape, "the total power")
+        result = _compare(exercise, per_joint, tau * qd, 1e-9, lambda i: f"P of joint {i[0] + 1} at t = {t[i[1]]:.2f} s",
+                          " W", {"|tau| |qd| (power has a sign: negative when the load drives the joint)":
+                                 np.abs(tau * qd)})
+        if not result.passed:
+            return result
+        return _compare(exercise, total, (tau * qd).sum(axis=0), 1e-9, lambda i: f"the total power at t = {t[i[0]]:.2f} s",
+                        " W", {"summing |P_i| (the total may be negative: energy flowing back)":
+                               np.abs(tau * qd).sum(axis=0)}, "per joint and total agree; ")
+    return _run(exercise, "P = tau * qd (elementwise), total = P.sum(axis=0).", body)
+
+
+def check_energy(energies: Callable | None) -> Feedback:
+    """Lesson 06: ``energies(t, power)`` -> (net energy (N,), drawn energy (N,)), both cumulative
+    from 0 J by the trapezoidal rule: net = integral of the total power; drawn = integral of the sum
+    of each joint's positive power (a drive cannot recover energy)."""
+    exercise = "net and drawn energy"
+    t, tau, qd = _sample_motion()
+    power = tau * qd
+    zeros = np.zeros((tau.shape[0], t.size))
+    reference = inverse_dynamics(_Power(tau), Trajectory(t, zeros, qd, zeros))
+
+    def body():
+        answer = _call(energies, t, power)
+        if not isinstance(answer, (tuple, list)) or len(answer) != 2:
+            raise _Wrong("return two arrays: (net energy, drawn energy)")
+        net, drawn = _array(answer[0], t.shape, "the net energy"), _array(answer[1], t.shape, "the drawn energy")
+        dt = t[1] - t[0]
+        result = _compare(exercise, net, reference.net_energy, 1e-6, lambda i: f"the net energy at t = {t[i[0]]:.2f} s",
+                          " J", {"a plain cumulative sum of P without dt": np.cumsum(power.sum(axis=0)),
+                                 "the drawn energy in place of the net": reference.drawn_energy})
+        if not result.passed:
+            return result
+        clipped_total = np.concatenate([[0.0], np.cumsum((np.clip(power.sum(axis=0), 0, None)[1:]
+                                                          + np.clip(power.sum(axis=0), 0, None)[:-1]) / 2 * dt)])
+        return _compare(exercise, drawn, reference.drawn_energy, 1e-6,
+                        lambda i: f"the drawn energy at t = {t[i[0]]:.2f} s", " J",
+                        {"clipping the total power instead of each joint's (one joint's braking would then pay "
+                         "for another's driving)": clipped_total,
+                         "the net energy in place of the drawn": reference.net_energy},
+                        f"final net {reference.net_energy[-1]:.2f} J, drawn {reference.drawn_energy[-1]:.2f} J; ")
+    return _run(exercise, "scipy.integrate.cumulative_trapezoid(..., t, initial=0) of the total power, and of "
+                          "np.clip(power, 0, None).sum(axis=0).", body)
+
+
+@dataclass(frozen=True)
+class _Power:
+    """Numeric dynamics whose torque is a given array (to reuse inverse_dynamics' integration)."""
+
+    torque: np.ndarray
+
+    @property
+    def dof(self) -> int:
+        return self.torque.shape[0]
+
+    def tau(self, q, qd, qdd):
+        return self.torque
+
+
+# --- lesson 07: posing the arm --------------------------------------------------------------------
+
+TOOL_TARGET = (0.45, 0.25, 0.60)
+"""A flange position (m, base frame) within the datasheet IRB 140's reach."""
+
+
+def check_pose_at_target(q: Sequence[float] | None, target=TOOL_TARGET, robot: Robot | None = None,
+                         tolerance_m: float = 1e-3) -> Feedback:
+    """Lesson 07: joint angles ``q`` (rad, 6) that put the flange of the datasheet IRB 140 at
+    ``target`` (m); the distance is measured by forward kinematics, to ``tolerance_m``."""
+    exercise = "flange at the target"
+    robot = robot or datasheet()
+
+    def body():
+        if q is None or q is Ellipsis:
+            raise _NotDone
+        angles = _array(q, (robot.dof,), "q")
+        target_point = np.asarray(target, dtype=float)
+        flange = forward_kinematics(robot, angles)[-1][:3, 3]
+        error = float(np.linalg.norm(flange - target_point))
+        if error <= tolerance_m:
+            return Feedback(exercise, CORRECT, f"the flange is {error * 1000:.2f} mm from the target "
+                                               f"(tolerance {tolerance_m * 1000:.1f} mm)", error, tolerance_m)
+        hint = ""
+        if np.linalg.norm(forward_kinematics(robot, np.radians(angles))[-1][:3, 3] - target_point) <= tolerance_m:
+            hint = " Your angles are in degrees; the package works in radians (np.radians)."
+        axis = "xyz"[int(np.argmax(np.abs(flange - target_point)))]
+        return Feedback(exercise, WRONG, f"the flange is at {np.round(flange, 4).tolist()} m, {error * 1000:.1f} mm "
+                                         f"from the target, most of it along {axis}.{hint}", error, tolerance_m)
+    return _run(exercise, "Start from q1 = atan2(y, x); then search q2, q3 (scipy.optimize.least_squares on "
+                          "forward_kinematics(robot, q)[-1][:3, 3] - target).", body)
+
+
+def check_tool_tip(tool_tip: Callable | None, length: float = 0.1, robot: Robot | None = None) -> Feedback:
+    """Lesson 07: ``tool_tip(q)`` -> the tip (3,) of a tool of ``length`` m along the flange's z axis,
+    in the base frame: p_6 + length * z_6 from the flange pose T_06."""
+    exercise = "tool tip position"
+    robot = robot or datasheet()
+
+    def body():
+        result = None
+        for q, _, _ in _states(robot.dof, 3, seed=7):
+            answer = _array(_call(tool_tip, q), (3,), "the tool tip")
+            T = forward_kinematics(robot, q)[-1]
+            expected = T[:3, 3] + length * T[:3, 2]
+            mistakes = {"adding the tool along the base's z axis instead of the flange's": T[:3, 3] + [0, 0, length],
+                        "using the flange's x axis (column 0) instead of z (column 2)": T[:3, 3] + length * T[:3, 0],
+                        "using row 2 of the rotation (z_0 in flange coordinates) instead of column 2":
+                            T[:3, 3] + length * T[2, :3]}
+            result = _compare(exercise, answer, expected, 1e-9,
+                              lambda i: f"{'xyz'[i[0]]} of the tip at q = {np.round(q, 2).tolist()}", " m", mistakes)
+            if not result.passed:
+                return result
+        return result
+    return _run(exercise, "T = forward_kinematics(robot, q)[-1]; the tip is T[:3, 3] + length * T[:3, 2].", body)
+
+
+# --- lesson 08: growth laws ------------------------------------------------------------------------
+
+def check_growth_fit(fit_exponential: Callable | None, n: Sequence[float], seconds: Sequence[float]) -> Feedback:
+    """Lesson 08: ``fit_exponential(n, seconds)`` -> (A, b) of the least-squares fit
+    seconds = A b^n, a straight line through (n, log seconds); compared with
+    :func:`irb140.performance.fit_growth` on the same points."""
+    exercise = "exponential growth fit"
+    n, seconds = np.asarray(n, dtype=float), np.asarray(seconds, dtype=float)
+    fit = fit_growth(n, seconds)["exponential"]
+
+    def body():
+        answer = _call(fit_exponential, n, seconds)
+        if not isinstance(answer, (tuple, list)) or len(answer) != 2:
+            raise _Wrong("return two numbers: (A, b) of seconds = A b^n")
+        answer = _array(answer, (2,), "(A, b)")
+        expected = np.array([fit["factor"], fit["base"]])
+        slope, intercept = np.polyfit(n, np.log10(seconds), 1)
+        linear_slope, linear_intercept = np.polyfit(n, seconds, 1)
+        mistakes = {"taking the log10 slope as the base itself (b = 10**slope)": [10 ** intercept, slope],
+                    "np.exp of a log10 slope (mixing logarithm bases)": [np.exp(intercept), np.exp(slope)],
+                    "a straight-line fit of the seconds themselves": [linear_intercept, linear_slope]}
+        return _compare(exercise, answer, expected, 1e-6 * float(np.max(np.abs(expected))),
+                        lambda i: ("A", "b")[i[0]], "", mistakes, f"seconds = {expected[0]:.3g} x {expected[1]:.3f}^n; ")
+    return _run(exercise, "np.polyfit(n, np.log(seconds), 1) gives slope and intercept: b = exp(slope), "
+                          "A = exp(intercept).", body)
+
+
+def check_critical_path_bound(bound: float | None, task_seconds: Sequence[float]) -> Feedback:
+    """Lesson 08 (and 04): the critical-path bound on any speedup, total work divided by the
+    largest task, W / t_max: no schedule finishes before its largest task does."""
+    exercise = "critical-path bound"
+
+    def body():
+        if bound is None or bound is Ellipsis:
+            raise _NotDone
+        times = np.asarray(task_seconds, dtype=float)
+        expected = float(times.sum() / times.max())
+        answer = _array([bound], (1,), "the bound")
+        mistakes = {"the largest task divided by the work (upside down)": [times.max() / times.sum()],
+                    "the number of tasks (true only if all tasks are equal)": [float(times.size)],
+                    "the work divided by the mean task (that is the number of tasks)": [times.sum() / times.mean()]}
+        result = _compare(exercise, answer, np.array([expected]), 1e-9, lambda i: "the bound", "", mistakes)
+        if result.passed:
+            return replace(result, message=f"{float(bound):g} (exact: {expected:g}, tolerance 1e-09)")
+        return result
+    return _run(exercise, "sum(task_seconds) / max(task_seconds).", body)
+
+
+__all__ = [
+    "Feedback", "THREE_LINK_ROWS", "TOOL_TARGET", "check_critical_path_bound", "check_dh_transform", "check_energy",
+    "check_forward_kinematics", "check_gravity_and_coriolis", "check_growth_fit", "check_mass_matrix",
+    "check_parfor_results", "check_partition", "check_pendulum_torque", "check_pose_at_target", "check_power",
+    "check_rnea", "check_speedup", "check_tool_tip",
+]
