@@ -351,7 +351,9 @@ def _measure_symbolic(robot, lengths: bool) -> Iterator[dict]:
     start = time.perf_counter()
     Y = regressor(robot)
     yield {"regressor_s": time.perf_counter() - start, "regressor_shape": list(Y.shape)}
-    yield {"base_parameters": base_parameter_count(robot)}
+    start = time.perf_counter()
+    base = base_parameter_count(robot)
+    yield {"base_parameters": base, "base_parameters_s": time.perf_counter() - start}
 
 
 def bench_symbolic(budget: Budget, cap_s: float = 90.0, log=print) -> dict:

@@ -54,10 +54,12 @@ METHODS = ("sequential", "parfor", "mpi")
 
 # How long a derivation may be expected to take before derive() asks for allow_long=True, and the
 # growth laws behind the estimate, t = a b^n on dense random chains (2-core machine; dense chains
-# are the worst case, so these are upper bounds for real arms): the canonical polynomials on
-# python-flint, 0.37 s at n = 7, 1.1 s at n = 8, 9.9 s at n = 10 (without building SymPy matrices,
-# which happens on first use); raw trees from the fit in results/bench.json; the trigsimp level's
-# cost per canonical term (0.05-0.1 s a term for those chains and the IRB 140).
+# are the worst case, so these are upper bounds for real arms). Canonical: measured 0.12 s at n = 7,
+# 0.33 s at n = 8, 2.25 s at n = 10 (polynomials kept in FLINT; SymPy matrices are built on first
+# use); the law kept here, fitted before that change, lies 3-4 times above those times on purpose:
+# memory grows by about the same factor per joint (0.98 GB at n = 10), so long chains run out of
+# memory before they run out of time. Raw trees from the fit in results/bench.json; the trigsimp
+# level's cost per canonical term (0.05-0.1 s a term for those chains and the IRB 140).
 LONG_DERIVATION_S = 600.0
 GROWTH_LAWS = {"canonical": (6.5e-5, 3.3), "none": (0.0133, 2.48)}
 TRIGSIMP_SECONDS_PER_TERM = 0.1
