@@ -10,7 +10,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.irb140-installed
 
-.PHONY: setup demo test unit lessons lab bench check-lock clean
+.PHONY: setup demo test unit lessons lab lab-reset solutions bench check-lock clean
 
 setup: $(STAMP)
 
@@ -35,8 +35,17 @@ unit: setup
 lessons: setup
 	$(PY) -m pytest -q --nbval notebooks --nbval-sanitize-with notebooks/sanitize.cfg -p no:cacheprovider
 
+# JupyterLab on lab/, a git-ignored copy of the lessons (a student's edits are never overwritten)
 lab: setup
-	$(VENV)/bin/jupyter lab --ip=127.0.0.1 notebooks
+	$(PY) tools/lab.py start lab
+
+lab-reset: setup
+	$(PY) tools/lab.py reset $(LESSON) lab
+
+# the solved lessons in notebooks/solutions/, built from the lessons and notebooks/solutions/answers.py
+solutions: setup
+	$(PY) tools/make_solutions.py
+	cd notebooks/solutions && for nb in [0-9][0-9]_*.ipynb; do ../../$(VENV)/bin/jupyter nbconvert --to notebook --execute --inplace $$nb || exit 1; done
 
 bench: setup
 	$(PY) -m irb140 bench all

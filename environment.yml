@@ -18,6 +18,7 @@ dependencies:
   - ipykernel=7.4.0
   - pytest=9.2.0
   - nbval=0.11.0
+  - websocket-client=1.9.2
   - pip
   - pip:
       - meshcat==0.3.2

@@ -17,6 +17,7 @@ Example:
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, replace
 from typing import Callable, Sequence
 
@@ -30,6 +31,7 @@ from .rnea import rnea
 from .simulate import inverse_dynamics
 from .tasks import TaskResult, assemble, task_list
 from .trajectory import Trajectory
+from .verify import differing_entries
 
 NOT_DONE, CORRECT, WRONG = "not done", "correct", "not yet right"
 
@@ -240,16 +242,21 @@ def _without_parallel_axis(robot: Robot) -> Callable:
     rows = [[lk.a, lk.d, lk.alpha, lk.theta_offset] for lk in links]
     inertias = [lk.inertia - lk.mass * (np.dot(lk.com, lk.com) * np.eye(3) - np.outer(lk.com, lk.com))
                 for lk in links]
-    shifted = robot_from_rows("no parallel axis", rows, [lk.mass for lk in links], [list(lk.com) for lk in links],
-                              [x.tolist() for x in inertias], list(robot.numeric()[1]), physical=False)
+    with warnings.catch_warnings():  # a deliberately wrong robot: its inertias may be unphysical
+        warnings.simplefilter("ignore")
+        shifted = robot_from_rows("no parallel axis", rows, [lk.mass for lk in links], [list(lk.com) for lk in links],
+                                  [x.tolist() for x in inertias], list(robot.numeric()[1]), physical=False)
     return lambda q, qd, qdd: rnea(shifted, q, qd, qdd)
 
 
 def _modified_reading(robot: Robot) -> Robot:
     links, gravity = robot.numeric()
-    return robot_from_rows("classic rows read as modified", [[lk.a, lk.d, lk.alpha, lk.theta_offset] for lk in links],
-                           [lk.mass for lk in links], [list(lk.com) for lk in links],
-                           [lk.inertia.tolist() for lk in links], list(gravity), convention="modified", physical=False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return robot_from_rows("classic rows read as modified", [[lk.a, lk.d, lk.alpha, lk.theta_offset] for lk in links],
+                               [lk.mass for lk in links], [list(lk.com) for lk in links],
+                               [lk.inertia.tolist() for lk in links], list(gravity), convention="modified",
+                               physical=False)
 
 
 def check_rnea(rnea_function: Callable | None, robot: Robot | None = None) -> Feedback:
@@ -277,7 +284,8 @@ def check_rnea(rnea_function: Callable | None, robot: Robot | None = None) -> Fe
                                 ("full torque", (q, qd, qdd))):
                 answer = _array(_call(rnea_function, robot, *state), (n,), "the torques")
                 expected = rnea(robot, *state)
-                mistakes = {"leaving out the parallel-axis term m(r.r I - r r^T) of the link inertia":
+                mistakes = {"using the inertia about the centre of mass as if it were about the frame origin "
+                            "(the parallel-axis term m(r.r I - r r^T) left out)":
                             no_parallel_axis(*state),
                             "the modified-DH recursion applied to classic rows": rnea(modified, *state),
                             "a gravity vector of the wrong sign (use vd_0 = -g)": rnea(flipped, *state)}
@@ -325,23 +333,27 @@ def check_pendulum_torque(pendulum_torque: Callable | None, mass: float = 2.0, l
 # --- lesson 03: Algorithm 1 --------------------------------------------------------------------------
 
 def check_mass_matrix(mass_matrix: Callable | None, robot: Robot | None = None) -> Feedback:
-    """Lesson 03: ``mass_matrix(robot, q)`` -> M(q) (n x n) from n RNEA calls, column j with
-    qdd = e_j, qd = 0 and gravity 0 (Algorithm 1, lines 3-9, with the slips fixed)."""
+    """Lesson 03: ``mass_matrix(robot, q, qd)`` -> M(q) (n x n) from n RNEA calls, column j with
+    qdd = e_j, qd = 0 and gravity 0 (Algorithm 1, lines 3-9, with the slips fixed). The state's
+    ``qd`` is passed on purpose: the paper's loop leaves it in, and M must not depend on it."""
     exercise = "M(q) by Algorithm 1"
     robot = robot or datasheet()
     n = robot.dof
+    zero, no_gravity = np.zeros(n), np.zeros(3)
 
     def body():
-        result = None
+        result = answer = None
         for q, qd, _ in _states(n, 2, seed=3):
-            answer = _array(_call(mass_matrix, robot, q), (n, n), "M(q)")
-            columns = [rnea(robot, q, np.zeros(n), np.eye(n)[j], np.zeros(3)) for j in range(n)]
-            expected = np.array(columns).T
-            gravity_left = np.array([rnea(robot, q, np.zeros(n), np.eye(n)[j]) for j in range(n)]).T
-            mistakes = {"leaving gravity on in the M loop (each column then holds G too)": gravity_left,
-                        "putting column j in row j (M transposed), harmless only because M is symmetric": expected.T,
-                        "e_i for e_j (every column the same unit vector)":
-                            np.tile(rnea(robot, q, np.zeros(n), np.eye(n)[0], np.zeros(3))[:, None], (1, n))}
+            answer = _array(_call(mass_matrix, robot, q, qd), (n, n), "M(q)")
+            expected = np.column_stack([rnea(robot, q, zero, np.eye(n)[j], no_gravity) for j in range(n)])
+            mistakes = {
+                "leaving qd in the M loop (the paper's slip: each column then holds C(q, qd) qd too)":
+                    np.column_stack([rnea(robot, q, qd, np.eye(n)[j], no_gravity) for j in range(n)]),
+                "leaving gravity on in the M loop (each column then holds G too)":
+                    np.column_stack([rnea(robot, q, zero, np.eye(n)[j]) for j in range(n)]),
+                "e_i for e_j (every column from the same unit acceleration)":
+                    np.tile(rnea(robot, q, zero, np.eye(n)[0], no_gravity)[:, None], (1, n)),
+            }
             result = _compare(exercise, answer, expected, 1e-9,
                               lambda i: f"M[{i[0] + 1},{i[1] + 1}] at q = {np.round(q, 2).tolist()}", " kg m^2",
                               mistakes)
@@ -349,7 +361,8 @@ def check_mass_matrix(mass_matrix: Callable | None, robot: Robot | None = None) 
                 return result
         asymmetry = float(np.max(np.abs(answer - answer.T)))
         return replace(result, message=result.message + f"; symmetric to {asymmetry:.1e}")
-    return _run(exercise, "Column j is rnea(robot, q, zeros, e_j, gravity=zeros); stack the n columns.", body)
+    return _run(exercise, "Column j is rnea(robot, q, np.zeros(n), e_j, gravity=np.zeros(3)); stack the n columns.",
+                body)
 
 
 def check_gravity_and_coriolis(gravity_and_coriolis: Callable | None, robot: Robot | None = None) -> Feedback:
@@ -412,9 +425,7 @@ def check_parfor_results(results: Sequence | None, robot: Robot, reference) -> F
             model = assemble(robot, items, items[0].simplify, "parfor")
         except ValueError as error:
             raise _Wrong(f"{error} (did you map over every task of task_list(robot.dof)?)") from None
-        differences = [f"{name}[{i + 1}]" for name in ("Cqd", "G") for i in range(n)
-                       if getattr(model, name)[i] != getattr(reference, name)[i]]
-        differences += [f"M[{i + 1},{j + 1}]" for i in range(n) for j in range(i + 1) if model.M[i, j] != reference.M[i, j]]
+        differences = differing_entries(model, reference)
         if differences:
             return Feedback(exercise, WRONG, f"{len(differences)} entries differ from the sequential model, first "
                                              f"{differences[0]} (same level? same robot?)", float(len(differences)), 0.0)
@@ -430,7 +441,7 @@ def check_speedup(speedup: float | None, efficiency: float | None, sequential_s:
     exercise = "speedup and efficiency"
 
     def body():
-        if speedup is None or efficiency is None:
+        if any(value is None or value is Ellipsis for value in (speedup, efficiency)):
             raise _NotDone
         expected_s = sequential_s / parallel_s
         expected_e = expected_s / engines
@@ -484,6 +495,32 @@ def check_partition(partition: Callable | None) -> Feedback:
         return Feedback(exercise, CORRECT, f"every column assigned exactly once in all {len(cases)} cases "
                                            f"(e.g. partition(6, 5) = {paper_partition(6, 5)})", 0.0, 0.0)
     return _run(exercise, "Worker p (1..P-1) gets range((p-1)*count//workers, p*count//workers), workers = P-1.", body)
+
+
+def check_partition_by_hand(five: Sequence | None, seven: Sequence | None) -> Feedback:
+    """Lesson 05: the corrected J_p of the 6 columns (0-based) written out by hand for numProcs = 5
+    (four workers) and numProcs = 7 (six workers: one column each)."""
+    exercise = "J_p by hand"
+
+    def body():
+        if five is None or seven is None or five is Ellipsis or seven is Ellipsis:
+            raise _NotDone
+        for processes, answer in ((5, five), (7, seven)):
+            expected = paper_partition(6, processes)
+            try:
+                answer = [[int(x) for x in part] for part in answer]
+            except (TypeError, ValueError):
+                raise _Wrong(f"numProcs = {processes}: write a list of lists of column indices, got {answer!r}") from None
+            if answer != expected:
+                sizes = [len(part) for part in expected]
+                one_based = answer == [[x + 1 for x in part] for part in expected]
+                return Feedback(exercise, WRONG, f"numProcs = {processes}: {answer} is not the corrected split; it has "
+                                                 f"{len(expected)} workers with {sizes} columns."
+                                                 + (" You counted columns from 1; use 0-based indices." if one_based
+                                                    else " Compute (p - 1) * 6 // workers .. p * 6 // workers."))
+        return Feedback(exercise, CORRECT, f"numProcs = 5: {paper_partition(6, 5)}, numProcs = 7: "
+                                           f"{paper_partition(6, 7)}: every worker gets a column", 0.0, 0.0)
+    return _run(exercise, "Workers are ranks 1 .. numProcs - 1; worker p gets (p-1)*6//workers up to p*6//workers.", body)
 
 
 # --- lesson 06: power and energy ---------------------------------------------------------------------
@@ -673,6 +710,6 @@ def check_critical_path_bound(bound: float | None, task_seconds: Sequence[float]
 __all__ = [
     "Feedback", "THREE_LINK_ROWS", "TOOL_TARGET", "check_critical_path_bound", "check_dh_transform", "check_energy",
     "check_forward_kinematics", "check_gravity_and_coriolis", "check_growth_fit", "check_mass_matrix",
-    "check_parfor_results", "check_partition", "check_pendulum_torque", "check_pose_at_target", "check_power",
+    "check_parfor_results", "check_partition", "check_partition_by_hand", "check_pendulum_torque", "check_pose_at_target", "check_power",
     "check_rnea", "check_speedup", "check_tool_tip",
 ]

@@ -17,7 +17,9 @@ def plot_robot(robot: Robot, q, ax=None, color="tab:blue", label=None, triads: b
         ax = plt.figure(figsize=(5, 5)).add_subplot(projection="3d")
     frames = forward_kinematics(robot, np.asarray(q, dtype=float))
     origins = frames[:, :3, 3]
-    ax.plot(origins[:, 0], origins[:, 1], origins[:, 2], "-o", color=color, lw=3, ms=4, label=label or robot.name)
+    path = link_path(robot, frames)
+    ax.plot(path[:, 0], path[:, 1], path[:, 2], "-", color=color, lw=3, label=label or robot.name)
+    ax.plot(origins[:, 0], origins[:, 1], origins[:, 2], "o", color=color, ms=4)
     if triads:
         for frame in frames:
             for axis, axis_color in zip(range(3), ("red", "green", "blue")):
@@ -29,6 +31,25 @@ def plot_robot(robot: Robot, q, ax=None, color="tab:blue", label=None, triads: b
     ax.set_title(f"{robot.name} at q = {np.round(np.asarray(q, dtype=float), 2).tolist()} rad")
     _equal_axes(ax)
     return ax
+
+
+def link_path(robot: Robot, frames: np.ndarray) -> np.ndarray:
+    """The points a stick figure runs through: each link as its two DH moves, not a diagonal.
+
+    Classic DH: from origin i-1 by d_i along z_{i-1}, then by a_i along x_i (so link 1 of the IRB
+    140 is the 352 mm column, then its 70 mm offset); modified DH: by a_i along x_{i-1}, then by
+    d_i along z_i. ``frames`` are T_0i from :func:`irb140.kinematics.forward_kinematics` (one pose).
+    """
+    links, _ = robot.numeric()
+    points = [frames[0][:3, 3]]
+    for i, link in enumerate(links):
+        before = frames[i]
+        if robot.convention == "classic":
+            corner = before[:3, 3] + link.d * before[:3, 2]
+        else:
+            corner = before[:3, 3] + link.a * before[:3, 0]
+        points += [corner, frames[i + 1][:3, 3]]
+    return np.array(points)
 
 
 def _equal_axes(ax):

@@ -171,7 +171,8 @@ def measured_markdown(results: str | Path = "results") -> str:
             base = entry.get("base_parameters", {})
             rows.append((f"{name} IRB 140 with its {entry['parameters']} inertial parameters symbolic; regressor",
                          "≤ 1 s each", f"{entry['seconds']:.1f} s; regressor {entry.get('regressor_s', 0):.1f} s; "
-                         f"{base.get('rank', '?')} base parameters"))
+                         f"{base.get('rank', '?')} base parameters"
+                         + (f" in {entry['base_parameters_s']:.2f} s" if "base_parameters_s" in entry else "")))
     backends = report.get("numeric", {}).get("backends", {})
     for backend, target in (("numpy", "≥ 0.5 M samples/s"), ("c", "≥ 10 M samples/s")):
         if backend in backends:
@@ -338,7 +339,7 @@ def plot_parallel(report: dict, path: Path | None = None):
         matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig, ax = plt.subplots(figsize=(7, 4.5))
     runs = [r for r in report["runs"] if r["granularity"] == "entries" and r["schedule"] in (None, "dynamic")]
     counts = sorted({r["engines"] for r in runs})
     for method, marker in (("parfor", "o"), ("mpi", "s")):
@@ -356,7 +357,8 @@ def plot_parallel(report: dict, path: Path | None = None):
     ax.set_ylabel("speedup over sequential (cluster start excluded)")
     ax.set_title(f"Parallel derivation, {report['simplify']} level, {report['robot']}")
     ax.set_ylim(0, max(max(counts) + 0.5, 2.5))
-    ax.legend(fontsize=7)
+    ax.set_xticks(counts)
+    ax.legend(fontsize=8)
     fig.tight_layout()
     if path is not None:
         fig.savefig(path, dpi=110)
@@ -373,7 +375,7 @@ def plot_growth(growth: dict, path: Path | None = None):
     import matplotlib.pyplot as plt
     import numpy as np
 
-    fig, (ax_time, ax_size) = plt.subplots(1, 2, figsize=(11, 4.2))
+    fig, (ax_time, ax_size) = plt.subplots(1, 2, figsize=(13, 5))
     markers = {"canonical": "o", "none": "s", "readable": "D", "trigsimp": "^", "naive": "v"}
     for level, entries in growth["levels"].items():
         done = [e for e in entries if "seconds" in e]
@@ -402,7 +404,7 @@ def plot_growth(growth: dict, path: Path | None = None):
         ax.set_xlabel("number of joints n")
         ax.set_xticks(np.arange(2, max(e["n"] for e in programs) + 1))
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=8)
     ax_time.set_ylabel("derivation time (s)")
     ax_time.set_title("Derivation time against n (dashed: the better fit)")
     ax_size.set_ylabel("size (operations or terms)")
@@ -437,7 +439,7 @@ def plot_crossover(crossover: dict, analysis: dict, path: Path | None = None):
         matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, (ax_even, ax_speed) = plt.subplots(1, 2, figsize=(11, 4.4))
+    fig, (ax_even, ax_speed) = plt.subplots(1, 2, figsize=(13, 5.2))
     styles = {("parfor", 153): "o-", ("mpi", 153): "s-", ("parfor", 8): "o:", ("mpi", 8): "s:"}
     for (method, tasks), style in styles.items():
         rows = [r for r in analysis["break_even_work_s"] if r["method"] == method and r["tasks"] == tasks]
@@ -454,7 +456,7 @@ def plot_crossover(crossover: dict, analysis: dict, path: Path | None = None):
     ax_even.set_xlabel("engines")
     ax_even.set_ylabel("break-even sequential work (s)")
     ax_even.set_title("Parallel pays above the curve (work shared evenly)")
-    ax_even.legend(fontsize=6, loc="lower left")
+    ax_even.legend(fontsize=8, loc="lower left")
     bounds = []
     for method, rows in analysis["extrapolation"].items():
         ax_speed.plot([r["engines"] for r in rows], [r["speedup"] for r in rows], "-", marker=".",
@@ -470,7 +472,7 @@ def plot_crossover(crossover: dict, analysis: dict, path: Path | None = None):
     ax_speed.set_xlabel("engines")
     ax_speed.set_ylabel("speedup over sequential")
     ax_speed.set_title("trigsimp IRB 140 (the paper's route), extrapolated")
-    ax_speed.legend(fontsize=6, loc="lower right")
+    ax_speed.legend(fontsize=8, loc="lower right")
     for ax in (ax_even, ax_speed):
         ax.set_xscale("log", base=2)
         ticks = sorted({r["engines"] for r in analysis["break_even_work_s"]} | {1})

@@ -63,3 +63,24 @@ def check_model(model: DynamicsModel, samples: int = 20, seed: int = 0, backend:
     checks.append(Check("the generated tau program equals the model", bool(gap < 1e-10),
                         f"largest relative difference over {samples} random states: {gap:.2e} (tolerance 1e-10)"))
     return checks
+
+
+def differing_entries(model: DynamicsModel, other: DynamicsModel) -> list[str]:
+    """The entries (``"M[2,1]"``, ``"Cqd[3]"``, ``"G[1]"``; lower triangle of M) in which two models
+    of the same robot differ as expressions; empty when they are identical.
+
+    Canonical models compare exactly (their form is unique), so an empty list means equal as functions.
+
+    Example:
+        >>> from irb140.derive import derive
+        >>> from irb140.models import planar_2link
+        >>> differing_entries(derive(planar_2link()), derive(planar_2link(m2=2)))
+        ['M[1,1]', 'M[2,1]', 'M[2,2]', 'Cqd[1]', 'Cqd[2]', 'G[1]', 'G[2]']
+    """
+    n = model.dof
+    if other.dof != n:
+        raise ValueError(f"the models have {n} and {other.dof} joints")
+    found = [f"M[{i + 1},{j + 1}]" for i in range(n) for j in range(i + 1) if model.M[i, j] != other.M[i, j]]
+    for name in ("Cqd", "G"):
+        found += [f"{name}[{i + 1}]" for i in range(n) if getattr(model, name)[i] != getattr(other, name)[i]]
+    return found

@@ -264,10 +264,21 @@ class Viewer:
             stream.write(html)
         return Path(path)
 
-    def jupyter_cell(self, height: int = 400):
-        """The live viewer, for display in a notebook cell."""
+    def jupyter_cell(self, height: int = 400, mode: str = "auto"):
+        """The viewer, for display in a notebook cell.
+
+        ``"live"``: an iframe on this viewer's server (it follows :meth:`show` and :meth:`animate`),
+        which the browser must be able to reach at 127.0.0.1. ``"inline"``: the scene as it is now,
+        self-contained in an ``iframe srcdoc`` (no server needed by the browser: hosted Jupyter such
+        as JupyterHub, Binder or Colab). ``"auto"``: :func:`viewer_mode`.
+        """
+        mode = viewer_mode() if mode == "auto" else mode
+        if mode not in ("live", "inline"):
+            raise ValueError(f"mode: {mode!r} is not one of 'auto', 'live', 'inline'")
         with self._talking() as visualizer:
-            return visualizer.jupyter_cell(height=height)
+            if mode == "live":
+                return visualizer.jupyter_cell(height=height)
+            return inline_cell(visualizer.static_html(), height)
 
     def close(self):
         """Stop the server (safe to call twice)."""
@@ -280,6 +291,36 @@ class Viewer:
 
     def __exit__(self, *exc):
         self.close()
+
+
+HOSTED_JUPYTER = {  # environment variables that say the browser is not on this machine
+    "JUPYTERHUB_SERVICE_PREFIX": "JupyterHub", "BINDER_SERVICE_HOST": "Binder", "BINDER_REQUEST": "Binder",
+    "COLAB_RELEASE_TAG": "Colab", "COLAB_GPU": "Colab",
+}
+
+
+def viewer_mode(environ=None) -> str:
+    """``"inline"`` when asked (``IRB140_VIEWER=inline``) or when the notebook runs on hosted
+    Jupyter, whose browser cannot reach this machine's 127.0.0.1; else ``"live"``.
+
+    Example:
+        >>> viewer_mode({}), viewer_mode({"JUPYTERHUB_SERVICE_PREFIX": "/user/ann/"})
+        ('live', 'inline')
+    """
+    environ = os.environ if environ is None else environ
+    asked = environ.get("IRB140_VIEWER", "").strip().lower()
+    if asked in ("live", "inline"):
+        return asked
+    return "inline" if any(name in environ for name in HOSTED_JUPYTER) else "live"
+
+
+def inline_cell(page: str, height: int = 400):
+    """A self-contained page shown in a notebook cell as an ``iframe srcdoc`` (no server needed)."""
+    from IPython.display import HTML
+    import html
+
+    return HTML(f'<iframe srcdoc="{html.escape(page, quote=True)}" style="width: 100%; height: {int(height)}px; '
+                'border: none"></iframe>')
 
 
 def pose_sliders(viewer: Viewer, numeric=None, limits=None):

@@ -143,3 +143,49 @@ def test_to_html_refuses_an_empty_name_or_a_folder(viewer, tmp_path):
         viewer.to_html("")
     with pytest.raises(IsADirectoryError, match="is a directory"):
         viewer.to_html(tmp_path)
+
+
+def test_viewer_mode_is_inline_on_hosted_jupyter_or_when_asked():
+    from irb140.viz import viewer_mode
+    assert viewer_mode({}) == "live"
+    for hosted in ({"JUPYTERHUB_SERVICE_PREFIX": "/user/a/"}, {"BINDER_SERVICE_HOST": "x"}, {"COLAB_RELEASE_TAG": "r"}):
+        assert viewer_mode(hosted) == "inline"
+    assert viewer_mode({"IRB140_VIEWER": "inline"}) == "inline"
+    assert viewer_mode({"IRB140_VIEWER": "live", "JUPYTERHUB_SERVICE_PREFIX": "/"}) == "live"
+
+
+def test_live_cell_points_at_the_server_and_inline_cell_carries_the_whole_scene(viewer):
+    live = viewer.jupyter_cell(mode="live")._repr_html_()
+    assert "127.0.0.1" in live and "srcdoc" not in live
+    inline = viewer.jupyter_cell(height=300, mode="inline")._repr_html_()
+    assert inline.startswith("<iframe srcdoc=") and "127.0.0.1:" not in inline and len(inline) > 100_000
+    with pytest.raises(ValueError, match="mode"):
+        viewer.jupyter_cell(mode="iframe")
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="headless Chromium is not installed: `apt-get install chromium` "
+                    "(as .ci/run does) to render the inline viewer in a real browser")
+def test_inline_cell_renders_the_robot_with_no_server_running(tmp_path):
+    with Viewer(datasheet()) as live:
+        live.show(np.deg2rad([30, 20, -40, 10, 50, 0]))
+        cell = live.jupyter_cell(height=560, mode="inline")._repr_html_()
+    page = tmp_path / "notebook_output.html"  # what a notebook's output area holds, the server now gone
+    page.write_text(f"<!DOCTYPE html><html><body style='margin:0'>{cell}</body></html>")
+    image = render(page, tmp_path / "inline.png", 2500)
+    assert colour_fraction(image, COLOURS["link"]) > 0.004
+    assert colour_fraction(image, COLOURS["joint"]) > 0.005
+
+
+def test_stick_figure_draws_link_1_as_the_column_then_its_offset():
+    from irb140.plots import link_path
+    from irb140.models import to_modified
+    robot = datasheet()
+    frames = forward_kinematics(robot, np.zeros(6))
+    path = link_path(robot, frames)
+    np.testing.assert_allclose(path[:3], [[0, 0, 0], [0, 0, 0.352], [0.07, 0, 0.352]], atol=1e-12)
+    assert len(path) == 2 * robot.dof + 1
+    # in both conventions the path ends at the flange (the last frame origin)
+    modified = to_modified(robot)
+    for r in (robot, modified):
+        points = link_path(r, forward_kinematics(r, np.deg2rad([30, 20, -40, 10, 50, 0])))
+        np.testing.assert_allclose(points[-1], forward_kinematics(r, np.deg2rad([30, 20, -40, 10, 50, 0]))[-1][:3, 3])

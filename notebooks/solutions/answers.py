@@ -1,0 +1,157 @@
+# The solutions of the lessons' checked exercises, one block per exercise, named like the cell
+# each replaces (the "exercise" entry of that cell's metadata). `make solutions` builds the solved
+# lessons in this folder from the lessons and these blocks; nothing here is edited by hand twice.
+
+# %% dh_transform
+def dh_transform(a, d, alpha, theta):
+    """Classic DH: Rot_z(theta) Trans_z(d) Trans_x(a) Rot_x(alpha)."""
+    ct, st, ca, sa = np.cos(theta), np.sin(theta), np.cos(alpha), np.sin(alpha)
+    return np.array([[ct, -st * ca, st * sa, a * ct],
+                     [st, ct * ca, -ct * sa, a * st],
+                     [0.0, sa, ca, d],
+                     [0.0, 0.0, 0.0, 1.0]])
+
+
+check_dh_transform(dh_transform)
+
+# %% forward_kinematics
+def flange_pose(rows, q):
+    """T_03 = T_01 T_12 T_23 with theta_i = q_i + theta_offset_i."""
+    T = np.eye(4)
+    for (a, d, alpha, offset), angle in zip(rows, q):
+        T = T @ dh_transform(a, d, alpha, angle + offset)
+    return T
+
+
+check_forward_kinematics(flange_pose)
+
+# %% rnea
+def my_rnea(robot, q, qd, qdd):
+    """Classic-DH RNEA in link frames: out for w, dw, dv; in for f, n; tau_i = n_i . z."""
+    links, gravity = robot.numeric()
+    z = np.array([0.0, 0.0, 1.0])
+    w, dw, dv = np.zeros(3), np.zeros(3), -gravity
+    rotations, offsets, forces, torques = [], [], [], []
+    for i, link in enumerate(links):
+        theta = q[i] + link.theta_offset
+        ct, st, ca, sa = np.cos(theta), np.sin(theta), np.cos(link.alpha), np.sin(link.alpha)
+        R = np.array([[ct, -st * ca, st * sa], [st, ct * ca, -ct * sa], [0.0, sa, ca]])
+        p = np.array([link.a, link.d * sa, link.d * ca])  # origin of frame i from frame i-1, in frame i
+        dw = R.T @ (dw + z * qdd[i] + np.cross(w, z * qd[i]))
+        w = R.T @ (w + z * qd[i])
+        dv = R.T @ dv + np.cross(dw, p) + np.cross(w, np.cross(w, p))
+        dvc = dv + np.cross(dw, link.com) + np.cross(w, np.cross(w, link.com))
+        rotations.append(R)
+        offsets.append(p)
+        forces.append(link.mass * dvc)
+        torques.append(link.inertia @ dw + np.cross(w, link.inertia @ w))
+    f, n_moment, tau = np.zeros(3), np.zeros(3), np.zeros(len(links))
+    for i in reversed(range(len(links))):
+        R_next = rotations[i + 1] if i + 1 < len(links) else np.eye(3)
+        f_next, n_next = R_next @ f, R_next @ n_moment
+        f = f_next + forces[i]
+        n_moment = (n_next + np.cross(offsets[i] + links[i].com, forces[i]) + np.cross(offsets[i], f_next)
+                    + torques[i])
+        tau[i] = n_moment @ (rotations[i].T @ z)
+    return tau
+
+
+check_rnea(my_rnea)
+
+# %% pendulum
+def pendulum_torque(m, l, q, qdd, g):
+    return m * l**2 * qdd + m * g * l * np.cos(q)
+
+
+check_pendulum_torque(pendulum_torque)
+
+# %% mass_matrix
+def mass_matrix(robot, q, qd):
+    n = robot.dof  # qd is not needed: M does not depend on the rates
+    return np.column_stack([rnea(robot, q, np.zeros(n), np.eye(n)[j], gravity=np.zeros(3)) for j in range(n)])
+
+
+check_mass_matrix(mass_matrix)
+
+# %% gravity_and_coriolis
+def gravity_and_coriolis(robot, q, qd):
+    n = robot.dof
+    G = rnea(robot, q, np.zeros(n), np.zeros(n))
+    Cqd = rnea(robot, q, qd, np.zeros(n), gravity=np.zeros(3))
+    return G, Cqd
+
+
+check_gravity_and_coriolis(gravity_and_coriolis)
+
+# %% parfor_results
+view = client.load_balanced_view()
+results = view.map_sync(run_task, [robot] * len(tasks), tasks, ["canonical"] * len(tasks))
+check_parfor_results(results, robot, sequential_model)
+
+# %% speedup
+speedup = run["sequential_s"] / run["wall_s"]
+efficiency = speedup / run["engines"]
+check_speedup(speedup, efficiency, run["sequential_s"], run["wall_s"], run["engines"])
+
+# %% partition
+def partition(count, processes):
+    workers = max(processes - 1, 1)
+    return [list(range((p - 1) * count // workers, p * count // workers)) for p in range(1, workers + 1)]
+
+
+check_partition(partition)
+
+# %% partition_by_hand
+five = [[0], [1, 2], [3], [4, 5]]
+seven = [[0], [1], [2], [3], [4], [5]]
+check_partition_by_hand(five, seven)
+
+# %% power
+def joint_power(tau, qd):
+    power = tau * qd
+    return power, power.sum(axis=0)
+
+
+check_power(joint_power)
+
+# %% energy
+from scipy.integrate import cumulative_trapezoid
+
+
+def energies(t, power):
+    net = cumulative_trapezoid(power.sum(axis=0), t, initial=0.0)
+    drawn = cumulative_trapezoid(np.clip(power, 0, None).sum(axis=0), t, initial=0.0)
+    return net, drawn
+
+
+check_energy(energies)
+
+# %% pose_at_target
+from scipy.optimize import least_squares
+
+target = np.array(TOOL_TARGET)
+start = np.array([np.arctan2(target[1], target[0]), 0.3, 0.0, 0.0, 0.5, 0.0])
+fit = least_squares(lambda x: forward_kinematics(robot, np.r_[x, start[3:]])[-1][:3, 3] - target, start[:3])
+q_target = np.r_[fit.x, start[3:]]
+viewer.show(q_target)
+check_pose_at_target(q_target)
+
+# %% tool_tip
+def tool_tip(q, length=0.1):
+    T = forward_kinematics(robot, q)[-1]
+    return T[:3, 3] + length * T[:3, 2]
+
+
+check_tool_tip(tool_tip)
+
+# %% growth_fit
+def fit_exponential(n, seconds):
+    slope, intercept = np.polyfit(n, np.log(seconds), 1)
+    return np.exp(intercept), np.exp(slope)
+
+
+check_growth_fit(fit_exponential, n_canonical, seconds_canonical)
+
+# %% critical_path
+bound = sum(task_seconds) / max(task_seconds)
+check_critical_path_bound(bound, task_seconds)

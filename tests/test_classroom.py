@@ -1,0 +1,227 @@
+"""The classroom path, driven by a real browser: `make lab`'s JupyterLab on a seeded lab folder,
+a lesson opened in headless Chromium (over the DevTools protocol), Run All through the menus, no
+error output, the kernel idle at the end, the tracked lessons untouched, and everything stopped."""
+
+import hashlib
+import json
+import os
+import re
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+
+import pytest
+
+from conftest import listening_addresses, stack_processes
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tools"))
+import lab  # noqa: E402
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+LESSON = "01_dh_kinematics.ipynb"
+
+
+def free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+def tracked_lessons_digest() -> str:
+    digest = hashlib.sha256()
+    for path in sorted((ROOT / "notebooks").rglob("*.ipynb")):
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+def test_seeding_never_overwrites_a_students_work_and_reset_keeps_a_backup(tmp_path):
+    copied = lab.seed(tmp_path)
+    assert {p.name for p in copied} >= {LESSON, "08_performance.ipynb"}
+    assert (tmp_path / "solutions" / LESSON).exists()
+    edited = tmp_path / LESSON
+    edited.write_text(edited.read_text().replace("Lesson 01", "Lesson 01 (my notes)"))
+    assert lab.seed(tmp_path) == []  # a second `make lab` copies nothing
+    assert "my notes" in edited.read_text()
+    lab.reset("01", tmp_path)
+    assert "my notes" not in edited.read_text()
+    backups = list((tmp_path / ".backup").glob("01_dh_kinematics-*.ipynb"))
+    assert len(backups) == 1 and "my notes" in backups[0].read_text()
+    with pytest.raises(SystemExit, match="no single lesson"):
+        lab.reset("99", tmp_path)
+
+
+def test_the_lab_command_listens_on_loopback_and_allows_root_only_for_root(tmp_path):
+    command = lab.jupyter_command(tmp_path, "jupyter")
+    assert "--ip=127.0.0.1" in command and f"--ServerApp.root_dir={tmp_path}" in command
+    assert ("--allow-root" in command) == (os.geteuid() == 0)
+
+
+class DevTools:
+    """A minimal client of Chromium's DevTools protocol (one page)."""
+
+    def __init__(self, port: int, deadline: float):
+        import websocket
+        while True:
+            try:
+                pages = json.loads(urllib.request.urlopen(f"http://127.0.0.1:{port}/json", timeout=2).read())
+                page = next(p for p in pages if p["type"] == "page")
+                break
+            except (OSError, StopIteration, ValueError):
+                if time.time() > deadline:
+                    raise
+                time.sleep(0.3)
+        self.socket = websocket.create_connection(page["webSocketDebuggerUrl"], timeout=30)
+        self.next_id = 0
+
+    def call(self, method: str, **params):
+        self.next_id += 1
+        self.socket.send(json.dumps({"id": self.next_id, "method": method, "params": params}))
+        while True:
+            message = json.loads(self.socket.recv())
+            if message.get("id") == self.next_id:
+                if "error" in message:
+                    raise RuntimeError(f"{method}: {message['error']}")
+                return message.get("result", {})
+
+    def evaluate(self, expression: str):
+        result = self.call("Runtime.evaluate", expression=expression, returnByValue=True, awaitPromise=True)
+        if "exceptionDetails" in result:
+            raise RuntimeError(f"page script failed: {result['exceptionDetails']}")
+        return result["result"].get("value")
+
+    def wait_for(self, expression: str, deadline: float, what: str):
+        while time.time() < deadline:
+            value = self.evaluate(expression)
+            if value:
+                return value
+            time.sleep(0.5)
+        raise AssertionError(f"timed out waiting for {what}")
+
+    def click(self, element_js: str, what: str):
+        """A real mouse click (move, press, release) at the centre of the element ``element_js`` finds."""
+        box = self.evaluate(f"(() => {{ const e = {element_js}; if (!e) return null;"
+                            "const r = e.getBoundingClientRect(); return [r.x + r.width / 2, r.y + r.height / 2]; })()")
+        assert box, f"nothing on the page is {what}"
+        for kind in ("mouseMoved", "mousePressed", "mouseReleased"):
+            self.call("Input.dispatchMouseEvent", type=kind, x=box[0], y=box[1], button="left", clickCount=1)
+
+
+def kernel_states(base: str, token: str) -> list[str]:
+    """The execution state of each running kernel, from the server's REST API."""
+    with urllib.request.urlopen(f"{base}/api/kernels?token={token}", timeout=10) as answer:
+        return [kernel["execution_state"] for kernel in json.loads(answer.read())]
+
+
+def wait_until(condition, deadline: float, what: str):
+    while time.time() < deadline:
+        value = condition()
+        if value:
+            return value
+        time.sleep(0.5)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="Chromium is not installed: `apt-get install chromium` (as .ci/run "
+                    "does) to drive JupyterLab in a real browser")
+def test_a_student_runs_a_lesson_top_to_bottom_in_jupyterlab(tmp_path):
+    before_digest, before_processes = tracked_lessons_digest(), set(stack_processes())
+    workspace = tmp_path / "lab"
+    lab.seed(workspace)
+    home = tmp_path / "home"
+    home.mkdir()
+    settings = home / "lab-settings" / "@jupyterlab" / "notebook-extension"
+    settings.mkdir(parents=True)
+    # every cell in the page (no virtual scrolling), so that the test can read every prompt
+    (settings / "tracker.jupyterlab-settings").write_text(json.dumps({"windowingMode": "none"}))
+    env = {**os.environ, "HOME": str(home), "JUPYTER_CONFIG_DIR": str(home / ".jupyter"),
+           "JUPYTER_RUNTIME_DIR": str(home / "runtime"), "IPYTHONDIR": str(home / ".ipython"),
+           "JUPYTERLAB_SETTINGS_DIR": str(home / "lab-settings"),
+           "JUPYTERLAB_WORKSPACES_DIR": str(home / "workspaces")}
+    port, debug_port = free_port(), free_port()
+    jupyter = str(Path(sys.executable).parent / "jupyter")
+    server = subprocess.Popen(lab.jupyter_command(workspace, jupyter, port=port, open_browser=False),
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env,
+                              start_new_session=True)
+    browser = None
+    deadline = time.time() + 240
+    try:
+        url = None
+        log = []
+        while url is None and time.time() < deadline:
+            line = server.stdout.readline()
+            if not line and server.poll() is not None:
+                break
+            log.append(line)
+            found = re.search(rf"(http://127\.0\.0\.1:{port}/lab\?token=\w+)", line)
+            url = found and found.group(1)
+        assert url, "JupyterLab printed no URL with a token:\n" + "".join(log[-30:])
+        token = url.split("token=")[1]
+        addresses = listening_addresses([server.pid])
+        assert addresses and all(a.startswith("127.0.0.1:") for a in addresses), addresses
+
+        profile = tmp_path / "chromium"
+        browser = subprocess.Popen(
+            [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--use-angle=swiftshader",
+             "--enable-unsafe-swiftshader", "--disable-quic", "--no-first-run", "--disable-background-networking",
+             "--disable-component-update", "--disable-sync", f"--user-data-dir={profile}", "--window-size=1400,1000",
+             f"--remote-debugging-port={debug_port}", "--remote-debugging-address=127.0.0.1",
+             f"http://127.0.0.1:{port}/lab/tree/{LESSON}?token={token}"],
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env={**env, "HOME": str(profile)},
+            start_new_session=True)
+        page = DevTools(debug_port, deadline)
+        page.wait_for("document.querySelectorAll('.jp-Notebook .jp-Cell').length > 10", deadline, "the lesson to open")
+        base = f"http://127.0.0.1:{port}"
+        wait_until(lambda: kernel_states(base, token) == ["idle"], deadline, "the lesson's kernel to start")
+        page.click("[...document.querySelectorAll('.lm-MenuBar-item')].find(e => e.textContent.trim() === 'Run')",
+                   "the Run menu")
+        run_all = ("[...document.querySelectorAll('.lm-Menu .lm-Menu-item')]"
+                   ".find(e => (e.querySelector('.lm-Menu-itemLabel') || e).textContent.trim() === 'Run All Cells')")
+        page.wait_for(f"{run_all} !== undefined", deadline, "the Run menu to open")
+        page.click(run_all, "the menu item Run All Cells")
+        code_cells = page.evaluate("document.querySelectorAll('.jp-Notebook .jp-CodeCell').length")
+        page.wait_for("(() => { const prompts = [...document.querySelectorAll('.jp-Notebook .jp-CodeCell "
+                      ".jp-InputPrompt')].map(p => p.textContent.trim());"
+                      "return prompts.length > 0 && prompts.every(p => /^\\[\\d+\\]:$/.test(p)); })()",
+                      deadline, "every cell to run")
+        wait_until(lambda: kernel_states(base, token) == ["idle"], deadline, "the kernel to be idle")
+        errors = page.evaluate("[...document.querySelectorAll('.jp-OutputArea-output')].map(o => o.textContent)"
+                               ".filter(t => /Traceback|Error:/.test(t)).map(t => t.slice(0, 300))")
+        assert errors == [], errors
+        checks = page.evaluate("[...document.querySelectorAll('.jp-OutputArea-output')].map(o => o.textContent)"
+                               ".filter(t => t.includes('[not done]'))")
+        assert len(checks) >= 2, checks  # the shipped stubs run and say what to do
+        assert code_cells > 8
+    finally:
+        if browser is not None:
+            os.killpg(browser.pid, signal.SIGTERM)
+            browser.wait(30)
+        os.killpg(server.pid, signal.SIGTERM)  # JupyterLab shuts its kernels down on SIGTERM
+        server.wait(60)
+    assert tracked_lessons_digest() == before_digest  # the student worked on copies
+    survivors = set(stack_processes()) - before_processes
+    for _ in range(20):
+        if not survivors:
+            break
+        time.sleep(0.5)
+        survivors = set(stack_processes()) - before_processes
+    assert not survivors, survivors
+    assert kernels_under(home) == []
+
+
+def kernels_under(folder: Path) -> list[int]:
+    """Kernels whose connection file lies under ``folder`` that are still running."""
+    found = []
+    for entry in Path("/proc").glob("[0-9]*"):
+        try:
+            command = entry.joinpath("cmdline").read_bytes().decode(errors="replace")
+        except OSError:
+            continue
+        if "ipykernel" in command and str(folder) in command:
+            found.append(int(entry.name))
+    return found

@@ -1,0 +1,252 @@
+"""Every checker of irb140.exercises: an unfilled stub is "not done yet" with a hint, the answer
+in notebooks/solutions/answers.py passes, and typical wrong answers fail with the mistake named."""
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from irb140 import exercises
+from irb140.derive import derive, run_task, task_list
+from irb140.kinematics import forward_kinematics
+from irb140.models import datasheet, planar_2link
+from irb140.rnea import rnea
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
+from make_solutions import read_answers  # noqa: E402
+
+ANSWERS = read_answers()
+
+
+def answer(name, **context):
+    """Run one answer block in a namespace like the lesson's, and return that namespace."""
+    namespace = {"np": np, "rnea": rnea, "forward_kinematics": forward_kinematics, "run_task": run_task,
+                 "robot": datasheet(), **{k: getattr(exercises, k) for k in exercises.__all__}, **context}
+    exec(compile(ANSWERS[name], f"answers.py:{name}", "exec"), namespace)
+    return namespace
+
+
+def assert_feedback(feedback, status, *words):
+    assert feedback.status == status, str(feedback)
+    text = str(feedback)
+    assert text.startswith(f"[{status}]")
+    for word in words:
+        assert word in text, text
+
+
+def stub(*args):
+    """What an unfilled exercise cell defines: a function whose body is `...`."""
+    ...
+
+
+def test_every_checker_says_not_done_for_a_stub_with_a_hint():
+    cases = [exercises.check_dh_transform(stub), exercises.check_forward_kinematics(stub), exercises.check_rnea(stub),
+             exercises.check_pendulum_torque(stub), exercises.check_mass_matrix(stub),
+             exercises.check_gravity_and_coriolis(stub), exercises.check_partition(stub), exercises.check_power(stub),
+             exercises.check_energy(stub), exercises.check_tool_tip(stub), exercises.check_pose_at_target(None),
+             exercises.check_speedup(..., ..., 10.0, 6.0, 2), exercises.check_critical_path_bound(..., [1, 2]),
+             exercises.check_partition_by_hand(..., ...), exercises.check_parfor_results(..., planar_2link(), None),
+             exercises.check_growth_fit(stub, [2, 3, 4], [0.1, 0.4, 1.6]),
+             exercises.check_parfor_results(None, planar_2link(), None)]
+    for feedback in cases:
+        assert_feedback(feedback, "not done", "not done yet.")
+        assert len(feedback.message) > len("not done yet. ") + 10  # a hint follows
+
+
+def test_dh_transform():
+    assert_feedback(answer("dh_transform")["check_dh_transform"](answer("dh_transform")["dh_transform"]), "correct",
+                    "tolerance")
+    reference = answer("dh_transform")["dh_transform"]
+
+    def degrees(a, d, alpha, theta):
+        return reference(a, d, np.radians(alpha), np.radians(theta))
+
+    def transposed(a, d, alpha, theta):
+        T = reference(a, d, alpha, theta)
+        T[:3, :3] = T[:3, :3].T
+        return T
+    assert_feedback(exercises.check_dh_transform(degrees), "not yet right", "degrees", "entry T[")
+    assert_feedback(exercises.check_dh_transform(transposed), "not yet right", "transposed rotation")
+    assert_feedback(exercises.check_dh_transform(lambda *row: np.eye(3)), "not yet right", "shape (4, 4)")
+
+
+def test_forward_kinematics():
+    namespace = answer("forward_kinematics", **answer("dh_transform"))
+    assert_feedback(namespace["check_forward_kinematics"](namespace["flange_pose"]), "correct")
+    dh = namespace["dh_transform"]
+
+    def reversed_order(rows, q):
+        T = np.eye(4)
+        for (a, d, alpha, offset), angle in reversed(list(zip(rows, q))):
+            T = T @ dh(a, d, alpha, angle + offset)
+        return T
+
+    def no_offsets(rows, q):
+        T = np.eye(4)
+        for (a, d, alpha, _), angle in zip(rows, q):
+            T = T @ dh(a, d, alpha, angle)
+        return T
+    assert_feedback(exercises.check_forward_kinematics(reversed_order), "not yet right", "reverse order")
+    assert_feedback(exercises.check_forward_kinematics(no_offsets), "not yet right", "offsets", "T_03[")
+
+
+def test_rnea():
+    namespace = answer("rnea")
+    assert_feedback(namespace["check_rnea"](namespace["my_rnea"]), "correct", "N m")
+    assert_feedback(exercises.check_rnea(namespace["my_rnea"], datasheet()), "correct")  # all six joints too
+
+    def double_gravity(robot, q, qd, qdd):
+        return rnea(robot, q, qd, qdd, gravity=2 * robot.numeric()[1])
+
+    def flipped(robot, q, qd, qdd):
+        return rnea(robot, q, qd, qdd, gravity=-robot.numeric()[1])
+
+    def no_velocity_terms(robot, q, qd, qdd):
+        return rnea(robot, q, np.zeros_like(qd), qdd)
+    assert_feedback(exercises.check_rnea(double_gravity), "not yet right", "gravity part", "joint")
+    assert_feedback(exercises.check_rnea(flipped), "not yet right", "wrong sign")
+    assert_feedback(exercises.check_rnea(no_velocity_terms), "not yet right", "velocity part")
+
+
+def test_rnea_names_a_missing_parallel_axis_term():
+    from irb140.exercises import _without_parallel_axis
+    robot = exercises._three_link_robot_with_masses()
+    wrong = _without_parallel_axis(robot)
+    feedback = exercises.check_rnea(lambda r, q, qd, qdd: wrong(q, qd, qdd))
+    assert_feedback(feedback, "not yet right", "parallel-axis", "acceleration part")
+
+
+def test_pendulum():
+    namespace = answer("pendulum")
+    assert_feedback(namespace["check_pendulum_torque"](namespace["pendulum_torque"]), "correct", "equals the RNEA")
+    assert_feedback(exercises.check_pendulum_torque(lambda m, l, q, a, g: m * l**2 * a + m * g * l * np.sin(q)),
+                    "not yet right", "sin q")
+    assert_feedback(exercises.check_pendulum_torque(lambda m, l, q, a, g: m * g * l * np.cos(q)),
+                    "not yet right", "m l^2 qdd")
+
+
+def test_mass_matrix():
+    namespace = answer("mass_matrix")
+    assert_feedback(namespace["check_mass_matrix"](namespace["mass_matrix"]), "correct", "symmetric")
+
+    def gravity_left_on(robot, q, qd):
+        return np.column_stack([rnea(robot, q, np.zeros(6), np.eye(6)[j]) for j in range(6)])
+
+    def velocity_left_in(robot, q, qd):  # Algorithm 1 as printed
+        return np.column_stack([rnea(robot, q, qd, np.eye(6)[j], np.zeros(3)) for j in range(6)])
+    assert_feedback(exercises.check_mass_matrix(gravity_left_on), "not yet right", "gravity on in the M loop", "M[")
+    assert_feedback(exercises.check_mass_matrix(velocity_left_in), "not yet right", "paper's slip", "kg m^2")
+
+
+def test_gravity_and_coriolis():
+    namespace = answer("gravity_and_coriolis")
+    assert_feedback(namespace["check_gravity_and_coriolis"](namespace["gravity_and_coriolis"]), "correct")
+
+    def paper_slip(robot, q, qd):  # Algorithm 1's gravity loop keeps qd
+        return rnea(robot, q, qd, np.zeros(6)), np.zeros(6)
+    assert_feedback(exercises.check_gravity_and_coriolis(paper_slip), "not yet right", "paper's slip", "G[")
+
+    def gravity_in_cqd(robot, q, qd):
+        return rnea(robot, q, np.zeros(6), np.zeros(6)), rnea(robot, q, qd, np.zeros(6))
+    assert_feedback(exercises.check_gravity_and_coriolis(gravity_in_cqd), "not yet right", "gravity on", "Cqd[")
+
+
+def test_partition():
+    namespace = answer("partition")
+    assert_feedback(namespace["check_partition"](namespace["partition"]), "correct", "[[0], [1, 2], [3], [4, 5]]")
+
+    def paper(count, processes):
+        return [list(range((p - 1) * count // processes, p * count // processes)) for p in range(1, processes)]
+
+    def one_based(count, processes):
+        return [[x + 1 for x in part] for part in namespace["partition"](count, processes)]
+    assert_feedback(exercises.check_partition(paper), "not yet right", "to nobody", "paper's J_p")
+    assert_feedback(exercises.check_partition(one_based), "not yet right", "from 1")
+    assert_feedback(exercises.check_partition(lambda count, processes: [list(range(count))] * processes),
+                    "not yet right", "parts")
+
+
+def test_partition_by_hand():
+    namespace = answer("partition_by_hand")
+    assert_feedback(namespace["check_partition_by_hand"](namespace["five"], namespace["seven"]), "correct")
+    assert_feedback(exercises.check_partition_by_hand([[0, 1], [2, 3], [4, 5], []], namespace["seven"]),
+                    "not yet right", "numProcs = 5", "[1, 2, 1, 2]")
+    assert_feedback(exercises.check_partition_by_hand([[1], [2, 3], [4], [5, 6]], namespace["seven"]),
+                    "not yet right", "from 1")
+    assert_feedback(exercises.check_partition_by_hand(None, None), "not done")
+
+
+def test_power_and_energy():
+    power = answer("power")
+    assert_feedback(power["check_power"](power["joint_power"]), "correct")
+    assert_feedback(exercises.check_power(lambda tau, qd: (np.abs(tau * qd), np.abs(tau * qd).sum(axis=0))),
+                    "not yet right", "has a sign")
+    assert_feedback(exercises.check_power(lambda tau, qd: (tau * qd, (tau * qd).sum(axis=1))),
+                    "not yet right", "shape")
+    energy = answer("energy")
+    assert_feedback(energy["check_energy"](energy["energies"]), "correct", "drawn")
+    assert_feedback(exercises.check_energy(lambda t, p: (np.cumsum(p.sum(axis=0)), np.cumsum(p.sum(axis=0)))),
+                    "not yet right", "without dt")
+
+    def total_clipped(t, p):
+        from scipy.integrate import cumulative_trapezoid
+        return (cumulative_trapezoid(p.sum(axis=0), t, initial=0.0),
+                cumulative_trapezoid(np.clip(p.sum(axis=0), 0, None), t, initial=0.0))
+    assert_feedback(exercises.check_energy(total_clipped), "not yet right", "each joint's")
+
+
+def test_pose_and_tool_tip():
+    from irb140.viz import Viewer
+    with Viewer(datasheet()) as viewer:
+        namespace = answer("pose_at_target", viewer=viewer)
+        flange = viewer.frames(namespace["q_target"])[-1][:3, 3]
+    assert np.linalg.norm(flange - exercises.TOOL_TARGET) < 1e-3
+    assert_feedback(exercises.check_pose_at_target(namespace["q_target"]), "correct", "mm from the target")
+    assert_feedback(exercises.check_pose_at_target(np.degrees(namespace["q_target"])), "not yet right", "degrees")
+    assert_feedback(exercises.check_pose_at_target(np.zeros(6)), "not yet right", "mm")
+    tip = answer("tool_tip")
+    assert_feedback(tip["check_tool_tip"](tip["tool_tip"]), "correct")
+    robot = datasheet()
+    assert_feedback(exercises.check_tool_tip(lambda q: forward_kinematics(robot, q)[-1][:3, 3] + [0, 0, 0.1]),
+                    "not yet right", "base's z axis")
+
+
+def test_growth_fit_and_critical_path():
+    n, seconds = [2, 3, 4, 5, 6], [0.011, 0.05, 0.2, 0.95, 4.1]
+    namespace = answer("growth_fit", n_canonical=n, seconds_canonical=seconds)
+    assert_feedback(namespace["check_growth_fit"](namespace["fit_exponential"], n, seconds), "correct", "^n")
+
+    def log10_slope(n, seconds):
+        slope, intercept = np.polyfit(n, np.log10(seconds), 1)
+        return np.exp(intercept), np.exp(slope)
+    assert_feedback(exercises.check_growth_fit(log10_slope, n, seconds), "not yet right", "logarithm bases")
+    tasks = [3.0, 1.0, 1.0, 0.5]
+    namespace = answer("critical_path", task_seconds=tasks)
+    assert_feedback(namespace["check_critical_path_bound"](namespace["bound"], tasks), "correct", "1.83333")
+    assert_feedback(exercises.check_critical_path_bound(4, tasks), "not yet right", "number of tasks")
+    assert_feedback(exercises.check_critical_path_bound(3 / 5.5, tasks), "not yet right", "upside down")
+
+
+def test_speedup():
+    run = {"sequential_s": 120.0, "wall_s": 70.0, "engines": 2}
+    namespace = answer("speedup", run=run)
+    assert_feedback(namespace["check_speedup"](namespace["speedup"], namespace["efficiency"], 120.0, 70.0, 2),
+                    "correct", "S = 1.71, E = 0.86")
+    assert_feedback(exercises.check_speedup(70 / 120, 70 / 240, 120.0, 70.0, 2), "not yet right", "upside down")
+
+
+def test_parfor_results_on_a_real_cluster():
+    from irb140 import parallel
+    robot = planar_2link()
+    tasks = task_list(robot.dof)
+    sequential_model = derive(robot, count_ops=False)
+    with parallel.local_cluster(2) as client:
+        namespace = answer("parfor_results", client=client, robot=robot, tasks=tasks, sequential_model=sequential_model)
+        assert_feedback(namespace["check_parfor_results"](namespace["results"], robot, sequential_model), "correct",
+                        "exactly")
+        partial = namespace["results"][:-1]
+    assert_feedback(exercises.check_parfor_results(partial, robot, sequential_model), "not yet right",
+                    "incomplete derivation", "every task")
+    assert_feedback(exercises.check_parfor_results([1, 2], robot, sequential_model), "not yet right", "TaskResult")
+    other = derive(planar_2link(m1=2), count_ops=False)
+    assert_feedback(exercises.check_parfor_results(namespace["results"], robot, other), "not yet right", "differ")
