@@ -203,6 +203,41 @@ def forward_kinematics(robot: Robot, q: Any) -> np.ndarray:
     return out
 
 
+def geometric_jacobian(robot: Robot, q: Any) -> np.ndarray:
+    """The geometric Jacobian J(q) (6 x n) of the last frame's origin (the flange, classic DH):
+    rows 0-2 its linear velocity, rows 3-5 the angular velocity, both in the base frame, for one
+    pose ``q`` (n,). Column j is (z_j x (p - o_j), z_j) for joint j's axis z_j through o_j.
+
+    Example:
+        >>> from irb140.models import planar_2link
+        >>> geometric_jacobian(planar_2link(), [0, 0])[:2]
+        array([[0., 0.],
+               [2., 1.]])
+    """
+    q = check_joint_array(q, robot.dof, "q")
+    if q.ndim != 1:
+        raise ValueError(f"q: one pose, shape ({robot.dof},), got {q.shape}")
+    frames = forward_kinematics(robot, q)
+    tip = frames[-1][:3, 3]
+    J = np.zeros((6, robot.dof))
+    for j in range(robot.dof):
+        frame = frames[j] if robot.convention == "classic" else frames[j + 1]
+        axis, point = frame[:3, 2], frame[:3, 3]
+        J[:3, j] = np.cross(axis, tip - point)
+        J[3:, j] = axis
+    return J
+
+
+def wrench_torques(robot: Robot, q: Any, force: Any, moment: Any = (0.0, 0.0, 0.0)) -> np.ndarray:
+    """The joint torques (n,) with which the arm exerts ``force`` (N) and ``moment`` (N m) at the
+    flange on what it holds or pushes, both in the base frame: tau = Jᵀ [force; moment] (statics,
+    by virtual work). To hold a load of mass m still, the arm exerts F = -m g (up, against gravity
+    g): ``wrench_torques(robot, q, -m * g)``, which is exactly what the load adds to G(q).
+    """
+    force, moment = (np.asarray(x, dtype=float).reshape(3) for x in (force, moment))
+    return geometric_jacobian(robot, q).T @ np.concatenate([force, moment])
+
+
 def check_joint_array(values: Any, dof: int, name: str) -> np.ndarray:
     """``values`` as a float array of shape (dof,) or (dof, N); a clear error otherwise."""
     try:

@@ -421,6 +421,64 @@ def datasheet() -> Robot:
     return robot_from_rows("IRB 140 (datasheet geometry)", DATASHEET_DH, MASSES, COMS, INERTIAS, GRAVITY)
 
 
+# ARTE (A Robotics Toolbox for Education, A. Gil, Universidad Miguel Hernandez de Elche),
+# robots/ABB/IRB140/parameters.m: its own DH frames (theta = q + offset), masses (kg), centres of
+# mass in the link frames (m) and diagonal inertias (kg m^2) about them.
+ARTE_DH = [["0.070", "0.352", "-pi/2", "0"], ["0.360", "0", "0", "-pi/2"], ["0", "0", "-pi/2", "0"],
+           ["0", "0.380", "pi/2", "0"], ["0", "0", "-pi/2", "0"], ["0", "0.065", "0", "pi"]]
+ARTE_MASSES = ["25", "27", "15", "10", "2.5", "1.5"]
+ARTE_COMS = [["0", "0", "0"], ["-0.05", "0.006", "0.1"], ["-0.0203", "-0.0141", "0.070"], ["0", "0.019", "0"],
+             ["0", "0", "0"], ["0", "0", "0.032"]]
+ARTE_INERTIAS = [["0", "0.35", "0"], ["0.13", "0.524", "0.539"], ["0.066", "0.086", "0.0125"],
+                 ["1.8e-3", "1.3e-3", "1.8e-3"], ["0.3e-3", "0.4e-3", "0.3e-3"], ["0.15e-3", "0.15e-3", "0.04e-3"]]
+
+
+def arte() -> Robot:
+    """The IRB 140 as ARTE gives it (robots/ABB/IRB140/parameters.m, A. Gil, 2012), in ARTE's own
+    DH frames (joint 2 offset -pi/2, joint 6 offset +pi; q = 0 is the arm upright).
+
+    Its authors warn that these dynamic parameters "do not correspond to the actual IRB 140 robot"
+    and are "for educational purposes" (81 kg in all). Link 1's inertia (0, 0.35, 0) is a lumped
+    value no real body has (it is loaded with a warning); only its I_yy acts, about joint 1's axis.
+    """
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # link 1's lumped inertia: said in the docstring
+        return robot_from_rows("IRB 140 (ARTE parameters)", ARTE_DH, ARTE_MASSES, ARTE_COMS, ARTE_INERTIAS, GRAVITY,
+                               physical=False)
+
+
+# Robotics Toolbox for Python (P. Corke et al.), roboticstoolbox/models/DH/IRB140.py, after ARTE's
+# frames without the offsets: masses (kg) of links 1-3 and a massless wrist, centres of mass (m) and
+# full inertias (kg m^2) about them. The toolbox scales link 2's centre of mass by 1e3 instead of
+# 1e-3 and leaves link 3's in mm; both are read here as the millimetres they are.
+RTB_DH = [["0.070", "0.352", "-pi/2", "0"], ["0.360", "0", "0", "0"], ["0", "0", "-pi/2", "0"],
+          ["0", "0.380", "pi/2", "0"], ["0", "0", "-pi/2", "0"], ["0", "0.065", "0", "0"]]
+RTB_MASSES = ["34.65536", "15.99459", "20.86205", "0", "0", "0"]
+RTB_COMS = [["0.02787", "0.04312", "-0.08903"], ["0.19829", "0.00973", "0.09243"], ["-0.00456", "-0.07996", "-0.00586"],
+            ["0", "0", "0"], ["0", "0", "0"], ["0", "0", "0"]]
+RTB_INERTIAS = [
+    [["0.51205253974", "0.00136133588", "0.05130502072"], ["0.00136133588", "0.46407468859", "0.07033555604"],
+     ["0.05130502072", "0.07033555604", "0.46274552612"]],
+    [["0.0948179144", "-0.00385971277", "0.03793201701"], ["-0.00385971277", "0.32860416324", "-0.00108897086"],
+     ["0.03793201701", "-0.00108897086", "0.27746300488"]],
+    [["0.50006091595", "-0.00186325217", "0.00093487578"], ["-0.00186325217", "0.07515267069", "-0.01520413009"],
+     ["0.00093487578", "-0.01520413009", "0.51542475434"]],
+    ["0", "0", "0"], ["0", "0", "0"], ["0", "0", "0"]]
+
+
+def rtb_irb140() -> Robot:
+    """The IRB 140 as Robotics Toolbox for Python models it (``roboticstoolbox.models.DH.IRB140``),
+    with its two unit slips corrected: link 2's centre of mass is scaled by 1e3 there (198 m from the
+    joint) and link 3's is left in millimetres; both are read as millimetres here.
+
+    Links 1-3 carry 34.7, 16.0 and 20.9 kg (71.5 kg in all); the wrist is massless, so M(q) is
+    singular in its last three rows (forward dynamics needs rotor inertia or a wrist mass). No joint
+    offsets: q = 0 has the upper arm horizontal, unlike :func:`datasheet`.
+    """
+    return robot_from_rows("IRB 140 (Robotics Toolbox parameters)", RTB_DH, RTB_MASSES, RTB_COMS, RTB_INERTIAS,
+                           GRAVITY)
+
+
 # The Franka Emika Panda as Robotics Toolbox for Python models it (roboticstoolbox.models.DH.Panda,
 # modified DH, P. Corke et al.): rows (a_{i-1}, d_i, alpha_{i-1}, offset), masses (kg) and inertias
 # [Ixx, Iyy, Izz, Ixy, Iyz, Ixz] (kg m^2) about each centre of mass; that model gives no centres of
@@ -453,6 +511,60 @@ def panda() -> Robot:
     inertias = [[[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]] for xx, yy, zz, xy, yz, xz in PANDA_INERTIAS]
     return robot_from_rows("Franka Emika Panda (Robotics Toolbox parameters)", PANDA_DH, PANDA_MASSES,
                            [["0", "0", "0"]] * 7, inertias, GRAVITY, convention="modified")
+
+
+@dataclass(frozen=True)
+class Payload:
+    """A rigid load fixed to the last link: its mass (kg), centre of mass (m) in the last link's
+    frame (the flange frame for classic DH) and inertia about that centre of mass (kg m², the
+    frame's axes). The IRB 140 is rated for 6 kg."""
+
+    mass: sp.Expr
+    com: tuple[sp.Expr, sp.Expr, sp.Expr]
+    inertia: tuple[tuple[sp.Expr, ...], ...]
+
+
+def payload(mass: Any, com: Any = (0, 0, 0), inertia: Any = (0, 0, 0)) -> Payload:
+    """A validated :class:`Payload` (a point mass at the flange origin by default).
+
+    Example:
+        >>> payload(6, com=[0, 0, "0.1"]).com
+        (0, 0, 1/10)
+    """
+    load = Payload(exact(mass, "payload mass"), _vector(com, 3, "payload com"), _inertia(inertia, "payload inertia"))
+    if not load.mass.free_symbols and load.mass <= 0:
+        raise ValueError(f"payload mass: {load.mass} kg; a payload needs a positive mass (no payload: leave it out)")
+    problems = inertia_problems([[float(x) for x in row] for row in load.inertia])
+    if problems and any(x != 0 for row in load.inertia for x in row):
+        raise ValueError(f"payload inertia: {'; '.join(problems)}; no real body has this inertia")
+    return load
+
+
+def with_payload(robot: Robot, load: Payload) -> Robot:
+    """``robot`` carrying ``load`` on its last link: that link's mass, centre of mass and inertia
+    become those of the two bodies together (inertias moved to the common centre of mass by the
+    parallel-axis theorem), exactly, so every route — RNEA, derivation, code, simulation — sees it.
+
+    Example:
+        >>> arm = with_payload(planar_2link(), payload(1, com=[1, 0, 0]))
+        >>> arm.links[1].mass, arm.links[1].com
+        (2, (1/4, 0, 0))
+    """
+    if not isinstance(load, Payload):
+        raise ValueError(f"load: expected a Payload (irb140.models.payload(mass, com, inertia)), got {load!r}")
+    last = robot.links[-1]
+    mass = last.mass + load.mass
+    own, other = sp.Matrix(last.com), sp.Matrix(load.com)
+    centre = (last.mass * own + load.mass * other) / mass
+
+    def moved(inertia, body_mass, position):
+        d = position - centre
+        return sp.Matrix(inertia) + body_mass * ((d.T * d)[0] * sp.eye(3) - d * d.T)
+    total = moved(last.inertia, last.mass, own) + moved(load.inertia, load.mass, other)
+    link = replace(last, mass=sp.nsimplify(mass), com=tuple(sp.simplify(x) for x in centre),
+                   inertia=tuple(tuple(sp.simplify(total[r, c]) for c in range(3)) for r in range(3)))
+    name = f"{robot.name} + {load.mass} kg payload"
+    return replace(robot, name=name, links=robot.links[:-1] + (link,))
 
 
 def planar_2link(
