@@ -22,6 +22,7 @@ import sympy as sp
 from .ring import TrigRing
 from .rnea import rnea_in_ring
 from .symbols import joint_symbols
+from .drives import DriveTrain, friction_columns
 from .kinematics import LinkConstants, check_joint_state, numeric_constants
 from .models import Robot, inertial_symbols, symbolic_robot
 from .rnea import rnea_generic
@@ -99,14 +100,17 @@ def regressor(robot: Robot) -> Regressor:
     return Regressor(robot, parameters, q, qd, qdd, polynomials)
 
 
-def numeric_regressor(robot: Robot, q, qd, qdd) -> np.ndarray:
+def numeric_regressor(robot: Robot, q, qd, qdd, drives: DriveTrain | None = None) -> np.ndarray:
     """Y(q, qd, qdd) as numbers, without any symbolic work: column j is the RNEA's tau with pi = e_j.
 
     Since tau is linear in pi, running the barycentric RNEA with one parameter set to 1 and the
     other 10 n - 1 to 0 gives one column of Y (an independent route to :func:`regressor`).
     ``robot`` supplies the geometry; ``q``, ``qd``, ``qdd`` have shape (n,) or (n, N); the result
     has shape (n, 10 n) or (n, 10 n, N), columns in the order of ``regressor(robot).parameters``
-    for a numeric robot.
+    for a numeric robot. With ``drives`` (beyond the paper) three columns per joint follow — its
+    reflected rotor inertia N^2 I_m, viscous F_v and Coulomb F_c friction (qdd_i, qd_i,
+    tanh(qd_i / v_s) in row i; :func:`drive_parameters` gives their values) — so that Y pi equals
+    ``rnea(robot, q, qd, qdd, drives=drives)``.
     """
     n = robot.dof
     q, qd, qdd = check_joint_state(n, q, qd, qdd)
@@ -121,7 +125,19 @@ def numeric_regressor(robot: Robot, q, qd, qdd) -> np.ndarray:
             constants = [_with_parameters(c, unit if i == link_index else [0.0] * 10) for i, c in enumerate(geometry)]
             tau = rnea_generic(robot, constants, cos_q, sin_q, list(qd), list(qdd), list(gravity))
             columns.append([np.broadcast_to(t, q.shape[1:]) for t in tau])
+    if drives is not None:
+        for joint in range(n):
+            for value in friction_columns(drives.coulomb_scale, qd[joint], qdd[joint]):
+                column = [np.zeros(q.shape[1:]) for _ in range(n)]
+                column[joint] = np.broadcast_to(value, q.shape[1:])
+                columns.append(column)
     return np.moveaxis(np.array(columns, dtype=float), 0, 1)
+
+
+def drive_parameters(drives: DriveTrain) -> np.ndarray:
+    """The drive parameters in the order of :func:`numeric_regressor`'s drive columns:
+    (N^2 I_m, F_v, F_c) for joint 1, then joint 2, ..."""
+    return np.array([value for d in drives.drives for value in (d.reflected_inertia, d.viscous, d.coulomb)])
 
 
 def _with_parameters(constants: LinkConstants, pi) -> LinkConstants:
@@ -152,4 +168,4 @@ def base_parameter_count(robot: Robot, samples: int = 100, seed: int = 0) -> dic
     return {"parameters": int(Y.shape[1]), "rank": rank, "zero_columns": zero}
 
 
-__all__ = ["Regressor", "base_parameter_count", "numeric_regressor", "regressor"]
+__all__ = ["Regressor", "base_parameter_count", "drive_parameters", "numeric_regressor", "regressor"]

@@ -28,6 +28,7 @@ from .kinematics import (
     LinkConstants, add, check_joint_state, cross, joint_trig, link_constants, link_rotation, link_translation,
     matTvec, matvec, numeric_constants,
 )
+from .drives import DriveTrain
 from .models import Robot
 
 Z = [0, 0, 1]
@@ -146,11 +147,12 @@ def rnea_generic(
     return recursion(constants, cos_t, sin_t, qd, qdd, gravity, keep)
 
 
-def rnea(robot: Robot, q: Any, qd: Any, qdd: Any, gravity: Any = None) -> np.ndarray:
+def rnea(robot: Robot, q: Any, qd: Any, qdd: Any, gravity: Any = None, drives: DriveTrain | None = None) -> np.ndarray:
     """Numeric inverse dynamics by the RNEA (eqs. 14-22).
 
     ``q``, ``qd``, ``qdd`` have shape (n,) or (n, N) for a batch of N samples; the torques have the
-    same shape. ``gravity`` defaults to the robot's.
+    same shape. ``gravity`` defaults to the robot's. ``drives`` (beyond the paper,
+    :mod:`irb140.drives`) adds each joint's friction and reflected rotor inertia.
 
     Example:
         >>> from irb140.models import planar_2link
@@ -165,7 +167,12 @@ def rnea(robot: Robot, q: Any, qd: Any, qdd: Any, gravity: Any = None) -> np.nda
         raise ValueError(f"gravity: expected 3 numbers, got shape {g.shape}")
     tau = rnea_generic(robot, numeric_constants(robot), list(np.cos(q)), list(np.sin(q)),
                        list(qd), list(qdd), list(g))
-    return np.array([np.broadcast_to(t, q.shape[1:]) for t in tau], dtype=float)
+    tau = np.array([np.broadcast_to(t, q.shape[1:]) for t in tau], dtype=float)
+    if drives is not None:
+        if drives.dof != n:
+            raise ValueError(f"drives: {drives.dof} drives for a {n}-joint robot; give one per joint")
+        tau = tau + drives.torques(qd, qdd)
+    return tau
 
 
 def rnea_symbolic(robot: Robot, q, qd, qdd, gravity=None) -> list[sp.Expr]:

@@ -117,9 +117,10 @@ class Simulation:
 
 def forward_dynamics(numeric, q0, qd0, duration: float, torque: Callable | None = None,
                      rate: float = 200.0, rtol: float = 1e-10, atol: float = 1e-12) -> Simulation:
-    """Integrate qdd = M(q)^-1 (tau - C(q, qd) qd - G(q)) from (q0, qd0) for ``duration`` s.
+    """Integrate qdd = M(q)^-1 (tau - C(q, qd) qd - G(q) - F(qd)) from (q0, qd0) for ``duration`` s.
 
     ``torque(t, q, qd)`` gives the applied torques (default zero: a free swing under gravity).
+    F(qd), the friction, is ``numeric.F`` when ``numeric`` has one (:func:`irb140.drives.with_drives`).
     The state is reported at ``rate`` Hz. Uses ``solve_ivp`` (DOP853) with tight tolerances.
     """
     from scipy.integrate import solve_ivp  # SciPy's integrators cost 0.4 s to import: only when used
@@ -133,7 +134,8 @@ def forward_dynamics(numeric, q0, qd0, duration: float, torque: Callable | None 
     def rhs(t, state):
         q, qd = state[:n], state[n:]
         tau = applied(t, q, qd)
-        qdd = np.linalg.solve(numeric.M(q), tau - numeric.Cqd(q, qd) - numeric.G(q))
+        friction = numeric.F(qd) if hasattr(numeric, "F") else 0.0
+        qdd = np.linalg.solve(numeric.M(q), tau - numeric.Cqd(q, qd) - numeric.G(q) - friction)
         return np.concatenate([qd, qdd])
 
     times = np.linspace(0.0, duration, int(round(duration * rate)) + 1)

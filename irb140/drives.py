@@ -1,0 +1,149 @@
+"""Drive trains (beyond the paper): friction and reflected rotor inertia at each joint.
+
+A joint driven through a gearbox of ratio N by a motor whose rotor has inertia I_m needs, besides
+the rigid-body torque of eq. (1), the torque
+
+    tau_drive,i = N_i^2 I_m,i qdd_i + F_v,i qd_i + F_c,i tanh(qd_i / v_s)
+
+(reflected rotor inertia, viscous and Coulomb friction). Coulomb friction is F_c sign(qd); the
+smooth tanh with velocity scale v_s (default 0.01 rad/s) replaces the sign so that forward dynamics
+stays integrable, and equals it to within 1e-8 beyond |qd| = 0.1 rad/s at that scale. All four
+per-joint parameters enter the torque linearly, so identification treats them as parameters
+too (:func:`irb140.regressor.numeric_regressor` with ``drives=``), as SYMORO and SymPyBotics do.
+
+So tau = (M(q) + diag(N^2 I_m)) qdd + C(q, qd) qd + G(q) + F(qd): :func:`with_drives` adds the
+two terms to a model's numeric functions; :func:`irb140.rnea.rnea` takes ``drives=`` too.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+
+from .kinematics import check_joint_array
+
+
+@dataclass(frozen=True)
+class Drive:
+    """One joint's drive: viscous (N m s/rad) and Coulomb (N m) friction, gear ratio, and the
+    rotor's inertia on the motor side (kg m^2)."""
+
+    viscous: float = 0.0
+    coulomb: float = 0.0
+    gear_ratio: float = 1.0
+    rotor_inertia: float = 0.0
+
+    @property
+    def reflected_inertia(self) -> float:
+        """N^2 I_m: the rotor's inertia as the joint feels it (kg m^2)."""
+        return self.gear_ratio**2 * self.rotor_inertia
+
+
+@dataclass(frozen=True)
+class DriveTrain:
+    """The drives of every joint, and the velocity scale v_s (rad/s) of the smooth Coulomb term."""
+
+    drives: tuple[Drive, ...]
+    coulomb_scale: float = 0.01
+
+    @property
+    def dof(self) -> int:
+        return len(self.drives)
+
+    def reflected_inertia(self) -> np.ndarray:
+        """N_i^2 I_m,i per joint, shape (n,)."""
+        return np.array([drive.reflected_inertia for drive in self.drives])
+
+    def friction(self, qd) -> np.ndarray:
+        """F(qd) = F_v qd + F_c tanh(qd / v_s), shape of ``qd`` ((n,) or (n, N))."""
+        qd = check_joint_array(qd, self.dof, "qd")
+        viscous, coulomb = (np.array([getattr(d, name) for d in self.drives]) for name in ("viscous", "coulomb"))
+        shape = (-1,) + (1,) * (qd.ndim - 1)
+        return viscous.reshape(shape) * qd + coulomb.reshape(shape) * np.tanh(qd / self.coulomb_scale)
+
+    def torques(self, qd, qdd) -> np.ndarray:
+        """The drive torques N^2 I_m qdd + F(qd) (module text)."""
+        qdd = check_joint_array(qdd, self.dof, "qdd")
+        return self.reflected_inertia().reshape((-1,) + (1,) * (qdd.ndim - 1)) * qdd + self.friction(qd)
+
+
+def drive_train(dof: int, viscous: Any = 0.0, coulomb: Any = 0.0, gear_ratio: Any = 1.0, rotor_inertia: Any = 0.0,
+                coulomb_scale: float = 0.01) -> DriveTrain:
+    """A validated :class:`DriveTrain` for ``dof`` joints; each parameter is one number for every
+    joint or one per joint. Friction and inertia must be >= 0, gear ratios non-zero.
+
+    Example:
+        >>> drives = drive_train(2, viscous=[0.5, 0.2], gear_ratio=100, rotor_inertia=1e-4)
+        >>> drives.reflected_inertia().tolist(), drives.friction([1.0, 0.0]).round(3).tolist()
+        ([1.0, 1.0], [0.5, 0.0])
+    """
+    def per_joint(name, values, positive):
+        items = [values] * dof if np.ndim(values) == 0 else list(values)
+        if len(items) != dof:
+            raise ValueError(f"drives {name}: expected 1 or {dof} values, got {len(items)}")
+        out = []
+        for joint, value in enumerate(items, start=1):
+            try:
+                number = float(value)
+            except (TypeError, ValueError):
+                raise ValueError(f"drives {name}, joint {joint}: expected a number, got {value!r}") from None
+            if not math.isfinite(number) or (number < 0 if positive else number == 0):
+                need = "a finite value >= 0" if positive else "a finite non-zero ratio"
+                raise ValueError(f"drives {name}, joint {joint}: {number} is not {need}")
+            out.append(number)
+        return out
+
+    if not (math.isfinite(coulomb_scale) and coulomb_scale > 0):
+        raise ValueError(f"drives coulomb_scale: {coulomb_scale} rad/s must be positive")
+    columns = [per_joint("viscous", viscous, True), per_joint("coulomb", coulomb, True),
+               per_joint("gear_ratio", gear_ratio, False), per_joint("rotor_inertia", rotor_inertia, True)]
+    return DriveTrain(tuple(Drive(*values) for values in zip(*columns)), float(coulomb_scale))
+
+
+@dataclass(frozen=True)
+class DrivenDynamics:
+    """A model's numeric functions with a drive train: M(q) + diag(N^2 I_m), the same C qd and
+    G, the friction F(qd), and tau(q, qd, qdd) with the drive torques added. Accepted wherever the
+    model's own numeric functions are (simulation, energies)."""
+
+    arm: Any
+    drives: DriveTrain
+
+    @property
+    def dof(self) -> int:
+        return self.arm.dof
+
+    def M(self, q):
+        M = self.arm.M(q)
+        extra = np.diag(self.drives.reflected_inertia())
+        return M + (extra if M.ndim == 2 else extra[:, :, None])
+
+    def Cqd(self, q, qd):
+        return self.arm.Cqd(q, qd)
+
+    def G(self, q):
+        return self.arm.G(q)
+
+    def F(self, qd):
+        return self.drives.friction(qd)
+
+    def tau(self, q, qd, qdd):
+        return self.arm.tau(q, qd, qdd) + self.drives.torques(qd, qdd)
+
+
+def with_drives(numeric, drives: DriveTrain) -> DrivenDynamics:
+    """``numeric`` (a model's :meth:`~irb140.model.DynamicsModel.numeric` functions) with ``drives``."""
+    if drives.dof != numeric.dof:
+        raise ValueError(f"drives: {drives.dof} drives for a {numeric.dof}-joint model; give one per joint")
+    return DrivenDynamics(numeric, drives)
+
+
+def friction_columns(drives_scale: float, qd: np.ndarray, qdd: np.ndarray) -> Sequence[np.ndarray]:
+    """The regressor columns of one joint's drive parameters (N^2 I_m, F_v, F_c): qdd, qd, tanh(qd / v_s)."""
+    return qdd, qd, np.tanh(qd / drives_scale)
+
+
+__all__ = ["Drive", "DriveTrain", "DrivenDynamics", "drive_train", "friction_columns", "with_drives"]

@@ -1,0 +1,72 @@
+"""Drive trains: friction and reflected rotor inertia through the RNEA, the derived model, the
+regressor and forward dynamics, and the energy they dissipate."""
+
+import numpy as np
+import pytest
+
+from irb140.cache import load_or_derive
+from irb140.drives import drive_train, with_drives
+from irb140.models import datasheet, parameter_values
+from irb140.regressor import drive_parameters, numeric_regressor, regressor
+from irb140.rnea import rnea
+from irb140.simulate import forward_dynamics, kinetic_energy, potential_energy
+
+DRIVES = drive_train(6, viscous=[4.0, 5.0, 3.0, 0.5, 0.4, 0.2], coulomb=[2.0, 2.5, 1.5, 0.3, 0.3, 0.1],
+                     gear_ratio=[120, 120, 100, 80, 80, 50], rotor_inertia=[1.3e-4, 1.3e-4, 6e-5, 3e-5, 3e-5, 3e-5])
+
+
+def test_the_drive_torque_of_one_joint_is_the_textbook_sum():
+    robot = datasheet()
+    q, qd, qdd = np.zeros(6), np.array([0, 0.5, 0, 0, 0, 0]), np.array([0, 2.0, 0, 0, 0, 0])
+    added = rnea(robot, q, qd, qdd, drives=DRIVES) - rnea(robot, q, qd, qdd)
+    expected = 120**2 * 1.3e-4 * 2.0 + 5.0 * 0.5 + 2.5 * np.tanh(0.5 / 0.01)
+    assert added[1] == pytest.approx(expected, rel=1e-12)
+    assert np.all(added[[0, 2, 3, 4, 5]] == 0)
+
+
+def test_rnea_the_derived_model_and_the_regressor_agree_with_drives(rng):
+    robot = datasheet()
+    driven = with_drives(load_or_derive(robot).numeric(), DRIVES)
+    q, qd, qdd = rng.uniform(-2, 2, (3, 6, 20))
+    expected = rnea(robot, q, qd, qdd, drives=DRIVES)
+    model_route = np.einsum("ijk,jk->ik", driven.M(q), qdd) + driven.Cqd(q, qd) + driven.G(q) + driven.F(qd)
+    np.testing.assert_allclose(model_route, expected, atol=1e-10)
+    np.testing.assert_allclose(driven.tau(q, qd, qdd), expected, atol=1e-10)
+    values = parameter_values(robot)
+    pi = np.concatenate([[float(values[p]) for p in regressor(robot).parameters], drive_parameters(DRIVES)])
+    Y = numeric_regressor(robot, q, qd, qdd, drives=DRIVES)
+    assert Y.shape == (6, 60 + 18, 20)
+    np.testing.assert_allclose(np.einsum("ipk,p->ik", Y, pi), expected, atol=1e-10)
+
+
+def test_a_free_swing_loses_exactly_the_energy_friction_dissipates():
+    robot = datasheet()
+    driven = with_drives(load_or_derive(robot).numeric(), DRIVES)
+    swing = forward_dynamics(driven, np.deg2rad([0, 30, -20, 10, 40, 0]), np.zeros(6), duration=1.5, rate=2000,
+                             rtol=1e-10, atol=1e-12)
+    energy = kinetic_energy(driven, swing.q, swing.qd) + potential_energy(robot, swing.q)
+    dissipated = np.concatenate([[0.0], np.cumsum(np.diff(swing.t) * 0.5 * (
+        (driven.F(swing.qd) * swing.qd).sum(axis=0)[1:] + (driven.F(swing.qd) * swing.qd).sum(axis=0)[:-1]))])
+    lost = energy[0] - energy
+    assert lost[-1] > 1.0  # friction took a real amount of energy
+    np.testing.assert_allclose(lost, dissipated, atol=1e-3 * lost[-1])
+
+
+def test_smooth_coulomb_friction_is_the_sign_away_from_rest():
+    drives = drive_train(1, coulomb=2.0)
+    qd = np.array([[-1.0, -0.1, 0.1, 1.0]])
+    np.testing.assert_allclose(drives.friction(qd), 2.0 * np.sign(qd), atol=1e-8)
+    assert drives.friction(np.array([0.0]))[0] == 0.0
+
+
+def test_bad_drive_parameters_are_named():
+    with pytest.raises(ValueError, match="drives viscous, joint 2: -1.0"):
+        drive_train(3, viscous=[1, -1, 0])
+    with pytest.raises(ValueError, match="drives gear_ratio, joint 1"):
+        drive_train(2, gear_ratio=0)
+    with pytest.raises(ValueError, match="expected 1 or 6 values, got 2"):
+        drive_train(6, coulomb=[1, 2])
+    with pytest.raises(ValueError, match="coulomb_scale"):
+        drive_train(2, coulomb_scale=0)
+    with pytest.raises(ValueError, match="2 drives for a 6-joint"):
+        rnea(datasheet(), np.zeros(6), np.zeros(6), np.zeros(6), drives=drive_train(2))
