@@ -22,8 +22,9 @@ import numpy as np
 
 from .files import atomic_open
 from .kinematics import check_joint_array, forward_kinematics
-from .models import Robot
-from .trajectory import JointPath, Trajectory
+from .models import Robot, payload, with_payload
+from .rnea import rnea
+from .trajectory import JointPath, Trajectory, demo_path, joint_path
 
 UNITS = {"t": "s", "q": "rad", "qd": "rad/s", "qdd": "rad/s^2", "tau": "N m", "power": "W",
          "total_power": "W", "net_energy": "J", "drawn_energy": "J"}
@@ -167,3 +168,69 @@ def feedforward(numeric, path: JointPath):
         return numeric.tau(*path.evaluate(t))
 
     return torque
+
+
+# --- the paper's figures: which arm, payload and speed could have produced them ------------------
+
+PAPER_FIGURES = {"peak_tau2": 125.0, "peak_power": 53.0, "drawn_energy": 70.0}
+"""Figs. 5-7 of the paper, read off the plots: joint-2 torque peaking near 125 N m, total power
+near 53 W, about 70 J over the motion (its trajectory and payload are not given)."""
+
+
+@dataclass(frozen=True)
+class FigureMatch:
+    """One point of :func:`paper_figure_search`: the arm, payload (kg) and speed factor, the three
+    figures it gives (N m, W, J), its fastest joint (rad/s) and the rms relative difference to the
+    paper's figures."""
+
+    robot: str
+    payload_kg: float
+    speed: float
+    peak_tau2: float
+    peak_power: float
+    drawn_energy: float
+    peak_joint_speed: float
+    error: float
+
+
+@dataclass(frozen=True)
+class _RneaTorques:
+    """The numeric RNEA in the shape :func:`inverse_dynamics` takes (no derivation needed)."""
+
+    robot: Robot
+
+    @property
+    def dof(self) -> int:
+        return self.robot.dof
+
+    def tau(self, q, qd, qdd):
+        return rnea(self.robot, q, qd, qdd)
+
+
+def paper_figure_search(robots, payload_masses=(0.0, 2.0, 4.0, 6.0), speeds=(0.5, 1.0, 1.5, 2.0),
+                        path: JointPath | None = None, rate: float = 100.0,
+                        targets: dict | None = None) -> list[FigureMatch]:
+    """Figs. 5-7's three numbers (peak joint-2 torque, peak total power, drawn energy) for every
+    robot x point payload at the flange x speed factor (the path's segments ``speed`` times
+    faster), best match to ``targets`` (default :data:`PAPER_FIGURES`) first.
+
+    The path defaults to the demo path; its waypoints are kept, so every robot moves through the
+    same joint angles (which for parameter sets with other DH frames are other poses). A speed
+    factor s scales qd by s and qdd by s^2; ``peak_joint_speed`` says whether the real arm could
+    move that fast (its axes reach 200-450 deg/s).
+    """
+    targets = dict(PAPER_FIGURES if targets is None else targets)
+    base = path or demo_path()
+    rows = []
+    for robot in robots:
+        for mass in payload_masses:
+            loaded = robot if mass == 0 else with_payload(robot, payload(mass))
+            for speed in speeds:
+                scaled = joint_path(base.waypoints, base.durations / speed, base.profile, base.blend, check=False)
+                result = inverse_dynamics(_RneaTorques(loaded), scaled.sample(rate=rate))
+                figures = {"peak_tau2": result.peak("tau", 1), "peak_power": result.peak("total_power"),
+                           "drawn_energy": float(result.drawn_energy[-1])}
+                error = float(np.sqrt(np.mean([((figures[k] - v) / v) ** 2 for k, v in targets.items()])))
+                rows.append(FigureMatch(robot.name, float(mass), float(speed), **figures,
+                                        peak_joint_speed=result.peak("qd"), error=error))
+    return sorted(rows, key=lambda row: row.error)

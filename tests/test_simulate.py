@@ -111,3 +111,28 @@ def test_forward_dynamics_refuses_bad_input(datasheet_numeric):
         forward_dynamics(datasheet_numeric, np.zeros(6), np.zeros(6), -1)
     with pytest.raises(ValueError, match="q0: contains NaN"):
         forward_dynamics(datasheet_numeric, np.full(6, np.nan), np.zeros(6), 1)
+
+
+def test_the_paper_figure_search_measures_what_the_simulation_measures():
+    from irb140.models import datasheet, paper
+    from irb140.simulate import paper_figure_search
+    from irb140.trajectory import demo_path
+    rows = paper_figure_search([paper(), datasheet()], payload_masses=(0.0, 3.0), speeds=(1.0, 2.0))
+    assert len(rows) == 8 and [r.error for r in rows] == sorted(r.error for r in rows)
+    by_key = {(r.robot, r.payload_kg, r.speed): r for r in rows}
+    name = datasheet().name
+    # a path run twice as fast: every joint rate doubles exactly
+    assert by_key[(name, 0.0, 2.0)].peak_joint_speed == pytest.approx(2 * by_key[(name, 0.0, 1.0)].peak_joint_speed)
+    # the RNEA route of the search equals the derived model's route of lesson 06
+    from irb140.cache import load_or_derive
+    from irb140.simulate import inverse_dynamics
+    result = inverse_dynamics(load_or_derive(datasheet()).numeric(), demo_path().sample(rate=100.0))
+    row = by_key[(name, 0.0, 1.0)]
+    assert row.peak_tau2 == pytest.approx(result.peak("tau", 1), rel=1e-9)
+    assert row.drawn_energy == pytest.approx(result.drawn_energy[-1], rel=1e-9)
+    # a payload at the flange raises the holding torque of joint 2 on this path
+    assert by_key[(name, 3.0, 1.0)].peak_tau2 > row.peak_tau2
+    # asked for a row's own figures, the search puts that row first, with no difference
+    target = {"peak_tau2": row.peak_tau2, "peak_power": row.peak_power, "drawn_energy": row.drawn_energy}
+    best = paper_figure_search([datasheet()], (0.0, 3.0), (1.0, 2.0), targets=target)[0]
+    assert (best.payload_kg, best.speed, best.error) == (0.0, 1.0, 0.0)
