@@ -12,7 +12,7 @@ PACKAGE = Path(__file__).resolve().parent.parent / "irb140"
 # bottom to top: plain helpers, the robot, kinematics and dynamics, code, the derivation and its
 # runners, what uses a derived model, pictures, measurements, the command line
 LAYERS = ["__init__", "files", "symbols", "ring", "performance", "models", "kinematics", "drives", "trajectory", "rnea",
-          "codegen", "model", "lagrange", "tasks", "parallel", "derive", "cache", "verify", "regressor", "simulate", "plots",
+          "codegen", "model", "lagrange", "tasks", "parallel", "derive", "cache", "verify", "regressor", "identification", "simulate", "plots",
           "viz", "exercises", "measure", "report", "bench", "__main__"]
 
 

@@ -1,0 +1,77 @@
+"""Identification: base parameters come back from noise-free torques, confidence intervals hold
+their promise with noise, and the excitation stays inside the arm's ranges and speeds."""
+
+import numpy as np
+
+from irb140.drives import drive_train
+from irb140.identification import (IRB140_SPEED_LIMITS, base_parameters, best_excitation, estimate,
+                                   random_excitation, stacked_regressor, true_parameters)
+from irb140.models import datasheet
+from irb140.rnea import rnea
+from irb140.trajectory import IRB140_LIMITS
+
+ROBOT = datasheet()
+
+
+def test_the_excitation_is_periodic_and_inside_the_ranges_and_speeds():
+    excitation = random_excitation(6, seed=3)
+    path = excitation.sample(500)
+    limits = np.asarray(IRB140_LIMITS)
+    assert np.all(path.q.min(axis=1) >= limits[:, 0]) and np.all(path.q.max(axis=1) <= limits[:, 1])
+    assert np.all(np.abs(path.qd).max(axis=1) <= np.asarray(IRB140_SPEED_LIMITS) + 1e-12)
+    # qd and qdd are the derivatives of q (central differences over one sample)
+    step = path.t[1] - path.t[0]
+    np.testing.assert_allclose((path.q[:, 2:] - path.q[:, :-2]) / (2 * step), path.qd[:, 1:-1], atol=2e-3)
+    np.testing.assert_allclose((path.qd[:, 2:] - path.qd[:, :-2]) / (2 * step), path.qdd[:, 1:-1], atol=5e-3)
+    # one period later the state repeats, so a measurement can start and end anywhere
+    for start, later in zip(excitation.evaluate([0.3]), excitation.evaluate([0.3 + excitation.period])):
+        np.testing.assert_allclose(later, start, atol=1e-12)
+
+
+def test_noise_free_torques_give_back_the_base_parameters_to_1e_8():
+    drives = drive_train(6, viscous=[4, 5, 3, 0.5, 0.4, 0.2], coulomb=[2, 2.5, 1.5, 0.3, 0.3, 0.1],
+                         gear_ratio=100, rotor_inertia=1e-4)
+    excitation, _ = best_excitation(ROBOT, candidates=2, samples=150, drives=drives)
+    path = excitation.sample(150)
+    Y = stacked_regressor(ROBOT, path, drives)
+    base = base_parameters(Y)
+    assert 36 < base.count < Y.shape[1]  # 36 rigid-body base parameters, plus the drives' (minus joint 1's unseen)
+    truth = base.mapping @ true_parameters(ROBOT, drives)
+    found = estimate(Y, base, rnea(ROBOT, path.q, path.qd, path.qdd, drives=drives))
+    np.testing.assert_allclose(found.values, truth, rtol=1e-8, atol=1e-8 * np.abs(truth).max())
+    # Y pi = Y_b beta for the true parameters: the base parameters carry all the torques
+    np.testing.assert_allclose(Y[:, base.columns] @ truth, Y @ true_parameters(ROBOT, drives), atol=1e-9)
+
+
+def test_confidence_intervals_cover_the_truth_about_as_often_as_they_promise():
+    excitation, condition = best_excitation(ROBOT, candidates=3, samples=200)
+    path = excitation.sample(200)
+    Y = stacked_regressor(ROBOT, path)
+    base = base_parameters(Y)
+    truth = base.mapping @ true_parameters(ROBOT)
+    clean = rnea(ROBOT, path.q, path.qd, path.qdd)
+    sigma = 0.5  # N m of torque noise, each joint and sample
+    rng = np.random.default_rng(11)
+    covered, runs, sigmas = [], 30, []
+    for _ in range(runs):
+        found = estimate(Y, base, clean + rng.normal(0, sigma, clean.shape))
+        low, high = found.interval()
+        covered.append(np.mean((low <= truth) & (truth <= high)))
+        sigmas.append(found.residual_sigma)
+    assert np.mean(covered) >= 0.9, np.mean(covered)  # 95 % intervals
+    assert abs(np.mean(sigmas) - sigma) < 0.05 * sigma  # the residual recovers the noise level
+    assert condition < 1e4
+
+
+def test_a_validation_trajectory_is_predicted_within_the_noise():
+    excitation, _ = best_excitation(ROBOT, candidates=2, samples=200)
+    path = excitation.sample(200)
+    Y = stacked_regressor(ROBOT, path)
+    base = base_parameters(Y)
+    rng = np.random.default_rng(5)
+    clean = rnea(ROBOT, path.q, path.qd, path.qdd)
+    found = estimate(Y, base, clean + rng.normal(0, 0.5, clean.shape))
+    other = random_excitation(6, seed=99).sample(200)
+    predicted = (stacked_regressor(ROBOT, other)[:, base.columns] @ found.values).reshape(-1, 6).T
+    error = np.sqrt(np.mean((predicted - rnea(ROBOT, other.q, other.qd, other.qdd)) ** 2))
+    assert error < 0.5  # below the measurement noise: the model, not the noise, is what was learnt
