@@ -149,6 +149,15 @@ def true_parameters(robot: Robot, drives: DriveTrain | None = None) -> np.ndarra
     return np.concatenate([pi, drive_parameters(drives)]) if drives is not None else np.array(pi)
 
 
+def parameter_names(robot: Robot, drives: DriveTrain | None = None) -> list[str]:
+    """Names of the regressor's columns: m1, mx1, ..., ZZ6, then Ia1, Fv1, Fc1, ... for the drives
+    (reflected rotor inertia, viscous and Coulomb friction, SYMORO's names)."""
+    names = [str(p) for p in regressor(robot).parameters]
+    if drives is not None:
+        names += [f"{name}{joint}" for joint in range(1, drives.dof + 1) for name in ("Ia", "Fv", "Fc")]
+    return names
+
+
 def best_excitation(robot: Robot, candidates: int = 5, samples: int = 200, drives: DriveTrain | None = None,
                     **options) -> tuple[FourierExcitation, float]:
     """The random excitation (seeds 0 .. candidates-1) whose base regressor has the smallest
@@ -165,4 +174,4 @@ def best_excitation(robot: Robot, candidates: int = 5, samples: int = 200, drive
 
 
 __all__ = ["BaseParameters", "Estimate", "FourierExcitation", "IRB140_SPEED_LIMITS", "base_parameters",
-           "best_excitation", "estimate", "random_excitation", "stacked_regressor", "true_parameters"]
+           "best_excitation", "estimate", "parameter_names", "random_excitation", "stacked_regressor", "true_parameters"]

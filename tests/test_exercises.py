@@ -250,3 +250,27 @@ def test_parfor_results_on_a_real_cluster():
     assert_feedback(exercises.check_parfor_results([1, 2], robot, sequential_model), "not yet right", "TaskResult")
     other = derive(planar_2link(m1=2), count_ops=False)
     assert_feedback(exercises.check_parfor_results(namespace["results"], robot, other), "not yet right", "differ")
+
+
+def test_identification_exercises():
+    Y3, beta, tau = exercises._identification_data()
+    n, p, samples = Y3.shape
+    stack = answer("stacked_regressor")
+    assert_feedback(stack["check_stacked_regressor"](stack["stack"]), "correct", "sample by sample")
+    assert_feedback(exercises.check_stacked_regressor(lambda Y: np.moveaxis(Y, 1, 2).reshape(-1, Y.shape[1])),
+                    "not yet right", "joint by joint")
+    assert_feedback(exercises.check_stacked_regressor(lambda Y: np.moveaxis(Y, 2, 0).reshape(-1, Y.shape[1]).T),
+                    "not yet right", "transpose")
+    Yb = np.moveaxis(Y3, 2, 0).reshape(-1, p)
+    solved = answer("least_squares", Yb=Yb, measured=tau)
+    assert_feedback(solved["check_least_squares"](solved["beta"], Yb, tau), "correct")
+    assert np.allclose(solved["beta"], beta, atol=0.05)  # the data's own parameters, up to the noise
+    assert_feedback(exercises.check_least_squares(np.linalg.lstsq(Yb, tau.reshape(-1), rcond=None)[0], Yb, tau),
+                    "not yet right", "joint by joint")
+    predicted = answer("prediction", Yb_validation=Yb, beta_hat=beta, robot=exercises._three_link_robot())
+    assert_feedback(predicted["check_prediction"](predicted["predicted"], Yb, beta, n), "correct", "N m")
+    assert_feedback(exercises.check_prediction((Yb @ beta).reshape(n, -1), Yb, beta, n), "not yet right",
+                    "reshape(n, N)")
+    for feedback in (exercises.check_stacked_regressor(stub), exercises.check_least_squares(..., Yb, tau),
+                     exercises.check_prediction(None, Yb, beta, n)):
+        assert_feedback(feedback, "not done", "not done yet.")

@@ -155,3 +155,18 @@ check_growth_fit(fit_exponential, n_canonical, seconds_canonical)
 # %% critical_path
 bound = sum(task_seconds) / max(task_seconds)
 check_critical_path_bound(bound, task_seconds)
+
+# %% stacked_regressor
+def stack(Y):
+    return np.moveaxis(Y, 2, 0).reshape(-1, Y.shape[1])
+
+
+check_stacked_regressor(stack)
+
+# %% least_squares
+beta = np.linalg.lstsq(Yb, measured.T.reshape(-1), rcond=None)[0]
+check_least_squares(beta, Yb, measured)
+
+# %% prediction
+predicted = (Yb_validation @ beta_hat).reshape(-1, robot.dof).T  # rows went sample by sample
+check_prediction(predicted, Yb_validation, beta_hat, robot.dof)
