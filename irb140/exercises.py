@@ -23,7 +23,8 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from .kinematics import LinkConstants, forward_kinematics, link_rotation, link_translation
+from .drives import drive_train
+from .kinematics import LinkConstants, forward_kinematics, geometric_jacobian, link_rotation, link_translation
 from .models import Robot, datasheet, robot_from_rows
 from .parallel import paper_partition
 from .performance import fit_growth
@@ -176,7 +177,8 @@ def check_dh_transform(dh_transform: Callable | None) -> Feedback:
             if not result.passed:
                 return result
         return replace(result, message=f"all {len(DH_SAMPLES)} rows agree; " + result.message)
-    return _run(exercise, "Build Rot_z(theta) @ Trans_z(d) @ Trans_x(a) @ Rot_x(alpha) with NumPy and return it.", body)
+    return _run(exercise, "Build the four elementary transforms Rot_z(theta), Trans_z(d), Trans_x(a), "
+                          "Rot_x(alpha) as 4x4 arrays and multiply them in that order.", body)
 
 
 THREE_LINK_ROWS = [(0.07, 0.352, -np.pi / 2, 0.0), (0.36, 0.0, 0.0, -np.pi / 2), (0.0, 0.0, -np.pi / 2, 0.0)]
@@ -224,7 +226,7 @@ def check_forward_kinematics(forward_kinematics_function: Callable | None, rows=
             if not result.passed:
                 return result
         return replace(result, message=f"all {len(FK_SAMPLES)} poses agree; " + result.message)
-    return _run(exercise, "Multiply your dh_transform of each row, with theta = q_i + theta_offset_i, from the base out.",
+    return _run(exercise, "Multiply your dh_transform of each row from the base out; each row adds its own offset to its joint angle.",
                 body)
 
 
@@ -296,7 +298,8 @@ def check_rnea(rnea_function: Callable | None, robot: Robot | None = None) -> Fe
                     return result
         return replace(result, message="gravity, acceleration, velocity and full torques agree at 3 states; "
                                        + result.message)
-    return _run(exercise, "Loop i = 1..n for w, dw, dv (frame i), then i = n..1 for f, n; tau_i = n_i . z.", body)
+    return _run(exercise, "Two loops: outward for the angular velocity and the accelerations of each frame, "
+                          "inward for the forces and moments; each torque is a moment about a joint axis.", body)
 
 
 def _three_link_robot_with_masses() -> Robot:
@@ -361,7 +364,7 @@ def check_mass_matrix(mass_matrix: Callable | None, robot: Robot | None = None) 
                 return result
         asymmetry = float(np.max(np.abs(answer - answer.T)))
         return replace(result, message=result.message + f"; symmetric to {asymmetry:.1e}")
-    return _run(exercise, "Column j is rnea(robot, q, np.zeros(n), e_j, gravity=np.zeros(3)); stack the n columns.",
+    return _run(exercise, "Column j of M is the torque for a unit acceleration of joint j alone: no velocity, no gravity.",
                 body)
 
 
@@ -394,7 +397,8 @@ def check_gravity_and_coriolis(gravity_and_coriolis: Callable | None, robot: Rob
             if not result.passed:
                 return result
         return replace(result, message="G and C qd agree at 2 states; " + result.message)
-    return _run(exercise, "G: rnea(robot, q, zeros, zeros); Cqd: rnea(robot, q, qd, zeros, gravity=zeros).", body)
+    return _run(exercise, "G is the torque with no motion at all; C qd the torque with the velocities, but "
+                          "no acceleration and no gravity.", body)
 
 
 # --- lesson 04: the task list on engines -------------------------------------------------------------
@@ -432,7 +436,8 @@ def check_parfor_results(results: Sequence | None, robot: Robot, reference) -> F
         note = f"; {len(twice)} task(s) computed twice" if twice else ""
         return Feedback(exercise, CORRECT, f"{len(items)} results assemble into the sequential model exactly "
                                            f"(0 of {n * (n + 1) // 2 + 2 * n} entries differ){note}", 0.0, 0.0)
-    return _run(exercise, "results = view.map_sync(lambda task: run_task(robot, task, 'canonical'), tasks)", body)
+    return _run(exercise, "Make a load-balanced view of client and map run_task over the tasks; each call "
+                          "needs the robot, the task and the level.", body)
 
 
 def check_speedup(speedup: float | None, efficiency: float | None, sequential_s: float, parallel_s: float,
@@ -452,7 +457,8 @@ def check_speedup(speedup: float | None, efficiency: float | None, sequential_s:
         return _compare(exercise, answer, np.array([expected_s, expected_e]), 1e-6 * max(1.0, expected_s),
                         lambda i: ("the speedup", "the efficiency")[i[0]], "", mistakes,
                         f"S = {expected_s:.2f}, E = {expected_e:.2f}; ")
-    return _run(exercise, "S = sequential seconds / parallel seconds; E = S / engines.", body)
+    return _run(exercise, "The speedup says how many times faster than sequential; the efficiency is the "
+                          "speedup per engine.", body)
 
 
 # --- lesson 05: Algorithm 2's split ------------------------------------------------------------------
@@ -494,7 +500,8 @@ def check_partition(partition: Callable | None) -> Feedback:
                              f"(expected {expected})")
         return Feedback(exercise, CORRECT, f"every column assigned exactly once in all {len(cases)} cases "
                                            f"(e.g. partition(6, 5) = {paper_partition(6, 5)})", 0.0, 0.0)
-    return _run(exercise, "Worker p (1..P-1) gets range((p-1)*count//workers, p*count//workers), workers = P-1.", body)
+    return _run(exercise, "Divide the columns among the workers, not among all processes: rank 0 is the "
+                          "master.", body)
 
 
 def check_partition_by_hand(five: Sequence | None, seven: Sequence | None) -> Feedback:
@@ -520,7 +527,8 @@ def check_partition_by_hand(five: Sequence | None, seven: Sequence | None) -> Fe
                                                     else " Compute (p - 1) * 6 // workers .. p * 6 // workers."))
         return Feedback(exercise, CORRECT, f"numProcs = 5: {paper_partition(6, 5)}, numProcs = 7: "
                                            f"{paper_partition(6, 7)}: every worker gets a column", 0.0, 0.0)
-    return _run(exercise, "Workers are ranks 1 .. numProcs - 1; worker p gets (p-1)*6//workers up to p*6//workers.", body)
+    return _run(exercise, "Workers are ranks 1 .. numProcs - 1; share the 6 columns among them in "
+                          "contiguous blocks.", body)
 
 
 # --- lesson 06: power and energy ---------------------------------------------------------------------
@@ -552,7 +560,8 @@ def check_power(joint_power: Callable | None) -> Feedback:
         return _compare(exercise, total, (tau * qd).sum(axis=0), 1e-9, lambda i: f"the total power at t = {t[i[0]]:.2f} s",
                         " W", {"summing |P_i| (the total may be negative: energy flowing back)":
                                np.abs(tau * qd).sum(axis=0)}, "per joint and total agree; ")
-    return _run(exercise, "P = tau * qd (elementwise), total = P.sum(axis=0).", body)
+    return _run(exercise, "A joint's power is its torque times its rate; the total adds the joints (which "
+                          "axis of the arrays is that?).", body)
 
 
 def check_energy(energies: Callable | None) -> Feedback:
@@ -584,8 +593,8 @@ def check_energy(energies: Callable | None) -> Feedback:
                          "for another's driving)": clipped_total,
                          "the net energy in place of the drawn": reference.net_energy},
                         f"final net {reference.net_energy[-1]:.2f} J, drawn {reference.drawn_energy[-1]:.2f} J; ")
-    return _run(exercise, "scipy.integrate.cumulative_trapezoid(..., t, initial=0) of the total power, and of "
-                          "np.clip(power, 0, None).sum(axis=0).", body)
+    return _run(exercise, "Integrate over time with the trapezoidal rule (scipy.integrate.cumulative_trapezoid, initial=0); for the "
+                          "drawn energy keep only each joint's positive power.", body)
 
 
 @dataclass(frozen=True)
@@ -656,7 +665,8 @@ def check_tool_tip(tool_tip: Callable | None, length: float = 0.1, robot: Robot 
             if not result.passed:
                 return result
         return result
-    return _run(exercise, "T = forward_kinematics(robot, q)[-1]; the tip is T[:3, 3] + length * T[:3, 2].", body)
+    return _run(exercise, "The flange pose is forward_kinematics(robot, q)[-1]; its z axis is one column of "
+                          "its rotation.", body)
 
 
 # --- lesson 08: growth laws ------------------------------------------------------------------------
@@ -682,8 +692,8 @@ def check_growth_fit(fit_exponential: Callable | None, n: Sequence[float], secon
                     "a straight-line fit of the seconds themselves": [linear_intercept, linear_slope]}
         return _compare(exercise, answer, expected, 1e-6 * float(np.max(np.abs(expected))),
                         lambda i: ("A", "b")[i[0]], "", mistakes, f"seconds = {expected[0]:.3g} x {expected[1]:.3f}^n; ")
-    return _run(exercise, "np.polyfit(n, np.log(seconds), 1) gives slope and intercept: b = exp(slope), "
-                          "A = exp(intercept).", body)
+    return _run(exercise, "A straight line through (n, log seconds) by np.polyfit; then undo the logarithm "
+                          "for A and b.", body)
 
 
 def check_critical_path_bound(bound: float | None, task_seconds: Sequence[float]) -> Feedback:
@@ -704,7 +714,8 @@ def check_critical_path_bound(bound: float | None, task_seconds: Sequence[float]
         if result.passed:
             return replace(result, message=f"{float(bound):g} (exact: {expected:g}, tolerance 1e-09)")
         return result
-    return _run(exercise, "sum(task_seconds) / max(task_seconds).", body)
+    return _run(exercise, "The work is the sum of the task times; no schedule finishes before its largest "
+                          "task.", body)
 
 
 # --- lesson 09: identification ---------------------------------------------------------------------
@@ -739,7 +750,7 @@ def check_stacked_regressor(stack: Callable | None) -> Feedback:
         return _compare(exercise, answer, expected, 1e-12,
                         lambda i: f"row {i[0]} (sample {i[0] // n + 1}, joint {i[0] % n + 1}), column {i[1]}", "",
                         mistakes, "rows sample by sample; ")
-    return _run(exercise, "np.moveaxis(Y, 2, 0) puts the samples first; then reshape(-1, p).", body)
+    return _run(exercise, "Put the samples first (np.moveaxis), then merge samples and joints into rows.", body)
 
 
 def check_least_squares(beta: np.ndarray | None, Yb: np.ndarray, tau: np.ndarray) -> Feedback:
@@ -759,7 +770,8 @@ def check_least_squares(beta: np.ndarray | None, Yb: np.ndarray, tau: np.ndarray
                     "Yb.T @ tau without solving the normal equations": Yb.T @ measured}
         scale = float(np.max(np.abs(expected)))
         return _compare(exercise, answer, expected, 1e-6 * scale, lambda i: f"beta[{i[0]}]", "", mistakes)
-    return _run(exercise, "np.linalg.lstsq(Yb, tau.T.reshape(-1), rcond=None)[0]", body)
+    return _run(exercise, "Stack the torques as the rows are stacked (sample by sample), then solve in the "
+                          "least-squares sense (np.linalg.lstsq).", body)
 
 
 def check_prediction(predicted: np.ndarray | None, Yb_validation: np.ndarray, beta: np.ndarray, n: int) -> Feedback:
@@ -777,7 +789,60 @@ def check_prediction(predicted: np.ndarray | None, Yb_validation: np.ndarray, be
                     flat.reshape(n, -1)}
         return _compare(exercise, answer, expected, 1e-9,
                         lambda i: f"joint {i[0] + 1}, sample {i[1]}", " N m", mistakes)
-    return _run(exercise, "(Yb_validation @ beta).reshape(-1, n).T", body)
+    return _run(exercise, "Multiply the base regressor by the estimate, then undo the stacking: rows go "
+                          "sample by sample.", body)
+
+
+# --- lesson 10: beyond the paper -----------------------------------------------------------------
+
+HOLDING_POSES = [(0.0, 0.0, 0.0, 0.0, 0.0, 0.0), (0.3, -0.8, 0.4, 0.2, 0.9, 0.0), (-1.0, 0.5, -1.2, 0.0, -0.4, 1.0)]
+
+
+def check_holding_torque(holding_torque: Callable | None, mass: float = 6.0, robot: Robot | None = None) -> Feedback:
+    """Lesson 10: ``holding_torque(q)`` -> the joint torques (n,) that hold a point load of ``mass``
+    kg at the flange still, tau = Jᵀ F with F = -m g the force the arm exerts on the load (up)."""
+    exercise = "holding torque of a load"
+    robot = robot or datasheet()
+    _, gravity = robot.numeric()
+
+    def body():
+        result = None
+        for q in HOLDING_POSES:
+            J = geometric_jacobian(robot, np.array(q))
+            expected = J.T @ np.concatenate([-mass * gravity, np.zeros(3)])
+            answer = _array(_call(holding_torque, np.array(q)), (robot.dof,), "the torques")
+            mistakes = {"F = m g (the load's weight, pointing down) instead of the force the arm exerts on it":
+                        -expected,
+                        "the angular rows of J used for the force (J[3:] instead of J[:3])":
+                        J[3:].T @ (-mass * gravity),
+                        "g = 1 (the mass alone as the force)": expected / np.linalg.norm(gravity)}
+            result = _compare(exercise, answer, expected, 1e-9,
+                              lambda i: f"joint {i[0] + 1} at q = {list(q)}", " N m", mistakes)
+            if not result.passed:
+                return result
+        return result
+    return _run(exercise, "The torques are J transposed times the force the arm exerts on the load; which "
+                          "rows of J belong to a force?", body)
+
+
+def check_friction_power(friction_power: Callable | None, drives=None) -> Feedback:
+    """Lesson 10: ``friction_power(qd)`` -> the power friction takes from the joints, summed, at each
+    sample (N,): sum_i F_i(qd_i) qd_i >= 0, with F from ``drives.friction``."""
+    exercise = "power lost to friction"
+    drives = drives or drive_train(3, viscous=[4.0, 2.0, 1.0], coulomb=[2.0, 1.0, 0.5])
+    rng = np.random.default_rng(10)
+    qd = rng.uniform(-2, 2, (drives.dof, 50))
+
+    def body():
+        answer = _array(_call(friction_power, qd), (qd.shape[1],), "the power per sample")
+        F = drives.friction(qd)
+        expected = (F * qd).sum(axis=0)
+        viscous = np.array([d.viscous for d in drives.drives])[:, None]
+        mistakes = {"the viscous part alone (F_v qd^2), without Coulomb friction": (viscous * qd**2).sum(axis=0),
+                    "F qd of joint 1 alone, not summed over the joints": F[0] * qd[0]}
+        return _compare(exercise, answer, expected, 1e-9, lambda i: f"sample {i[0]}", " W", mistakes,
+                        f"never negative (smallest {expected.min():.3f} W); ")
+    return _run(exercise, "Multiply each joint's friction by its rate, then add the joints.", body)
 
 
 __all__ = [
@@ -785,5 +850,5 @@ __all__ = [
     "check_forward_kinematics", "check_gravity_and_coriolis", "check_growth_fit", "check_mass_matrix",
     "check_parfor_results", "check_partition", "check_partition_by_hand", "check_pendulum_torque", "check_pose_at_target", "check_power",
     "check_rnea", "check_speedup", "check_tool_tip", "check_stacked_regressor", "check_least_squares",
-    "check_prediction",
+    "check_prediction", "check_holding_torque", "check_friction_power",
 ]

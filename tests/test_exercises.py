@@ -274,3 +274,24 @@ def test_identification_exercises():
     for feedback in (exercises.check_stacked_regressor(stub), exercises.check_least_squares(..., Yb, tau),
                      exercises.check_prediction(None, Yb, beta, n)):
         assert_feedback(feedback, "not done", "not done yet.")
+
+
+def test_beyond_the_paper_exercises():
+    robot = datasheet()
+    _, gravity = robot.numeric()
+    from irb140.drives import drive_train
+    from irb140.kinematics import geometric_jacobian
+    holding = answer("holding_torque", robot=robot, gravity=gravity, geometric_jacobian=geometric_jacobian)
+    assert_feedback(holding["check_holding_torque"](holding["holding_torque"]), "correct", "N m")
+    assert_feedback(exercises.check_holding_torque(lambda q: -holding["holding_torque"](q)), "not yet right",
+                    "the load's weight")
+    assert_feedback(exercises.check_holding_torque(lambda q: geometric_jacobian(robot, q)[3:].T @ (-6 * gravity)),
+                    "not yet right", "angular rows")
+    small = drive_train(3, viscous=[4.0, 2.0, 1.0], coulomb=[2.0, 1.0, 0.5])
+    friction = answer("friction_power", small=small)
+    assert_feedback(friction["check_friction_power"](friction["friction_power"], small), "correct", "never negative")
+    viscous = np.array([4.0, 2.0, 1.0])[:, None]
+    assert_feedback(exercises.check_friction_power(lambda qd: (viscous * qd**2).sum(axis=0), small), "not yet right",
+                    "viscous part alone")
+    for feedback in (exercises.check_holding_torque(stub), exercises.check_friction_power(stub, small)):
+        assert_feedback(feedback, "not done", "not done yet.")

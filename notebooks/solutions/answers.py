@@ -170,3 +170,18 @@ check_least_squares(beta, Yb, measured)
 # %% prediction
 predicted = (Yb_validation @ beta_hat).reshape(-1, robot.dof).T  # rows went sample by sample
 check_prediction(predicted, Yb_validation, beta_hat, robot.dof)
+
+# %% holding_torque
+def holding_torque(q, mass=6.0):
+    J = geometric_jacobian(robot, q)
+    return J[:3].T @ (-mass * gravity)  # the force the arm exerts on the load: up
+
+
+check_holding_torque(holding_torque)
+
+# %% friction_power
+def friction_power(qd):
+    return (small.friction(qd) * qd).sum(axis=0)
+
+
+check_friction_power(friction_power, small)
