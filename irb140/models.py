@@ -406,7 +406,8 @@ def paper() -> Robot:
     The garbled alpha cells of Table I are read as 0 (links 2, 4 and 6; see ``PAPER_DH``). With
     a_3 = 0 and these twists this is *not* the geometry of the real arm: its static joint-2
     gravity torque is 13.9 N m at q = 0 and at most 26.3 N m in any pose, while the paper's
-    Fig. 5 shows 80-125 N m.
+    Fig. 5 shows 80-125 N m. Its links total 25 kg; the real IRB 140 weighs about 98 kg (ABB
+    datasheet), so these are the numbers of a much lighter arm (lesson 10 compares published sets).
     """
     return robot_from_rows("IRB 140 (paper, Table I)", PAPER_DH, MASSES, COMS, INERTIAS, GRAVITY)
 
@@ -417,6 +418,11 @@ def datasheet() -> Robot:
     DH (classic): d1 = 0.352, a1 = 0.070, a2 = 0.360, d4 = 0.380, d6 = 0.065;
     alpha = -pi/2, 0, pi/2, -pi/2, pi/2, 0; joint offsets 0, -pi/2, pi, 0, 0, 0 so that q = 0 is
     the home pose of Fig. 2 (upper arm up, forearm forward).
+
+    The mass properties are the paper's (25 kg in all, against about 98 kg for the real arm), and
+    its centres of mass were written for Table I's frames, not these: here the upper arm's lands
+    35 mm beyond the elbow at q = 0 (lesson 10 prints it). Use :func:`arte` or :func:`rtb_irb140`
+    for published sets in their own frames.
     """
     return robot_from_rows("IRB 140 (datasheet geometry)", DATASHEET_DH, MASSES, COMS, INERTIAS, GRAVITY)
 
