@@ -194,8 +194,9 @@ class FigureMatch:
 
 
 @dataclass(frozen=True)
-class _RneaTorques:
-    """The numeric RNEA in the shape :func:`inverse_dynamics` takes (no derivation needed)."""
+class RneaTorques:
+    """The numeric RNEA in the shape :func:`inverse_dynamics` takes, for a
+    robot with no derived model (no derivation, no code generation: slower per sample, but none needed)."""
 
     robot: Robot
 
@@ -227,7 +228,7 @@ def paper_figure_search(robots, payload_masses=(0.0, 2.0, 4.0, 6.0), speeds=(0.5
             loaded = robot if mass == 0 else with_payload(robot, payload(mass))
             for speed in speeds:
                 scaled = joint_path(base.waypoints, base.durations / speed, base.profile, base.blend, check=False)
-                result = inverse_dynamics(_RneaTorques(loaded), scaled.sample(rate=rate))
+                result = inverse_dynamics(RneaTorques(loaded), scaled.sample(rate=rate))
                 figures = {"peak_tau2": result.peak("tau", 1), "peak_power": result.peak("total_power"),
                            "drawn_energy": float(result.drawn_energy[-1])}
                 error = float(np.sqrt(np.mean([((figures[k] - v) / v) ** 2 for k, v in targets.items()])))
