@@ -24,7 +24,8 @@ from typing import Callable, Sequence
 import numpy as np
 
 from .drives import drive_train
-from .kinematics import LinkConstants, forward_kinematics, geometric_jacobian, link_rotation, link_translation
+from .kinematics import (LinkConstants, forward_kinematics, geometric_jacobian, link_rotation, link_translation,
+                         wrench_torques)
 from .models import Robot, datasheet, robot_from_rows
 from .parallel import paper_partition
 from .performance import fit_growth
@@ -273,9 +274,7 @@ def check_rnea(rnea_function: Callable | None, robot: Robot | None = None) -> Fe
     zero = np.zeros(n)
     no_parallel_axis = _without_parallel_axis(robot)
     modified = _modified_reading(robot)
-    flipped = robot_from_rows("gravity flipped", [[lk.a, lk.d, lk.alpha, lk.theta_offset] for lk in robot.numeric()[0]],
-                              [lk.mass for lk in robot.numeric()[0]], [list(lk.com) for lk in robot.numeric()[0]],
-                              [lk.inertia.tolist() for lk in robot.numeric()[0]], list(-robot.numeric()[1]))
+    flipped_gravity = -robot.numeric()[1]
 
     def body():
         result = None
@@ -290,7 +289,8 @@ def check_rnea(rnea_function: Callable | None, robot: Robot | None = None) -> Fe
                             "(the parallel-axis term m(r.r I - r r^T) left out)":
                             no_parallel_axis(*state),
                             "the modified-DH recursion applied to classic rows": rnea(modified, *state),
-                            "a gravity vector of the wrong sign (use vd_0 = -g)": rnea(flipped, *state)}
+                            "a gravity vector of the wrong sign (use vd_0 = -g)":
+                            rnea(robot, *state, gravity=flipped_gravity)}
                 result = _compare(exercise, answer, expected, 1e-8,
                                   lambda i: f"joint {i[0] + 1}, {part}, at q = {np.round(q, 2).tolist()}", " N m",
                                   mistakes)
@@ -809,7 +809,7 @@ def check_holding_torque(holding_torque: Callable | None, mass: float = 6.0, rob
         result = None
         for q in HOLDING_POSES:
             J = geometric_jacobian(robot, np.array(q))
-            expected = J.T @ np.concatenate([-mass * gravity, np.zeros(3)])
+            expected = wrench_torques(robot, np.array(q), -mass * gravity)
             answer = _array(_call(holding_torque, np.array(q)), (robot.dof,), "the torques")
             mistakes = {"F = m g (the load's weight, pointing down) instead of the force the arm exerts on it":
                         -expected,

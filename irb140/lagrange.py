@@ -72,10 +72,8 @@ def lagrange_model(robot: Robot) -> DynamicsModel:
         local_axes = [[keep(sum(R[k][r] * axes[j][k] for k in range(3))) for r in range(3)] if j <= i else [0, 0, 0]
                       for j in range(n)]
         inertia_axes = [matvec(link.inertia, axis) for axis in local_axes]
-        for j in range(n):
+        for j in range(i + 1):  # only joints 1..i move link i
             for k in range(j, i + 1):
-                if j > i:
-                    continue
                 term = (link.mass * sum(a * b for a, b in zip(velocity_columns[j], velocity_columns[k]))
                         + sum(a * b for a, b in zip(local_axes[j], inertia_axes[k])))
                 M[k][j] = M[j][k] = keep(M[j][k] + trig.lift(term))

@@ -222,13 +222,14 @@ def paper_figure_search(robots, payload_masses=(0.0, 2.0, 4.0, 6.0), speeds=(0.5
     """
     targets = dict(PAPER_FIGURES if targets is None else targets)
     base = path or demo_path()
+    trajectories = {speed: joint_path(base.waypoints, base.durations / speed, base.profile, base.blend,
+                                      check=False).sample(rate=rate) for speed in speeds}
     rows = []
     for robot in robots:
         for mass in payload_masses:
             loaded = robot if mass == 0 else with_payload(robot, payload(mass))
-            for speed in speeds:
-                scaled = joint_path(base.waypoints, base.durations / speed, base.profile, base.blend, check=False)
-                result = inverse_dynamics(RneaTorques(loaded), scaled.sample(rate=rate))
+            for speed, trajectory in trajectories.items():
+                result = inverse_dynamics(RneaTorques(loaded), trajectory)
                 figures = {"peak_tau2": result.peak("tau", 1), "peak_power": result.peak("total_power"),
                            "drawn_energy": float(result.drawn_energy[-1])}
                 error = float(np.sqrt(np.mean([((figures[k] - v) / v) ** 2 for k, v in targets.items()])))
