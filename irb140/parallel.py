@@ -22,6 +22,7 @@ an existing ``ipyparallel.Client`` or view to :func:`irb140.derive.derive` as ``
 
 from __future__ import annotations
 
+import concurrent.futures
 import contextlib
 import importlib.util
 import os
@@ -513,12 +514,13 @@ def run_parfor(robot: Robot, tasks: Sequence[Task], simplify: str, view, retries
     alone_since = None  # when the last engine went away
     try:
         while pending:
-            done = [ar for ar in pending if ar.ready()]
+            # AsyncResults are futures, resolved by the client's own thread: block on them rather
+            # than poll each one's ready(), which took a third of a core from 2-core engines
+            done, _ = concurrent.futures.wait(list(pending), timeout=0.5, return_when=concurrent.futures.FIRST_COMPLETED)
             if not done:
                 alone_since = None if view.client.ids else (alone_since or time.monotonic())
                 if alone_since is not None and time.monotonic() - alone_since > NO_ENGINES_GRACE_S:
                     raise IncompleteDerivation([*pending.values(), *failed], "no engine is left to run them")
-                time.sleep(0.05)
                 continue
             for ar in done:
                 task = pending.pop(ar)
