@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from typing import Any, Sequence
 
 import numpy as np
+import sympy as sp
 
 from .kinematics import check_joint_array
 
@@ -141,9 +142,18 @@ def with_drives(numeric, drives: DriveTrain) -> DrivenDynamics:
     return DrivenDynamics(numeric, drives)
 
 
+DRIVE_NAMES = ("Ia", "Fv", "Fc")
+
+
+def drive_symbols(joint: int) -> tuple[sp.Symbol, ...]:
+    """The symbols of joint ``joint``'s (1-based) drive parameters: Ia (N^2 I_m), Fv (F_v), Fc (F_c)."""
+    return tuple(sp.Symbol(f"{name}{joint}", real=True) for name in DRIVE_NAMES)
+
+
 def friction_columns(drives_scale: float, qd: np.ndarray, qdd: np.ndarray) -> Sequence[np.ndarray]:
     """The regressor columns of one joint's drive parameters (N^2 I_m, F_v, F_c): qdd, qd, tanh(qd / v_s)."""
     return qdd, qd, np.tanh(qd / drives_scale)
 
 
-__all__ = ["Drive", "DriveTrain", "DrivenDynamics", "drive_train", "friction_columns", "with_drives"]
+__all__ = ["DRIVE_NAMES", "Drive", "DriveTrain", "DrivenDynamics", "drive_symbols", "drive_train", "friction_columns",
+           "with_drives"]

@@ -8,6 +8,15 @@ decomposition with column pivoting, Y P = Q [R1 R2]; the *base parameters*
 beta = pi_b + R1^-1 R2 pi_d (pi_b the parameters of the independent columns, pi_d the others)
 are what the torques determine, and Y pi = Y_b beta for every pi.
 
+Least squares gives base parameters, not a body: nothing stops the standard parameters behind
+them from describing a link of negative mass or an impossible inertia. A *physically consistent*
+estimate (:func:`consistent_estimate`) fits all 10 n parameters with every link's pseudo-inertia
+J = [[Sigma, h], [h^T, m]] (Sigma = tr(I)/2 E - I, about the link frame's origin) positive
+definite — the condition for a real mass distribution (Wensing, Kim & Slotine 2017) — written as
+J = U U^T with U upper triangular and log-diagonal (the log-Cholesky parametrisation of Rucker &
+Wensing 2022), and the drive parameters as exponentials (>= 0). The torques fix only the base
+combinations; a small pull towards a prior (a nominal, e.g. CAD, model) picks the rest.
+
 The trajectory matters: a periodic *excitation* (a finite Fourier series per joint, Swevers et
 al. 1997), kept inside the joint ranges and speed limits, chosen among candidates for the smallest
 condition number of Y_b, makes the estimate well conditioned. With torque noise of standard
@@ -21,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .drives import DriveTrain
+from .drives import DriveTrain, drive_symbols
 from .models import Robot, parameter_values
 from .regressor import drive_parameters, numeric_regressor, regressor
 from .trajectory import IRB140_LIMITS, Trajectory
@@ -141,6 +150,136 @@ def estimate(Y: np.ndarray, base: BaseParameters, torques: np.ndarray) -> Estima
     return Estimate(values, np.sqrt(np.diag(covariance)), sigma, float(np.linalg.cond(Yb)))
 
 
+def pseudo_inertia(link_parameters) -> np.ndarray:
+    """The 4 x 4 pseudo-inertia J of one link's ten barycentric parameters (m, mx, my, mz, XX,
+    XY, XZ, YY, YZ, ZZ; inertia about the link frame's origin): J = [[tr(I)/2 E - I, h], [h^T, m]].
+    J is positive definite exactly when a real, positive density can have these parameters.
+
+    Example:
+        >>> cube = [1.0, 0, 0, 0, 1 / 600, 0, 0, 1 / 600, 0, 1 / 600]  # 1 kg, 0.1 m sides, centred
+        >>> impossible = [1.0, 0, 0, 0, 0.001, 0, 0, 0.001, 0, 0.003]  # Izz > Ixx + Iyy
+        >>> [bool(np.linalg.eigvalsh(pseudo_inertia(p)).min() > 0) for p in (cube, impossible)]
+        [True, False]
+    """
+    m, mx, my, mz, xx, xy, xz, yy, yz, zz = (float(x) for x in link_parameters)
+    inertia = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+    J = np.empty((4, 4))
+    J[:3, :3] = np.trace(inertia) / 2 * np.eye(3) - inertia
+    J[:3, 3] = J[3, :3] = (mx, my, mz)
+    J[3, 3] = m
+    return J
+
+
+def consistency_margins(parameters: np.ndarray, links: int) -> np.ndarray:
+    """The smallest eigenvalue of every link's pseudo-inertia (> 0: physically consistent)."""
+    return np.array([np.linalg.eigvalsh(pseudo_inertia(parameters[10 * i:10 * i + 10])).min() for i in range(links)])
+
+
+_UPPER = np.triu_indices(4)
+_ON_DIAGONAL = _UPPER[0] == _UPPER[1]
+
+
+def _parameters_of(J: np.ndarray) -> list[float]:
+    """The ten barycentric parameters of a pseudo-inertia (linear in J: the inverse of
+    :func:`pseudo_inertia`)."""
+    sigma = J[:3, :3]
+    inertia = np.trace(sigma) * np.eye(3) - sigma
+    return [J[3, 3], *J[:3, 3], inertia[0, 0], inertia[0, 1], inertia[0, 2], inertia[1, 1], inertia[1, 2],
+            inertia[2, 2]]
+
+
+def _from_cholesky(theta: np.ndarray, links: int, drives: int) -> tuple[np.ndarray, np.ndarray]:
+    """Standard parameters from the log-Cholesky factors (10 per link) and log drive values, and
+    their Jacobian d pi / d theta (block diagonal)."""
+    size = 10 * links + 3 * drives
+    parameters, jacobian = np.empty(size), np.zeros((size, size))
+    for i in range(links):
+        block = slice(10 * i, 10 * i + 10)
+        values = theta[block]
+        factor = np.zeros((4, 4))
+        factor[_UPPER] = np.where(_ON_DIAGONAL, np.exp(np.minimum(values, 50.0)), values)
+        parameters[block] = _parameters_of(factor @ factor.T)
+        for k, (row, column) in enumerate(zip(*_UPPER)):  # dJ = dU U^T + U dU^T, and pi is linear in J
+            change = np.zeros((4, 4))
+            change[row, column] = factor[row, column] if row == column else 1.0
+            jacobian[block, 10 * i + k] = _parameters_of(change @ factor.T + factor @ change.T)
+    tail = slice(10 * links, size)
+    parameters[tail] = np.exp(np.minimum(theta[tail], 50.0))
+    jacobian[tail, tail] = np.diag(parameters[tail])
+    return parameters, jacobian
+
+
+def _to_cholesky(parameters: np.ndarray, links: int, drives: int, floor: float = 1e-6) -> np.ndarray:
+    """The inverse of :func:`_from_cholesky`, for a starting point (J nudged to be positive
+    definite by ``floor``, drive values to at least ``floor``)."""
+    theta = []
+    flip = np.eye(4)[::-1]
+    for i in range(links):
+        values, vectors = np.linalg.eigh(pseudo_inertia(parameters[10 * i:10 * i + 10]))
+        J = vectors @ np.diag(np.maximum(values, floor)) @ vectors.T
+        # J = U U^T with U upper triangular: the Cholesky factor of J with rows and columns reversed
+        entries = (flip @ np.linalg.cholesky(flip @ J @ flip) @ flip)[_UPPER]
+        entries[_ON_DIAGONAL] = np.log(entries[_ON_DIAGONAL])
+        theta += list(entries)
+    return np.concatenate([theta, np.log(np.maximum(parameters[10 * links:10 * links + 3 * drives], floor))])
+
+
+@dataclass(frozen=True)
+class ConsistentEstimate:
+    """A physically consistent estimate of all parameters (module text): the values, the smallest
+    pseudo-inertia eigenvalue of each link (all > 0), and the torque residual's rms (N m)."""
+
+    values: np.ndarray
+    margins: np.ndarray
+    residual_rms: float
+
+
+def consistent_estimate(Y: np.ndarray, torques: np.ndarray, prior: np.ndarray, links: int, drives: int = 0,
+                        prior_weight: float = 1e-6, max_steps: int = 400) -> ConsistentEstimate:
+    """The physically consistent least-squares estimate of the 10 ``links`` + 3 ``drives``
+    parameters behind ``Y`` (n N, p) and ``torques`` (n, N): minimises |Y pi - tau|^2 +
+    prior_weight |pi - prior|^2 over pi whose links have positive definite pseudo-inertias and
+    whose drive parameters are >= 0 (module text). ``prior`` is a nominal model's parameters in
+    the same order (:func:`true_parameters` of, say, a CAD model).
+
+    |Y pi - tau|^2 is |R (beta(pi) - beta_hat)|^2 plus a constant, with Y_b = Q R and beta_hat
+    the least-squares base parameters, so the fit runs on r residuals instead of n N (SciPy's
+    Levenberg-Marquardt least squares, analytic Jacobian, started at the prior made consistent,
+    at most ``max_steps`` evaluations). Links that the data and the prior push to the boundary
+    come out as nearly degenerate bodies (a margin near 0: a rod or a plate), still real ones.
+    """
+    from scipy.optimize import least_squares  # SciPy: imported where used, as in simulate
+
+    measured = np.asarray(torques, dtype=float).T.reshape(-1)
+    prior = np.asarray(prior, dtype=float)
+    if measured.shape[0] != Y.shape[0] or prior.shape != (Y.shape[1],) or Y.shape[1] != 10 * links + 3 * drives:
+        raise ValueError(f"consistent_estimate: Y is {Y.shape}, torques give {measured.shape[0]} values and the prior "
+                         f"{prior.shape}; need one torque per row of Y and 10 x {links} + 3 x {drives} parameters")
+    base = base_parameters(Y)
+    triangle = np.linalg.qr(Y[:, base.columns], mode="r")
+    beta_hat, *_ = np.linalg.lstsq(Y[:, base.columns], measured, rcond=None)
+    fit = triangle @ base.mapping  # r x p: R (beta(pi) - beta_hat) = fit pi - R beta_hat
+    target = triangle @ beta_hat
+    pull = np.sqrt(prior_weight)
+
+    def residuals(theta):
+        parameters, _ = _from_cholesky(theta, links, drives)
+        return np.concatenate([fit @ parameters - target, pull * (parameters - prior)])
+
+    def jacobian(theta):
+        _, derivative = _from_cholesky(theta, links, drives)
+        return np.vstack([fit @ derivative, pull * derivative])
+
+    # Levenberg-Marquardt, for a bounded number of steps: where the prior lies outside what the
+    # data allow, the optimum is a body on the boundary (a log-diagonal going to -inf), which LM
+    # approaches slowly; by then the fit is settled to far below the noise
+    solution = least_squares(residuals, _to_cholesky(prior, links, drives), jac=jacobian, method="lm",
+                             xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=max_steps)
+    values, _ = _from_cholesky(solution.x, links, drives)
+    residual = Y @ values - measured
+    return ConsistentEstimate(values, consistency_margins(values, links), float(np.sqrt(np.mean(residual**2))))
+
+
 def true_parameters(robot: Robot, drives: DriveTrain | None = None) -> np.ndarray:
     """The robot's own parameters in the regressor's column order (the barycentric 10 per link,
     then the drives' 3 per joint)."""
@@ -154,7 +293,7 @@ def parameter_names(robot: Robot, drives: DriveTrain | None = None) -> list[str]
     (reflected rotor inertia, viscous and Coulomb friction, SYMORO's names)."""
     names = [str(p) for p in regressor(robot).parameters]
     if drives is not None:
-        names += [f"{name}{joint}" for joint in range(1, drives.dof + 1) for name in ("Ia", "Fv", "Fc")]
+        names += [str(symbol) for joint in range(1, drives.dof + 1) for symbol in drive_symbols(joint)]
     return names
 
 
@@ -173,5 +312,6 @@ def best_excitation(robot: Robot, candidates: int = 5, samples: int = 200, drive
     return best
 
 
-__all__ = ["BaseParameters", "Estimate", "FourierExcitation", "IRB140_SPEED_LIMITS", "base_parameters",
-           "best_excitation", "estimate", "parameter_names", "random_excitation", "stacked_regressor", "true_parameters"]
+__all__ = ["BaseParameters", "ConsistentEstimate", "Estimate", "FourierExcitation", "IRB140_SPEED_LIMITS",
+           "base_parameters", "best_excitation", "consistency_margins", "consistent_estimate", "estimate",
+           "parameter_names", "pseudo_inertia", "random_excitation", "stacked_regressor", "true_parameters"]

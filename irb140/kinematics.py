@@ -203,6 +203,22 @@ def forward_kinematics(robot: Robot, q: Any) -> np.ndarray:
     return out
 
 
+def centres_of_mass(robot: Robot, q: Any) -> np.ndarray:
+    """Every link's centre of mass in the base frame, p_ci = o_i + R_i r_ci (r_ci in frame i).
+
+    ``q`` has shape (n,) or (n, N); the result has shape (n, 3) or (n, 3, N).
+
+    Example:
+        >>> from irb140.models import planar_2link
+        >>> centres_of_mass(planar_2link(), [0, 0]).round(3).tolist()
+        [[0.5, 0.0, 0.0], [1.5, 0.0, 0.0]]
+    """
+    links, _ = robot.numeric()
+    frames = forward_kinematics(robot, q)
+    return np.array([frames[i + 1][:3, 3] + np.einsum("ij...,j->i...", frames[i + 1][:3, :3], link.com)
+                     for i, link in enumerate(links)])
+
+
 def geometric_jacobian(robot: Robot, q: Any) -> np.ndarray:
     """The geometric Jacobian J(q) (6 x n) of the last frame's origin (the flange, classic DH):
     rows 0-2 its linear velocity, rows 3-5 the angular velocity, both in the base frame, for one

@@ -13,7 +13,8 @@ from dataclasses import dataclass, field, replace
 import sympy as sp
 
 from .codegen import numeric_dynamics
-from .models import Robot
+from .drives import DriveTrain, DrivenDynamics, with_drives
+from .models import Robot, exact
 from .ring import TrigRing
 
 
@@ -136,6 +137,68 @@ class DynamicsModel:
     def numeric(self, backend: str = "numpy"):
         """Fast numeric callables M(q), Cqd(q, qd), G(q), tau(q, qd, qdd) (the matlabFunction step)."""
         return numeric_dynamics(self, backend=backend)
+
+    def with_drives(self, drives: DriveTrain) -> "DrivenModel":
+        """This model with a drive train's terms (beyond the paper): see :class:`DrivenModel`."""
+        if drives.dof != self.dof:
+            raise ValueError(f"drives: {drives.dof} drives for a {self.dof}-joint model; give one per joint")
+        return DrivenModel(self, drives)
+
+
+@dataclass(frozen=True)
+class DrivenModel:
+    """The derived dynamics with drive-train terms (beyond the paper, :mod:`irb140.drives`):
+
+        tau = (M(q) + diag(N^2 I_m)) qdd + C(q, qd) qd + G(q) + F(qd),
+        F_i(qd) = F_v,i qd_i + F_c,i tanh(qd_i / v_s).
+
+    ``M``, ``Cqd``, ``G`` and ``F`` are SymPy matrices in the model's symbols, with the drive
+    values as exact numbers (their decimal text: 0.1 -> 1/10); ``numeric()`` gives the same
+    functions as numbers (the model's generated code plus the drive terms).
+
+    Example:
+        >>> from irb140.derive import derive
+        >>> from irb140.drives import drive_train
+        >>> from irb140.models import planar_2link
+        >>> driven = derive(planar_2link()).with_drives(drive_train(2, viscous=0.5, coulomb=1, gear_ratio=10,
+        ...                                                                     rotor_inertia=0.001))
+        >>> driven.F[0], driven.M[1, 1] - driven.model.M[1, 1]
+        (qd1/2 + tanh(100*qd1), 1/10)
+    """
+
+    model: DynamicsModel
+    drives: DriveTrain
+
+    def _exact(self, joint: int, name: str) -> sp.Expr:
+        return exact(getattr(self.drives.drives[joint], name), f"drives {name}, joint {joint + 1}")
+
+    @property
+    def M(self) -> sp.Matrix:
+        reflected = [self._exact(j, "gear_ratio") ** 2 * self._exact(j, "rotor_inertia") for j in range(self.model.dof)]
+        return self.model.M + sp.diag(*reflected)
+
+    @property
+    def Cqd(self) -> sp.Matrix:
+        return self.model.Cqd
+
+    @property
+    def G(self) -> sp.Matrix:
+        return self.model.G
+
+    @property
+    def F(self) -> sp.Matrix:
+        """The friction torques F(qd), n x 1."""
+        scale = exact(self.drives.coulomb_scale, "drives coulomb_scale")
+        return sp.Matrix([self._exact(j, "viscous") * qd + self._exact(j, "coulomb") * sp.tanh(qd / scale)
+                          for j, qd in enumerate(self.model.qd)])
+
+    def tau(self) -> sp.Matrix:
+        """The right-hand side above: M qdd + C qd + G + F."""
+        return self.M * sp.Matrix(self.model.qdd) + self.Cqd + self.G + self.F
+
+    def numeric(self, backend: str = "numpy") -> DrivenDynamics:
+        """The model's numeric functions with the drive terms (:func:`irb140.drives.with_drives`)."""
+        return with_drives(self.model.numeric(backend=backend), self.drives)
 
 
 def operation_counts(model: DynamicsModel) -> dict:

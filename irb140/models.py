@@ -412,19 +412,47 @@ def paper() -> Robot:
     return robot_from_rows("IRB 140 (paper, Table I)", PAPER_DH, MASSES, COMS, INERTIAS, GRAVITY)
 
 
+def segment_midpoints(dh: Sequence[Sequence[Any]]) -> list[tuple[sp.Expr, sp.Expr, sp.Expr]]:
+    """Centres of mass by a stated rule: each link's at the midpoint of the segment its classic DH
+    row spans, from frame i-1's origin to frame i's.
+
+    Frame i-1's origin, seen from frame i, is -(a_i, d_i sin alpha_i, d_i cos alpha_i) (invert
+    Rz(theta) Tz(d) Tx(a) Rx(alpha)); half of it is the midpoint, whatever the joint angle. A link
+    whose row has a = d = 0 (the elbow and wrist housings) gets its centre of mass on its joint axis
+    at the frame origin. Exact: the twists are multiples of pi/2.
+
+    Example:
+        >>> segment_midpoints([[1, 0, 0, 0], ["0", "0.4", "-pi/2", "0"]])
+        [(-1/2, 0, 0), (0, 1/5, 0)]
+    """
+    midpoints = []
+    for index, row in enumerate(dh, start=1):
+        a, d, alpha, _ = _vector(row, 4, f"link {index} DH row (a, d, alpha, theta_offset)",
+                                 angles=(False, False, True, True))
+        midpoints.append(tuple(sp.nsimplify(-x / 2) for x in (a, d * sp.sin(alpha), d * sp.cos(alpha))))
+    return midpoints
+
+
 def datasheet() -> Robot:
-    """The IRB 140 with the geometry of the ABB datasheet (Fig. 2) and the paper's mass properties.
+    """The IRB 140 with the geometry of the ABB datasheet (Fig. 2) and the paper's masses and inertias.
 
     DH (classic): d1 = 0.352, a1 = 0.070, a2 = 0.360, d4 = 0.380, d6 = 0.065;
     alpha = -pi/2, 0, pi/2, -pi/2, pi/2, 0; joint offsets 0, -pi/2, pi, 0, 0, 0 so that q = 0 is
     the home pose of Fig. 2 (upper arm up, forearm forward).
 
-    The mass properties are the paper's (25 kg in all, against about 98 kg for the real arm), and
-    its centres of mass were written for Table I's frames, not these: here the upper arm's lands
-    35 mm beyond the elbow at q = 0 (lesson 10 prints it). Use :func:`arte` or :func:`rtb_irb140`
-    for published sets in their own frames.
+    Masses and inertias are the paper's (25 kg in all, against about 98 kg for the real arm). Its
+    centres of mass were written for Table I's frames and do not fit these (the upper arm's would
+    land 35 mm beyond the elbow), so each link's is placed by :func:`segment_midpoints`: the middle
+    of the column, of the upper arm and of the forearm, the elbow and wrist housings on their axes,
+    and half-way from the wrist centre to the flange. Use :func:`arte` or :func:`rtb_irb140` for
+    published sets in their own frames.
+
+    Example:
+        >>> datasheet().links[1].com  # the middle of the 0.360 m upper arm
+        (-9/50, 0, 0)
     """
-    return robot_from_rows("IRB 140 (datasheet geometry)", DATASHEET_DH, MASSES, COMS, INERTIAS, GRAVITY)
+    return robot_from_rows("IRB 140 (datasheet geometry)", DATASHEET_DH, MASSES, segment_midpoints(DATASHEET_DH),
+                           INERTIAS, GRAVITY)
 
 
 # ARTE (A Robotics Toolbox for Education, A. Gil, Universidad Miguel Hernandez de Elche),
@@ -483,6 +511,70 @@ def rtb_irb140() -> Robot:
     """
     return robot_from_rows("IRB 140 (Robotics Toolbox parameters)", RTB_DH, RTB_MASSES, RTB_COMS, RTB_INERTIAS,
                            GRAVITY)
+
+# The IRB 140 of a public ROS/Gazebo simulation package (S. Realpe Rua, Universidad Nacional de
+# Colombia: GitSRealpe/abb_irb140_ros_sim, irb140_sim/urdf/irb140.xacro and irb140_joints.xacro).
+# URDF: every joint frame has rpy = 0, so at q = 0 all link frames are parallel to the base; the
+# joint origins are given here in the base frame at q = 0 (the sums of the URDF's joint offsets),
+# each link's centre of mass in its link frame and its inertia (Ixx, Iyy, Izz, Ixy, Iyz, Ixz) about
+# it, in kg and m. The fixed base (26.36 kg) carries no joint torque and is left out.
+GAZEBO_JOINT_ORIGINS = [["0", "0", "0"], ["0.070", "0", "0.352"], ["0.070", "-0.065", "0.712"],
+                        ["0.309", "0", "0.712"], ["0.450", "0", "0.712"], ["0.515", "0", "0.712"]]
+GAZEBO_JOINT_AXES = [[0, 0, 1], [0, 1, 0], [0, 1, 0], [1, 0, 0], [0, 1, 0], [1, 0, 0]]
+GAZEBO_MASSES = ["34.56", "15.99", "16.9793", "3.7398", "0.3039", "0.0549"]
+GAZEBO_COMS = [["0.0281", "0.0438", "0.2634"], ["-0.0097", "-0.0924", "0.1983"], ["0.0196", "0.0725", "-0.0057"],
+               ["0.0726", "-0.0012", "-0.0014"], ["-0.0014", "0.0006", "-0.0002"], ["-0.013", "0", "0"]]
+GAZEBO_INERTIAS = [["0.5087", "0.4612", "0.4567", "-0.0014", "-0.0688", "-0.0524"],
+                   ["0.3286", "0.2775", "0.0948", "0.0010", "0.0379", "-0.0038"],
+                   ["0.0682", "0.1990", "0.1823", "0.0063", "0.0007", "0.004"],
+                   ["0.0073", "0.0153", "0.0172", "0.0004", "0", "-0.0001"],
+                   ["0.001", "0.002", "0.001", "0", "0", "0"],
+                   ["0.00001", "0.00001", "0.00001", "0", "0", "0"]]
+
+
+def zero_pose_frames(dh: Sequence[Sequence[Any]]) -> list[sp.Matrix]:
+    """The exact base-frame pose of every classic DH frame 0..n at q = 0 (theta = the offsets;
+    T_{i-1,i} = Rz(theta) Tz(d) Tx(a) Rx(alpha), as in the module text)."""
+    frames = [sp.eye(4)]
+    for index, row in enumerate(dh, start=1):
+        a, d, alpha, offset = _vector(row, 4, f"link {index} DH row (a, d, alpha, theta_offset)",
+                                      angles=(False, False, True, True))
+        c, s, ca, sa = sp.cos(offset), sp.sin(offset), sp.cos(alpha), sp.sin(alpha)
+        frames.append(frames[-1] * sp.Matrix([[c, -s * ca, s * sa, a * c], [s, c * ca, -c * sa, a * s],
+                                              [0, sa, ca, d], [0, 0, 0, 1]]))
+    return frames
+
+
+def gazebo_irb140() -> Robot:
+    """The IRB 140 with the inertials of a public ROS/Gazebo simulation package, in the datasheet's
+    DH frames (GitSRealpe/abb_irb140_ros_sim, irb140_sim/urdf/irb140.xacro; S. Realpe Rua).
+
+    Its moving links weigh 34.56, 15.99, 16.98, 3.74, 0.30 and 0.055 kg (71.6 kg; with its 26.36 kg
+    base, the real arm's 98 kg). The package does not say where they come from; they look
+    CAD-derived (full inertia tensors, four significant digits), and Robotics Toolbox's links 1-3
+    (:func:`rtb_irb140`: 34.66, 15.99, 20.86 kg) agree with them. The URDF's zero pose is the
+    datasheet's home pose, so each link's centre of mass and inertia are carried from the URDF
+    link frame (parallel to the base at q = 0) into the DH frame of :func:`datasheet` exactly:
+    r_DH = R^T (p_joint + r_URDF - o), I_DH = R^T I R, with R, o frame i's pose at q = 0.
+
+    Example:
+        >>> round(gazebo_irb140().links[1].com[0], 4)  # along the upper arm, from the elbow
+        -0.1617
+    """
+    frames = zero_pose_frames(DATASHEET_DH)
+    coms, inertias = [], []
+    for index in range(6):
+        where = f"Gazebo link {index + 1}"
+        joint = sp.Matrix(_vector(GAZEBO_JOINT_ORIGINS[index], 3, f"{where} joint origin"))
+        com = sp.Matrix(_vector(GAZEBO_COMS[index], 3, f"{where} com"))
+        xx, yy, zz, xy, yz, xz = _vector(GAZEBO_INERTIAS[index], 6, f"{where} inertia")
+        inertia = sp.Matrix([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+        rotation, origin = frames[index + 1][:3, :3], frames[index + 1][:3, 3]
+        coms.append(list(rotation.T * (joint + com - origin)))
+        inertias.append((rotation.T * inertia * rotation).tolist())
+    return robot_from_rows("IRB 140 (Gazebo package, CAD inertials)", DATASHEET_DH, GAZEBO_MASSES, coms, inertias,
+                           GRAVITY)
+
 
 
 # The Franka Emika Panda as Robotics Toolbox for Python models it (roboticstoolbox.models.DH.Panda,

@@ -22,7 +22,7 @@ import sympy as sp
 from .ring import TrigRing
 from .rnea import rnea_in_ring
 from .symbols import joint_symbols
-from .drives import DriveTrain, friction_columns
+from .drives import DriveTrain, drive_symbols, friction_columns
 from .kinematics import LinkConstants, check_joint_state, numeric_constants
 from .models import Robot, inertial_symbols, symbolic_robot
 from .rnea import rnea_generic
@@ -32,9 +32,11 @@ from .rnea import rnea_generic
 class Regressor:
     """Y(q, qd, qdd) (n x p) with tau = Y pi, and the parameters pi (p symbols, link by link).
 
-    The entries are kept as canonical polynomials (``polynomials[i][j]``, plain terms);
+    The inertial entries are kept as canonical polynomials (``polynomials[i][j]``, plain terms);
     :attr:`Y`, the SymPy matrix, is built on first use, since that conversion costs some twenty
     times the derivation itself. :meth:`depends_on` answers structural questions without it.
+    With drives (``coulomb_scale`` set), the parameters end with each joint's Ia, Fv, Fc
+    (:func:`irb140.drives.drive_symbols`) and Y with their columns qdd_i, qd_i, tanh(qd_i / v_s).
     """
 
     robot: Robot
@@ -43,6 +45,7 @@ class Regressor:
     qd: tuple[sp.Symbol, ...]
     qdd: tuple[sp.Symbol, ...]
     polynomials: tuple[tuple[list, ...], ...] = field(repr=False, compare=False)
+    coulomb_scale: float | None = None
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -50,24 +53,35 @@ class Regressor:
 
     def depends_on(self, row: int) -> list[sp.Symbol]:
         """The parameters that torque ``row`` (0-based) depends on: its non-zero entries of Y."""
-        return [p for p, terms in zip(self.parameters, self.polynomials[row]) if terms]
+        inertial = [p for p, terms in zip(self.parameters, self.polynomials[row]) if terms]
+        return inertial + (list(drive_symbols(row + 1)) if self.coulomb_scale is not None else [])
 
     @cached_property
     def Y(self) -> sp.Matrix:
         """The regressor as a SymPy matrix in ``q``, ``qd``, ``qdd`` (built once, on first use)."""
         trig = TrigRing(self.robot.dof, self.robot.parameter_symbols())
-        return sp.Matrix([[trig.to_expr(trig.from_terms(terms), self.q, self.qd, self.qdd) for terms in row]
-                          for row in self.polynomials])
+        inertial = sp.Matrix([[trig.to_expr(trig.from_terms(terms), self.q, self.qd, self.qdd) for terms in row]
+                              for row in self.polynomials])
+        if self.coulomb_scale is None:
+            return inertial
+        n, scale = self.robot.dof, sp.Rational(repr(self.coulomb_scale))
+        drive = sp.zeros(n, 3 * n)
+        for i in range(n):
+            drive[i, 3 * i:3 * i + 3] = sp.Matrix([[self.qdd[i], self.qd[i], sp.tanh(self.qd[i] / scale)]])
+        return inertial.row_join(drive)
 
 
-def regressor(robot: Robot) -> Regressor:
+def regressor(robot: Robot, drives: DriveTrain | None = None) -> Regressor:
     """The regressor Y with tau = Y(q, qd, qdd) pi, from the canonical RNEA (eqs. 14-22, barycentric form).
 
     ``robot`` is either numeric (its geometry is kept and its inertial parameters become the
     symbols of :func:`irb140.models.inertial_symbols`) or already symbolic
     (:func:`irb140.models.symbolic_robot`, lengths may be symbols too). Raises ``ValueError`` if
     the torques are not linear in the inertial symbols, e.g. for a robot written with symbols for
-    the mass and the centre of mass separately (use :func:`symbolic_robot` instead).
+    the mass and the centre of mass separately (use :func:`symbolic_robot` instead). With
+    ``drives`` (beyond the paper; only its Coulomb velocity scale is used) the drive parameters
+    follow as 3 n more columns, as in :func:`numeric_regressor`: their values are
+    :func:`drive_parameters` and are what identification estimates.
 
     Example:
         >>> from irb140.models import planar_2link
@@ -76,6 +90,9 @@ def regressor(robot: Robot) -> Regressor:
         (2, 20)
         >>> [str(p) for p in Y.depends_on(1)]
         ['m2', 'mx2', 'my2', 'ZZ2']
+        >>> from irb140.drives import drive_train
+        >>> [str(p) for p in regressor(planar_2link(), drives=drive_train(2)).depends_on(1)]
+        ['m2', 'mx2', 'my2', 'ZZ2', 'Ia2', 'Fv2', 'Fc2']
     """
     if not robot.is_symbolic:
         robot = symbolic_robot(robot)
@@ -97,7 +114,12 @@ def regressor(robot: Robot) -> Regressor:
                                  "the robot must be written in the barycentric symbols of symbolic_robot")
     q, qd, qdd = joint_symbols(n)
     polynomials = tuple(tuple(trig.to_terms(trig.derivative(poly, column)) for column in columns) for poly in tau)
-    return Regressor(robot, parameters, q, qd, qdd, polynomials)
+    if drives is None:
+        return Regressor(robot, parameters, q, qd, qdd, polynomials)
+    if drives.dof != n:
+        raise ValueError(f"drives: {drives.dof} drives for a {n}-joint robot; give one per joint")
+    parameters += tuple(symbol for joint in range(1, n + 1) for symbol in drive_symbols(joint))
+    return Regressor(robot, parameters, q, qd, qdd, polynomials, coulomb_scale=drives.coulomb_scale)
 
 
 def numeric_regressor(robot: Robot, q, qd, qdd, drives: DriveTrain | None = None) -> np.ndarray:

@@ -21,7 +21,7 @@ from typing import Callable
 import numpy as np
 
 from .files import atomic_open
-from .kinematics import check_joint_array, forward_kinematics
+from .kinematics import centres_of_mass, check_joint_array
 from .models import Robot, payload, with_payload
 from .rnea import rnea
 from .trajectory import JointPath, Trajectory, demo_path, joint_path
@@ -91,13 +91,8 @@ def inverse_dynamics(numeric, trajectory: Trajectory) -> InverseDynamics:
 def potential_energy(robot: Robot, q) -> np.ndarray:
     """V(q) = -sum_i m_i g . p_ci(q): the gravitational potential energy (J), with G = dV/dq."""
     links, gravity = robot.numeric()
-    frames = forward_kinematics(robot, q)
-    energy = 0.0
-    for i, link in enumerate(links):
-        R, origin = frames[i + 1][:3, :3], frames[i + 1][:3, 3]
-        centre = origin + np.einsum("ij...,j->i...", R, link.com)
-        energy = energy - link.mass * np.einsum("i,i...->...", gravity, centre)
-    return np.asarray(energy)
+    masses = np.array([link.mass for link in links])
+    return np.asarray(-np.einsum("i,ij...,j->...", masses, centres_of_mass(robot, q), gravity))
 
 
 def kinetic_energy(numeric, q, qd) -> np.ndarray:

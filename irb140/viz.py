@@ -1,10 +1,13 @@
 """The robot in 3-D with meshcat: posed, animated along a trajectory, live and as an offline page.
 
-The visual model is built from the DH frames of any :class:`irb140.models.Robot`: a base, a body
-for each link between consecutive frame origins, a cylinder along each joint axis, optional
-frame triads (x red, y green, z blue; each named "frame i" in the viewer's scene tree) and a tool
-marker. Everything a link carries hangs under the scene node of its frame, so posing the robot
-is setting one transform per frame: T_0i from :func:`irb140.kinematics.forward_kinematics`.
+Two visual models, both hung on the DH frames: for any :class:`irb140.models.Robot`, sticks
+(:func:`visual_parts`: a base, a body for each link between consecutive frame origins, a cylinder
+along each joint axis, a tool marker); for the datasheet geometry, an IRB 140 silhouette
+(:func:`silhouette_parts`: pedestal, shoulder housing, upper arm, forearm with its motor housing,
+wrist, flange, and a payload when one is given). Optional frame triads (x red, y green, z blue;
+each named "frame i" in the viewer's scene tree). Everything a link carries hangs under the scene
+node of its frame, so posing the robot is setting one transform per frame: T_0i from
+:func:`irb140.kinematics.forward_kinematics`.
 
 The server is started by :class:`Viewer` and bound to 127.0.0.1 only. meshcat 0.3.2's own web
 server listens on every interface (its tornado app is started with a port and no address), so
@@ -28,11 +31,14 @@ import numpy as np
 
 from .files import atomic_open, checked_target
 from .kinematics import forward_kinematics
-from .models import Robot
+from .models import DATASHEET_DH, Payload, Robot, datasheet
 
 LOOPBACK = "127.0.0.1"
 ANSWER_TIMEOUT_S = 60  # how long a call waits for the server before it says the server is gone
-COLOURS = {"base": 0x555555, "link": 0xE8731A, "joint": 0x2F5C8F, "tool": 0xD62728, "trace": 0x1F77B4}
+COLOURS = {"base": 0x555555, "link": 0xE8731A, "joint": 0x2F5C8F, "tool": 0xD62728, "trace": 0x1F77B4,
+           "motor": 0x3C3C3C, "flange": 0x9A9A9A, "payload": 0x4E9A2E}
+STYLES = ("auto", "silhouette", "sticks")
+PAYLOAD_DENSITY = 2700.0  # kg/m^3 (aluminium): the drawn payload is a cube of the load's mass
 
 
 # --- the server ------------------------------------------------------------------------------------
@@ -153,8 +159,78 @@ def visual_parts(robot: Robot, link_radius: float = 0.035, joint_radius: float =
     return parts
 
 
+def has_datasheet_geometry(robot: Robot) -> bool:
+    """Whether ``robot`` has the datasheet's DH rows (classic), whatever its mass properties:
+    :func:`irb140.models.datasheet`, :func:`irb140.models.gazebo_irb140`, either with a payload."""
+    reference = datasheet()
+    rows = lambda r: [(l.a, l.d, l.alpha, l.theta_offset) for l in r.links]  # noqa: E731
+    return robot.convention == "classic" and robot.dof == len(DATASHEET_DH) and rows(robot) == rows(reference)
+
+
+# The silhouette in the home pose (q = 0: upper arm up, forearm forward along x, base frame, m),
+# from the datasheet's dimensions: shoulder at (0.070, 0, 0.352), elbow 0.360 m above it, the
+# forearm's roll joint at x = 0.309, the wrist centre at x = 0.450 and the flange at x = 0.515 (all
+# at z = 0.712). The upper arm sits beside the shoulder housing, on the -y side, as on the real arm.
+# Each entry: (link that carries it, name, kind, size, centre, axis of a cylinder). Size is
+# (x, y, z) for a box, (length, radius) for a cylinder.
+IRB140_SILHOUETTE = [
+    (0, "foot", "base", (0.40, 0.32, 0.05), (-0.03, 0.0, 0.025), None),
+    (0, "pedestal", "base", (0.12, 0.13), (0.0, 0.0, 0.11), "z"),
+    (1, "column", "link", (0.12, 0.12), (0.0, 0.0, 0.23), "z"),
+    (1, "shoulder housing", "link", (0.22, 0.22, 0.14), (0.03, 0.0, 0.33), None),
+    (1, "axis-2 motor", "motor", (0.10, 0.06), (0.07, 0.16, 0.352), "y"),
+    (2, "shoulder hub", "link", (0.06, 0.075), (0.07, -0.14, 0.352), "y"),
+    (2, "upper arm", "link", (0.09, 0.06, 0.36), (0.07, -0.14, 0.532), None),
+    (2, "elbow hub", "link", (0.06, 0.065), (0.07, -0.14, 0.712), "y"),
+    (3, "elbow housing", "link", (0.14, 0.12, 0.14), (0.07, -0.07, 0.712), None),
+    (3, "forearm housing", "link", (0.33, 0.12, 0.12), (0.145, 0.0, 0.712), None),
+    (3, "wrist motor housing", "motor", (0.14, 0.055), (-0.09, 0.0, 0.712), "x"),
+    (4, "forearm tube", "link", (0.121, 0.05), (0.3695, 0.0, 0.712), "x"),
+    (5, "wrist", "link", (0.10, 0.045), (0.45, 0.0, 0.712), "y"),
+    (5, "wrist nose", "link", (0.05, 0.035), (0.475, 0.0, 0.712), "x"),
+    (6, "flange", "flange", (0.015, 0.032), (0.5075, 0.0, 0.712), "x"),
+]
+AXES = {"x": np.array([1.0, 0, 0]), "y": np.array([0.0, 1, 0]), "z": np.array([0.0, 0, 1])}
+
+
+def silhouette_parts(robot: Robot, load: Payload | None = None, joint_radius: float = 0.012, triads: bool = False):
+    """The IRB 140 silhouette as scene parts, in the form of :func:`visual_parts`: the boxes and
+    cylinders of ``IRB140_SILHOUETTE`` hung on the frames of the links that carry them, thin
+    joint axes (blue), the tool marker, and ``load`` (a :class:`irb140.models.Payload`) as a cube
+    of aluminium of its mass at its centre of mass in the flange frame.
+
+    Each part is placed in the home pose and carried by its link: its transform in frame i is
+    T_0i(0)^-1 P. Only for the datasheet geometry (:func:`has_datasheet_geometry`); other robots
+    get :func:`visual_parts`.
+    """
+    if not has_datasheet_geometry(robot):
+        raise ValueError(f"robot {robot.name!r}: the IRB 140 silhouette is built for the datasheet geometry "
+                         "(irb140.models.datasheet's DH rows); draw this robot with style='sticks'")
+    home = forward_kinematics(robot, np.zeros(robot.dof))
+    parts = []
+    for node, name, kind, size, centre, axis in IRB140_SILHOUETTE:
+        rotation = None if axis is None else _y_to(AXES[axis])
+        world = _transform(rotation, centre)
+        parts.append((node, name, kind, size, np.linalg.inv(home[node]) @ world))
+    for i in range(1, robot.dof + 1):  # joint i turns about z_{i-1}
+        parts.append((i - 1, f"joint {i}", "joint", (0.30 if i <= 3 else 0.16, joint_radius),
+                      _transform(_y_to(np.array([0.0, 0, 1])))))
+    parts.append((robot.dof, "tool", "tool", 0.012, _transform()))
+    if load is not None:
+        side = (float(load.mass) / PAYLOAD_DENSITY) ** (1 / 3)
+        parts.append((robot.dof, "payload", "payload", (side, side, side),
+                      _transform(None, [float(x) for x in load.com])))
+    if triads:
+        parts += [(i, f"frame {i}", "triad", 0.08, _transform()) for i in range(robot.dof + 1)]
+    return parts
+
+
 class Viewer:
     """A meshcat viewer of one robot, with its own server on 127.0.0.1 (``host`` to change it).
+
+    ``style``: ``"silhouette"`` (the IRB 140's housings, :func:`silhouette_parts`; datasheet
+    geometry only), ``"sticks"`` (:func:`visual_parts`, any robot) or ``"auto"`` (the silhouette
+    where it fits). ``load``: a :class:`irb140.models.Payload` to draw at the flange (silhouette).
 
     Example (not run here: it starts a server):
         with Viewer(datasheet()) as viewer:
@@ -162,10 +238,22 @@ class Viewer:
             viewer.to_html("robot.html")
     """
 
-    def __init__(self, robot: Robot, host: str = LOOPBACK, triads: bool = True, prefix: str = "robot"):
+    def __init__(self, robot: Robot, host: str = LOOPBACK, triads: bool = True, prefix: str = "robot",
+                 style: str = "auto", load: Payload | None = None):
         import meshcat
 
-        self.robot, self.prefix = robot, prefix
+        if style not in STYLES:
+            raise ValueError(f"style: {style!r} is not one of {STYLES}")
+        if style == "auto":
+            style = "silhouette" if has_datasheet_geometry(robot) else "sticks"
+        if style == "silhouette":
+            parts = silhouette_parts(robot, load, triads=triads)  # refuses another geometry before a server starts
+        elif load is not None:
+            raise ValueError("load: the payload is drawn on the silhouette only; use style='silhouette' "
+                             "(datasheet geometry) or leave load out")
+        else:
+            parts = visual_parts(robot, triads=triads)
+        self.robot, self.prefix, self.style = robot, prefix, style
         self.process, self.zmq_url, self.web_url = start_server(host)
         atexit.register(self.close)
         with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints the URL on connecting
@@ -175,7 +263,7 @@ class Viewer:
         for option in (zmq.RCVTIMEO, zmq.SNDTIMEO):
             self.visualizer.window.zmq_socket.setsockopt(option, ANSWER_TIMEOUT_S * 1000)
         with self._talking():
-            self._build(triads)
+            self._build(parts)
         self.show(np.zeros(robot.dof))
 
     @contextlib.contextmanager
@@ -197,7 +285,7 @@ class Viewer:
     def _node(self, index: int) -> str:
         return f"{self.prefix}/frame {index}"
 
-    def _build(self, triads: bool):
+    def _build(self, parts):
         import meshcat.geometry as g
 
         self.visualizer[self.prefix].delete()
@@ -206,15 +294,19 @@ class Viewer:
         self.visualizer["/Background"].set_property("top_color", [1.0, 1.0, 1.0])
         self.visualizer["/Background"].set_property("bottom_color", [0.85, 0.87, 0.9])
         self.visualizer["/Cameras/default/rotated/<object>"].set_property("position", [1.1, 0.8, 0.9])
-        for node, name, kind, size, local in visual_parts(self.robot, triads=triads):
+        for node, name, kind, size, local in parts:
             target = self.visualizer[f"{self._node(node)}/{name}"]
             if kind == "triad":
                 target.set_object(g.triad(size))
-            elif kind == "tool":
-                target.set_object(g.Sphere(size), g.MeshLambertMaterial(color=COLOURS["tool"]))
-            else:
-                height, radius = size
-                target.set_object(g.Cylinder(height, radius), g.MeshLambertMaterial(color=COLOURS[kind]))
+                target.set_transform(local)
+                continue
+            material = g.MeshLambertMaterial(color=COLOURS[kind])
+            if np.ndim(size) == 0:  # a sphere of this radius
+                target.set_object(g.Sphere(size), material)
+            elif len(size) == 3:  # a box of these sides
+                target.set_object(g.Box(list(size)), material)
+            else:  # a cylinder (length, radius) along its local y
+                target.set_object(g.Cylinder(*size), material)
             target.set_transform(local)
 
     def frames(self, q) -> np.ndarray:

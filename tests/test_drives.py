@@ -3,10 +3,13 @@ regressor and forward dynamics, and the energy they dissipate."""
 
 import numpy as np
 import pytest
+import sympy as sp
 
 from irb140.cache import load_or_derive
 from irb140.drives import drive_train, with_drives
-from irb140.models import datasheet, parameter_values
+from irb140.derive import derive
+from irb140.drives import drive_symbols
+from irb140.models import datasheet, parameter_values, payload, with_payload
 from irb140.regressor import drive_parameters, numeric_regressor, regressor
 from irb140.rnea import rnea
 from irb140.simulate import forward_dynamics, kinetic_energy, potential_energy
@@ -37,6 +40,41 @@ def test_rnea_the_derived_model_and_the_regressor_agree_with_drives(rng):
     Y = numeric_regressor(robot, q, qd, qdd, drives=DRIVES)
     assert Y.shape == (6, 60 + 18, 20)
     np.testing.assert_allclose(np.einsum("ipk,p->ik", Y, pi), expected, atol=1e-10)
+
+
+def test_symbolic_drive_terms_with_a_payload_agree_with_the_rnea_to_1e_12(rng):
+    """The symbolic route, payload and drives together: the derived model's tau (M + N^2 I_m, F(qd)
+    as SymPy), its generated code and the symbolic regressor (with Ia, Fv, Fc columns) against the
+    numeric RNEA, to 1e-12 relative."""
+    robot = with_payload(datasheet(), payload(3.0, com=[0.01, 0, 0.08], inertia=[0.02, 0.02, 0.008]))
+    driven = derive(robot, count_ops=False).with_drives(DRIVES)
+    model = driven.model
+    assert driven.M[1, 1] - model.M[1, 1] == sp.Rational(120) ** 2 * sp.Rational("1.3e-4")
+    q, qd, qdd = rng.uniform(-2, 2, (3, 6, 8))
+    expected = rnea(robot, q, qd, qdd, drives=DRIVES)
+    symbolic_tau = sp.lambdify((model.q, model.qd, model.qdd), driven.tau(), "numpy")
+    by_symbols = np.array([np.ravel(symbolic_tau(*state)) for state in zip(q.T, qd.T, qdd.T)]).T
+    np.testing.assert_allclose(by_symbols, expected, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(driven.numeric().tau(q, qd, qdd), expected, rtol=1e-12, atol=1e-12)
+
+    Y = regressor(robot, drives=DRIVES)
+    assert Y.shape == (6, 78) and Y.parameters[-3:] == drive_symbols(6)
+    assert set(drive_symbols(2)) <= set(Y.depends_on(1)) and not set(drive_symbols(3)) & set(Y.depends_on(1))
+    values = parameter_values(robot)
+    pi = np.concatenate([[float(values[p]) for p in Y.parameters[:60]], drive_parameters(DRIVES)])
+    symbolic_Y = sp.lambdify((Y.q, Y.qd, Y.qdd), Y.Y, "numpy")
+    numeric_Y = numeric_regressor(robot, q, qd, qdd, drives=DRIVES)
+    for k, state in enumerate(zip(q.T, qd.T, qdd.T)):
+        at_state = np.array(symbolic_Y(*state), dtype=float)
+        np.testing.assert_allclose(at_state, numeric_Y[:, :, k], rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(at_state @ pi, expected[:, k], rtol=1e-12, atol=1e-12)
+
+
+def test_a_model_refuses_drives_for_another_number_of_joints():
+    with pytest.raises(ValueError, match="2 drives for a 6-joint model"):
+        load_or_derive(datasheet()).with_drives(drive_train(2))
+    with pytest.raises(ValueError, match="2 drives for a 6-joint robot"):
+        regressor(datasheet(), drives=drive_train(2))
 
 
 def test_a_free_swing_loses_exactly_the_energy_friction_dissipates():

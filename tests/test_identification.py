@@ -75,3 +75,46 @@ def test_a_validation_trajectory_is_predicted_within_the_noise():
     predicted = (stacked_regressor(ROBOT, other)[:, base.columns] @ found.values).reshape(-1, 6).T
     error = np.sqrt(np.mean((predicted - rnea(ROBOT, other.q, other.qd, other.qdd)) ** 2))
     assert error < 0.5  # below the measurement noise: the model, not the noise, is what was learnt
+
+
+def test_a_pseudo_inertia_tells_a_real_body_from_an_impossible_one():
+    from irb140.identification import pseudo_inertia
+    from irb140.models import barycentric_parameters
+    for link in ROBOT.links:  # every link of a real model: positive definite
+        assert np.linalg.eigvalsh(pseudo_inertia([float(x) for x in barycentric_parameters(link)])).min() > 0
+    # 1 kg whose inertia about its centre breaks the triangle inequality (Izz > Ixx + Iyy): no body has it
+    assert np.linalg.eigvalsh(pseudo_inertia([1, 0, 0, 0, 0.1, 0, 0, 0.1, 0, 0.3])).min() < 0
+    assert np.linalg.eigvalsh(pseudo_inertia([-1, 0, 0, 0, 0.1, 0, 0, 0.1, 0, 0.1])).min() < 0  # negative mass
+
+
+def test_the_consistent_estimate_fits_like_least_squares_with_real_bodies(rng):
+    """Least squares on all 78 columns (the minimum-norm solution) describes impossible links; the
+    consistent estimate, pulled towards another published set (the Gazebo package's) where the
+    torques are blind, fits the same data as well, with every link a real body and every drive
+    parameter >= 0, and its base parameters are the truth's (noise-free) or the LS estimate's."""
+    from irb140.identification import consistency_margins, consistent_estimate
+    from irb140.models import gazebo_irb140
+    drives = drive_train(6, viscous=[4, 5, 3, 0.5, 0.4, 0.2], coulomb=[2, 2.5, 1.5, 0.3, 0.3, 0.1],
+                         gear_ratio=100, rotor_inertia=1e-4)
+    truth = true_parameters(ROBOT, drives)
+    prior = true_parameters(gazebo_irb140(), drive_train(6, viscous=1.0, coulomb=1.0, gear_ratio=100, rotor_inertia=1e-4))
+    excitation, _ = best_excitation(ROBOT, candidates=2, samples=150, drives=drives)
+    path = excitation.sample(150)
+    Y = stacked_regressor(ROBOT, path, drives)
+    base = base_parameters(Y)
+    clean = rnea(ROBOT, path.q, path.qd, path.qdd, drives=drives)
+
+    exact = consistent_estimate(Y, clean, prior, links=6, drives=6)
+    assert exact.margins.min() > -1e-12 and np.all(exact.values[60:] >= 0)
+    beta = base.mapping @ truth
+    assert np.max(np.abs(base.mapping @ exact.values - beta)) < 1e-4 * np.max(np.abs(beta))
+    assert exact.residual_rms < 1e-3  # N m, against torques of tens of N m
+
+    measured = clean + rng.normal(0.0, 0.5, clean.shape)
+    noisy = consistent_estimate(Y, measured, prior, links=6, drives=6)
+    least_squares = estimate(Y, base, measured)
+    ls_rms = np.sqrt(np.mean((Y[:, base.columns] @ least_squares.values - measured.T.reshape(-1)) ** 2))
+    assert noisy.margins.min() > -1e-12 and np.all(noisy.values[0:60:10] > 0)
+    assert noisy.residual_rms < 1.01 * ls_rms  # no worse than 1 % above the unconstrained fit
+    minimum_norm = np.linalg.lstsq(Y, measured.T.reshape(-1), rcond=None)[0]
+    assert consistency_margins(minimum_norm, 6).min() < -1e-3  # what plain least squares would have said

@@ -81,8 +81,8 @@ def test_payload_values_are_checked():
 
 
 def test_published_parameter_sets_load_with_their_own_frames_and_masses(rng):
-    from irb140.models import arte, rtb_irb140
-    for robot, total in ((arte(), 81.0), (rtb_irb140(), 71.512)):
+    from irb140.models import arte, gazebo_irb140, rtb_irb140
+    for robot, total in ((arte(), 81.0), (rtb_irb140(), 71.512), (gazebo_irb140(), 71.6279)):
         links, _ = robot.numeric()
         assert sum(link.mass for link in links) == pytest.approx(total)
         model = derive(robot, count_ops=False)

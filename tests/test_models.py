@@ -3,11 +3,15 @@
 import math
 import warnings
 
+import numpy as np
 import pytest
 import sympy as sp
 
+from irb140.kinematics import centres_of_mass, forward_kinematics
 from irb140.models import (
-    datasheet, inertia_problems, paper, planar_2link, random_chain, robot_from_rows, to_modified,
+    COMS, DATASHEET_DH, GAZEBO_COMS, GAZEBO_INERTIAS, GAZEBO_JOINT_AXES, GAZEBO_JOINT_ORIGINS, INERTIAS, MASSES,
+    datasheet, gazebo_irb140, inertia_problems, paper, planar_2link, random_chain, robot_from_rows,
+    segment_midpoints, to_modified,
 )
 
 GOOD = dict(dh=[[0, 0, 0, 0], [1, 0, 0, 0]], masses=[1, 1], coms=[[0, 0, 0], [-0.5, 0, 0]],
@@ -36,6 +40,50 @@ def test_datasheet_geometry():
     assert [link.d for link in robot.links] == [sp.Rational(44, 125), 0, 0, sp.Rational(19, 50), 0, sp.Rational(13, 200)]
     assert [link.alpha for link in robot.links] == [-sp.pi / 2, 0, sp.pi / 2, -sp.pi / 2, sp.pi / 2, 0]
     assert [link.mass for link in robot.links] == [link.mass for link in paper().links]
+
+
+def test_datasheet_centres_of_mass_lie_on_their_links_in_every_pose(rng):
+    """The rule of segment_midpoints: each centre of mass is the midpoint of the segment from
+    frame i-1's origin to frame i's, in every pose (it moves with link i), so inside the link."""
+    robot = datasheet()
+    for q in [np.zeros(6), *rng.uniform(-3, 3, (5, 6))]:
+        origins = [frame[:3, 3] for frame in forward_kinematics(robot, q)]
+        for i, centre in enumerate(centres_of_mass(robot, q)):
+            np.testing.assert_allclose(centre, (origins[i] + origins[i + 1]) / 2, atol=1e-12)
+    upper_arm = centres_of_mass(robot, np.zeros(6))[1]
+    np.testing.assert_allclose(upper_arm, [0.070, 0, 0.532], atol=1e-12)  # half-way up the 0.360 m upper arm
+    # the paper's vector in these frames would put it 35 mm above the elbow (z = 0.712): the reason for the rule
+    paper_coms = robot_from_rows("paper coms", DATASHEET_DH, MASSES, COMS, INERTIAS)
+    assert centres_of_mass(paper_coms, np.zeros(6))[1][2] == pytest.approx(0.747)
+
+
+def test_segment_midpoints_is_exact_and_refuses_bad_rows():
+    assert segment_midpoints([["0.36", "0", "0", "0"], ["0", "0.38", "-pi/2", "0"]]) == [
+        (sp.Rational(-9, 50), 0, 0), (0, sp.Rational(19, 100), 0)]
+    with pytest.raises(ValueError, match="link 1 DH row"):
+        segment_midpoints([["0.36", "0", "0"]])
+
+
+def test_gazebo_set_is_the_urdf_carried_exactly_into_the_datasheet_frames(rng):
+    robot = gazebo_irb140()
+    links, _ = robot.numeric()
+    assert sum(link.mass for link in links) + 26.36 == pytest.approx(98.0, abs=0.05)  # with its base: the real arm
+    # the URDF's zero pose is the datasheet's home pose: every URDF joint lies on (and turns about) the DH axis
+    frames = forward_kinematics(robot, np.zeros(6))
+    for i in range(6):
+        axis, origin = frames[i][:3, 2], frames[i][:3, 3]
+        np.testing.assert_allclose(axis, GAZEBO_JOINT_AXES[i], atol=1e-12)
+        offset = np.array(GAZEBO_JOINT_ORIGINS[i], dtype=float) - origin
+        np.testing.assert_allclose(np.cross(axis, offset), 0, atol=1e-12)
+    # at q = 0 each centre of mass is where the URDF puts it: joint origin + the URDF vector, base axes
+    for i, centre in enumerate(centres_of_mass(robot, np.zeros(6))):
+        urdf = np.array(GAZEBO_JOINT_ORIGINS[i], dtype=float) + np.array(GAZEBO_COMS[i], dtype=float)
+        np.testing.assert_allclose(centre, urdf, atol=1e-12)
+    # a rotation changes the axes, not the body: the inertia's eigenvalues are the URDF tensor's
+    for link, values in zip(links, GAZEBO_INERTIAS):
+        xx, yy, zz, xy, yz, xz = (float(v) for v in values)
+        urdf = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+        np.testing.assert_allclose(np.linalg.eigvalsh(link.inertia), np.linalg.eigvalsh(urdf), atol=1e-15)
 
 
 def test_numeric_values_are_floats():

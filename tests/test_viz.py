@@ -11,9 +11,10 @@ import numpy as np
 import pytest
 
 from irb140.kinematics import forward_kinematics
-from irb140.models import datasheet, paper
+from irb140.models import datasheet, gazebo_irb140, paper, payload, with_payload
+from irb140.plots import link_path
 from irb140.trajectory import demo_trajectory
-from irb140.viz import COLOURS, Viewer, visual_parts
+from irb140.viz import COLOURS, Viewer, has_datasheet_geometry, silhouette_parts, visual_parts
 
 from conftest import listening_addresses, stack_processes
 
@@ -48,6 +49,72 @@ def test_visual_model_has_a_body_per_link_and_a_cylinder_per_joint():
     lengths = {name: size[0] for _, name, kind, size, _ in visual_parts(datasheet()) if kind == "link"}
     assert lengths["link 2"] == pytest.approx(0.36)
     assert "link 2" in {name for _, name, kind, _, _ in visual_parts(paper()) if kind == "link"}
+
+
+def distance_to_polyline(point, points):
+    best = np.inf
+    for start, end in zip(points[:-1], points[1:]):
+        direction = end - start
+        t = np.clip((point - start) @ direction / max(direction @ direction, 1e-18), 0, 1)
+        best = min(best, np.linalg.norm(point - (start + t * direction)))
+    return best
+
+
+def test_the_silhouette_moves_with_the_links_that_carry_it(rng):
+    """Every housing stays beside the part of the arm it belongs to, in any pose: its centre is
+    within 0.2 m of the kinematic chain (the upper arm sits 0.14 m beside it, as on the real arm),
+    and the links beyond the wrist stay within 0.1 m of the wrist centre."""
+    robot = datasheet()
+    parts = silhouette_parts(robot)
+    assert {"foot", "shoulder housing", "upper arm", "forearm housing", "wrist motor housing", "wrist",
+            "flange"} <= {name for _, name, _, _, _ in parts}
+    for q in [np.zeros(6), *rng.uniform(-2.5, 2.5, (6, 6))]:
+        frames = forward_kinematics(robot, q)
+        chain = link_path(robot, frames)
+        for node, name, kind, size, local in parts:
+            centre = (frames[node] @ local)[:3, 3]
+            assert distance_to_polyline(centre, chain) < 0.2, (name, q)
+            if node >= 5:
+                assert np.linalg.norm(centre - frames[4][:3, 3]) < 0.1, (name, q)
+    # at home the upper arm box spans shoulder to elbow, upright
+    upper_arm = next(local for node, name, _, _, local in parts if name == "upper arm")
+    home = forward_kinematics(robot, np.zeros(6))
+    np.testing.assert_allclose((home[2] @ upper_arm)[:3, 3], [0.07, -0.14, 0.532], atol=1e-12)
+
+
+def test_the_silhouette_fits_the_datasheet_geometry_only_and_draws_a_payload():
+    assert has_datasheet_geometry(datasheet()) and has_datasheet_geometry(gazebo_irb140())
+    assert has_datasheet_geometry(with_payload(datasheet(), payload(6)))
+    assert not has_datasheet_geometry(paper())
+    with pytest.raises(ValueError, match="style='sticks'"):
+        silhouette_parts(paper())
+    with pytest.raises(ValueError, match="style"):
+        Viewer(datasheet(), style="cad")
+    with pytest.raises(ValueError, match="load"):
+        Viewer(paper(), load=payload(6))
+    load = payload(6, com=[0, 0, 0.08])
+    cube = [(node, size, local) for node, name, _, size, local in silhouette_parts(datasheet(), load) if name == "payload"]
+    assert len(cube) == 1
+    node, size, local = cube[0]
+    assert node == 6 and size[0] == pytest.approx((6 / 2700) ** (1 / 3))  # 0.13 m of aluminium
+    np.testing.assert_allclose(local[:3, 3], [0, 0, 0.08])
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="headless Chromium is not installed: `apt-get install chromium` "
+                    "(as .ci/run does) to render the silhouette in a real browser")
+def test_the_silhouette_and_its_payload_render_in_a_real_browser(tmp_path):
+    """Screenshots of the offline page: the silhouette shows far more of the arm's orange than the
+    sticks do, its dark motor housings and, when attached, the green payload."""
+    pose = np.deg2rad([20, 10, -20, 0, 30, 0])
+    fractions = {}
+    for style, load in (("sticks", None), ("silhouette", payload(6, com=[0, 0, 0.07]))):
+        with Viewer(datasheet(), triads=False, style=style, load=load) as live:
+            live.show(pose)
+            page = live.to_html(tmp_path / f"{style}.html")
+        image = render(page, tmp_path / f"{style}.png", 2500)
+        fractions[style] = {kind: colour_fraction(image, COLOURS[kind]) for kind in ("link", "payload")}
+    assert fractions["silhouette"]["link"] > 2.5 * fractions["sticks"]["link"], fractions
+    assert fractions["silhouette"]["payload"] > 0.002 and fractions["sticks"]["payload"] < 0.0005, fractions
 
 
 def test_page_is_self_contained(viewer, tmp_path):
@@ -90,9 +157,9 @@ def test_exported_animation_renders_the_robot_in_a_real_browser(viewer, tmp_path
     page = viewer.to_html(tmp_path / "animation.html")
     early = render(page, tmp_path / "early.png", 300)
     late = render(page, tmp_path / "late.png", 2500)
-    assert colour_fraction(early, COLOURS["link"]) > 0.004  # the orange links are on screen (about 0.9 %)
-    assert colour_fraction(early, COLOURS["joint"]) > 0.005  # and the blue joints (about 1.2 %)
-    assert np.mean(np.abs(early - late) > 0.1) > 0.01  # the arm moved between the two times (about 2 %)
+    assert viewer.style == "silhouette"  # the default for the datasheet geometry
+    assert colour_fraction(early, COLOURS["link"]) > 0.015  # the orange housings are on screen (about 3 %)
+    assert np.mean(np.abs(early - late) > 0.1) > 0.01  # the arm moved between the two times
 
 
 def test_no_server_survives_close():
@@ -166,7 +233,7 @@ def test_live_cell_points_at_the_server_and_inline_cell_carries_the_whole_scene(
 @pytest.mark.skipif(CHROMIUM is None, reason="headless Chromium is not installed: `apt-get install chromium` "
                     "(as .ci/run does) to render the inline viewer in a real browser")
 def test_inline_cell_renders_the_robot_with_no_server_running(tmp_path):
-    with Viewer(datasheet()) as live:
+    with Viewer(datasheet(), style="sticks") as live:  # the sticks show the blue joints
         live.show(np.deg2rad([30, 20, -40, 10, 50, 0]))
         cell = live.jupyter_cell(height=560, mode="inline")._repr_html_()
     page = tmp_path / "notebook_output.html"  # what a notebook's output area holds, the server now gone
