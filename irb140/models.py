@@ -429,7 +429,7 @@ def segment_midpoints(dh: Sequence[Sequence[Any]]) -> list[tuple[sp.Expr, sp.Exp
     for index, row in enumerate(dh, start=1):
         a, d, alpha, _ = _vector(row, 4, f"link {index} DH row (a, d, alpha, theta_offset)",
                                  angles=(False, False, True, True))
-        midpoints.append(tuple(sp.nsimplify(-x / 2) for x in (a, d * sp.sin(alpha), d * sp.cos(alpha))))
+        midpoints.append(tuple(-x / 2 for x in (a, d * sp.sin(alpha), d * sp.cos(alpha))))
     return midpoints
 
 

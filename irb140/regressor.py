@@ -24,7 +24,7 @@ from .rnea import rnea_in_ring
 from .symbols import joint_symbols
 from .drives import DriveTrain, drive_symbols, friction_columns
 from .kinematics import LinkConstants, check_joint_state, numeric_constants
-from .models import Robot, inertial_symbols, symbolic_robot
+from .models import Robot, exact, inertial_symbols, symbolic_robot
 from .rnea import rnea_generic
 
 
@@ -64,7 +64,7 @@ class Regressor:
                               for row in self.polynomials])
         if self.coulomb_scale is None:
             return inertial
-        n, scale = self.robot.dof, sp.Rational(repr(self.coulomb_scale))
+        n, scale = self.robot.dof, exact(self.coulomb_scale, "drives coulomb_scale")
         drive = sp.zeros(n, 3 * n)
         for i in range(n):
             drive[i, 3 * i:3 * i + 3] = sp.Matrix([[self.qdd[i], self.qd[i], sp.tanh(self.qd[i] / scale)]])

@@ -162,9 +162,10 @@ def visual_parts(robot: Robot, link_radius: float = 0.035, joint_radius: float =
 def has_datasheet_geometry(robot: Robot) -> bool:
     """Whether ``robot`` has the datasheet's DH rows (classic), whatever its mass properties:
     :func:`irb140.models.datasheet`, :func:`irb140.models.gazebo_irb140`, either with a payload."""
-    reference = datasheet()
-    rows = lambda r: [(l.a, l.d, l.alpha, l.theta_offset) for l in r.links]  # noqa: E731
-    return robot.convention == "classic" and robot.dof == len(DATASHEET_DH) and rows(robot) == rows(reference)
+    if robot.convention != "classic" or robot.dof != len(DATASHEET_DH):
+        return False
+    return all((mine.a, mine.d, mine.alpha, mine.theta_offset) == (theirs.a, theirs.d, theirs.alpha, theirs.theta_offset)
+               for mine, theirs in zip(robot.links, datasheet().links))
 
 
 # The silhouette in the home pose (q = 0: upper arm up, forearm forward along x, base frame, m),
