@@ -39,19 +39,26 @@ lessons: setup
 lab: setup
 	$(PY) tools/lab.py start lab
 
+# LESSON reaches the script as one argument through the environment, never through the shell's parser
 lab-reset: setup
-	$(PY) tools/lab.py reset $(LESSON) lab
+	$(PY) tools/lab.py reset "$$LESSON" lab
 
 # the solved lessons in notebooks/solutions/, built from the lessons and notebooks/solutions/answers.py
 solutions: setup
 	$(PY) tools/make_solutions.py
 	cd notebooks/solutions && for nb in [0-9][0-9]_*.ipynb; do ../../$(VENV)/bin/jupyter nbconvert --to notebook --execute --inplace $$nb || exit 1; done
 
+# the study goes to a new folder under results/runs/; the stored study in results/ stays as it is
+# (to refresh it: python -m irb140 bench all --results results --replace)
 bench: setup
 	$(PY) -m irb140 bench all
 
 check-lock: setup
 	$(PY) .ci/check_lock.py
 
+# only what the build and the demo made: never the stored study (results/*.json, its figures) or lab/
 clean:
-	rm -rf $(VENV) results .pytest_cache
+	rm -rf $(VENV) .pytest_cache *.egg-info results/runs results/summary.json results/irb140_demo.html
+	rm -f results/trajectory_*.csv results/fig5_torques.png results/fig6_power.png results/fig7_energy.png
+	rm -f results/bench_demo.json results/bench_demo_growth.png results/bench_demo_crossover.png
+	find irb140 tests tools -name __pycache__ -type d -prune -exec rm -rf {} +

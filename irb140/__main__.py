@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 import tempfile
 import time
@@ -11,7 +12,7 @@ from pathlib import Path
 
 from . import __version__
 from .bench import STAGES, bench_all, bench_derive, bench_numeric, bench_parallel
-from .report import measured_markdown
+from .report import ReportError, measured_markdown
 from .cache import load_or_derive, save_model
 from .derive import LEVELS, DerivationTooLong, derive
 from .files import write_json
@@ -198,20 +199,48 @@ def simulate_demo(out: Path) -> dict:
     return facts
 
 
+STORED_RESULTS = "results"  # the stored study: lessons 06 and 08 and the README's table read it
+RUNS = Path("results") / "runs"  # where a benchmark run goes unless --results says otherwise (git-ignored)
+WRITES = {"all": ("bench.json", "bench_growth.png", "bench_crossover.png"), "derive": ("bench_derive.json",),
+          "parallel": ("bench_parallel.json", "bench_parallel.png"), "numeric": ("bench_numeric.json",)}
+
+
+def bench_folder(args) -> Path:
+    """Where this benchmark writes: a new folder under results/runs/ by default, so that a run never
+    replaces the stored study; an explicit --results folder whose earlier results it would replace
+    only with --replace. Checked before any work."""
+    if args.results is None:
+        folder = RUNS / time.strftime("%Y%m%d-%H%M%S")
+        while folder.exists():
+            folder = folder.with_name(folder.name + "+")
+        return output_folder(str(folder))
+    folder = Path(args.results)
+    present = [name for name in WRITES[args.what] if (folder / name).exists()]
+    if present and not args.replace:
+        raise UsageError(f"--results: {folder} already holds {', '.join(present)} (an earlier study: lessons and "
+                         "the README may read it); pass --replace to overwrite it, or leave --results out to write "
+                         f"a new folder under {RUNS}")
+    return output_folder(args.results)
+
+
 def command_bench(args) -> int:
     if args.what == "report":
-        print(measured_markdown(args.results))
+        table = measured_markdown(args.results or STORED_RESULTS)
+        try:
+            print(table, flush=True)
+        except BrokenPipeError:  # `bench report | head`: the reader left; nothing more to say
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
-    output_folder(args.results)
+    stages = tuple(stage.strip() for stage in args.stages.split(",") if stage.strip())
+    unknown = [stage for stage in stages if stage not in STAGES]
+    if args.what == "all" and (unknown or not stages):
+        raise UsageError(f"--stages: {', '.join(unknown) or 'nothing given'} is not a stage; choose from "
+                         f"{', '.join(STAGES)}")
+    args.results = str(bench_folder(args))
+    print(f"writing to {args.results}")
     if args.what == "all":
-        stages = tuple(stage.strip() for stage in args.stages.split(",") if stage.strip())
-        unknown = [stage for stage in stages if stage not in STAGES]
-        if unknown or not stages:
-            print(f"--stages: {', '.join(unknown) or 'nothing given'} is not a stage; choose from {', '.join(STAGES)}",
-                  file=sys.stderr)
-            return 2
         bench_all(args.results, budget_s=args.budget, max_n=args.max_n, engines=args.max_engines,
-                  stages=stages)
+                  stages=stages, stored_dir=STORED_RESULTS)
     elif args.what == "derive":
         bench_derive(args.results, trigsimp=not args.quick, naive_budget_s=0 if args.quick else args.naive_budget)
     elif args.what == "parallel":
@@ -238,11 +267,16 @@ def main(argv=None) -> int:
     p.add_argument("--results", default="results")
     p.set_defaults(run=command_demo)
 
-    p = commands.add_parser("bench", help="benchmarks, written to results/")
+    p = commands.add_parser("bench", help="benchmarks, written to a new folder under results/runs/")
     p.add_argument("what", choices=("all", "derive", "parallel", "numeric", "report"),
-                   help="all: the whole performance study within --budget, written to results/bench.json; "
+                   help="all: the whole performance study within --budget (bench.json and its figures); "
                         "report: print the README's table of measured figures from the stored results")
-    p.add_argument("--results", default="results")
+    p.add_argument("--results", default=None,
+                   help="the folder to write (default: a new one under results/runs/, so that the stored study in "
+                        "results/ stays as it is); report: the folder to read (default: results)")
+    p.add_argument("--replace", action="store_true",
+                   help="let this run overwrite the results already in --results (to refresh the stored study: "
+                        "--results results --replace)")
     p.add_argument("--quick", action="store_true",
                    help="skip the slow trigsimp and naive routes (parallel: use the canonical level)")
     p.add_argument("--max-engines", type=at_least(1), default=2, help="parallel: engine counts 1..N")
@@ -261,7 +295,7 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
-    except (UsageError, DerivationTooLong, OSError) as error:  # what the user can fix: one line, no traceback
+    except (UsageError, DerivationTooLong, ReportError, OSError) as error:  # what the user can fix: one line
         print(f"python -m irb140 {args.command}: error: {error}", file=sys.stderr)
         return 2
 

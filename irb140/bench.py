@@ -61,7 +61,7 @@ def naive_m11(robot, budget_s: float) -> dict:
     return {"finished": True, "seconds": seconds, "ops": ops, "wall_s": time.perf_counter() - start}
 
 
-def bench_derive(out_dir: str | Path | None = "results", trigsimp: bool = True, naive_budget_s: float = 60.0,
+def bench_derive(out_dir: str | Path | None = None, trigsimp: bool = True, naive_budget_s: float = 60.0,
                  log=print) -> dict:
     """Measure the derivation and write ``bench_derive.json`` (unless ``out_dir`` is None); returns the report.
 
@@ -114,7 +114,7 @@ def bench_derive(out_dir: str | Path | None = "results", trigsimp: bool = True, 
     return report
 
 
-def bench_parallel(out_dir: str | Path = "results", simplify: str = "trigsimp", engine_counts=(1, 2),
+def bench_parallel(out_dir: str | Path, simplify: str = "trigsimp", engine_counts=(1, 2),
                    robot=None, log=print) -> dict:
     """Sequential against parfor and MPI, per engine count and task granularity.
 
@@ -176,7 +176,7 @@ def bench_parallel(out_dir: str | Path = "results", simplify: str = "trigsimp", 
     return report
 
 
-def bench_numeric(out_dir: str | Path | None = "results", samples: int = 1_000_000, log=print) -> dict:
+def bench_numeric(out_dir: str | Path | None = None, samples: int = 1_000_000, log=print) -> dict:
     """Samples per second of tau along a batch, per backend, beside a Python loop over the numeric
     RNEA; and the latency of one call. Writes ``bench_numeric.json`` (unless ``out_dir`` is None)."""
     import timeit
@@ -495,9 +495,10 @@ def crossover_analysis(crossover: dict, works: dict, task_seconds: list | None, 
 
 # --- everything, within a budget ------------------------------------------------------------------
 
-def _trigsimp_task_times(budget: Budget, out_dir: Path, log) -> dict | None:
+def _trigsimp_task_times(budget: Budget, folders: list[Path], log) -> dict | None:
     """The trigsimp IRB 140 (datasheet, entries) task times: measured if the budget allows, else
-    those stored by ``bench parallel`` in ``bench_parallel.json`` (the source is recorded)."""
+    those stored by ``bench parallel`` in ``bench_parallel.json`` or by ``bench derive`` in
+    ``bench_derive.json``, in the first of ``folders`` that has them (the source is recorded)."""
     if budget.remaining() > TRIGSIMP_TASKS_S:
         robot = datasheet()
         start = time.perf_counter()
@@ -507,19 +508,20 @@ def _trigsimp_task_times(budget: Budget, out_dir: Path, log) -> dict | None:
         assemble(robot, results, "trigsimp", "sequential")
         return {"source": "measured in this run", "task_seconds": sorted((r.seconds for r in results), reverse=True),
                 "serial_s": time.perf_counter() - assembling, "work_s": work}
-    stored = out_dir / "bench_parallel.json"
-    with contextlib.suppress(OSError, ValueError, KeyError):
-        entries = json.loads(stored.read_text())["sequential"]["entries"]
-        return {"source": f"{stored} (bench parallel, {entries['tasks']} tasks)",
-                "task_seconds": entries["task_seconds"],
-                "serial_s": max(0.0, entries["seconds"] - entries["work_s"]), "work_s": entries["work_s"]}
-    derived = out_dir / "bench_derive.json"
-    with contextlib.suppress(OSError, ValueError, KeyError):
-        entry = json.loads(derived.read_text())["models"][datasheet().name]["trigsimp"]
-        return {"source": f"{derived} (bench derive, {len(entry['task_seconds'])} tasks)",
-                "task_seconds": entry["task_seconds"], "serial_s": entry["serial_s"], "work_s": entry["work_s"]}
-    budget.skip("trigsimp task times", f"needs about {TRIGSIMP_TASKS_S:.0f} s and neither {stored} nor {derived} "
-                "has them stored", log)
+    for folder in folders:
+        stored = folder / "bench_parallel.json"
+        with contextlib.suppress(OSError, ValueError, KeyError):
+            entries = json.loads(stored.read_text())["sequential"]["entries"]
+            return {"source": f"{stored} (bench parallel, {entries['tasks']} tasks)",
+                    "task_seconds": entries["task_seconds"],
+                    "serial_s": max(0.0, entries["seconds"] - entries["work_s"]), "work_s": entries["work_s"]}
+        derived = folder / "bench_derive.json"
+        with contextlib.suppress(OSError, ValueError, KeyError):
+            entry = json.loads(derived.read_text())["models"][datasheet().name]["trigsimp"]
+            return {"source": f"{derived} (bench derive, {len(entry['task_seconds'])} tasks)",
+                    "task_seconds": entry["task_seconds"], "serial_s": entry["serial_s"], "work_s": entry["work_s"]}
+    budget.skip("trigsimp task times", f"needs about {TRIGSIMP_TASKS_S:.0f} s and none of "
+                f"{', '.join(map(str, folders))} has them stored", log)
     return None
 
 
@@ -529,8 +531,9 @@ TRIGSIMP_TASKS_S = 240.0  # the trigsimp IRB 140, entry by entry, takes about 19
 STAGES = ("derive", "numeric", "symbolic", "growth", "parallel")
 
 
-def bench_all(out_dir: str | Path = "results", budget_s: float = 600.0, max_n: int = 10, engines: int = 2,
-              filename: str = "bench.json", stages: tuple[str, ...] = STAGES, log=print) -> dict:
+def bench_all(out_dir: str | Path, budget_s: float = 600.0, max_n: int = 10, engines: int = 2,
+              filename: str = "bench.json", stages: tuple[str, ...] = STAGES, log=print,
+              stored_dir: str | Path | None = None) -> dict:
     """The performance study of lesson 08, within ``budget_s`` seconds of wall time.
 
     Stages, in order, each skipped (and recorded in ``skipped`` with the reason) when the budget
@@ -540,6 +543,7 @@ def bench_all(out_dir: str | Path = "results", budget_s: float = 600.0, max_n: i
     ``crossover_analysis``). Writes ``filename`` (checked by :func:`check_report`) and the plots
     ``<stem>_growth.png`` and ``<stem>_crossover.png`` into ``out_dir``; returns the report.
     ``stages`` picks some of ``STAGES`` (the others are recorded as skipped, "not asked for").
+    Task times this run has no time to measure are read from ``out_dir``, else ``stored_dir``.
     """
     unknown = [stage for stage in stages if stage not in STAGES]
     if unknown:
@@ -570,7 +574,8 @@ def bench_all(out_dir: str | Path = "results", budget_s: float = 600.0, max_n: i
     if "parallel" in stages and budget.allows("parallel crossover", 90.0, log):
         crossover = bench_crossover(budget, engines=engines, log=log)  # clusters stop on SIGTERM themselves
         # the task times only matter if some method ran to compare them with
-        slow = _trigsimp_task_times(budget, out, log) if crossover["methods"] else None
+        folders = [out] + ([Path(stored_dir)] if stored_dir is not None else [])
+        slow = _trigsimp_task_times(budget, folders, log) if crossover["methods"] else None
         columns = crossover["sequential"]["columns"]
         measured_walls = {method: run["wall_s"] for method, entry in crossover["methods"].items()
                           for run in entry["runs"] if run["granularity"] == "columns"}

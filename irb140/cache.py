@@ -24,7 +24,7 @@ from . import __version__
 from .derive import LEVELS, DynamicsModel, derive
 from .ring import TrigRing
 from .symbols import joint_symbols
-from .files import cache_dir, write_json
+from .files import cache_dir, private_file_problem, private_folder_problem, private_mode, write_json
 from .models import Robot, robot_from_rows
 
 FORMAT = "irb140-dynamics-model"
@@ -193,9 +193,10 @@ def _checksum(content: dict) -> str:
 
 # --- files ------------------------------------------------------------------------------------------
 
-def save_model(model: DynamicsModel, path: str | os.PathLike) -> Path:
+def save_model(model: DynamicsModel, path: str | os.PathLike, mode: int | None = None) -> Path:
     """Write ``model`` to ``path`` atomically (a temporary file, then a rename): a reader never
-    sees a half-written file, and a failed write leaves the old file as it was."""
+    sees a half-written file, and a failed write leaves the old file as it was. ``mode`` as for
+    :func:`irb140.files.atomic_open` (the cache writes files only their owner may change)."""
     if model.robot.is_symbolic:
         raise ValueError("save_model: models with symbolic parameters are not stored; derive them afresh")
     n = model.dof
@@ -222,7 +223,7 @@ def save_model(model: DynamicsModel, path: str | os.PathLike) -> Path:
         "checksum": _checksum(content),
         "content": content,
     }
-    return write_json(path, document, indent=None)
+    return write_json(path, document, indent=None, mode=mode)
 
 
 def load_model(path: str | os.PathLike, robot: Robot | None = None, simplify: str | None = None) -> DynamicsModel:
@@ -238,9 +239,12 @@ def load_model(path: str | os.PathLike, robot: Robot | None = None, simplify: st
         raise ModelFileError(f"{path}: not a readable model file ({str(error)[:200]})") from None
     if not isinstance(document, dict) or document.get("format") != FORMAT:
         raise ModelFileError(f"{path}: not an irb140 model file")
-    if document.get("format_version") != FORMAT_VERSION:
-        raise ModelFileError(f"{path}: format version {str(document.get('format_version'))[:20]}, this package "
-                             f"reads {FORMAT_VERSION}; derive it again")
+    version = document.get("format_version")
+    if isinstance(version, bool) or not isinstance(version, int):
+        raise ModelFileError(f"{path}: format version {str(version)[:20]!r} is not a whole number (this package "
+                             f"reads version {FORMAT_VERSION}); derive it again")
+    if version != FORMAT_VERSION:
+        raise ModelFileError(f"{path}: format version {version}, this package reads {FORMAT_VERSION}; derive it again")
     content = document.get("content")
     if not isinstance(content, dict) or document.get("checksum") != _checksum(content):
         raise ModelFileError(f"{path}: damaged (checksum mismatch)")
@@ -299,25 +303,49 @@ def _model_from_content(robot: Robot, content: dict) -> DynamicsModel:
         raise ValueError("wrong number of entries")
     if level == "canonical":  # checked terms; the SymPy matrices are built when first used
         trig = TrigRing(n)
-        read = lambda value: trig.from_terms(_terms_from_json(value, trig.generators))  # noqa: E731
-        polynomials = {("M", i, j): read(content["M"][i][j]) for i in range(n) for j in range(i + 1)}
-        polynomials.update({(name, i): read(content[name][i]) for name in ("Cqd", "G") for i in range(n)})
+
+        def read(value, quantity):
+            terms = _terms_from_json(value, trig.generators)
+            _check_canonical_terms(terms, n, quantity)
+            return trig.from_terms(terms)
+
+        polynomials = {("M", i, j): read(content["M"][i][j], "M") for i in range(n) for j in range(i + 1)}
+        polynomials.update({(name, i): read(content[name][i], name) for name in ("Cqd", "G") for i in range(n)})
         return DynamicsModel(robot, level, q, qd, qdd, method=method, timings=timings, sizes=sizes,
                              polynomials=polynomials)
 
-    def decode(value):
+    def decode(value, quantity):
         expr = expr_from_json(value, symbols)
-        unknown = expr.free_symbols - set(q) - set(qd) - set(qdd)
+        allowed = set(q) | (set(qd) if quantity == "Cqd" else set())
+        unknown = expr.free_symbols - allowed
         if unknown:
-            raise ModelFileError(f"expression in symbols {sorted(map(str, unknown))}, not this robot's joints")
+            raise ModelFileError(f"a {quantity} entry in symbols {sorted(map(str, unknown))}; {quantity} depends "
+                                 f"only on {DEPENDS_ON[quantity]} of this robot's joints")
         return expr
 
     M = sp.zeros(n, n)
     for i in range(n):
         for j in range(i + 1):
-            M[i, j] = M[j, i] = decode(content["M"][i][j])
-    return DynamicsModel(robot, level, q, qd, qdd, M, sp.Matrix([decode(x) for x in content["Cqd"]]),
-                         sp.Matrix([decode(x) for x in content["G"]]), method, timings, sizes)
+            M[i, j] = M[j, i] = decode(content["M"][i][j], "M")
+    return DynamicsModel(robot, level, q, qd, qdd, M, sp.Matrix([decode(x, "Cqd") for x in content["Cqd"]]),
+                         sp.Matrix([decode(x, "G") for x in content["G"]]), method, timings, sizes)
+
+
+DEPENDS_ON = {"M": "q", "G": "q", "Cqd": "q and qd (quadratic in qd)"}
+
+
+def _check_canonical_terms(terms, n: int, quantity: str):
+    """What each stored quantity may contain (generators s, c, qd, qdd): every s_i to at most the
+    first power (the canonical form), no qdd anywhere, no qd in M and G, and exactly degree 2 in
+    qd in C qd. A file that breaks this is not a model of any robot."""
+    for exponents, _, _ in terms:
+        if any(e > 1 for e in exponents[:n]):
+            raise ModelFileError(f"a {quantity} term {exponents} has sin q_i to a power above 1; not canonical")
+        rate_degree = sum(exponents[2 * n:3 * n])
+        if any(exponents[3 * n:4 * n]) or rate_degree != (2 if quantity == "Cqd" else 0):
+            raise ModelFileError(f"a {quantity} term {exponents} is of degree {rate_degree} in qd "
+                                 f"{'with qdd ' if any(exponents[3 * n:4 * n]) else ''}; {quantity} depends only on "
+                                 f"{DEPENDS_ON[quantity]}")
 
 
 def cache_path(robot: Robot, simplify: str, directory: str | os.PathLike | None = None) -> Path:
@@ -330,20 +358,32 @@ def load_or_derive(robot: Robot, simplify: str = "canonical", directory: str | o
     """The derived model of ``robot`` from the cache, or derived now (sequentially) and cached.
 
     A damaged, mismatched or unreadable cache file is reported with a warning, never trusted, and
-    replaced. Where the cache cannot be written (a read-only folder, say) the model is returned
-    uncached, with a warning. Models of symbolic robots are derived and returned, never cached.
+    replaced. The cache is trusted only as the compiled cache is: the folder must be ours and
+    writable by nobody else, and so must each file (whoever can write there could change the
+    model every lesson computes with); otherwise the model is derived and returned uncached, with a
+    warning. Where the cache cannot be written (a read-only folder, say) the model is likewise
+    returned uncached. Models of symbolic robots are derived and returned, never cached.
     """
     if robot.is_symbolic:
         return derive(robot, simplify=simplify, **derive_options)
-    path = cache_path(robot, simplify, directory)
+    folder = Path(directory or cache_dir())
+    problem = private_folder_problem(folder)
+    if problem is not None:
+        warnings.warn(f"not using the model cache: {problem}; deriving the model and returning it uncached",
+                      stacklevel=2)
+        return derive(robot, simplify=simplify, **derive_options)
+    path = cache_path(robot, simplify, folder)
     if os.path.lexists(path):
         try:
+            untrusted = private_file_problem(path)
+            if untrusted is not None and stat.S_ISREG(os.lstat(path).st_mode):
+                raise ModelFileError(f"{untrusted}, so anybody could have written it")
             return load_model(path, robot=robot, simplify=simplify)
         except ModelFileError as error:
             warnings.warn(f"ignoring the cached model: {error}; deriving it again", stacklevel=2)
     model = derive(robot, simplify=simplify, **derive_options)
     try:
-        save_model(model, path)
+        save_model(model, path, mode=private_mode())
     except OSError as error:
         warnings.warn(f"could not cache the model at {path} ({error.strerror or error}); returning it uncached",
                       stacklevel=2)

@@ -22,7 +22,6 @@ import hashlib
 import os
 import re
 import shutil
-import stat
 import subprocess
 import tempfile
 import warnings
@@ -35,7 +34,7 @@ import sympy as sp
 from sympy.printing.c import C99CodePrinter
 from sympy.printing.numpy import NumPyPrinter
 
-from .files import cache_dir
+from .files import cache_dir, private_file_problem, private_folder_problem, process_alive
 from .kinematics import check_joint_array, link_constants
 from .models import Robot
 from .rnea import rnea_generic
@@ -162,7 +161,14 @@ def rnea_program(robot: Robot, accelerations: bool = True, gravity: bool = True)
 
 def expression_program(expressions: Sequence[sp.Expr], q: Sequence[sp.Symbol], inputs=("q",)) -> Program:
     """Straight-line code for expressions in cos q_i, sin q_i (and the rate symbols)."""
-    trig = _trig_symbols(len(q))
+    n = len(q)
+    allowed = {f"{argument}{i + 1}" for argument in inputs for i in range(n)}
+    for k, expression in enumerate(expressions):
+        stray = sorted(str(s) for s in sp.sympify(expression).free_symbols if str(s) not in allowed)
+        if stray:  # c1, s1, x0 ... are generation's own names: a model's expression must not bring them
+            raise ValueError(f"code generation: expression {k} uses {stray[:5]}, which are not inputs of "
+                             f"{', '.join(inputs)} for {n} joints; refusing to generate code from it")
+    trig = _trig_symbols(n)
     mapping = {}
     for x, (c, s) in zip(q, trig):
         mapping[sp.cos(x)] = c
@@ -309,7 +315,8 @@ def find_compiler() -> str | None:
 
 
 class CompilerMissing(RuntimeError):
-    """No working C compiler: the compiled backend is not available."""
+    """The compiled backend is not available: no working C compiler, or its library could not be
+    built or put in place (callers fall back to NumPy with a warning)."""
 
 
 def library_identity(source: str, compiler: str) -> str:
@@ -323,30 +330,12 @@ def _identity_source(identity: str) -> str:
             "const char *irb140_identity(void) { return irb140_identity_text; }\n")
 
 
-def _safe_directory(directory: Path) -> str | None:
-    """Why ``directory`` must not hold libraries this process loads, or None when it may: it
-    has to be ours and writable by nobody else (whoever can write there can run code in us)."""
-    try:
-        directory.mkdir(parents=True, exist_ok=True, mode=0o700)
-        status = directory.stat()
-    except OSError as error:
-        return f"{directory} cannot be used ({error.strerror or error})"
-    if status.st_uid != os.geteuid():
-        return f"{directory} belongs to another user (uid {status.st_uid})"
-    if status.st_mode & 0o022:
-        return f"{directory} is writable by group or others (mode {stat.S_IMODE(status.st_mode):o})"
-    if not os.access(directory, os.W_OK | os.X_OK):
-        return f"{directory} is not writable"
-    return None
-
-
 def _trusted_file(library: Path, identity: str) -> bool:
     """Checks made before a library is opened (opening runs its constructors): a regular file of
     ours, writable by nobody else, that carries the identity we expect."""
+    if private_file_problem(library) is not None:
+        return False
     try:
-        status = library.lstat()
-        if not stat.S_ISREG(status.st_mode) or status.st_uid != os.geteuid() or status.st_mode & 0o022:
-            return False
         return identity.encode() in library.read_bytes()
     except OSError:
         return False
@@ -383,7 +372,7 @@ def compile_library(source: str, directory: Path | None = None):
     identity = library_identity(source, compiler)
     source = source + "\n" + _identity_source(identity)
     directory = Path(directory or cache_dir() / "compiled")
-    problem = _safe_directory(directory)
+    problem = private_folder_problem(directory)
     if problem is not None:
         warnings.warn(f"not caching the compiled library: {problem}; building it privately", stacklevel=3)
         with tempfile.TemporaryDirectory(prefix="irb140-compiled-") as private:
@@ -398,19 +387,45 @@ def compile_library(source: str, directory: Path | None = None):
     return _build(source, compiler, library, identity)
 
 
+BUILD_PREFIX = ".build."  # work folders: .build.<pid>.<random>, removed by the next build once <pid> is gone
+
+
+def remove_stale_builds(directory: Path):
+    """Delete the work folders of builds whose process no longer runs (killed by SIGKILL,
+    SIGTERM or SIGHUP mid-build, none of which runs Python's clean-up)."""
+    with contextlib.suppress(OSError):
+        for entry in directory.iterdir():
+            parts = entry.name[len(BUILD_PREFIX):].split(".")
+            if (entry.name.startswith(BUILD_PREFIX) and parts[0].isdigit() and int(parts[0]) != os.getpid()
+                    and not process_alive(int(parts[0])) and entry.is_dir() and not entry.is_symlink()):
+                shutil.rmtree(entry, ignore_errors=True)
+
+
 def _build(source: str, compiler: str, library: Path, identity: str):
-    with tempfile.TemporaryDirectory(dir=library.parent) as work:
+    """Compile ``source`` into ``library``. Everything the build writes, the compiler's own
+    temporaries too (TMPDIR), stays in one work folder beside the library, named after this
+    process, so that a build killed at any point leaves nothing the next one does not remove."""
+    remove_stale_builds(library.parent)
+    with tempfile.TemporaryDirectory(dir=library.parent, prefix=f"{BUILD_PREFIX}{os.getpid()}.") as work:
         source_file = Path(work) / "generated.c"
         source_file.write_text(source)
         built = Path(work) / library.name
+        environment = {**os.environ, "TMPDIR": work}
         errors = []
         for extra in (["-fopenmp"], []):
             result = subprocess.run([compiler, *C_FLAGS, *extra, "-o", str(built), str(source_file), "-lm"],
-                                    capture_output=True, text=True)
+                                    capture_output=True, text=True, env=environment)
             if result.returncode != 0:
                 errors.append(result.stderr.strip()[-500:])
                 continue
-            os.replace(built, library)
+            if not built.is_file():
+                errors.append(f"{compiler} reported success but wrote no library")
+                continue
+            try:
+                os.replace(built, library)
+            except OSError as error:  # a folder or another file nobody may replace at the library's path
+                raise CompilerMissing(f"cannot put the built library at {library} ({error.strerror or error}); "
+                                      "remove what is there") from None
             handle = _open_checked(library, identity)  # only a library that loads is kept
             if handle is not None:
                 return handle

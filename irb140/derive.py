@@ -53,16 +53,21 @@ __all__ = [
 METHODS = ("sequential", "parfor", "mpi")
 
 # How long a derivation may be expected to take before derive() asks for allow_long=True, and the
-# growth laws behind the estimate, t = a b^n on dense random chains (2-core machine; dense chains
-# are the worst case, so these are upper bounds for real arms). Canonical: measured 0.12 s at n = 7,
-# 0.33 s at n = 8, 2.25 s at n = 10 (polynomials kept in FLINT; SymPy matrices are built on first
-# use); the law kept here, fitted before that change, lies 3-4 times above those times on purpose:
-# memory grows by about the same factor per joint (0.98 GB at n = 10), so long chains run out of
-# memory before they run out of time. Raw trees from the fit in results/bench.json; the trigsimp
-# level's cost per canonical term (0.05-0.1 s a term for those chains and the IRB 140).
+# laws behind the estimate, one per level (2-core machine; dense random chains are the worst case,
+# so these are upper bounds for real arms; tests/test_derive.py checks each against the growth study
+# stored in results/bench.json). Canonical, t = a b^n: measured 0.12 s at n = 7, 0.33 s at n = 8,
+# 2.25 s at n = 10 (polynomials kept in FLINT; SymPy matrices are built on first use); the law
+# kept here lies 3-4 times above those times on purpose: memory grows by about the same factor per
+# joint (0.98 GB at n = 10), so long chains run out of memory before they run out of time. Raw
+# trees, t = a b^n, from the fit in results/bench.json. The readable and trigsimp levels work term
+# by term on the canonical form, so they are estimated from its number of terms (derived for that,
+# quickly where the canonical estimate is small): readable 0.36-1.0 ms a term for the dense chains
+# of the growth study at n = 4..7, 1.9 ms at n = 8 (254 s for 134,737 terms, the machine busy), 0.78 ms
+# for random_chain(10) (206 s), over 0.8 ms for random_chain(11) (past 11 minutes), so 2 ms;
+# trigsimp 0.05-0.1 s a term.
 LONG_DERIVATION_S = 600.0
 GROWTH_LAWS = {"canonical": (6.5e-5, 3.3), "none": (0.0133, 2.48)}
-TRIGSIMP_SECONDS_PER_TERM = 0.1
+SECONDS_PER_TERM = {"readable": 2e-3, "trigsimp": 0.1}
 
 
 class DerivationTooLong(ValueError):
@@ -70,16 +75,19 @@ class DerivationTooLong(ValueError):
 
 
 def estimated_seconds(robot: Robot, simplify: str) -> float:
-    """The growth-law estimate of a sequential derivation's time on a 2-core machine (an upper
-    bound: it is the law of dense chains). The trigsimp level is estimated from the number of
-    terms of the canonical form, which is derived for that (quick where the estimate is small)."""
-    if simplify == "trigsimp":
+    """The estimate of a sequential derivation's time on a 2-core machine, by the level's own law
+    (an upper bound: the laws are those of dense chains). The readable and trigsimp levels are
+    estimated from the number of terms of the canonical form, which is derived for that (quick
+    where the estimate is small)."""
+    if simplify not in LEVELS:
+        raise ValueError(f"simplify: {simplify!r} is not one of {LEVELS}")
+    if simplify in SECONDS_PER_TERM:
         canonical = estimated_seconds(robot, "canonical")
         if canonical > LONG_DERIVATION_S:
             return canonical
         terms = derive(robot, "canonical", count_ops=False).sizes["terms"]
-        return canonical + TRIGSIMP_SECONDS_PER_TERM * terms
-    factor, base = GROWTH_LAWS["none" if simplify == "none" else "canonical"]
+        return canonical + SECONDS_PER_TERM[simplify] * terms
+    factor, base = GROWTH_LAWS[simplify]
     return factor * base ** robot.dof
 
 

@@ -27,20 +27,39 @@ import sympy as sp
 from .kinematics import check_joint_array
 
 
+def drive_number(value: Any, where: str, positive: bool) -> float:
+    """``value`` as a drive parameter: a real, finite number, >= 0 (``positive``) or non-zero (a
+    gear ratio); a ``ValueError`` naming ``where`` otherwise (text, None, booleans included)."""
+    if isinstance(value, (bool, np.bool_, str, bytes)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{where}: expected a number, got {value!r}")
+    number = float(value)
+    if not math.isfinite(number) or (number < 0 if positive else number == 0):
+        need = "a finite value >= 0" if positive else "a finite non-zero ratio"
+        raise ValueError(f"{where}: {number} is not {need}")
+    return number
+
+
 @dataclass(frozen=True)
 class Drive:
     """One joint's drive: viscous (N m s/rad) and Coulomb (N m) friction, gear ratio, and the
-    rotor's inertia on the motor side (kg m^2)."""
+    rotor's inertia on the motor side (kg m^2). Validated on construction."""
 
     viscous: float = 0.0
     coulomb: float = 0.0
     gear_ratio: float = 1.0
     rotor_inertia: float = 0.0
 
+    def __post_init__(self):
+        for name in ("viscous", "coulomb", "gear_ratio", "rotor_inertia"):
+            object.__setattr__(self, name, drive_number(getattr(self, name), f"drives {name}", name != "gear_ratio"))
+        if not math.isfinite(self.reflected_inertia):
+            raise ValueError(f"drives gear_ratio: {self.gear_ratio:g}^2 x rotor_inertia {self.rotor_inertia:g} is "
+                             "not a finite number; give a real gearbox's ratio (tens to a few hundred)")
+
     @property
     def reflected_inertia(self) -> float:
         """N^2 I_m: the rotor's inertia as the joint feels it (kg m^2)."""
-        return self.gear_ratio**2 * self.rotor_inertia
+        return self.gear_ratio * self.gear_ratio * self.rotor_inertia  # no OverflowError, unlike **
 
 
 @dataclass(frozen=True)
@@ -49,6 +68,18 @@ class DriveTrain:
 
     drives: tuple[Drive, ...]
     coulomb_scale: float = 0.01
+
+    def __post_init__(self):
+        if isinstance(self.drives, (str, bytes)) or not all(isinstance(d, Drive) for d in self.drives):
+            raise ValueError("drives: expected a sequence of Drive values (or use drive_train(dof, ...))")
+        if len(self.drives) == 0:
+            raise ValueError("drives: a drive train needs at least one drive")
+        object.__setattr__(self, "drives", tuple(self.drives))
+        scale = drive_number(self.coulomb_scale, "drives coulomb_scale", True)
+        if scale == 0:
+            raise ValueError("drives coulomb_scale: 0 rad/s; the smooth Coulomb term needs a positive velocity scale "
+                             "(default 0.01 rad/s)")
+        object.__setattr__(self, "coulomb_scale", scale)
 
     @property
     def dof(self) -> int:
@@ -71,6 +102,16 @@ class DriveTrain:
         return self.reflected_inertia().reshape((-1,) + (1,) * (qdd.ndim - 1)) * qdd + self.friction(qd)
 
 
+def check_drive_train(drives: Any, dof: int, what: str = "model") -> "DriveTrain":
+    """``drives`` if it is a :class:`DriveTrain` with one drive per joint; a clear error otherwise."""
+    if not isinstance(drives, DriveTrain):
+        raise ValueError(f"drives: expected a DriveTrain (irb140.drives.drive_train(dof, ...)), got "
+                         f"{type(drives).__name__}")
+    if drives.dof != dof:
+        raise ValueError(f"drives: {drives.dof} drives for a {dof}-joint {what}; give one per joint")
+    return drives
+
+
 def drive_train(dof: int, viscous: Any = 0.0, coulomb: Any = 0.0, gear_ratio: Any = 1.0, rotor_inertia: Any = 0.0,
                 coulomb_scale: float = 0.01) -> DriveTrain:
     """A validated :class:`DriveTrain` for ``dof`` joints; each parameter is one number for every
@@ -81,27 +122,27 @@ def drive_train(dof: int, viscous: Any = 0.0, coulomb: Any = 0.0, gear_ratio: An
         >>> drives.reflected_inertia().tolist(), drives.friction([1.0, 0.0]).round(3).tolist()
         ([1.0, 1.0], [0.5, 0.0])
     """
+    if isinstance(dof, (bool, np.bool_)) or not isinstance(dof, (int, np.integer)) or dof < 1:
+        raise ValueError(f"dof: expected a whole number of joints >= 1, got {dof!r}")
+
     def per_joint(name, values, positive):
-        items = [values] * dof if np.ndim(values) == 0 else list(values)
+        if isinstance(values, (str, bytes)) or np.ndim(values) == 0:
+            items = [values] * dof
+        else:
+            items = list(values)
         if len(items) != dof:
             raise ValueError(f"drives {name}: expected 1 or {dof} values, got {len(items)}")
-        out = []
-        for joint, value in enumerate(items, start=1):
-            try:
-                number = float(value)
-            except (TypeError, ValueError):
-                raise ValueError(f"drives {name}, joint {joint}: expected a number, got {value!r}") from None
-            if not math.isfinite(number) or (number < 0 if positive else number == 0):
-                need = "a finite value >= 0" if positive else "a finite non-zero ratio"
-                raise ValueError(f"drives {name}, joint {joint}: {number} is not {need}")
-            out.append(number)
-        return out
+        return [drive_number(value, f"drives {name}, joint {joint}", positive) for joint, value in enumerate(items, 1)]
 
-    if not (math.isfinite(coulomb_scale) and coulomb_scale > 0):
-        raise ValueError(f"drives coulomb_scale: {coulomb_scale} rad/s must be positive")
     columns = [per_joint("viscous", viscous, True), per_joint("coulomb", coulomb, True),
                per_joint("gear_ratio", gear_ratio, False), per_joint("rotor_inertia", rotor_inertia, True)]
-    return DriveTrain(tuple(Drive(*values) for values in zip(*columns)), float(coulomb_scale))
+    drives = []
+    for joint, values in enumerate(zip(*columns), start=1):
+        try:
+            drives.append(Drive(*values))
+        except ValueError as error:
+            raise ValueError(str(error).replace("drives gear_ratio:", f"drives gear_ratio, joint {joint}:")) from None
+    return DriveTrain(tuple(drives), coulomb_scale)
 
 
 @dataclass(frozen=True)
@@ -137,9 +178,7 @@ class DrivenDynamics:
 
 def with_drives(numeric, drives: DriveTrain) -> DrivenDynamics:
     """``numeric`` (a model's :meth:`~irb140.model.DynamicsModel.numeric` functions) with ``drives``."""
-    if drives.dof != numeric.dof:
-        raise ValueError(f"drives: {drives.dof} drives for a {numeric.dof}-joint model; give one per joint")
-    return DrivenDynamics(numeric, drives)
+    return DrivenDynamics(numeric, check_drive_train(drives, numeric.dof))
 
 
 DRIVE_NAMES = ("Ia", "Fv", "Fc")
@@ -155,5 +194,5 @@ def friction_columns(drives_scale: float, qd: np.ndarray, qdd: np.ndarray) -> Se
     return qdd, qd, np.tanh(qd / drives_scale)
 
 
-__all__ = ["DRIVE_NAMES", "Drive", "DriveTrain", "DrivenDynamics", "drive_symbols", "drive_train", "friction_columns",
-           "with_drives"]
+__all__ = ["DRIVE_NAMES", "Drive", "DriveTrain", "DrivenDynamics", "check_drive_train", "drive_number", "drive_symbols",
+           "drive_train", "friction_columns", "with_drives"]

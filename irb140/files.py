@@ -13,6 +13,7 @@ import contextlib
 import json
 import os
 import re
+import stat
 import tempfile
 from pathlib import Path
 
@@ -27,7 +28,8 @@ def current_umask() -> int:
     return mask
 
 
-def _alive(pid: int) -> bool:
+def process_alive(pid: int) -> bool:
+    """Whether a process ``pid`` exists (ours or another user's)."""
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
@@ -43,7 +45,7 @@ def remove_stale_temporaries(path: Path):
     with contextlib.suppress(OSError):
         for entry in path.parent.iterdir():
             match = pattern.match(entry.name)
-            if match and int(match.group(1)) != os.getpid() and not _alive(int(match.group(1))):
+            if match and int(match.group(1)) != os.getpid() and not process_alive(int(match.group(1))):
                 with contextlib.suppress(OSError):
                     entry.unlink()
 
@@ -59,15 +61,17 @@ def checked_target(path: str | os.PathLike) -> Path:
 
 
 @contextlib.contextmanager
-def atomic_open(path: str | os.PathLike, newline: str | None = None):
-    """Open ``path`` for writing text; it appears (whole) only when the block ends without error."""
+def atomic_open(path: str | os.PathLike, newline: str | None = None, mode: int | None = None):
+    """Open ``path`` for writing text; it appears (whole) only when the block ends without error.
+    It gets ``mode`` when given, else the mode of the file it replaces, else 0666 less the umask."""
     path = checked_target(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     remove_stale_temporaries(path)
-    try:
-        mode = path.stat().st_mode & 0o7777
-    except OSError:
-        mode = 0o666 & ~current_umask()
+    if mode is None:
+        try:
+            mode = path.stat().st_mode & 0o7777
+        except OSError:
+            mode = 0o666 & ~current_umask()
     handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.{os.getpid()}.", suffix=".tmp")
     try:
         os.fchmod(handle, mode)  # mkstemp makes 0600 files
@@ -81,17 +85,60 @@ def atomic_open(path: str | os.PathLike, newline: str | None = None):
         raise
 
 
-def write_json(path: str | os.PathLike, data, indent: int | None = 2) -> Path:
-    """Write ``data`` as JSON to ``path``, atomically."""
-    with atomic_open(path) as stream:
+def write_json(path: str | os.PathLike, data, indent: int | None = 2, mode: int | None = None) -> Path:
+    """Write ``data`` as JSON to ``path``, atomically (``mode`` as for :func:`atomic_open`)."""
+    with atomic_open(path, mode=mode) as stream:
         json.dump(data, stream, indent=indent)
     return Path(path)
 
 
 def cache_dir() -> Path:
     """Where derived models are kept: ``$IRB140_CACHE_DIR``, else ``$XDG_CACHE_HOME/irb140``,
-    else ``~/.cache/irb140``."""
+    else ``~/.cache/irb140``. A relative ``XDG_CACHE_HOME`` is ignored, as the XDG Base Directory
+    specification says (it would name a different folder from every working directory)."""
     if os.environ.get("IRB140_CACHE_DIR"):
         return Path(os.environ["IRB140_CACHE_DIR"])
-    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    xdg = os.environ.get("XDG_CACHE_HOME", "")
+    base = Path(xdg) if xdg and os.path.isabs(xdg) else Path.home() / ".cache"
     return base / "irb140"
+
+
+# --- caches that this process trusts: whoever can write there can change what it computes or runs
+
+def private_folder_problem(directory: Path) -> str | None:
+    """Why ``directory`` must not hold files this process trusts (cached models, libraries it
+    loads), or None when it may: it has to be ours and writable by nobody else. Created (0700)
+    when missing."""
+    try:
+        directory.mkdir(parents=True, exist_ok=True, mode=0o700)
+        status = directory.stat()
+    except OSError as error:
+        return f"{directory} cannot be used ({error.strerror or error})"
+    if status.st_uid != os.geteuid():
+        return f"{directory} belongs to another user (uid {status.st_uid})"
+    if status.st_mode & 0o022:
+        return f"{directory} is writable by group or others (mode {stat.S_IMODE(status.st_mode):o})"
+    if not os.access(directory, os.W_OK | os.X_OK):
+        return f"{directory} is not writable"
+    return None
+
+
+def private_file_problem(path: Path) -> str | None:
+    """Why the file ``path`` must not be trusted, or None: a regular file (not a link), ours, and
+    writable by nobody else."""
+    try:
+        status = path.lstat()
+    except OSError as error:
+        return f"{path} cannot be read ({error.strerror or error})"
+    if not stat.S_ISREG(status.st_mode):
+        return f"{path} is not a regular file"
+    if status.st_uid != os.geteuid():
+        return f"{path} belongs to another user (uid {status.st_uid})"
+    if status.st_mode & 0o022:
+        return f"{path} is writable by group or others (mode {stat.S_IMODE(status.st_mode):o})"
+    return None
+
+
+def private_mode() -> int:
+    """The mode of a file only its owner may change: 0644 less the umask."""
+    return 0o644 & ~current_umask()

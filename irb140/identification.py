@@ -71,19 +71,93 @@ class FourierExcitation:
 
 def random_excitation(n: int, seed: int, harmonics: int = 5, period_s: float = 10.0, limits=IRB140_LIMITS,
                       speed_limits=IRB140_SPEED_LIMITS, margin: float = 0.8) -> FourierExcitation:
-    """A random Fourier excitation inside ``margin`` of the joint ranges (about their middles) and
-    of the speed limits: random coefficients, then scaled down until both hold."""
+    """A random Fourier excitation inside ``margin`` (0 < margin <= 1) of the joint ranges (about
+    their middles) and of the speed limits: random coefficients, then scaled down until both hold.
+    ``limits`` and ``speed_limits`` need a row per joint (the IRB 140's by default: give your own
+    for another arm)."""
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+        raise ValueError(f"n: expected a whole number of joints >= 1, got {n!r}")
+    if isinstance(harmonics, bool) or not isinstance(harmonics, (int, np.integer)) or harmonics < 1:
+        raise ValueError(f"harmonics: expected a whole number >= 1, got {harmonics!r}")
+    period_s = _positive(period_s, "period_s", "seconds")
+    margin = _positive(margin, "margin", "of the ranges")
+    if margin > 1:
+        raise ValueError(f"margin: {margin} would leave the joint ranges; give 0 < margin <= 1")
+    limits = _finite(limits, "limits")
+    speed_limits = _finite(speed_limits, "speed_limits")
+    if limits.ndim != 2 or limits.shape[1] != 2 or limits.shape[0] < n:
+        raise ValueError(f"limits: {limits.shape[0] if limits.ndim else 0} joint ranges for {n} joints; give a "
+                         f"(low, high) row per joint, e.g. limits=[(-3.14, 3.14)] * {n}")
+    if speed_limits.ndim != 1 or speed_limits.shape[0] < n or np.any(speed_limits[:n] <= 0):
+        raise ValueError(f"speed_limits: need {n} positive speeds (rad/s), one per joint; got {speed_limits.tolist()}")
+    limits = limits[:n]
+    if np.any(limits[:, 1] <= limits[:, 0]):
+        raise ValueError(f"limits: each range needs low < high; got {limits.tolist()}")
     rng = np.random.default_rng(seed)
-    limits = np.asarray(limits, dtype=float)[:n]
     q0 = limits.mean(axis=1)
     a, b = rng.uniform(-1, 1, (2, n, harmonics)) / np.arange(1, harmonics + 1)
     excitation = FourierExcitation(q0, a, b, 2 * np.pi / period_s)
     path = excitation.sample(2000)
     half_range = margin * (limits[:, 1] - limits[:, 0]) / 2
     stretch = np.max(np.abs(path.q - q0[:, None]), axis=1) / half_range
-    fast = np.max(np.abs(path.qd), axis=1) / (margin * np.asarray(speed_limits, dtype=float)[:n])
+    fast = np.max(np.abs(path.qd), axis=1) / (margin * speed_limits[:n])
     factor = 1.0 / np.maximum(np.maximum(stretch, fast), 1e-12)
     return FourierExcitation(q0, a * factor[:, None], b * factor[:, None], excitation.base_frequency)
+
+
+def _positive(value, name: str, unit: str) -> float:
+    if isinstance(value, (bool, np.bool_, str)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{name}: expected a number, got {value!r}")
+    if not (np.isfinite(value) and value > 0):
+        raise ValueError(f"{name}: {value} is not a positive finite number ({unit})")
+    return float(value)
+
+
+def _finite(values, name: str, ndim: int | None = None) -> np.ndarray:
+    """``values`` as a float array of real, finite numbers (``ndim`` dimensions when given)."""
+    try:
+        raw = np.asarray(values)
+    except ValueError as error:  # ragged nesting
+        raise ValueError(f"{name}: not an array of numbers ({error})") from None
+    if raw.dtype.kind not in "iuf" and not (raw.dtype.kind == "O" and raw.size and all(
+            isinstance(x, (int, float, np.integer, np.floating)) and not isinstance(x, bool) for x in raw.flat)):
+        raise ValueError(f"{name}: expected real numbers, got an array of {raw.dtype} values")
+    array = raw.astype(float)
+    if ndim is not None and array.ndim != ndim:
+        raise ValueError(f"{name}: expected a {ndim}-dimensional array, got shape {array.shape}")
+    if not np.all(np.isfinite(array)):
+        bad = int(np.sum(~np.isfinite(array)))
+        raise ValueError(f"{name}: {bad} value(s) are NaN or infinite; give finite numbers (remove or repair bad samples)")
+    return array
+
+
+def _regressor_matrix(Y) -> np.ndarray:
+    Y = _finite(Y, "Y", ndim=2)
+    if Y.shape[0] == 0 or Y.shape[1] == 0:
+        raise ValueError(f"Y: an empty regressor (shape {Y.shape}); stack it over a trajectory first "
+                         "(stacked_regressor)")
+    return Y
+
+
+def _joints_of(parameters: int) -> set[int]:
+    """The joint counts a regressor of ``parameters`` columns can have: 10 per link, 13 with drives."""
+    return {parameters // k for k in (10, 13) if parameters % k == 0}
+
+
+def _measured(torques, Y: np.ndarray) -> np.ndarray:
+    """Torques of shape (n, N) flattened sample by sample, as :func:`stacked_regressor` stacks Y
+    ((n N) x p); the exact shape is required: a transposed or flattened array would silently
+    pair each torque with another joint's row."""
+    torques = _finite(torques, "torques")
+    joints = _joints_of(Y.shape[1])
+    samples = {Y.shape[0] // n for n in joints if Y.shape[0] % n == 0}
+    if torques.ndim != 2 or torques.shape[0] not in joints or torques.shape[0] * torques.shape[1] != Y.shape[0]:
+        expected = " or ".join(f"({n}, {Y.shape[0] // n})" for n in sorted(joints) if Y.shape[0] % n == 0)
+        raise ValueError(f"torques: shape {torques.shape}, but this regressor ({Y.shape[0]} rows, {Y.shape[1]} "
+                         f"parameters) needs {expected or 'one torque per row of Y'}: one row per joint, samples "
+                         "along the second axis" + (" (it looks transposed)" if torques.ndim == 2 and
+                                                     torques.shape[1] in joints and torques.shape[0] in samples else ""))
+    return torques.T.reshape(-1)
 
 
 def stacked_regressor(robot: Robot, trajectory: Trajectory, drives: DriveTrain | None = None) -> np.ndarray:
@@ -110,8 +184,12 @@ def base_parameters(Y: np.ndarray, tolerance: float = 1e-8) -> BaseParameters:
     columns whose pivot is below ``tolerance`` times the largest are dependent)."""
     from scipy.linalg import qr  # SciPy's linear algebra: imported where used, as in simulate
 
+    Y = _regressor_matrix(Y)
     _, R, order = qr(Y, mode="economic", pivoting=True)
     pivots = np.abs(np.diag(R))
+    if pivots[0] == 0:
+        raise ValueError("Y: every entry is zero, so no parameter can be identified; excite the joints "
+                         "(best_excitation) before stacking")
     rank = int(np.sum(pivots > tolerance * pivots[0]))
     R1, R2 = R[:rank, :rank], R[:rank, rank:]
     mapping = np.zeros((rank, Y.shape[1]))
@@ -137,11 +215,14 @@ class Estimate:
 
 def estimate(Y: np.ndarray, base: BaseParameters, torques: np.ndarray) -> Estimate:
     """Least squares of ``torques`` (n, N) on the base columns of ``Y`` (n N, p) stacked the same way."""
+    Y = _regressor_matrix(Y)
+    if not isinstance(base, BaseParameters) or base.mapping.shape[1] != Y.shape[1]:
+        raise ValueError("base: expected the BaseParameters of this regressor (base_parameters(Y))")
     Yb = Y[:, base.columns]
-    measured = np.asarray(torques, dtype=float).T.reshape(-1)  # sample by sample, like the regressor
-    if measured.shape[0] != Yb.shape[0]:
-        raise ValueError(f"torques: {measured.shape[0]} values for a regressor of {Yb.shape[0]} rows; "
-                         "give one torque per joint and sample, shape (n, N)")
+    measured = _measured(torques, Y)  # sample by sample, like the regressor
+    if Yb.shape[0] <= Yb.shape[1]:
+        raise ValueError(f"Y: {Yb.shape[0]} rows for {Yb.shape[1]} base parameters; least squares with error "
+                         "estimates needs more rows than parameters: use more samples")
     values, *_ = np.linalg.lstsq(Yb, measured, rcond=None)
     residual = measured - Yb @ values
     dof = max(Yb.shape[0] - Yb.shape[1], 1)
@@ -250,11 +331,12 @@ def consistent_estimate(Y: np.ndarray, torques: np.ndarray, prior: np.ndarray, l
     """
     from scipy.optimize import least_squares  # SciPy: imported where used, as in simulate
 
-    measured = np.asarray(torques, dtype=float).T.reshape(-1)
-    prior = np.asarray(prior, dtype=float)
-    if measured.shape[0] != Y.shape[0] or prior.shape != (Y.shape[1],) or Y.shape[1] != 10 * links + 3 * drives:
-        raise ValueError(f"consistent_estimate: Y is {Y.shape}, torques give {measured.shape[0]} values and the prior "
-                         f"{prior.shape}; need one torque per row of Y and 10 x {links} + 3 x {drives} parameters")
+    Y = _regressor_matrix(Y)
+    measured = _measured(torques, Y)
+    prior = _finite(prior, "prior")
+    if prior.shape != (Y.shape[1],) or Y.shape[1] != 10 * links + 3 * drives:
+        raise ValueError(f"consistent_estimate: Y has {Y.shape[1]} parameters and the prior shape {prior.shape}; "
+                         f"need 10 x {links} + 3 x {drives} of each")
     base = base_parameters(Y)
     triangle = np.linalg.qr(Y[:, base.columns], mode="r")
     beta_hat, *_ = np.linalg.lstsq(Y[:, base.columns], measured, rcond=None)
@@ -300,7 +382,12 @@ def parameter_names(robot: Robot, drives: DriveTrain | None = None) -> list[str]
 def best_excitation(robot: Robot, candidates: int = 5, samples: int = 200, drives: DriveTrain | None = None,
                     **options) -> tuple[FourierExcitation, float]:
     """The random excitation (seeds 0 .. candidates-1) whose base regressor has the smallest
-    condition number, and that number."""
+    condition number, and that number. Options go to :func:`random_excitation` (an arm other
+    than the IRB 140 needs its own ``limits`` and ``speed_limits``)."""
+    if isinstance(candidates, bool) or not isinstance(candidates, (int, np.integer)) or candidates < 1:
+        raise ValueError(f"candidates: expected a whole number >= 1, got {candidates!r}")
+    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 2:
+        raise ValueError(f"samples: expected a whole number >= 2, got {samples!r}")
     best = None
     for seed in range(candidates):
         excitation = random_excitation(robot.dof, seed, **options)

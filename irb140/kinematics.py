@@ -250,8 +250,24 @@ def wrench_torques(robot: Robot, q: Any, force: Any, moment: Any = (0.0, 0.0, 0.
     by virtual work). To hold a load of mass m still, the arm exerts F = -m g (up, against gravity
     g): ``wrench_torques(robot, q, -m * g)``, which is exactly what the load adds to G(q).
     """
-    force, moment = (np.asarray(x, dtype=float).reshape(3) for x in (force, moment))
+    force, moment = check_vector(force, 3, "force"), check_vector(moment, 3, "moment")
     return geometric_jacobian(robot, q).T @ np.concatenate([force, moment])
+
+
+def check_vector(values: Any, length: int, name: str) -> np.ndarray:
+    """``values`` as ``length`` real, finite floats; a clear error naming ``name`` otherwise
+    (text, booleans, complex numbers, NaN, infinity, another shape)."""
+    raw = np.asarray(values, dtype=object) if not isinstance(values, np.ndarray) else values
+    if raw.shape != (length,):
+        raise ValueError(f"{name}: expected {length} numbers, got shape {raw.shape}; e.g. {name}=[0, 0, -50]")
+    items = raw.tolist()
+    if any(isinstance(x, (bool, np.bool_, str, bytes, complex, np.complexfloating)) or
+           not isinstance(x, (int, float, np.integer, np.floating)) for x in items):
+        raise ValueError(f"{name}: expected real numbers, got {items!r}")
+    vector = np.array(items, dtype=float)
+    if not np.all(np.isfinite(vector)):
+        raise ValueError(f"{name}: {vector.tolist()} holds NaN or infinity; give finite values")
+    return vector
 
 
 def check_joint_array(values: Any, dof: int, name: str) -> np.ndarray:

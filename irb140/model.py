@@ -13,8 +13,8 @@ from dataclasses import dataclass, field, replace
 import sympy as sp
 
 from .codegen import numeric_dynamics
-from .drives import DriveTrain, DrivenDynamics, with_drives
-from .models import Robot, exact
+from .drives import DriveTrain, DrivenDynamics, check_drive_train, with_drives
+from .models import Robot, exact, substitution
 from .ring import TrigRing
 
 
@@ -120,11 +120,12 @@ class DynamicsModel:
     def subs(self, values: dict) -> "DynamicsModel":
         """The model with numbers for its symbolic parameters: that of ``robot.subs(values)``.
 
-        ``values`` maps parameter symbols to exact numbers, e.g.
+        ``values`` maps parameter symbols (or their names) to numbers, read as
+        :func:`irb140.models.substitution` reads them (text never runs as code), e.g.
         ``irb140.models.parameter_values(paper())`` for a model of ``symbolic_robot(paper())``.
         The canonical form stays canonical (expanded), so the result can be compared exactly.
         """
-        values = {symbol: sp.nsimplify(value, rational=True) for symbol, value in values.items()}
+        values = substitution(values, self.robot.parameter_symbols())
         if self.simplify == "canonical":
             def sub(e):
                 return sp.expand(e.xreplace(values))
@@ -140,9 +141,7 @@ class DynamicsModel:
 
     def with_drives(self, drives: DriveTrain) -> "DrivenModel":
         """This model with a drive train's terms (beyond the paper): see :class:`DrivenModel`."""
-        if drives.dof != self.dof:
-            raise ValueError(f"drives: {drives.dof} drives for a {self.dof}-joint model; give one per joint")
-        return DrivenModel(self, drives)
+        return DrivenModel(self, check_drive_train(drives, self.dof))
 
 
 @dataclass(frozen=True)

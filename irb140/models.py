@@ -262,17 +262,19 @@ class Robot:
     def subs(self, values: dict, physical: bool = True) -> "Robot":
         """Substitute numbers for symbolic parameters; returns a new robot, validated as
         :func:`robot_from_rows` validates one (finite, real, mass >= 0, a physical inertia unless
-        ``physical=False``)."""
+        ``physical=False``). ``values`` is read by :func:`substitution`: keys are the robot's
+        parameter symbols or their names, values numbers (text only as :func:`parse_number` reads it)."""
+        values = substitution(values, self.parameter_symbols())
 
         def sub(x, where):
             if not x.free_symbols:
                 return x
-            value = sp.sympify(x).subs(values)
+            value = x.xreplace(values)
             if value.free_symbols:
                 return exact(value, where)
             if value.has(sp.nan, sp.zoo, sp.oo, -sp.oo) or not value.is_real:
                 raise ValueError(f"{where}: substituting gives {value}, not a finite real number")
-            return sp.nsimplify(value, rational=True)
+            return value
 
         links = []
         for i, link in enumerate(self.links, start=1):
@@ -286,6 +288,34 @@ class Robot:
             ), where, physical, self.name))
         return replace(self, links=tuple(links),
                        gravity=tuple(sub(g, f"gravity[{k}]") for k, g in enumerate(self.gravity)))
+
+
+def substitution(values: dict, symbols: Sequence[sp.Symbol], where: str = "values") -> dict[sp.Symbol, sp.Expr]:
+    """``values`` as exact substitutions for ``symbols`` (a robot's parameter symbols).
+
+    Keys are those symbols or their names (``"m1"``); a key that names none of them is an error,
+    never silently ignored. Values go through :func:`exact`: text is read by :func:`parse_number`
+    (numbers and multiples of pi only: text never reaches ``sympify``), floats by their decimal
+    text, SymPy numbers stay exact (SymPy floats become rationals).
+
+    Example:
+        >>> m1 = sp.Symbol("m1", real=True)
+        >>> substitution({"m1": "2.5"}, [m1])
+        {m1: 5/2}
+    """
+    if not isinstance(values, dict):
+        raise ValueError(f"{where}: expected a dict of parameter -> number, got {type(values).__name__}")
+    by_name = {symbol.name: symbol for symbol in symbols}
+    result = {}
+    for key, value in values.items():
+        name = key if isinstance(key, str) else key.name if isinstance(key, sp.Symbol) else None
+        if name not in by_name:
+            known = ", ".join(sorted(by_name)[:12]) or "none: it is numeric already"
+            raise ValueError(f"{where}: {key!r} is not one of the parameters ({known}{', ...' if len(by_name) > 12 else ''})"
+                             "; check its name")
+        number = exact(value, f"{where}[{name}]")
+        result[by_name[name]] = sp.nsimplify(number, rational=True) if number.has(sp.Float) else number
+    return result
 
 
 def _checked_link(link: Link, where: str, physical: bool, robot_name: str) -> Link:
@@ -332,6 +362,11 @@ def robot_from_rows(
     """
     if convention not in CONVENTIONS:
         raise ValueError(f"convention: {convention!r} is not one of {CONVENTIONS}; use 'classic' or 'modified'")
+    if not isinstance(name, str):
+        raise ValueError(f"name: expected text, got {name!r}")
+    for field_name, values in (("dh", dh), ("masses", masses), ("coms", coms), ("inertias", inertias)):
+        if isinstance(values, (str, bytes)) or not hasattr(values, "__len__") or not hasattr(values, "__getitem__"):
+            raise ValueError(f"{field_name}: expected a list with one entry per link, got {values!r}")
     count = len(dh)
     if count == 0:
         raise ValueError("dh: a robot needs at least one link (one DH row per joint)")

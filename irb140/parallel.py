@@ -43,7 +43,11 @@ from .models import Robot
 
 LOOPBACK = "127.0.0.1"
 ASSIGN, RESULT = 11, 12  # MPI message tags
-WATCHDOG = "irb140-cluster-watchdog"  # names the watchdog process (for ps, and so watchdogs spare each other)
+WATCHDOG = "irb140-cluster-watchdog"  # names the watchdog process (for ps)
+# Set in the environment of every process a cluster launches, its value the cluster's own folder:
+# stopping a cluster stops exactly the processes that carry its mark (and their descendants), never
+# other processes of the owner's
+MARK = "IRB140_CLUSTER"
 NO_ENGINES_GRACE_S = 3.0  # how long a run waits for an engine to come back before giving up
 
 
@@ -127,15 +131,17 @@ def cluster(engines: int = 2, mpi: bool = False, ip: str = LOOPBACK, timeout: fl
     from traitlets.config import Config
 
     check_engine_count(engines, "MPI ranks" if mpi else "engines", busy=engines - 1 if mpi else engines)
+    profile_dir = tempfile.mkdtemp(prefix="irb140-ipp-")
+    mark = {MARK: profile_dir}  # every process this cluster launches carries it (module text below)
     config = Config()
+    config.LocalControllerLauncher.environment = dict(mark)
+    config.LocalEngineSetLauncher.environment = dict(mark)
     if mpi:
         config.MPILauncher.mpi_cmd = [str(_check_mpi(launcher))]
-        config.MPILauncher.environment = {"UCX_NET_DEVICES": "lo"} if ip == LOOPBACK else {}
+        config.MPIEngineSetLauncher.environment = {**({"UCX_NET_DEVICES": "lo"} if ip == LOOPBACK else {}), **mark}
     if engine_prefix:
         config.LocalEngineLauncher.engine_cmd = [*engine_prefix, sys.executable, "-m", "ipyparallel.engine"]
-    profile_dir = tempfile.mkdtemp(prefix="irb140-ipp-")
-    already_running = descendants(os.getpid())
-    guard = _start_watchdog(profile_dir, already_running)
+    guard = _start_watchdog(profile_dir)
     previous_handlers = _stop_on_signals()
     started: dict[int, int] = {}
     client = handle = None
@@ -144,26 +150,32 @@ def cluster(engines: int = 2, mpi: bool = False, ip: str = LOOPBACK, timeout: fl
                              profile_dir=profile_dir, log_level=40, shutdown_atexit=True,
                              engine_timeout=int(timeout))
         handle.start_controller_sync()
-        handle.start_engines_sync()
-        client = handle.connect_client_sync()
         try:
+            handle.start_engines_sync()
+            client = handle.connect_client_sync()
             client.wait_for_engines(engines, timeout=timeout, interactive=False)
-        except TimeoutError:
+        except (TimeoutError, ipp.error.EngineError) as error:
             output = ""
             with contextlib.suppress(Exception):
                 output = handle.engine_set.get_output()[-2000:]
+            kind = "MPI engines" if mpi else "engines"
+            if isinstance(error, ipp.error.EngineError):  # ipyparallel's own error: say it as ours
+                reason = f"the {kind} exited before they started ({error})"
+                reason += f", run under engine_prefix {list(engine_prefix)}" if engine_prefix else ""
+            else:
+                reason = f"only {len(client.ids)} of {engines} {kind} started within {timeout:.0f} s"
             raise ClusterError(
-                f"only {len(client.ids)} of {engines} {'MPI ' if mpi else ''}engines started within {timeout:.0f} s. "
+                reason + ". "
                 "Check that irb140 and ipyparallel import in this interpreter"
                 + (", that mpi4py and mpiexec work (`mpiexec -n 2 python -c 'import mpi4py.MPI'`)" if mpi else "")
                 + " and that no firewall blocks ports on " + ip + ". Engine output:\n" + output
             ) from None
-        started.update(_identities(descendants(os.getpid()) - already_running - {guard.pid}))
+        started.update(cluster_processes(profile_dir))
         yield client
     finally:
         # everything started for this cluster, also what was re-parented since (an engine whose
-        # mpiexec was killed belongs to init now)
-        started.update(_identities(descendants(os.getpid()) - already_running - {guard.pid}))
+        # mpiexec was killed belongs to init now); nothing else the owner runs
+        started.update(cluster_processes(profile_dir, started))
         if client is not None:
             with contextlib.suppress(Exception):
                 client.close()
@@ -195,13 +207,12 @@ def _same_process(pid: int, start: int) -> bool:
     return _start_time(pid) == start
 
 
-def _start_watchdog(profile_dir: str, already_running: set[int]) -> subprocess.Popen:
+def _start_watchdog(profile_dir: str) -> subprocess.Popen:
     """A small process that outlives this one: if this process dies without stopping its cluster
     (SIGKILL, a crash), it kills every process the cluster started and removes ``profile_dir``.
     It learns of this process's death from the end of its stdin pipe. Its own session keeps it
     out of the terminal's SIGHUP and SIGINT."""
-    code = (f"from irb140.parallel import watchdog; watchdog({os.getpid()}, {profile_dir!r}, "
-            f"{sorted(already_running)!r})")
+    code = f"from irb140.parallel import watchdog; watchdog({os.getpid()}, {profile_dir!r})"
     return subprocess.Popen([sys.executable, "-c", code, WATCHDOG], stdin=subprocess.PIPE,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
 
@@ -217,17 +228,12 @@ def _stop_watchdog(guard: subprocess.Popen):
         guard.wait()
 
 
-def _is_watchdog(pid: int) -> bool:
-    with contextlib.suppress(OSError):
-        return WATCHDOG.encode() in Path(f"/proc/{pid}/cmdline").read_bytes()
-    return False
-
-
-def watchdog(owner: int, profile_dir: str, already_running, poll_s: float = 0.5):
+def watchdog(owner: int, profile_dir: str, poll_s: float = 0.5):
     """The watchdog's loop (run in its own process by :func:`cluster`): every ``poll_s`` seconds
-    note the processes ``owner`` has started since (and their descendants, wherever they were
-    re-parented); when ``owner`` dies without saying "done", stop them all and remove the folder."""
-    me, before, tracked = os.getpid(), set(already_running), {}
+    note the cluster's processes (:func:`cluster_processes`, wherever they were re-parented); when
+    ``owner`` dies without saying "done", stop them all and remove the folder. Nothing else of the
+    owner's is touched."""
+    tracked: dict[int, int] = {}
     while True:
         ready, _, _ = select.select([sys.stdin], [], [], poll_s)
         if ready:
@@ -238,16 +244,9 @@ def watchdog(owner: int, profile_dir: str, already_running, poll_s: float = 0.5)
                 break  # the pipe's other end closed: the owner is gone
         if os.getppid() != owner:
             break
-        tree = _children()
-        found = _descendants_in(tree, [owner]) - before - {me}
-        found |= _descendants_in(tree, [p for p, s in tracked.items() if _same_process(p, s)])
-        for pid in found:
-            if pid not in tracked and not _is_watchdog(pid):
-                start = _start_time(pid)
-                if start is not None:
-                    tracked[pid] = start
-    tree = _children()
-    tracked.update(_identities(_descendants_in(tree, list(tracked)) - {me}))
+        tracked.update(cluster_processes(profile_dir, tracked))
+    tracked.update(cluster_processes(profile_dir, tracked))
+    tracked.pop(os.getpid(), None)
     _reap(tracked, grace=3.0, terminate_first=True)
     shutil.rmtree(profile_dir, ignore_errors=True)
 
@@ -297,6 +296,27 @@ def _descendants_in(children: dict[int, list[int]], roots) -> set[int]:
                 found.add(child)
                 stack.append(child)
     return found
+
+
+def _marked(mark: str) -> set[int]:
+    """The processes whose environment carries ``IRB140_CLUSTER=<mark>``."""
+    needle = f"\0{MARK}={mark}\0".encode()
+    found = set()
+    for entry in Path("/proc").glob("[0-9]*"):
+        with contextlib.suppress(OSError, ValueError):
+            if needle in b"\0" + entry.joinpath("environ").read_bytes():
+                found.add(int(entry.name))
+    return found
+
+
+def cluster_processes(mark: str, tracked: dict[int, int] | None = None) -> dict[int, int]:
+    """pid -> start time of the processes a cluster launched: those whose environment carries its
+    mark (controller, engines, their nannies, mpiexec and its ranks, which inherit it), their
+    descendants, and the descendants of ``tracked`` processes that still run. Only what the
+    cluster itself launched: the owner's other children (a viewer's server, a Pool's workers,
+    another cluster) never carry this mark."""
+    roots = _marked(mark) | {pid for pid, start in (tracked or {}).items() if _same_process(pid, start)}
+    return _identities(roots | _descendants_in(_children(), roots))
 
 
 def descendants(pid: int) -> set[int]:

@@ -22,7 +22,7 @@ import sympy as sp
 from .ring import TrigRing
 from .rnea import rnea_in_ring
 from .symbols import joint_symbols
-from .drives import DriveTrain, drive_symbols, friction_columns
+from .drives import DriveTrain, check_drive_train, drive_symbols, friction_columns
 from .kinematics import LinkConstants, check_joint_state, numeric_constants
 from .models import Robot, exact, inertial_symbols, symbolic_robot
 from .rnea import rnea_generic
@@ -116,8 +116,7 @@ def regressor(robot: Robot, drives: DriveTrain | None = None) -> Regressor:
     polynomials = tuple(tuple(trig.to_terms(trig.derivative(poly, column)) for column in columns) for poly in tau)
     if drives is None:
         return Regressor(robot, parameters, q, qd, qdd, polynomials)
-    if drives.dof != n:
-        raise ValueError(f"drives: {drives.dof} drives for a {n}-joint robot; give one per joint")
+    check_drive_train(drives, n, "robot")
     parameters += tuple(symbol for joint in range(1, n + 1) for symbol in drive_symbols(joint))
     return Regressor(robot, parameters, q, qd, qdd, polynomials, coulomb_scale=drives.coulomb_scale)
 
@@ -148,6 +147,7 @@ def numeric_regressor(robot: Robot, q, qd, qdd, drives: DriveTrain | None = None
             tau = rnea_generic(robot, constants, cos_q, sin_q, list(qd), list(qdd), list(gravity))
             columns.append([np.broadcast_to(t, q.shape[1:]) for t in tau])
     if drives is not None:
+        check_drive_train(drives, n, "robot")
         for joint in range(n):
             for value in friction_columns(drives.coulomb_scale, qd[joint], qdd[joint]):
                 column = [np.zeros(q.shape[1:]) for _ in range(n)]

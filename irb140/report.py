@@ -25,6 +25,11 @@ SECTIONS = {  # what each section of bench.json holds (checked by load_report)
 
 
 
+class ReportError(ValueError):
+    """A stored result file that is damaged or of another shape: the message names the file or
+    field and the command that writes it afresh."""
+
+
 def check_report(report: dict, require: tuple[str, ...] = ()) -> dict:
     """Check that ``report`` has the shape ``bench_all`` writes; raise ``ValueError`` naming the
     first field that is missing or wrong. ``require`` names sections that must be present."""
@@ -32,7 +37,7 @@ def check_report(report: dict, require: tuple[str, ...] = ()) -> dict:
 
     def need(condition, field_name, what):
         if not condition:
-            raise ValueError(f"bench report: {field_name} {what}; {fix}")
+            raise ReportError(f"bench report: {field_name} {what}; {fix}")
 
     need(isinstance(report, dict), "the report", "is not a JSON object")
     need(report.get("schema") == BENCH_SCHEMA_VERSION, "schema",
@@ -68,7 +73,7 @@ def load_report(path: str | Path = "results/bench.json", require: tuple[str, ...
     except FileNotFoundError:
         raise FileNotFoundError(f"{path}: no benchmark results; run `python -m irb140 bench all`") from None
     except (ValueError, UnicodeDecodeError) as error:
-        raise ValueError(f"{path}: not valid JSON ({error}); rerun `python -m irb140 bench all`") from None
+        raise ReportError(f"{path}: not valid JSON ({error}); rerun `python -m irb140 bench all`") from None
     return check_report(report, require)
 
 
@@ -135,6 +140,14 @@ def measured_markdown(results: str | Path = "results") -> str:
     report = load_report(results / "bench.json")
     slow = load_stored(results / "bench_derive.json", "bench derive")
     runs = load_stored(results / "bench_parallel.json", "bench parallel")
+    try:
+        return _measured_rows(report, slow, runs)
+    except (KeyError, TypeError, AttributeError, IndexError, ValueError) as error:
+        raise ReportError(f"{results}: the stored results lack what the table needs ({type(error).__name__}: "
+                          f"{str(error)[:120]}); rerun the benchmark that writes them") from None
+
+
+def _measured_rows(report: dict, slow: dict, runs: dict) -> str:
     rows = [("what", "target", "measured")]
     models = report["derive"]["models"]
     short = {"IRB 140 (paper, Table I)": "paper", "IRB 140 (datasheet geometry)": "datasheet"}
@@ -213,11 +226,14 @@ def load_stored(path: str | Path, command: str) -> dict:
     naming ``command`` (the ``python -m irb140 bench ...`` that writes it) if absent or damaged."""
     path = Path(path)
     try:
-        return json.loads(path.read_text())
+        stored = json.loads(path.read_text())
     except FileNotFoundError:
         raise FileNotFoundError(f"{path}: no stored results; run `python -m irb140 {command}`") from None
     except (ValueError, UnicodeDecodeError) as error:
-        raise ValueError(f"{path}: not valid JSON ({error}); rerun `python -m irb140 {command}`") from None
+        raise ReportError(f"{path}: not valid JSON ({error}); rerun `python -m irb140 {command}`") from None
+    if not isinstance(stored, dict):
+        raise ReportError(f"{path}: not a JSON object; rerun `python -m irb140 {command}`")
+    return stored
 
 
 def levels_table(derive_report: dict) -> str:
@@ -488,7 +504,7 @@ def plot_crossover(crossover: dict, analysis: dict, path: Path | None = None):
 
 
 __all__ = [
-    "BENCH_SCHEMA_VERSION", "best_speedups", "check_report", "crossover_table", "derive_table", "engines_for_speedup",
+    "BENCH_SCHEMA_VERSION", "ReportError", "best_speedups", "check_report", "crossover_table", "derive_table", "engines_for_speedup",
     "extrapolation_table", "levels_table", "load_report", "load_stored", "measured_markdown", "numeric_table",
     "parallel_runs_table", "plot_crossover", "plot_growth", "plot_parallel", "summary_table",
 ]

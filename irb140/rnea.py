@@ -28,7 +28,7 @@ from .kinematics import (
     LinkConstants, add, check_joint_state, cross, joint_trig, link_constants, link_rotation, link_translation,
     matTvec, matvec, numeric_constants,
 )
-from .drives import DriveTrain
+from .drives import DriveTrain, check_drive_train
 from .models import Robot
 
 Z = [0, 0, 1]
@@ -169,8 +169,7 @@ def rnea(robot: Robot, q: Any, qd: Any, qdd: Any, gravity: Any = None, drives: D
                        list(qd), list(qdd), list(g))
     tau = np.array([np.broadcast_to(t, q.shape[1:]) for t in tau], dtype=float)
     if drives is not None:
-        if drives.dof != n:
-            raise ValueError(f"drives: {drives.dof} drives for a {n}-joint robot; give one per joint")
+        check_drive_train(drives, n, "robot")
         tau = tau + drives.torques(qd, qdd)
     return tau
 

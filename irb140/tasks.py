@@ -62,6 +62,8 @@ def task_list(n: int, granularity: str = "columns") -> list[Task]:
     """
     if granularity not in GRANULARITIES:
         raise ValueError(f"granularity: {granularity!r} is not one of {GRANULARITIES}")
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise ValueError(f"n: expected a whole number of joints >= 1, got {n!r}")
     every = tuple(range(n))
     if granularity == "columns":
         return ([Task("M", tuple(range(j, n)), column=j) for j in range(n)]
@@ -146,6 +148,8 @@ def _key(task: Task, row: int):
 
 def run_task(robot: Robot, task: Task, simplify: str = "canonical") -> TaskResult:
     """Compute one task: a pure function of its arguments (it runs the same anywhere)."""
+    if simplify not in LEVELS:
+        raise ValueError(f"simplify: {simplify!r} is not one of {LEVELS}")
     start = time.perf_counter()
     n = robot.dof
     q, qd_symbols, _ = joint_symbols(n)

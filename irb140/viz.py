@@ -22,6 +22,7 @@ import contextlib
 import io
 import os
 import re
+import select
 import subprocess
 import sys
 import time
@@ -30,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from .files import atomic_open, checked_target
-from .kinematics import forward_kinematics
+from .kinematics import check_joint_array, forward_kinematics
 from .models import DATASHEET_DH, Payload, Robot, datasheet
 
 LOOPBACK = "127.0.0.1"
@@ -77,29 +78,41 @@ class ViewerError(RuntimeError):
     """The meshcat server could not be started."""
 
 
-def start_server(host: str = LOOPBACK, timeout: float = 30.0):
-    """Start :func:`serve` in a child process; returns (process, zmq_url, web_url)."""
+def start_server(host: str = LOOPBACK, timeout: float = 30.0, command=None):
+    """Start :func:`serve` in a child process; returns (process, zmq_url, web_url).
+
+    The wait for the server's two URLs is bounded by ``timeout`` seconds even when the server
+    prints nothing at all (the reads wait on ``select``, never in a blocking read); a server that
+    exits or stays silent is stopped and reported as a :class:`ViewerError`. ``command`` replaces
+    the server's command line (the tests use it to stand in a server that hangs)."""
     code = f"from irb140.viz import serve; serve({host!r})"
     # the trailing word only names the process, for whoever lists processes (ps, the tests)
-    process = subprocess.Popen([sys.executable, "-c", code, "meshcat-server"], stdout=subprocess.PIPE,
-                               stderr=subprocess.PIPE, text=True, start_new_session=True)
-    urls, deadline = {}, time.monotonic() + timeout
+    process = subprocess.Popen(list(command or [sys.executable, "-c", code, "meshcat-server"]),
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+    urls, pending, deadline = {}, b"", time.monotonic() + timeout
     while len(urls) < 2:
-        line = process.stdout.readline()
-        if not line:
-            if process.poll() is not None or time.monotonic() > deadline:
-                error = process.stderr.read() if process.poll() is not None else ""
-                stop_server(process)
-                raise ViewerError(f"the meshcat server did not start (is meshcat installed? pip install meshcat): "
-                                  f"{error[-800:]}")
-            continue
-        match = re.match(r"^(zmq_url|web_url)=(.*)$", line.strip())
-        if match:
-            urls[match.group(1)] = match.group(2)
+        left = deadline - time.monotonic()
+        ready = select.select([process.stdout], [], [], left)[0] if left > 0 else []
+        chunk = os.read(process.stdout.fileno(), 65536) if ready else b""
+        if not chunk:  # end of output (the server exited) or the time is up
+            silent = not ready
+            stop_server(process, keep_stderr=True)
+            error = process.stderr.read().decode(errors="replace")
+            process.stderr.close()
+            reason = (f"printed no address within {timeout:.0f} s" if silent
+                      else f"exited with code {process.returncode}")
+            raise ViewerError(f"the meshcat server did not start: it {reason} (is meshcat installed? pip install "
+                              f"meshcat){': ' + error[-800:] if error else ''}")
+        pending += chunk
+        *lines, pending = pending.split(b"\n")
+        for line in lines:
+            match = re.match(r"^(zmq_url|web_url)=(.*)$", line.decode(errors="replace").strip())
+            if match:
+                urls[match.group(1)] = match.group(2)
     return process, urls["zmq_url"], urls["web_url"]
 
 
-def stop_server(process: subprocess.Popen):
+def stop_server(process: subprocess.Popen, keep_stderr: bool = False):
     """Stop a server process (and wait for it)."""
     if process.poll() is None:
         process.terminate()
@@ -108,7 +121,7 @@ def stop_server(process: subprocess.Popen):
         except subprocess.TimeoutExpired:
             process.kill()
             process.wait()
-    for stream in (process.stdout, process.stderr):
+    for stream in (process.stdout, None if keep_stderr else process.stderr):
         with contextlib.suppress(Exception):
             stream.close()
 
@@ -245,6 +258,9 @@ class Viewer:
 
         if style not in STYLES:
             raise ValueError(f"style: {style!r} is not one of {STYLES}")
+        if load is not None and not isinstance(load, Payload):
+            raise ValueError(f"load: expected a payload, e.g. load=irb140.models.payload(6, com=[0, 0, 0.05]), "
+                             f"got {load!r}")
         if style == "auto":
             style = "silhouette" if has_datasheet_geometry(robot) else "sticks"
         if style == "silhouette":
@@ -312,10 +328,14 @@ class Viewer:
 
     def frames(self, q) -> np.ndarray:
         """The transforms the viewer uses for the frames at pose q (those of the kinematics)."""
-        return forward_kinematics(self.robot, np.asarray(q, dtype=float))
+        return forward_kinematics(self.robot, check_joint_array(q, self.robot.dof, "q"))
 
     def show(self, q):
-        """Pose the robot at joint angles ``q`` (rad)."""
+        """Pose the robot at joint angles ``q`` (rad), shape (n,)."""
+        q = check_joint_array(q, self.robot.dof, "q")
+        if q.ndim != 1:
+            raise ValueError(f"q: expected one pose of {self.robot.dof} joint angles, got shape {np.shape(q)}; "
+                             "use animate() for a trajectory")
         frames = self.frames(q)
         with self._talking() as visualizer:
             for index, frame in enumerate(frames):
@@ -324,7 +344,13 @@ class Viewer:
     def animate(self, trajectory, trace: bool = True, max_rate: float = 50.0, play: bool = True):
         """A meshcat animation of ``trajectory`` at its real time rate (samples thinned to at
         most ``max_rate`` per second), with the tool path drawn as a line if ``trace``."""
-        t = np.asarray(trajectory.t, dtype=float)
+        if isinstance(max_rate, bool) or not isinstance(max_rate, (int, float)) or not 0 < max_rate < float("inf"):
+            raise ValueError(f"max_rate: {max_rate!r} frames per second; give a positive number (default 50)")
+        t = np.asarray(getattr(trajectory, "t", None), dtype=float)
+        if t.ndim != 1 or t.size == 0 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
+            raise ValueError("trajectory: needs at least one sample and times t that are finite and increasing "
+                             "(e.g. irb140.trajectory.demo_trajectory())")
+        check_joint_array(trajectory.q, self.robot.dof, "trajectory.q")
         step = max(1, int(round((1.0 / max_rate) / (t[1] - t[0])))) if t.size > 1 else 1
         picked = np.arange(0, t.size, step)
         rate = 1.0 / (t[picked[1]] - t[picked[0]]) if picked.size > 1 else 1.0

@@ -125,7 +125,7 @@ def nested(depth):
 @pytest.mark.parametrize("payload, message", [
     (["sym", "__import__('os').system('touch MARKER')"], "not one the package writes"),
     (["sym", "({ extern int system(const char*); system(\"touch MARKER\"); 0; })"], "not one the package writes"),
-    (["sym", "qd9"], "not this robot's joints"),
+    (["sym", "qd9"], r"a G entry in symbols \['qd9'\]; G depends only on q"),
     (nested(300), "deeper than 200"),
     (["int", "9" * 4300], "at most 100 digits"),
     (["rat", "1", "0"], "denominator 0"),
@@ -218,3 +218,91 @@ def test_json_nested_past_the_parsers_limit_is_refused(tmp_path):
     path.write_text('{"format": "irb140-dynamics-model", "content": ' + "[" * 100000 + "]" * 100000 + "}")
     with pytest.raises(ModelFileError, match="not a readable model file"):
         load_model(path)
+
+
+def _forged_double_g2(path):
+    """The attack of the review: G2 doubled, checksum recomputed (the canonical file's terms)."""
+    def change(document):
+        document["content"]["G"][1] = [[e, 2 * int(num), den] for e, num, den in document["content"]["G"][1]]
+    forged(path, change)
+
+
+@pytest.mark.skipif(__import__("os").geteuid() != 0, reason="needs root to give a file to another user")
+def test_a_model_file_in_a_folder_others_can_write_is_never_loaded(tmp_path):
+    import os
+    from irb140.models import datasheet
+    robot = datasheet()
+    truth = derive(robot).G[1]
+    shared = tmp_path / "shared"
+    shared.mkdir()
+    shared.chmod(0o1777)  # like /tmp: anybody may put a file here
+    load_or_derive(robot, directory=tmp_path / "mine")
+    path = cache_path(robot, "canonical", shared)
+    path.write_bytes(cache_path(robot, "canonical", tmp_path / "mine").read_bytes())
+    _forged_double_g2(path)
+    os.chown(path, 65534, 65534)  # nobody's
+    assert load_model(path, robot=robot).G[1] == 2 * truth  # the forgery itself is well formed
+    with pytest.warns(UserWarning, match="not using the model cache: .* writable by group or others"):
+        assert load_or_derive(robot, directory=shared).G[1] == truth
+    # in a folder of ours, a file that another user owns or others can write is not trusted either
+    mine = tmp_path / "mine"
+    theirs = cache_path(robot, "canonical", mine)
+    theirs.write_bytes(path.read_bytes())
+    os.chown(theirs, 65534, 65534)
+    with pytest.warns(UserWarning, match="belongs to another user"):
+        assert load_or_derive(robot, directory=mine).G[1] == truth
+    assert theirs.stat().st_uid == os.geteuid() and not theirs.stat().st_mode & 0o022  # replaced by ours
+    theirs.chmod(0o666)
+    with pytest.warns(UserWarning, match="writable by group or others"):
+        assert load_or_derive(robot, directory=mine).G[1] == truth
+
+
+@pytest.mark.parametrize("quantity, row, generator, message", [
+    ("G", 1, "qd", "degree 1 in qd"), ("M", (1, 1), "qdd", "with qdd"), ("Cqd", 0, "qdd", "with qdd"),
+    ("Cqd", 1, "none", "degree 0 in qd"), ("G", 0, "s2", "sin q_i to a power above 1"),
+])
+def test_a_canonical_entry_may_use_only_what_its_quantity_depends_on(tmp_path, quantity, row, generator, message):
+    robot = planar_2link()
+    load_or_derive(robot, directory=tmp_path)
+    path = cache_path(robot, "canonical", tmp_path)
+    offset = {"qd": 4, "qdd": 6, "s2": 1, "none": None}[generator]
+
+    def change(document):
+        entries = document["content"][quantity]
+        entry = entries[row[0]][row[1]] if isinstance(row, tuple) else entries[row]
+        exponents = [0] * 8
+        if offset is not None:
+            exponents[offset] = 1 if generator != "s2" else 3
+        entry.append([exponents, 1, 7])
+    forged(path, change)
+    with pytest.raises(ModelFileError, match=message):
+        load_model(path, robot=robot)
+
+
+@pytest.mark.parametrize("quantity, symbol", [("G", "qd1"), ("M", "qdd2"), ("Cqd", "qdd1")])
+def test_a_raw_entry_may_use_only_what_its_quantity_depends_on(tmp_path, quantity, symbol):
+    robot, path = raw_model_file(tmp_path)
+    entry = ["mul", ["sym", symbol], ["int", "3"]]
+    forged(path, lambda d: (d["content"][quantity][1].__setitem__(0, entry) if quantity == "M"
+                            else d["content"][quantity].__setitem__(0, entry)))
+    with pytest.raises(ModelFileError, match=f"a {quantity} entry in symbols \\['{symbol}'\\]"):
+        load_model(path, robot=robot)
+
+
+def test_a_format_version_written_as_text_is_named_as_such(tmp_path):
+    robot, path = raw_model_file(tmp_path)
+    document = json.loads(path.read_text())
+    document["format_version"] = str(document["format_version"])
+    path.write_text(json.dumps(document))
+    with pytest.raises(ModelFileError, match=r"format version '3' is not a whole number"):
+        load_model(path)
+
+
+def test_a_relative_xdg_cache_home_is_ignored(monkeypatch):
+    from pathlib import Path
+    from irb140.files import cache_dir
+    monkeypatch.delenv("IRB140_CACHE_DIR", raising=False)
+    monkeypatch.setenv("XDG_CACHE_HOME", "relative/cache")
+    assert cache_dir() == Path.home() / ".cache" / "irb140"
+    monkeypatch.setenv("XDG_CACHE_HOME", "/somewhere/cache")
+    assert cache_dir() == Path("/somewhere/cache/irb140")

@@ -56,6 +56,76 @@ def test_seeding_never_overwrites_a_students_work_and_reset_keeps_a_backup(tmp_p
         lab.reset("99", tmp_path)
 
 
+def test_ten_resets_in_a_row_keep_ten_backups_each_the_students_version(tmp_path):
+    lab.seed(tmp_path)
+    lesson = tmp_path / LESSON
+    for attempt in range(10):
+        lesson.write_text(lesson.read_text() + f"\n<!-- attempt {attempt} -->")  # JSON stays readable by eye only
+        lab.reset("01", tmp_path)
+    backups = sorted((tmp_path / ".backup").glob("01_dh_kinematics-*.ipynb"))
+    assert len(backups) == 10
+    assert sorted(b.read_text().rsplit("attempt ", 1)[1][0] for b in backups) == [str(k) for k in range(10)]
+
+
+def test_reset_from_the_command_line_twice_in_a_second_keeps_both_backups(tmp_path):
+    lab.seed(tmp_path)
+    for attempt in range(2):
+        (tmp_path / LESSON).write_text(f"my attempt {attempt}")
+        subprocess.run([sys.executable, str(ROOT / "tools" / "lab.py"), "reset", "01", str(tmp_path)], check=True,
+                       capture_output=True)
+    assert sorted(b.read_text() for b in (tmp_path / ".backup").iterdir()) == ["my attempt 0", "my attempt 1"]
+
+
+def test_links_and_odd_files_in_the_lab_are_never_written_through(tmp_path):
+    outside = tmp_path / "outside"
+    outside.mkdir()
+    workspace = tmp_path / "lab"
+    workspace.mkdir()
+    (workspace / LESSON).symlink_to(outside / "missing.ipynb")  # dangling: seed must not create its target
+    lab.seed(workspace, report=lambda line: None)
+    assert list(outside.iterdir()) == [] and (workspace / LESSON).is_symlink()
+    mine = outside / "mine.ipynb"
+    mine.write_text("the student's own file, kept elsewhere")
+    (workspace / LESSON).unlink()
+    (workspace / LESSON).symlink_to(mine)
+    lab.reset("01", workspace)
+    assert mine.read_text() == "the student's own file, kept elsewhere"  # the link's target is untouched
+    assert not (workspace / LESSON).is_symlink() and "Lesson 01" in (workspace / LESSON).read_text()
+    assert [b.read_text() for b in (workspace / ".backup").iterdir()] == ["the student's own file, kept elsewhere"]
+
+
+@pytest.mark.parametrize("odd", ["lab is a file", "backup is a file", "lesson is a folder"])
+def test_a_lab_folder_in_an_odd_state_gets_a_clear_error(tmp_path, odd):
+    workspace = tmp_path / "lab"
+    if odd == "lab is a file":
+        workspace.write_text("not a folder")
+        with pytest.raises(SystemExit, match="is a file, not a folder"):
+            lab.seed(workspace)
+        return
+    lab.seed(workspace)
+    if odd == "backup is a file":
+        (workspace / ".backup").write_text("not a folder")
+        with pytest.raises(SystemExit, match="is not a folder, so nothing can be backed up"):
+            lab.reset("01", workspace)
+        assert "Lesson 01" in (workspace / LESSON).read_text()  # nothing lost
+    else:
+        (workspace / LESSON).unlink()
+        (workspace / LESSON).mkdir()
+        with pytest.raises(SystemExit, match="is a folder, not a lesson"):
+            lab.reset("01", workspace)
+
+
+def test_make_lab_reset_passes_the_lesson_as_one_argument_never_to_the_shell(tmp_path):
+    """LESSON='03; touch x' must not run touch; LESSON='03 DIR' must not seed into DIR."""
+    shutil.copytree(ROOT, tmp_path / "clone", ignore=shutil.ignore_patterns(".venv", "lab", ".git", "results"))
+    clone = tmp_path / "clone"
+    (clone / ".venv").symlink_to(ROOT / ".venv")  # the set-up is done: make needs only its stamp
+    for value in ("03; touch injected", "03 elsewhere"):
+        result = subprocess.run(["make", "-s", "lab-reset", f"LESSON={value}"], cwd=clone, capture_output=True, text=True)
+        assert result.returncode != 0 and "no single lesson" in result.stderr, result.stderr
+    assert not (clone / "injected").exists() and not (clone / "elsewhere").exists()
+
+
 def test_the_lab_command_listens_on_loopback_and_allows_root_only_for_root(tmp_path):
     command = lab.jupyter_command(tmp_path, "jupyter")
     assert "--ip=127.0.0.1" in command and f"--ServerApp.root_dir={tmp_path}" in command

@@ -70,3 +70,45 @@ def test_unusable_arguments_get_one_line_and_exit_code_2_with_nothing_written(tm
         assert len(lines) == 1 and message in lines[0], (arguments, result.stderr)
         assert "Traceback" not in result.stderr
     assert sorted(p.name for p in tmp_path.rglob("*")) == ["folder"]
+
+
+def test_a_benchmark_run_never_replaces_the_stored_study(tmp_path):
+    """`bench all` in a folder with a study writes a new folder under results/runs/ and leaves the study
+    as it was; an explicit --results folder that holds a study is refused without --replace."""
+    import shutil
+    from pathlib import Path
+    stored = Path(__file__).resolve().parents[1] / "results"
+    shutil.copytree(stored, tmp_path / "results")
+    before = {p.name: p.read_bytes() for p in (tmp_path / "results").iterdir() if p.is_file()}
+    result = run("bench", "all", "--budget", "5", "--stages", "derive", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert {p.name: p.read_bytes() for p in (tmp_path / "results").iterdir() if p.is_file()} == before
+    runs = list((tmp_path / "results" / "runs").iterdir())
+    assert len(runs) == 1 and (runs[0] / "bench.json").exists() and f"writing to {runs[0].relative_to(tmp_path)}" in result.stdout
+    result = run("bench", "all", "--budget", "5", "--results", "results", cwd=tmp_path)
+    assert result.returncode == 2 and "already holds bench.json" in result.stderr and "--replace" in result.stderr
+    assert (tmp_path / "results" / "bench.json").read_bytes() == before["bench.json"]
+    # the table the README shows is still printed from the stored study
+    assert run("bench", "report", cwd=tmp_path).stdout == run("bench", "report", "--results", str(stored), cwd=tmp_path).stdout
+
+
+def test_bench_report_on_damaged_results_and_unknown_stages_are_one_line_errors(tmp_path):
+    (tmp_path / "damaged").mkdir()
+    (tmp_path / "damaged" / "bench.json").write_text("{not json")
+    result = run("bench", "report", "--results", str(tmp_path / "damaged"), cwd=tmp_path)
+    assert result.returncode == 2 and "not valid JSON" in result.stderr and "Traceback" not in result.stderr
+    (tmp_path / "damaged" / "bench.json").write_text("[1, 2]")
+    result = run("bench", "report", "--results", str(tmp_path / "damaged"), cwd=tmp_path)
+    assert result.returncode == 2 and "not a JSON object" in result.stderr and "Traceback" not in result.stderr
+    result = run("bench", "all", "--stages", "bogus", "--results", str(tmp_path / "new"), cwd=tmp_path)
+    assert result.returncode == 2 and "--stages: bogus is not a stage" in result.stderr
+    assert not (tmp_path / "new").exists()
+
+
+def test_bench_report_into_a_closed_pipe_prints_no_error(tmp_path):
+    from pathlib import Path
+    stored = Path(__file__).resolve().parents[1] / "results"
+    # `true` leaves before the table is written, so the write meets a closed pipe
+    result = subprocess.run(f"{sys.executable} -m irb140 bench report --results {stored} | true", shell=True,
+                            capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert result.stderr == "" and result.returncode == 0

@@ -1,6 +1,7 @@
 """Clusters die with their owner, and a run whose engines are gone ends with an error, not a hang.
 Every test starts real ipyparallel clusters (local engines and MPI ranks under mpiexec)."""
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -105,3 +106,84 @@ def test_engine_counts_are_checked_before_anything_starts():
     assert parallel.descendants(os.getpid()) == before
     with pytest.warns(UserWarning, match="more engines than cores"):
         parallel.check_engine_count((os.cpu_count() or 1) + 1)
+
+
+def test_stopping_a_cluster_spares_every_other_process_of_its_owner():
+    """Only what the cluster launched is stopped: a child the owner started while it ran, a viewer's
+    meshcat server, a multiprocessing Pool's workers and a second cluster all live on."""
+    import multiprocessing
+
+    from irb140.viz import Viewer
+    from irb140.models import planar_2link
+
+    first = parallel.Cluster(1)
+    sleeper = subprocess.Popen(["sleep", "300"])
+    viewer = Viewer(planar_2link())
+    pool = multiprocessing.get_context("spawn").Pool(1)
+    second = parallel.Cluster(1)
+    try:
+        workers = [process.pid for process in pool._pool]
+        assert pool.apply(os.getpid) in workers
+        first_engines = first.client[:].apply_sync(os.getpid)
+        first.stop()
+        deadline = time.monotonic() + 10
+        while any(alive(p) for p in first_engines) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert not any(alive(p) for p in first_engines), "the stopped cluster's engines still run"
+        assert sleeper.poll() is None, "the owner's own child was killed"
+        assert viewer.process.poll() is None, "the viewer's meshcat server was killed"
+        viewer.show([0.3, -0.2])  # and it still answers
+        assert all(alive(p) for p in workers) and pool.apply(os.getpid) in workers, "the Pool's workers were killed"
+        second_engines = second.client[:].apply_sync(os.getpid)  # it still computes
+        assert len(second_engines) == 1 and all(alive(p) for p in second_engines), "the second cluster was stopped"
+    finally:
+        first.stop()
+        second.stop()
+        pool.terminate()
+        pool.join()
+        viewer.close()
+        sleeper.kill()
+        sleeper.wait()
+
+
+SPARE = """
+import os, subprocess, time
+from irb140 import parallel
+sleeper = subprocess.Popen(["sleep", "300"])
+with parallel.cluster(1) as client:
+    engines = client[:].apply_sync(os.getpid)
+    later = subprocess.Popen(["sleep", "300"])
+    print(sleeper.pid, later.pid, *engines, flush=True)
+    time.sleep(300)
+"""
+
+
+def test_the_watchdog_stops_the_cluster_of_a_killed_owner_and_nothing_else(tmp_path):
+    owner = subprocess.Popen([sys.executable, "-c", SPARE], stdout=subprocess.PIPE, text=True,
+                             env={**os.environ, "TMPDIR": str(tmp_path), "IPP_NONINTERACTIVE": "1"})
+    sleepers = []
+    try:
+        before, later, *engines = [int(p) for p in owner.stdout.readline().split()]
+        sleepers = [before, later]
+        owner.kill()
+        owner.wait(timeout=60)
+        deadline = time.monotonic() + 30
+        while any(alive(p) for p in engines) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert not any(alive(p) for p in engines), "the killed owner's engines still run"
+        assert alive(before) and alive(later), "the watchdog killed the owner's own children"
+    finally:
+        owner.kill()
+        owner.wait()
+        for pid in sleepers:
+            with contextlib.suppress(OSError):
+                os.kill(pid, signal.SIGKILL)
+
+
+def test_engines_that_cannot_start_under_a_prefix_give_the_packages_error():
+    before = parallel.descendants(os.getpid())
+    with pytest.raises(parallel.ClusterError, match="engines"):
+        with parallel.cluster(1, engine_prefix=["false"], timeout=15):
+            pass
+    time.sleep(1)
+    assert parallel.descendants(os.getpid()) == before

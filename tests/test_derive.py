@@ -180,6 +180,36 @@ def test_a_derivation_estimated_at_hours_is_refused_before_it_starts():
     assert time.perf_counter() - start < 5
 
 
+def test_each_level_has_its_own_law_above_the_measured_growth_study():
+    """The estimate behind the refusal, level by level, against the dense chains of the stored growth
+    study (results/bench.json): never below a measurement of a second or more, at most 20 times above."""
+    import json
+    from pathlib import Path
+    from irb140.bench import growth_chain
+    from irb140.derive import estimated_seconds
+    study = json.loads((Path(__file__).parent.parent / "results" / "bench.json").read_text())["growth"]["levels"]
+    compared = {}
+    for level in ("canonical", "none", "readable", "trigsimp"):
+        for entry in study[level]:
+            if entry.get("seconds", 0) >= 1.0:
+                estimate = estimated_seconds(growth_chain(entry["n"]), level)
+                assert entry["seconds"] <= estimate <= 20 * entry["seconds"], (level, entry["n"], entry["seconds"], estimate)
+                compared[level] = compared.get(level, 0) + 1
+    assert set(compared) == {"canonical", "none", "readable", "trigsimp"}, compared
+
+
+def test_a_long_readable_derivation_is_refused_by_the_readable_law():
+    """random_chain(11) took past 11 minutes at the readable level while the canonical law put it at
+    seconds; random_chain(10) (206 s measured) stays allowed."""
+    import time
+    from irb140.derive import DerivationTooLong, estimated_seconds
+    start = time.perf_counter()
+    with pytest.raises(DerivationTooLong, match=r"a 'readable' derivation of 11 joints is estimated at about \d+ min"):
+        derive(random_chain(11), simplify="readable")
+    assert time.perf_counter() - start < 15
+    assert 206 <= estimated_seconds(random_chain(10), "readable") < 600
+
+
 def test_unknown_level_is_refused():
     with pytest.raises(ValueError, match="simplify: 'fast' is not one of"):
         derive(planar_2link(), simplify="fast")
@@ -240,3 +270,12 @@ def test_a_canonical_task_result_travels_as_plain_terms_and_comes_back_equal():
     assert back.entries.keys() == result.entries.keys()
     assert all(back.entries[key] == result.entries[key] for key in result.entries)
     assert len(back.entries[("M", 0, 0)]) > 10
+
+
+def test_a_task_of_an_unknown_level_or_a_list_for_no_joints_is_refused():
+    from irb140.tasks import run_task, task_list
+    with pytest.raises(ValueError, match="simplify: 'bogus' is not one of"):
+        run_task(planar_2link(), task_list(2)[0], "bogus")  # it silently ran trigsimp
+    for bad in (-1, 0, 2.5, True):
+        with pytest.raises(ValueError, match="n: expected a whole number of joints >= 1"):
+            task_list(bad)

@@ -108,3 +108,30 @@ def test_bad_drive_parameters_are_named():
         drive_train(2, coulomb_scale=0)
     with pytest.raises(ValueError, match="2 drives for a 6-joint"):
         rnea(datasheet(), np.zeros(6), np.zeros(6), np.zeros(6), drives=drive_train(2))
+
+
+@pytest.mark.parametrize("make, message", [
+    (lambda: drive_train(0), "dof: expected a whole number of joints >= 1"),
+    (lambda: drive_train(2.5), "dof: expected a whole number"),
+    (lambda: drive_train("2"), "dof: expected a whole number"),
+    (lambda: drive_train(2, viscous="0.5"), "drives viscous, joint 1: expected a number, got '0.5'"),
+    (lambda: drive_train(2, coulomb=None), "drives coulomb, joint 1: expected a number, got None"),
+    (lambda: drive_train(2, gear_ratio=[10, 1e200], rotor_inertia=1e-4), "gear_ratio, joint 2: .* not a finite number"),
+    (lambda: drive_train(2, coulomb_scale=0), "coulomb_scale: 0 rad/s"),
+])
+def test_drive_parameters_that_cannot_be_are_clear_errors(make, message):
+    with pytest.raises(ValueError, match=message):
+        make()
+
+
+def test_a_drive_train_built_by_hand_is_validated_and_with_drives_needs_one():
+    from irb140.drives import Drive, DriveTrain
+    with pytest.raises(ValueError, match="coulomb_scale: 0 rad/s"):
+        DriveTrain((Drive(viscous=1.0),), coulomb_scale=0)  # it gave NaN friction
+    with pytest.raises(ValueError, match="drives viscous: expected a number"):
+        Drive(viscous="x")
+    numeric = load_or_derive(datasheet()).numeric()
+    with pytest.raises(ValueError, match="drives: expected a DriveTrain"):
+        with_drives(numeric, [1, 2])
+    with pytest.raises(ValueError, match="drives: expected a DriveTrain"):
+        load_or_derive(datasheet()).with_drives([1, 2])

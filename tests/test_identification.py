@@ -4,7 +4,7 @@ their promise with noise, and the excitation stays inside the arm's ranges and s
 import numpy as np
 
 from irb140.drives import drive_train
-from irb140.identification import (IRB140_SPEED_LIMITS, base_parameters, best_excitation, estimate,
+from irb140.identification import (IRB140_SPEED_LIMITS, base_parameters, best_excitation, consistent_estimate, estimate,
                                    random_excitation, stacked_regressor, true_parameters)
 from irb140.models import datasheet
 from irb140.rnea import rnea
@@ -118,3 +118,40 @@ def test_the_consistent_estimate_fits_like_least_squares_with_real_bodies(rng):
     assert noisy.residual_rms < 1.01 * ls_rms  # no worse than 1 % above the unconstrained fit
     minimum_norm = np.linalg.lstsq(Y, measured.T.reshape(-1), rcond=None)[0]
     assert consistency_margins(minimum_norm, 6).min() < -1e-3  # what plain least squares would have said
+
+
+def test_torques_must_be_finite_and_of_the_exact_shape_of_the_regressor():
+    import pytest
+    arm = datasheet()
+    path = random_excitation(6, seed=1).sample(40)
+    Y = stacked_regressor(arm, path)
+    base = base_parameters(Y)
+    tau = rnea(arm, path.q, path.qd, path.qdd)
+    np.testing.assert_allclose(Y[:, base.columns] @ estimate(Y, base, tau).values, tau.T.reshape(-1), atol=1e-8)
+    with pytest.raises(ValueError, match=r"torques: shape \(40, 6\).*needs \(6, 40\).*looks transposed"):
+        estimate(Y, base, tau.T)
+    with pytest.raises(ValueError, match=r"torques: shape \(240,\)"):
+        estimate(Y, base, tau.reshape(-1))
+    broken = tau.copy()
+    broken[2, 7] = np.nan
+    with pytest.raises(ValueError, match="torques: 1 value"):
+        estimate(Y, base, broken)
+    with pytest.raises(ValueError, match="prior: 60 value"):
+        consistent_estimate(Y, tau, np.full(60, np.nan), links=6)
+    with pytest.raises(ValueError, match="Y: an empty regressor"):
+        base_parameters(np.zeros((0, 60)))
+    with pytest.raises(ValueError, match="Y: every entry is zero"):
+        base_parameters(np.zeros((12, 60)))
+
+
+def test_excitations_that_cannot_be_are_refused():
+    import pytest
+    from irb140.models import panda
+    for options, message in (({"margin": 0}, "margin: 0"), ({"margin": 1.5}, "leave the joint ranges"),
+                             ({"period_s": 0}, "period_s: 0"), ({"period_s": -2}, "period_s: -2")):
+        with pytest.raises(ValueError, match=message):
+            random_excitation(6, seed=0, **options)
+    with pytest.raises(ValueError, match="limits: 6 joint ranges for 7 joints"):
+        best_excitation(panda())
+    with pytest.raises(ValueError, match="candidates: expected a whole number >= 1"):
+        best_excitation(datasheet(), candidates=0)

@@ -97,3 +97,14 @@ def test_published_parameter_sets_load_with_their_own_frames_and_masses(rng):
     assert np.all(M[3:, 3:] == 0)
     # its link 2 centre of mass, read in millimetres, lies within reach of the 0.36 m upper arm
     assert np.linalg.norm(rtb_irb140().numeric()[0][1].com) < 0.36
+
+
+@pytest.mark.parametrize("field, bad, message", [
+    ("force", [0, 0, np.nan], "NaN or infinity"), ("force", [0, np.inf, 0], "NaN or infinity"),
+    ("moment", [np.nan, 0, 0], "NaN or infinity"), ("force", [0, 0, 1j], "expected real numbers"),
+    ("force", [1, 2], "expected 3 numbers"), ("moment", np.zeros((3, 1)), "expected 3 numbers"),
+    ("force", "abc", "expected 3 numbers"), ("force", [True, 0, 0], "expected real numbers"),
+])
+def test_wrench_torques_refuses_what_is_not_a_finite_real_wrench(field, bad, message):
+    with pytest.raises(ValueError, match=f"{field}: .*{message}|{field}: {message}"):
+        wrench_torques(datasheet(), np.zeros(6), **{"force": [0, 0, -50], field: bad})

@@ -208,3 +208,30 @@ def test_subs_validates_like_robot_from_rows(value, message):
     values[sp.Symbol("m1", real=True)] = value
     with pytest.raises(ValueError, match=message):
         symbolic.subs(values)
+
+
+def test_substituted_text_is_read_as_a_number_never_run_and_unknown_names_are_errors(tmp_path, monkeypatch):
+    """Robot.subs and DynamicsModel.subs once sent a string value through sympify/nsimplify, which
+    evaluates it as Python."""
+    from irb140.derive import derive
+    from irb140.models import parameter_values, planar_2link, symbolic_robot
+    monkeypatch.chdir(tmp_path)
+    symbolic = symbolic_robot(planar_2link())
+    values = parameter_values(planar_2link())
+    attack = dict(values)
+    attack[next(iter(values))] = "__import__('pathlib').Path('MARKER').touch()"
+    model = derive(symbolic)
+    for substitute in (symbolic.subs, model.subs):
+        with pytest.raises(ValueError, match="cannot read .* as a number"):
+            substitute(attack)
+        with pytest.raises(ValueError, match="'mass9' is not one of the parameters"):
+            substitute({**values, "mass9": 1})
+    assert not (tmp_path / "MARKER").exists()
+    as_text = {symbol.name: str(value) for symbol, value in values.items()}  # names and numbers as text
+    assert symbolic.subs(as_text).key() == planar_2link().key()
+    assert model.subs(as_text).G == derive(planar_2link()).G
+
+
+def test_robot_from_rows_names_a_missing_list():
+    with pytest.raises(ValueError, match="masses: expected a list with one entry per link, got None"):
+        robot_from_rows("rod", [[1, 0, 0, 0]], None, [[-0.5, 0, 0]], [[0, 1, 1]])

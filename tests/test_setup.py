@@ -103,3 +103,24 @@ def test_make_stops_before_creating_anything(tmp_path, python):
     assert not venv.exists()
     message = [line for line in result.stderr.splitlines() if line.startswith("make: ") and "***" not in line]
     assert len(message) == 1 and ("python3-venv" in message[0] or "no 'no-such-python3' found" in message[0])
+
+
+def test_make_clean_removes_only_what_the_build_made(tmp_path):
+    import shutil
+    import subprocess
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[1]
+    clone = tmp_path / "clone"
+    shutil.copytree(root, clone, ignore=shutil.ignore_patterns(  # the tracked files, as a fresh clone has them
+        ".venv", ".git", "lab", "runs", "__pycache__", "summary.json", "trajectory_*.csv", "fig*.png", "*.html",
+        "bench_demo*"))
+    stored = sorted(p.name for p in (clone / "results").iterdir())
+    assert "bench.json" in stored
+    (clone / "results" / "summary.json").write_text("{}")  # what the demo writes
+    (clone / "results" / "runs" / "20260101-000000").mkdir(parents=True)
+    (clone / "lab").mkdir()
+    (clone / "lab" / "01_dh_kinematics.ipynb").write_text("a student's work")
+    subprocess.run(["make", "clean"], cwd=clone, check=True, capture_output=True)
+    assert sorted(p.name for p in (clone / "results").iterdir()) == stored
+    assert (clone / "lab" / "01_dh_kinematics.ipynb").read_text() == "a student's work"
+    assert not (clone / "results" / "runs").exists() and not (clone / "results" / "summary.json").exists()

@@ -2,10 +2,12 @@
 the compiled cache opens only its own libraries, and files keep the modes users expect."""
 
 import os
+import signal
 import stat
 import subprocess
 import sys
 import textwrap
+import time
 from pathlib import Path
 
 import pytest
@@ -23,10 +25,26 @@ needs_cc = pytest.mark.skipif(not HAS_CC, reason="no C compiler (apt install gcc
                                   '({ extern int system(const char*); system("touch MARKER"); 0; })', "qd1 + x"])
 def test_code_generation_refuses_symbols_that_are_not_its_inputs(name):
     q = sp.symbols("q1:3", real=True)
-    program = expression_program([sp.cos(q[0]) * sp.Symbol(name)], q)
+    with pytest.raises(ValueError, match="not inputs of q for 2 joints"):
+        expression_program([sp.cos(q[0]) * sp.Symbol(name)], q)
+    program = expression_program([sp.cos(q[0])], q)  # one that passed, given a foreign symbol afterwards
+    program = type(program)(program.inputs, program.definitions, (program.outputs[0] * sp.Symbol(name),), program.trig)
     for source in (numpy_source, c_source):
         with pytest.raises(ValueError, match="not inputs of q for 2 joints"):
             source("G", program, 2, (1,))
+
+
+@pytest.mark.parametrize("name", ["c1", "s2", "x0", "p0", "r3"])
+def test_a_models_expression_may_not_use_the_names_code_generation_gives_its_own_values(name):
+    """Symbol('c1') in a model once compiled as cos q1: generation's internal names are not inputs."""
+    from irb140.model import DynamicsModel
+    from irb140.models import planar_2link
+    from irb140.derive import derive
+    model = derive(planar_2link(), simplify="none")
+    forged = DynamicsModel(model.robot, "none", model.q, model.qd, model.qdd, model.M, model.Cqd,
+                           sp.Matrix([model.G[0] + sp.Symbol(name), model.G[1]]))
+    with pytest.raises(ValueError, match=rf"uses \['{name}'\], which are not inputs of q for 2 joints"):
+        forged.numeric()
 
 
 ROBOTS = {"two": "planar_2link()", "one": "random_chain(1, seed=3)"}
@@ -160,3 +178,40 @@ def test_impossible_targets_get_clear_errors(tmp_path):
     with pytest.raises(IsADirectoryError, match="is a directory; give a file name inside it"):
         write_json(tmp_path, {})
     assert list(tmp_path.iterdir()) == []
+
+
+@needs_cc
+@pytest.mark.parametrize("how", [signal.SIGKILL, signal.SIGTERM, signal.SIGINT], ids=["SIGKILL", "SIGTERM", "SIGINT"])
+def test_a_build_killed_midway_leaves_nothing_behind_after_the_next_build(tmp_path, how):
+    cache, scratch = tmp_path / "cache", tmp_path / "tmp"
+    scratch.mkdir()
+    script = "from irb140.cache import load_or_derive; from irb140.models import datasheet; " \
+             "load_or_derive(datasheet()).numeric('c')"
+    builder = subprocess.Popen([sys.executable, "-c", script], stderr=subprocess.DEVNULL,
+                               env={**os.environ, "IRB140_CACHE_DIR": str(cache), "TMPDIR": str(scratch)})
+    deadline = time.monotonic() + 120
+    while not list((cache / "compiled").glob(".build.*/generated.c")) and time.monotonic() < deadline:
+        time.sleep(0.02)
+    time.sleep(0.5)  # the compiler is at work
+    builder.send_signal(how)
+    builder.wait(timeout=60)
+    assert builder.returncode != 0, "the build finished before the signal: nothing was tested"
+    assert list(scratch.iterdir()) == [], "the compiler's temporaries went to TMPDIR"
+    backend, error, _ = compiled_tau(cache)  # the next build, of another model
+    assert backend == "c" and error < 1e-12
+    assert [p.name for p in (cache / "compiled").iterdir() if not p.name.endswith(".so")] == []
+
+
+@needs_cc
+def test_a_folder_at_the_librarys_path_or_a_compiler_that_writes_nothing_falls_back_to_numpy(tmp_path):
+    backend, _, _ = compiled_tau(tmp_path)
+    (library,) = libraries(tmp_path)
+    library.unlink()
+    library.mkdir()  # what a path of the library's name can hold instead
+    backend, error, output = compiled_tau(tmp_path)
+    assert backend == "numpy" and error < 1e-12 and "cannot put the built library" in output, output
+    silent = tmp_path / "silent-cc"
+    silent.write_text("#!/bin/sh\nexit 0\n")
+    silent.chmod(0o755)
+    backend, error, output = compiled_tau(tmp_path / "other", env={"CC": str(silent)})
+    assert backend == "numpy" and error < 1e-12 and "reported success but wrote no library" in output, output

@@ -4,6 +4,7 @@ import os
 import re
 import shutil
 import subprocess
+import sys
 import tempfile
 from pathlib import Path
 
@@ -256,3 +257,30 @@ def test_stick_figure_draws_link_1_as_the_column_then_its_offset():
     for r in (robot, modified):
         points = link_path(r, forward_kinematics(r, np.deg2rad([30, 20, -40, 10, 50, 0])))
         np.testing.assert_allclose(points[-1], forward_kinematics(r, np.deg2rad([30, 20, -40, 10, 50, 0]))[-1][:3, 3])
+
+
+def test_a_server_that_stalls_before_printing_its_address_is_stopped_within_the_timeout():
+    import time
+    from irb140.viz import ViewerError, start_server
+    started = time.monotonic()
+    with pytest.raises(ViewerError, match="printed no address within 2 s"):
+        start_server(timeout=2.0, command=[sys.executable, "-c", "import time; time.sleep(120)"])
+    assert time.monotonic() - started < 10  # it used to wait for ever in a blocking read
+    assert not [line for line in subprocess.run(["ps", "-eo", "args"], capture_output=True, text=True).stdout.splitlines()
+                if "time.sleep(120)" in line and "ps -eo" not in line]
+
+
+def test_bad_viewer_arguments_are_clear_errors_naming_the_argument(viewer):
+    from irb140.trajectory import Trajectory
+    with pytest.raises(ValueError, match="load: expected a payload"):
+        Viewer(datasheet(), load=6)
+    with pytest.raises(ValueError, match="q: expected numbers"):
+        viewer.show("abc")
+    with pytest.raises(ValueError, match="q: expected one pose"):
+        viewer.show(np.zeros((6, 2)))
+    with pytest.raises(ValueError, match="max_rate"):
+        viewer.animate(demo_trajectory(rate=20.0), max_rate=0)
+    empty = Trajectory(np.zeros(0), *(np.zeros((6, 0)) for _ in range(3)))
+    with pytest.raises(ValueError, match="trajectory: needs at least one sample"):
+        viewer.animate(empty)
+    viewer.show(np.zeros(6))  # and the viewer still works

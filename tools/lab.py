@@ -13,10 +13,9 @@ the user is root (JupyterLab refuses to start as root without it).
 
 from __future__ import annotations
 
+import datetime
 import os
-import shutil
 import sys
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -30,33 +29,99 @@ def lesson_files() -> list[Path]:
     return [path.relative_to(LESSONS) for path in found]
 
 
-def seed(lab: Path = DEFAULT_LAB) -> list[Path]:
-    """Copy into ``lab`` every lesson it does not have yet; returns what was copied."""
+class LabError(SystemExit):
+    """A lab folder that cannot be used as it is; the message says what to change (exit status 1)."""
+
+
+def lab_folder(lab: Path) -> Path:
+    """``lab``, created when missing; a clear error when something else is in its place."""
+    if os.path.lexists(lab) and not lab.is_dir():
+        raise LabError(f"lab: {lab} is {'a broken link' if lab.is_symlink() else 'a file'}, not a folder; move it "
+                       "away or name another lab folder")
+    lab.mkdir(parents=True, exist_ok=True)
+    return lab
+
+
+def _inside(lab: Path, folder: Path) -> bool:
+    """Whether ``folder`` (followed through links) is within ``lab``."""
+    return folder.resolve() == lab.resolve() or lab.resolve() in folder.resolve().parents
+
+
+def _create(target: Path, data: bytes):
+    """Write a new file at ``target``: never through a link (a dangling one would write wherever it
+    points), never over what is there (O_EXCL)."""
+    descriptor = os.open(target, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o666)
+    with os.fdopen(descriptor, "wb") as stream:
+        stream.write(data)
+
+
+def seed(lab: Path = DEFAULT_LAB, report=print) -> list[Path]:
+    """Copy into ``lab`` every lesson it does not have yet; returns what was copied. Whatever is
+    already at a lesson's name (the student's notebook, a link, a folder) is left as it is, and
+    ``report`` says why for what is not a notebook."""
+    lab = lab_folder(lab)
     copied = []
     for relative in lesson_files():
         target = lab / relative
-        if not target.exists():
+        if target.parent != lab:
+            if os.path.lexists(target.parent) and not target.parent.is_dir():
+                report(f"skipped {relative}: {target.parent} is not a folder")
+                continue
             target.parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy2(LESSONS / relative, target)
-            copied.append(target)
+            if not _inside(lab, target.parent):
+                report(f"skipped {relative}: {target.parent} leads outside {lab}")
+                continue
+        if os.path.lexists(target):
+            if target.is_symlink() and not target.exists():
+                report(f"left {target} as it is: a link to a missing file (remove it to get the lesson)")
+            elif target.is_dir():
+                report(f"left {target} as it is: a folder, not a lesson (move it away to get the lesson)")
+            continue
+        _create(target, (LESSONS / relative).read_bytes())
+        copied.append(target)
     return copied
+
+
+def backup_path(folder: Path, stem: str) -> Path:
+    """A backup file name in ``folder`` that no earlier backup has: the time to the microsecond,
+    then -2, -3 ... should two resets fall in the same microsecond (created here, empty)."""
+    stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S-%f")
+    for count in range(1, 10_000):
+        candidate = folder / f"{stem}-{stamp}{'' if count == 1 else f'-{count}'}.ipynb"
+        try:
+            _create(candidate, b"")
+            return candidate
+        except FileExistsError:
+            continue
+    raise LabError(f"lab reset: {folder} holds too many backups of {stem}; clear some")
 
 
 def reset(lesson: str, lab: Path = DEFAULT_LAB) -> Path:
     """A fresh copy of lesson ``lesson`` ("03", or its file name) in ``lab``; the student's version
-    goes to ``lab/.backup/<name>-<time>.ipynb`` first, so nothing is lost."""
-    matches = [p for p in lesson_files() if p.parent == Path(".") and (p.name.startswith(f"{lesson}_") or p.name == lesson)]
+    goes to ``lab/.backup/<name>-<time>.ipynb`` first, so nothing is lost. A lesson that is a link
+    is backed up through the link and then replaced by a file: the file it pointed to is never
+    written."""
+    names = [p for p in lesson_files() if p.parent == Path(".")]
+    matches = [p for p in names if lesson and (p.name.startswith(f"{lesson}_") or p.name == lesson)]
     if len(matches) != 1:
-        names = ", ".join(p.name[:2] for p in lesson_files() if p.parent == Path("."))
-        raise SystemExit(f"lab reset: no single lesson {lesson!r}; give its number, one of {names}")
+        raise LabError(f"lab reset: no single lesson {lesson!r}; give its number, one of "
+                       f"{', '.join(p.name[:2] for p in names)}")
+    lab = lab_folder(lab)
     target = lab / matches[0]
-    if target.exists():
-        backup = lab / ".backup" / f"{target.stem}-{time.strftime('%Y%m%d-%H%M%S')}.ipynb"
-        backup.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copy2(target, backup)
+    if target.is_dir() and not target.is_symlink():
+        raise LabError(f"lab reset: {target} is a folder, not a lesson; move it away first")
+    if target.exists():  # the student's version (through a link too)
+        folder = lab / ".backup"
+        if os.path.lexists(folder) and not folder.is_dir():
+            raise LabError(f"lab reset: {folder} is not a folder, so nothing can be backed up there; move it away")
+        folder.mkdir(exist_ok=True)
+        backup = backup_path(folder, target.stem)
+        backup.write_bytes(target.read_bytes())
         print(f"your version is kept as {backup}")
-    target.parent.mkdir(parents=True, exist_ok=True)
-    shutil.copy2(LESSONS / matches[0], target)
+    fresh = lab / f".{target.name}.{os.getpid()}.tmp"
+    fresh.unlink(missing_ok=True)
+    _create(fresh, (LESSONS / matches[0]).read_bytes())
+    os.replace(fresh, target)  # replaces a link itself, never the file it points to
     return target
 
 
@@ -75,18 +140,18 @@ def jupyter_command(lab: Path, jupyter: str, port: int | None = None, open_brows
 def main(argv: list[str]) -> int:
     action = argv[0] if argv else "start"
     if action == "reset":
-        if len(argv) < 2:
-            raise SystemExit("lab reset: name the lesson, e.g. make lab-reset LESSON=03")
+        if len(argv) < 2 or not argv[1].strip():
+            raise LabError("lab reset: name the lesson, e.g. make lab-reset LESSON=03")
         lab = Path(argv[2]) if len(argv) > 2 else DEFAULT_LAB
         print(f"fresh copy: {reset(argv[1], lab)}")
         return 0
+    if action not in ("start", "seed"):
+        raise LabError(f"lab: unknown action {action!r}; use start, seed or reset")
     lab = Path(argv[1]) if len(argv) > 1 else DEFAULT_LAB
     copied = seed(lab)
     print(f"lab folder {lab}: {len(copied)} lesson(s) copied, {len(lesson_files()) - len(copied)} kept as they were")
     if action == "seed":
         return 0
-    if action != "start":
-        raise SystemExit(f"lab: unknown action {action!r}; use start, seed or reset")
     jupyter = str(Path(sys.executable).parent / "jupyter")
     command = jupyter_command(lab, jupyter)
     print("starting:", " ".join(command), "(open the http://127.0.0.1:... URL with the token it prints)", flush=True)
