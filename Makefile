@@ -10,7 +10,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.irb140-installed
 
-.PHONY: setup demo test unit lessons lab lab-reset solutions bench check-lock clean
+.PHONY: setup demo test unit lessons lab lab-reset solutions assignments autograde bench check-lock clean
 
 setup: $(STAMP)
 
@@ -42,6 +42,16 @@ lab: setup
 # LESSON reaches the script as one argument through the environment, never through the shell's parser
 lab-reset: setup
 	$(PY) tools/lab.py reset "$$LESSON" lab
+
+# the graded course (nbgrader) in course/: the student versions in course/release/, built by nbgrader's
+# generate_assignment from source notebooks made of the lessons and their answers
+assignments: setup
+	$(PY) tools/course.py release course
+
+# grade what students handed in (course/submitted/<student>/<lesson>/): scores in course/grades.csv,
+# nbgrader's feedback pages in course/feedback/
+autograde: setup
+	$(PY) tools/course.py autograde course
 
 # the solved lessons in notebooks/solutions/, built from the lessons and notebooks/solutions/answers.py
 solutions: setup

@@ -19,6 +19,7 @@ dependencies:
   - pytest=9.2.0
   - nbval=0.11.0
   - websocket-client=1.9.2
+  - nbgrader=0.9.6
   - pip
   - pip:
       - meshcat==0.3.2

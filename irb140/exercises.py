@@ -17,11 +17,21 @@ Example:
 
 from __future__ import annotations
 
+import contextlib
+import copy as copy_module
+import html
+import numbers
+import re
+import signal
+import sys
+import threading
 import warnings
 from dataclasses import dataclass, replace
+from pathlib import Path
 from typing import Callable, Sequence
 
 import numpy as np
+from IPython.display import display
 
 from .drives import drive_train
 from .kinematics import (LinkConstants, forward_kinematics, geometric_jacobian, link_rotation, link_translation,
@@ -32,7 +42,7 @@ from .performance import fit_growth
 from .rnea import rnea
 from .simulate import inverse_dynamics
 from .tasks import TaskResult, assemble, task_list
-from .trajectory import Trajectory
+from .trajectory import IRB140_LIMITS, Trajectory
 from .verify import differing_entries
 
 NOT_DONE, CORRECT, WRONG = "not done", "correct", "not yet right"
@@ -59,24 +69,134 @@ class Feedback:
     def _repr_pretty_(self, printer, cycle):  # what IPython shows when a cell ends with a check
         printer.text(str(self))
 
+    def _repr_html_(self) -> str:
+        """The same text for JupyterLab: the status as a coloured badge, numbers never broken
+        across lines (nbval compares the plain text, which stays as it was)."""
+        colour = {CORRECT: "#1a7f37", WRONG: "#b35900", NOT_DONE: "#57606a"}[self.status]
+        words = html.escape(self.message)
+        words = re.sub(r"(-?\d+(?:\.\d+)?(?:e[+-]?\d+)?(?:\s(?:N m|kg m\^2|mm|m|W|J|s|deg))?)",
+                       r'<span style="white-space:nowrap">\1</span>', words)
+        return (f'<div style="font-family:sans-serif;line-height:1.5"><span style="background:{colour};color:white;'
+                f'padding:1px 6px;border-radius:3px;white-space:nowrap">{self.status}</span> '
+                f"<b>{html.escape(self.exercise)}</b>: {words}</div>")
+
     __repr__ = __str__
 
 
 # --- shared pieces ---------------------------------------------------------------------------------
 
+TIME_LIMIT_S = 30.0
+"""How long a student's function may run per call before the check gives up on it."""
+
+_PACKAGE = Path(__file__).resolve().parent
+
+
 class _NotDone(Exception):
     """The student's answer is still the stub."""
 
 
-def _call(function: Callable | None, *args):
-    """Call the student's function; an unfilled stub (None, or returning None/Ellipsis, or raising
-    NotImplementedError) is "not done", anything else it raises is reported."""
+class _Wrong(Exception):
+    """An answer of the wrong kind (shape, type), with the message to show."""
+
+
+class _TimeUp(BaseException):
+    """Raised inside the student's code when it runs past the time limit (BaseException, so that a
+    bare ``except Exception`` in their code does not swallow it)."""
+
+
+def own(*modules: str) -> frozenset:
+    """The source files of these ``irb140`` modules: code the student's function may not call where
+    writing that code is the exercise (the checkers' own module is always among them)."""
+    return frozenset(str(_PACKAGE / f"{name}.py") for name in (*modules, "exercises"))
+
+
+def own_function(module: str, *names: str) -> frozenset:
+    """Single functions of an ``irb140`` module, for :func:`own` (the module's other functions stay
+    allowed: a student may use ``geometric_jacobian`` but not ``wrench_torques``)."""
+    return frozenset(f"{_PACKAGE / f'{module}.py'}:{name}" for name in names) | own()
+
+
+GENERATED = "<irb140 generated"  # the file name of the package's generated numeric functions
+# what each kind of exercise may not hand to the package
+WRITE_KINEMATICS = own("kinematics", "lagrange", "viz", "plots")
+WRITE_RNEA = own("rnea", "lagrange", "regressor", "identification", "simulate", "model", "codegen", "verify", "cache",
+                 "derive", "tasks") | {GENERATED}
+USE_RNEA = own("lagrange", "regressor", "identification", "simulate", "model", "codegen", "verify", "cache", "derive",
+               "tasks") | {GENERATED}
+
+
+def _student_copy(value):
+    """What the student's function receives: a copy, arrays read-only, so that nothing it does
+    reaches the checker's reference data."""
+    if isinstance(value, np.ndarray):
+        copy = value.copy()
+        copy.setflags(write=False)
+        return copy
+    if isinstance(value, (list, tuple, dict, set)):
+        return copy_module.deepcopy(value)
+    return value  # numbers, strings, frozen values (robots, drive trains), functions
+
+
+@contextlib.contextmanager
+def _time_limit(seconds: float):
+    """Interrupt the student's code after ``seconds`` (SIGALRM: the main thread only, as in a
+    notebook kernel; elsewhere no limit is set)."""
+    if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "setitimer"):
+        yield
+        return
+
+    def expire(signum, frame):
+        raise _TimeUp
+
+    previous = signal.signal(signal.SIGALRM, expire)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+def _watched_call(function: Callable, args: list, forbidden: frozenset) -> tuple:
+    """``function(*args)`` and the first code in ``forbidden`` files (or functions, or the package's
+    generated code) that ran inside it, if any (a profile hook, for this call only)."""
+    seen: list[str] = []
+
+    def profile(frame, event, arg):
+        if event == "call" and not seen:
+            name = frame.f_code.co_filename
+            if (name in forbidden or f"{name}:{frame.f_code.co_name}" in forbidden
+                    or (GENERATED in forbidden and name.startswith(GENERATED))):
+                seen.append(f"{Path(name).stem}.{frame.f_code.co_name}" if name.endswith(".py") else name)
+
+    previous = sys.getprofile()
+    sys.setprofile(profile if forbidden else previous)
+    try:
+        return function(*args), seen
+    finally:
+        sys.setprofile(previous)
+
+
+def _call(function: Callable | None, *args, forbidden: frozenset = frozenset()):
+    """Call the student's function on copies of ``args``, within :data:`TIME_LIMIT_S`; an unfilled
+    stub (None, or returning None/Ellipsis, or raising NotImplementedError) is "not done". Where
+    ``forbidden`` names package code, a function that lets that code do the work is refused."""
     if function is None or function is Ellipsis:
         raise _NotDone
+    if not callable(function):
+        raise _Wrong(f"expected a function, got {type(function).__name__}")
+    copies = [_student_copy(a) for a in args]
     try:
-        value = function(*args)
+        with _time_limit(TIME_LIMIT_S):
+            value, seen = _watched_call(function, copies, forbidden)
     except NotImplementedError:
         raise _NotDone from None
+    except _TimeUp:
+        raise _Wrong(f"your function did not return within {TIME_LIMIT_S:.0f} s (an endless loop?); the check "
+                     "stopped it") from None
+    if seen:
+        raise _Wrong(f"your function let the package's own {seen[0]} do the work; this exercise is to write "
+                     "that part yourself (use NumPy and what the lesson built, not the package's answer)")
     if value is None or value is Ellipsis:
         raise _NotDone
     return value
@@ -93,20 +213,48 @@ def _run(exercise: str, hint: str, body: Callable[[], Feedback]) -> Feedback:
         return Feedback(exercise, WRONG, f"your code raised {type(error).__name__}: {error}")
 
 
-class _Wrong(Exception):
-    """An answer of the wrong kind (shape, type), with the message to show."""
+def _real(value, what: str) -> np.ndarray:
+    """``value`` as float64 numbers: text, booleans and complex numbers are refused (they are not
+    the real numbers asked for, even where NumPy would convert them)."""
+    try:
+        raw = np.asarray(value)
+    except ValueError:  # ragged nesting
+        raise _Wrong(f"{what} should be numbers in a regular array, got {type(value).__name__}") from None
+    kind = raw.dtype.kind
+    if kind == "O":
+        items = raw.ravel().tolist()
+        odd = next((x for x in items if isinstance(x, (bool, np.bool_)) or not isinstance(x, numbers.Real)), None)
+        if odd is not None or not items and raw.size:
+            raise _Wrong(f"{what} should be real numbers, got {type(odd).__name__} {odd!r}")
+    elif kind == "b":
+        raise _Wrong(f"{what} should be numbers, got booleans ({raw.ravel()[:3].tolist()})")
+    elif kind in "USa":
+        raise _Wrong(f"{what} should be numbers, got text ({raw.ravel()[:3].tolist()}): compute the value, "
+                     "do not type it in quotes")
+    elif kind == "c":
+        raise _Wrong(f"{what} should be real numbers, got complex ones ({raw.ravel()[:3].tolist()})")
+    elif kind not in "iuf":
+        raise _Wrong(f"{what} should be numbers, got {raw.dtype}")
+    return raw.astype(float)
 
 
 def _array(value, shape: tuple, what: str) -> np.ndarray:
-    try:
-        array = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise _Wrong(f"{what} should be numbers of shape {shape}, got {type(value).__name__}") from None
+    array = _real(value, what)
     if array.shape != shape:
         raise _Wrong(f"{what} should have shape {shape}, got {array.shape}")
     if not np.all(np.isfinite(array)):
         raise _Wrong(f"{what} contains NaN or infinity")
     return array
+
+
+def _digits(answer: float, expected: float) -> tuple[str, str]:
+    """Both numbers with as many significant digits as it takes to tell them apart (6 at least):
+    a float32 answer off in the 8th digit must not read as the expected value."""
+    for digits in range(6, 18):
+        shown = f"{answer:.{digits}g}", f"{expected:.{digits}g}"
+        if shown[0] != shown[1]:
+            return shown
+    return shown
 
 
 def _matches(answer: np.ndarray, expected: np.ndarray, tolerance: float) -> bool:
@@ -130,7 +278,8 @@ def _compare(exercise: str, answer: np.ndarray, expected: np.ndarray, tolerance:
         return Feedback(exercise, CORRECT, f"{what_right}largest difference {worst:.1e}{unit} "
                                            f"(tolerance {tolerance:.0e}{unit})", worst, tolerance)
     index = np.unravel_index(int(np.argmax(error)), error.shape)
-    message = (f"{where(index)} is {answer[index]:.6g}{unit}, expected {expected[index]:.6g}{unit} "
+    shown, wanted = _digits(float(answer[index]), float(expected[index]))
+    message = (f"{where(index)} is {shown}{unit}, expected {wanted}{unit} "
                f"(off by {worst:.3g}{unit}; {int(np.sum(error > tolerance))} of {error.size} values off)."
                + _diagnose(answer, mistakes or {}, max(tolerance, 1e-9)))
     return Feedback(exercise, WRONG, message, worst, tolerance)
@@ -149,6 +298,25 @@ def _transposed_rotation(T: np.ndarray) -> np.ndarray:
     return out
 
 
+def grade(check: Callable, *arguments, points: float = 1.0, **options) -> float:
+    """The points an answer earns, for an autograded cell of the graded course (nbgrader,
+    ``tools/course.py``): runs ``check(*arguments, **options)``, shows its feedback, and returns
+    ``points`` when the answer is correct, else 0.0. That value ends the cell, and nbgrader reads it
+    as the cell's (partial) credit. Warnings raised by the student's code are kept out of the
+    cell's stderr, which nbgrader would count as a failed test.
+
+    Example:
+        >>> grade(check_critical_path_bound, 2.0, [3.0, 1.0, 1.0, 1.0], points=2)  # doctest: +ELLIPSIS
+        [correct] critical-path bound: ...
+        2.0
+    """
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        feedback = check(*arguments, **options)
+    display(feedback)
+    return float(points) if feedback.passed else 0.0
+
+
 # --- lesson 01: DH transforms and forward kinematics ---------------------------------------------
 
 DH_SAMPLES = [(0.07, 0.352, -np.pi / 2, 0.4), (0.36, 0.0, 0.0, -1.1), (0.0, 0.38, np.pi / 2, 2.0),
@@ -162,8 +330,9 @@ def check_dh_transform(dh_transform: Callable | None) -> Feedback:
 
     def body():
         for a, d, alpha, theta in DH_SAMPLES:
-            answer = _array(_call(dh_transform, a, d, alpha, theta), (4, 4), f"dh_transform{(a, d, alpha, theta)}")
             expected = _dh(a, d, alpha, theta)
+            answer = _array(_call(dh_transform, a, d, alpha, theta, forbidden=WRITE_KINEMATICS), (4, 4),
+                            f"dh_transform{(a, d, alpha, theta)}")
             mistakes = {
                 "the modified-DH transform Rot_x(alpha) Trans_x(a) Rot_z(theta) Trans_z(d)":
                     _dh(a, d, alpha, theta, "modified"),
@@ -212,8 +381,9 @@ def check_forward_kinematics(forward_kinematics_function: Callable | None, rows=
 
     def body():
         for q in FK_SAMPLES:
-            answer = _array(_call(forward_kinematics_function, rows, list(q)), (4, 4), f"the pose at q = {q}")
             expected = forward_kinematics(robot, np.array(q))[-1]
+            answer = _array(_call(forward_kinematics_function, rows, list(q), forbidden=WRITE_KINEMATICS), (4, 4),
+                            f"the pose at q = {q}")
             mistakes = {
                 "the modified-DH recursion applied to classic rows": _chain(rows, q, "modified"),
                 "multiplying the link transforms in reverse order (T_23 T_12 T_01)": _chain(rows, q, order="reversed"),
@@ -241,15 +411,21 @@ def _states(n: int, count: int = 3, seed: int = 2):
 def _without_parallel_axis(robot: Robot) -> Callable:
     """RNEA of a robot whose link inertias were taken about the frame origin instead of the centre of
     mass (the m (r.r I - r r^T) term dropped): what a missing parallel-axis term amounts to."""
+    shifted = origin_inertia_robot(robot)
+    return lambda q, qd, qdd: rnea(shifted, q, qd, qdd)
+
+
+def origin_inertia_robot(robot: Robot) -> Robot:
+    """``robot`` with each link's inertia about the centre of mass replaced by the inertia minus
+    the parallel-axis term: the robot a missing parallel-axis term computes (a deliberately wrong one)."""
     links, _ = robot.numeric()
     rows = [[lk.a, lk.d, lk.alpha, lk.theta_offset] for lk in links]
     inertias = [lk.inertia - lk.mass * (np.dot(lk.com, lk.com) * np.eye(3) - np.outer(lk.com, lk.com))
                 for lk in links]
     with warnings.catch_warnings():  # a deliberately wrong robot: its inertias may be unphysical
         warnings.simplefilter("ignore")
-        shifted = robot_from_rows("no parallel axis", rows, [lk.mass for lk in links], [list(lk.com) for lk in links],
-                                  [x.tolist() for x in inertias], list(robot.numeric()[1]), physical=False)
-    return lambda q, qd, qdd: rnea(shifted, q, qd, qdd)
+        return robot_from_rows("no parallel axis", rows, [lk.mass for lk in links], [list(lk.com) for lk in links],
+                               [x.tolist() for x in inertias], list(robot.numeric()[1]), physical=False)
 
 
 def _modified_reading(robot: Robot) -> Robot:
@@ -283,8 +459,8 @@ def check_rnea(rnea_function: Callable | None, robot: Robot | None = None) -> Fe
                                 ("acceleration part (qd = 0)", (q, zero, qdd)),
                                 ("velocity part (Coriolis and centrifugal terms)", (q, qd, zero)),
                                 ("full torque", (q, qd, qdd))):
-                answer = _array(_call(rnea_function, robot, *state), (n,), "the torques")
                 expected = rnea(robot, *state)
+                answer = _array(_call(rnea_function, robot, *state, forbidden=WRITE_RNEA), (n,), "the torques")
                 mistakes = {"using the inertia about the centre of mass as if it were about the frame origin "
                             "(the parallel-axis term m(r.r I - r r^T) left out)":
                             no_parallel_axis(*state),
@@ -319,9 +495,9 @@ def check_pendulum_torque(pendulum_torque: Callable | None, mass: float = 2.0, l
     accelerations = np.array([0.0, 1.5, -2.0, 0.7])
 
     def body():
-        answer = _array([_call(pendulum_torque, mass, length, q, a, g) for q, a in zip(angles, accelerations)],
-                        (4,), "the torques")
         expected = rnea(robot, angles[None, :], np.zeros((1, 4)), accelerations[None, :])[0]
+        answer = _array([_call(pendulum_torque, mass, length, q, a, g, forbidden=WRITE_RNEA)
+                         for q, a in zip(angles, accelerations)], (4,), "the torques")
         mistakes = {"sin q where cos q belongs (q measured from the vertical)":
                     mass * length**2 * accelerations + mass * g * length * np.sin(angles),
                     "leaving out the m l^2 qdd term (the inertia about the joint)": mass * g * length * np.cos(angles),
@@ -347,8 +523,8 @@ def check_mass_matrix(mass_matrix: Callable | None, robot: Robot | None = None) 
     def body():
         result = answer = None
         for q, qd, _ in _states(n, 2, seed=3):
-            answer = _array(_call(mass_matrix, robot, q, qd), (n, n), "M(q)")
             expected = np.column_stack([rnea(robot, q, zero, np.eye(n)[j], no_gravity) for j in range(n)])
+            answer = _array(_call(mass_matrix, robot, q, qd, forbidden=USE_RNEA), (n, n), "M(q)")
             mistakes = {
                 "leaving qd in the M loop (the paper's slip: each column then holds C(q, qd) qd too)":
                     np.column_stack([rnea(robot, q, qd, np.eye(n)[j], no_gravity) for j in range(n)]),
@@ -380,11 +556,11 @@ def check_gravity_and_coriolis(gravity_and_coriolis: Callable | None, robot: Rob
     def body():
         result = None
         for q, qd, _ in _states(n, 2, seed=4):
-            answer = _call(gravity_and_coriolis, robot, q, qd)
+            expected_G, expected_C = rnea(robot, q, zero, zero), rnea(robot, q, qd, zero, np.zeros(3))
+            answer = _call(gravity_and_coriolis, robot, q, qd, forbidden=USE_RNEA)
             if not isinstance(answer, (tuple, list)) or len(answer) != 2:
                 raise _Wrong("return two vectors: (G, Cqd)")
             G, Cqd = _array(answer[0], (n,), "G"), _array(answer[1], (n,), "Cqd")
-            expected_G, expected_C = rnea(robot, q, zero, zero), rnea(robot, q, qd, zero, np.zeros(3))
             where = np.round(q, 2).tolist()
             result = _compare(exercise, G, expected_G, 1e-9, lambda i: f"G[{i[0] + 1}] at q = {where}", " N m",
                               {"keeping qd in the gravity call (the paper's slip: G absorbs C qd)":
@@ -441,9 +617,12 @@ def check_parfor_results(results: Sequence | None, robot: Robot, reference) -> F
 
 
 def check_speedup(speedup: float | None, efficiency: float | None, sequential_s: float, parallel_s: float,
-                  engines: int) -> Feedback:
-    """Lesson 04: speedup S = T_sequential / T_parallel and efficiency E = S / P from measured times."""
+                  engines: int, printed_s: float = 0.1) -> Feedback:
+    """Lesson 04: speedup S = T_sequential / T_parallel and efficiency E = S / P from measured times.
+    The lesson prints the times to ``printed_s`` seconds, so a speedup computed from the printed
+    numbers is right: the tolerance is what that rounding can move S by."""
     exercise = "speedup and efficiency"
+    rounding = (sequential_s / parallel_s) * (printed_s / 2 / sequential_s + printed_s / 2 / parallel_s)
 
     def body():
         if any(value is None or value is Ellipsis for value in (speedup, efficiency)):
@@ -454,7 +633,7 @@ def check_speedup(speedup: float | None, efficiency: float | None, sequential_s:
         mistakes = {"T_parallel / T_sequential (the ratio upside down)": [parallel_s / sequential_s,
                                                                           parallel_s / sequential_s / engines],
                     "multiplying by the engine count instead of dividing": [expected_s, expected_s * engines]}
-        return _compare(exercise, answer, np.array([expected_s, expected_e]), 1e-6 * max(1.0, expected_s),
+        return _compare(exercise, answer, np.array([expected_s, expected_e]), rounding + 1e-9,
                         lambda i: ("the speedup", "the efficiency")[i[0]], "", mistakes,
                         f"S = {expected_s:.2f}, E = {expected_e:.2f}; ")
     return _run(exercise, "The speedup says how many times faster than sequential; the efficiency is the "
@@ -463,72 +642,91 @@ def check_speedup(speedup: float | None, efficiency: float | None, sequential_s:
 
 # --- lesson 05: Algorithm 2's split ------------------------------------------------------------------
 
+def _indices(answer, where: str) -> list[list[int]]:
+    """A list with one list of whole-number column indices per worker; floats (which int() would
+    truncate), text and booleans are refused."""
+    if isinstance(answer, (str, bytes)) or not isinstance(answer, (list, tuple)):
+        raise _Wrong(f"{where} should be a list with one list of column indices per worker, got {answer!r}")
+    parts = []
+    for part in answer:
+        if isinstance(part, (str, bytes)) or not isinstance(part, (list, tuple, range, np.ndarray)):
+            raise _Wrong(f"{where} should hold one list of column indices per worker, got {part!r}")
+        for x in list(part):
+            if isinstance(x, (bool, np.bool_)) or not isinstance(x, numbers.Integral):
+                raise _Wrong(f"{where}: {x!r} is not a column index; indices are whole numbers (int), "
+                             f"not {type(x).__name__}")
+        parts.append([int(x) for x in part])
+    return parts
+
+
+def _partition_problem(answer: list[list[int]], count: int, processes: int, where: str) -> str | None:
+    """What is wrong with ``answer`` as the corrected J_p of ``count`` columns over ``processes``
+    (numProcs) ranks, or None when it is exactly that split. Both partition checkers use it, so
+    they agree on what is right; the messages describe the answer, never the expected one's shape."""
+    workers = processes - 1
+    if len(answer) != workers:
+        return f"{where} has {len(answer)} parts; there are {workers} workers (rank 0 is the master)"
+    flat = sorted(x for part in answer for x in part)
+    if flat and min(flat) >= 1 and max(flat) == count:
+        return f"{where} = {answer} counts columns from 1; Python indexes from 0"
+    missing = sorted(set(range(count)) - set(flat))
+    if missing:
+        paper = [list(range((p - 1) * count // processes, p * count // processes)) for p in range(1, processes)]
+        hint = " That is the paper's J_p, which divides by numProcs." if answer == paper else ""
+        return f"{where} = {answer} assigns columns {missing} to nobody.{hint}"
+    repeated = sorted({x for x in flat if flat.count(x) > 1})
+    if repeated or max(flat, default=-1) >= count:
+        return f"{where} = {answer} gives columns {repeated or [max(flat)]} to more than one worker or to no column"
+    if [x for part in answer for x in part] != list(range(count)):
+        return (f"{where} = {answer}: worker 1 takes the first block, worker 2 the next and so on, each block "
+                "contiguous and in order")
+    if answer != paper_partition(count, processes):
+        return (f"{where} = {answer} shares every column out in order, but it is not the corrected J_p: worker p "
+                f"gets the columns from (p - 1) * {count} // W up to p * {count} // W - 1, with W = numProcs - 1 "
+                "workers")
+    return None
+
+
 def check_partition(partition: Callable | None) -> Feedback:
     """Lesson 05: ``partition(count, processes)`` -> one list of 0-based column indices per worker
-    p = 1 .. processes - 1: the corrected J_p (divide by the number of workers, not numProcs),
-    every column exactly once, contiguous, sizes within one of each other."""
+    p = 1 .. processes - 1: the corrected J_p, worker p taking the columns (p - 1) count // W ..
+    p count // W - 1 (W = processes - 1 workers: divide by the workers, not numProcs)."""
     exercise = "corrected J_p partition"
     cases = [(6, 2), (6, 3), (6, 4), (6, 5), (8, 3), (6, 7)]
 
     def body():
         for count, processes in cases:
-            answer = _call(partition, count, processes)
-            try:
-                answer = [[int(x) for x in part] for part in answer]
-            except (TypeError, ValueError):
-                raise _Wrong(f"partition({count}, {processes}) should be a list of lists of ints, "
-                             f"got {answer!r}") from None
             expected = paper_partition(count, processes)
             where = f"partition({count}, {processes})"
-            if len(answer) != len(expected):
-                raise _Wrong(f"{where} has {len(answer)} parts; there are {processes - 1} workers "
-                             f"(rank 0 is the master)")
-            flat = sorted(x for part in answer for x in part)
-            if flat and min(flat) >= 1 and max(flat) == count:
-                raise _Wrong(f"{where} = {answer} counts columns from 1; Python indexes from 0")
-            missing = sorted(set(range(count)) - set(flat))
-            if missing:
-                paper = [list(range((p - 1) * count // processes, p * count // processes)) for p in range(1, processes)]
-                hint = " That is the paper's J_p, which divides by numProcs." if answer == paper else ""
-                raise _Wrong(f"{where} = {answer} assigns columns {missing} to nobody.{hint}")
-            repeated = sorted({x for x in flat if flat.count(x) > 1})
-            if repeated:
-                raise _Wrong(f"{where} = {answer} gives columns {repeated} to more than one worker")
-            sizes = [len(part) for part in answer]
-            if max(sizes) - min(sizes) > 1 or any(part != list(range(part[0], part[0] + len(part))) for part in answer if part):
-                raise _Wrong(f"{where} = {answer}: give each worker a contiguous block, sizes within one "
-                             f"(expected {expected})")
-        return Feedback(exercise, CORRECT, f"every column assigned exactly once in all {len(cases)} cases "
-                                           f"(e.g. partition(6, 5) = {paper_partition(6, 5)})", 0.0, 0.0)
+            answer = _indices(_call(partition, count, processes, forbidden=own("parallel")), where)
+            problem = _partition_problem(answer, count, processes, where)
+            if problem:
+                raise _Wrong(problem)
+            assert answer == expected
+        return Feedback(exercise, CORRECT, f"the corrected J_p in all {len(cases)} cases, every column exactly "
+                                           "once, in order", 0.0, 0.0)
     return _run(exercise, "Divide the columns among the workers, not among all processes: rank 0 is the "
                           "master.", body)
 
 
 def check_partition_by_hand(five: Sequence | None, seven: Sequence | None) -> Feedback:
     """Lesson 05: the corrected J_p of the 6 columns (0-based) written out by hand for numProcs = 5
-    (four workers) and numProcs = 7 (six workers: one column each)."""
+    (four workers) and numProcs = 7 (six workers: one column each); the same split, and the same
+    messages, as :func:`check_partition`."""
     exercise = "J_p by hand"
 
     def body():
         if five is None or seven is None or five is Ellipsis or seven is Ellipsis:
             raise _NotDone
         for processes, answer in ((5, five), (7, seven)):
-            expected = paper_partition(6, processes)
-            try:
-                answer = [[int(x) for x in part] for part in answer]
-            except (TypeError, ValueError):
-                raise _Wrong(f"numProcs = {processes}: write a list of lists of column indices, got {answer!r}") from None
-            if answer != expected:
-                sizes = [len(part) for part in expected]
-                one_based = answer == [[x + 1 for x in part] for part in expected]
-                return Feedback(exercise, WRONG, f"numProcs = {processes}: {answer} is not the corrected split; it has "
-                                                 f"{len(expected)} workers with {sizes} columns."
-                                                 + (" You counted columns from 1; use 0-based indices." if one_based
-                                                    else " Compute (p - 1) * 6 // workers .. p * 6 // workers."))
+            where = f"numProcs = {processes}: your split"
+            problem = _partition_problem(_indices(answer, where), 6, processes, where)
+            if problem:
+                return Feedback(exercise, WRONG, problem)
         return Feedback(exercise, CORRECT, f"numProcs = 5: {paper_partition(6, 5)}, numProcs = 7: "
                                            f"{paper_partition(6, 7)}: every worker gets a column", 0.0, 0.0)
     return _run(exercise, "Workers are ranks 1 .. numProcs - 1; share the 6 columns among them in "
-                          "contiguous blocks.", body)
+                          "contiguous blocks by the corrected J_p.", body)
 
 
 # --- lesson 06: power and energy ---------------------------------------------------------------------
@@ -547,7 +745,7 @@ def check_power(joint_power: Callable | None) -> Feedback:
     t, tau, qd = _sample_motion()
 
     def body():
-        answer = _call(joint_power, tau, qd)
+        answer = _call(joint_power, tau, qd, forbidden=own("simulate"))
         if not isinstance(answer, (tuple, list)) or len(answer) != 2:
             raise _Wrong("return two arrays: (power per joint, total power)")
         per_joint = _array(answer[0], tau.shape, "the power per joint")
@@ -575,7 +773,7 @@ def check_energy(energies: Callable | None) -> Feedback:
     reference = inverse_dynamics(_Power(tau), Trajectory(t, zeros, qd, zeros))
 
     def body():
-        answer = _call(energies, t, power)
+        answer = _call(energies, t, power, forbidden=own("simulate"))
         if not isinstance(answer, (tuple, list)) or len(answer) != 2:
             raise _Wrong("return two arrays: (net energy, drawn energy)")
         net, drawn = _array(answer[0], t.shape, "the net energy"), _array(answer[1], t.shape, "the drawn energy")
@@ -631,11 +829,20 @@ def check_pose_at_target(q: Sequence[float] | None, target=TOOL_TARGET, robot: R
         target_point = np.asarray(target, dtype=float)
         flange = forward_kinematics(robot, angles)[-1][:3, 3]
         error = float(np.linalg.norm(flange - target_point))
+        in_degrees = np.linalg.norm(forward_kinematics(robot, np.radians(angles))[-1][:3, 3] - target_point)
+        outside = [(joint, angle, low, high) for joint, (angle, (low, high)) in
+                   enumerate(zip(angles, IRB140_LIMITS), start=1) if not low <= angle <= high]
+        if outside and robot.dof == len(IRB140_LIMITS) and (error <= tolerance_m or in_degrees > tolerance_m):
+            joint, angle, low, high = outside[0]  # a pose the real arm cannot take is no answer
+            return Feedback(exercise, WRONG, f"q{joint} = {np.degrees(angle):.1f} deg is outside the IRB 140's axis "
+                                             f"range {np.degrees(low):.0f} .. {np.degrees(high):.0f} deg: the real arm "
+                                             "cannot take that pose; find one within the ranges", error, tolerance_m)
         if error <= tolerance_m:
             return Feedback(exercise, CORRECT, f"the flange is {error * 1000:.2f} mm from the target "
-                                               f"(tolerance {tolerance_m * 1000:.1f} mm)", error, tolerance_m)
+                                               f"(tolerance {tolerance_m * 1000:.1f} mm), every joint within its range",
+                            error, tolerance_m)
         hint = ""
-        if np.linalg.norm(forward_kinematics(robot, np.radians(angles))[-1][:3, 3] - target_point) <= tolerance_m:
+        if in_degrees <= tolerance_m:
             hint = " Your angles are in degrees; the package works in radians (np.radians)."
         axis = "xyz"[int(np.argmax(np.abs(flange - target_point)))]
         return Feedback(exercise, WRONG, f"the flange is at {np.round(flange, 4).tolist()} m, {error * 1000:.1f} mm "
@@ -653,9 +860,9 @@ def check_tool_tip(tool_tip: Callable | None, length: float = 0.1, robot: Robot 
     def body():
         result = None
         for q, _, _ in _states(robot.dof, 3, seed=7):
-            answer = _array(_call(tool_tip, q), (3,), "the tool tip")
             T = forward_kinematics(robot, q)[-1]
             expected = T[:3, 3] + length * T[:3, 2]
+            answer = _array(_call(tool_tip, q), (3,), "the tool tip")
             mistakes = {"adding the tool along the base's z axis instead of the flange's": T[:3, 3] + [0, 0, length],
                         "using the flange's x axis (column 0) instead of z (column 2)": T[:3, 3] + length * T[:3, 0],
                         "using row 2 of the rotation (z_0 in flange coordinates) instead of column 2":
@@ -680,7 +887,7 @@ def check_growth_fit(fit_exponential: Callable | None, n: Sequence[float], secon
     fit = fit_growth(n, seconds)["exponential"]
 
     def body():
-        answer = _call(fit_exponential, n, seconds)
+        answer = _call(fit_exponential, n, seconds, forbidden=own("performance"))
         if not isinstance(answer, (tuple, list)) or len(answer) != 2:
             raise _Wrong("return two numbers: (A, b) of seconds = A b^n")
         answer = _array(answer, (2,), "(A, b)")
@@ -739,9 +946,9 @@ def check_stacked_regressor(stack: Callable | None) -> Feedback:
     n, p, samples = Y3.shape
 
     def body():
-        answer = _call(stack, Y3)
         expected = np.moveaxis(Y3, 2, 0).reshape(-1, p)
-        shaped = np.asarray(answer, dtype=float)
+        answer = _call(stack, Y3, forbidden=own("identification"))
+        shaped = _real(answer, "the stacked regressor")
         if shaped.shape == (p, n * samples):
             raise _Wrong(f"shape {shaped.shape} is the transpose: one row per joint and sample, one column per parameter")
         answer = _array(answer, expected.shape, "the stacked regressor")
@@ -810,7 +1017,8 @@ def check_holding_torque(holding_torque: Callable | None, mass: float = 6.0, rob
         for q in HOLDING_POSES:
             J = geometric_jacobian(robot, np.array(q))
             expected = wrench_torques(robot, np.array(q), -mass * gravity)
-            answer = _array(_call(holding_torque, np.array(q)), (robot.dof,), "the torques")
+            answer = _array(_call(holding_torque, np.array(q), forbidden=own_function("kinematics", "wrench_torques")),
+                            (robot.dof,), "the torques")
             mistakes = {"F = m g (the load's weight, pointing down) instead of the force the arm exerts on it":
                         -expected,
                         "the angular rows of J used for the force (J[3:] instead of J[:3])":
@@ -834,9 +1042,9 @@ def check_friction_power(friction_power: Callable | None, drives=None) -> Feedba
     qd = rng.uniform(-2, 2, (drives.dof, 50))
 
     def body():
-        answer = _array(_call(friction_power, qd), (qd.shape[1],), "the power per sample")
         F = drives.friction(qd)
         expected = (F * qd).sum(axis=0)
+        answer = _array(_call(friction_power, qd), (qd.shape[1],), "the power per sample")
         viscous = np.array([d.viscous for d in drives.drives])[:, None]
         mistakes = {"the viscous part alone (F_v qd^2), without Coulomb friction": (viscous * qd**2).sum(axis=0),
                     "F qd of joint 1 alone, not summed over the joints": F[0] * qd[0]}
@@ -846,7 +1054,7 @@ def check_friction_power(friction_power: Callable | None, drives=None) -> Feedba
 
 
 __all__ = [
-    "Feedback", "THREE_LINK_ROWS", "TOOL_TARGET", "check_critical_path_bound", "check_dh_transform", "check_energy",
+    "Feedback", "grade", "THREE_LINK_ROWS", "TOOL_TARGET", "check_critical_path_bound", "check_dh_transform", "check_energy",
     "check_forward_kinematics", "check_gravity_and_coriolis", "check_growth_fit", "check_mass_matrix",
     "check_parfor_results", "check_partition", "check_partition_by_hand", "check_pendulum_torque", "check_pose_at_target", "check_power",
     "check_rnea", "check_speedup", "check_tool_tip", "check_stacked_regressor", "check_least_squares",

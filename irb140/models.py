@@ -507,8 +507,11 @@ def arte() -> Robot:
     DH frames (joint 2 offset -pi/2, joint 6 offset +pi; q = 0 is the arm upright).
 
     Its authors warn that these dynamic parameters "do not correspond to the actual IRB 140 robot"
-    and are "for educational purposes" (81 kg in all). Link 1's inertia (0, 0.35, 0) is a lumped
-    value no real body has (it is loaded with a warning); only its I_yy acts, about joint 1's axis.
+    and are "for educational purposes" (81 kg in all). Two of its inertias are values no real body
+    has, both breaking the triangle inequality of the principal moments: link 1's (0, 0.35, 0), a
+    lumped value of which only I_yy acts (about joint 1's axis), and link 3's (0.066, 0.086, 0.0125):
+    0.066 + 0.0125 < 0.086. They are loaded as published (``physical=False``), without the warning
+    :func:`robot_from_rows` would give, since this docstring says it.
     """
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # link 1's lumped inertia: said in the docstring
@@ -543,6 +546,13 @@ def rtb_irb140() -> Robot:
     Links 1-3 carry 34.7, 16.0 and 20.9 kg (71.5 kg in all); the wrist is massless, so M(q) is
     singular in its last three rows (forward dynamics needs rotor inertia or a wrist mass). No joint
     offsets: q = 0 has the upper arm horizontal, unlike :func:`datasheet`.
+
+    How its centres of mass read: link 2's x = 0.19829 m is the Gazebo set's 0.1983 m measured from
+    joint 2 along the upper arm (:func:`gazebo_irb140`), so it was most likely written from the
+    shoulder, not in DH frame 2, whose origin is at the elbow: taken in frame 2, as published, it lies
+    0.198 m beyond the elbow, and the joint-2 holding torque at q = 0 comes out about half as large
+    again as with the value read from the shoulder (lesson 10 computes both). Link 3's y = -0.080 m
+    puts its centre 80 mm off the arm's plane, probably for the same reason. Kept as published.
     """
     return robot_from_rows("IRB 140 (Robotics Toolbox parameters)", RTB_DH, RTB_MASSES, RTB_COMS, RTB_INERTIAS,
                            GRAVITY)
@@ -586,8 +596,9 @@ def gazebo_irb140() -> Robot:
 
     Its moving links weigh 34.56, 15.99, 16.98, 3.74, 0.30 and 0.055 kg (71.6 kg; with its 26.36 kg
     base, the real arm's 98 kg). The package does not say where they come from; they look
-    CAD-derived (full inertia tensors, four significant digits), and Robotics Toolbox's links 1-3
-    (:func:`rtb_irb140`: 34.66, 15.99, 20.86 kg) agree with them. The URDF's zero pose is the
+    CAD-derived (full inertia tensors, four significant digits). Robotics Toolbox's links 1 and 2
+    (:func:`rtb_irb140`: 34.66, 15.99 kg) have its masses; its link 3 (20.86 kg) is this set's link 3
+    with the wrist added (16.98 + 3.74 + 0.30 + 0.05 = 21.08 kg), not link 3 alone. The URDF's zero pose is the
     datasheet's home pose, so each link's centre of mass and inertia are carried from the URDF
     link frame (parallel to the base at q = 0) into the DH frame of :func:`datasheet` exactly:
     r_DH = R^T (p_joint + r_URDF - o), I_DH = R^T I R, with R, o frame i's pose at q = 0.

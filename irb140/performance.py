@@ -97,8 +97,10 @@ def extrapolate(task_seconds: Sequence[float], engine_counts: Sequence[int], ser
 
     wall(P) = fixed + serial + list_schedule(tasks, P, overhead); the speedup is against
     serial + sum(tasks) in one process. Each row also gives Amdahl's bound (the tasks split
-    perfectly, the serial and fixed parts not at all) and the critical-path bound (the largest
-    task alone after the serial and fixed parts), which no number of engines can beat.
+    perfectly, the serial and fixed parts not at all) and, as ``critical_path_bound``, the
+    largest-task limit (serial + W) / (fixed + serial + t_max): the largest task alone after the
+    serial and fixed parts, which no number of engines can beat. With no fixed or serial part it is
+    the critical-path bound W / t_max of lessons 04 and 08.
     """
     work = float(sum(task_seconds))
     sequential = serial_s + work

@@ -25,6 +25,13 @@ SECTIONS = {  # what each section of bench.json holds (checked by load_report)
 
 
 
+def stored_results(name: str = "") -> Path:
+    """The study stored with the lessons, ``results/`` beside the package in the repository (or
+    the file ``name`` in it): the same folder whichever folder a lesson runs in (the lessons, a
+    student's lab copy, a graded course's folders)."""
+    return Path(__file__).resolve().parent.parent / "results" / name
+
+
 class ReportError(ValueError):
     """A stored result file that is damaged or of another shape: the message names the file or
     field and the command that writes it afresh."""
@@ -257,14 +264,25 @@ def levels_table(derive_report: dict) -> str:
 def parallel_runs_table(parallel_report: dict, method: str | None = None) -> str:
     """The runs of ``bench parallel`` (all, or one ``method``) beside the sequential baselines."""
     lines = [f"{parallel_report['simplify']} model of the {parallel_report['robot']}"]
-    for name, entry in parallel_report["sequential"].items():
-        lines.append(f"sequential ({name}): {entry['seconds']:.0f} s, {entry['tasks']} tasks, "
-                     f"largest {entry['critical_path_s']:.1f} s, so no split beats {entry['bound_on_speedup']:.1f}x")
+    sequential = parallel_report["sequential"]
+    for name, entry in sequential.items():
+        lines.append(f"sequential ({name}): {entry['seconds']:.0f} s, {entry['tasks']} tasks, largest "
+                     f"{entry['critical_path_s']:.1f} s, so no schedule of this split beats W/t_max = "
+                     f"{entry['bound_on_speedup']:.2f}x")
+    above = False
     for run in parallel_report["runs"]:
         if method is None or run["method"] == method:
+            bound = sequential.get(run["granularity"], {}).get("bound_on_speedup", float("inf"))
+            above |= run["speedup"] > bound
             lines.append(f"{run['method']:6s} x{run['engines']} {run['granularity']:7s} {run['schedule'] or '':8s} "
                          f"{run['wall_s']:6.1f} s  speedup {run['speedup']:.2f}  efficiency {run['efficiency']:.2f}  "
-                         f"(with cluster start and stop {run['speedup_with_cluster']:.2f})")
+                         f"(with cluster start and stop {run['speedup_with_cluster']:.2f})"
+                         + ("  * above its split's bound" if run["speedup"] > bound else ""))
+    if above:
+        lines.append("* the bound comes from the task times of the sequential run, and the same task takes a few "
+                     "percent more or less from one run to the next on this machine: in the run marked, the largest "
+                     "task finished faster on its engine than in the sequential run, so the measured speedup lies "
+                     "above a bound computed from another run (noise, not a faster schedule)")
     return "\n".join(lines)
 
 
@@ -323,9 +341,11 @@ def extrapolation_table(report: dict, method: str = "parfor") -> str:
     (Amdahl's, and the critical path: the work divided by the largest task)."""
     tasks = report["parallel"]["trigsimp_tasks"]
     rows = report["parallel"]["analysis"]["extrapolation"][method]
+    work, largest = float(sum(tasks["task_seconds"])), max(tasks["task_seconds"])
     lines = [f"trigsimp task times from {tasks['source']}: {len(tasks['task_seconds'])} tasks, "
-             f"{tasks['work_s']:.0f} s of work, largest {max(tasks['task_seconds']):.1f} s",
-             " engines  predicted wall  speedup  Amdahl bound  critical-path bound"]
+             f"{tasks['work_s']:.0f} s of work, largest {largest:.1f} s",
+             f"critical-path bound W/t_max = {work / largest:.2f}x (the tasks alone, however many engines)",
+             " engines  predicted wall  speedup  Amdahl bound  largest-task limit (with start, stop, serial part)"]
     lines += [f"{row['engines']:8d} {row['wall_s']:13.1f}s {row['speedup']:8.2f} {row['amdahl_bound']:12.2f} "
               f"{row['critical_path_bound']:14.2f}" for row in rows]
     return "\n".join(lines)
@@ -368,11 +388,15 @@ def plot_parallel(report: dict, path: Path | None = None):
                 label=f"{r['method']}, {r['granularity']}{' (paper J_p)' if r['schedule'] == 'paper' else ''}")
     ax.plot(counts, counts, "k--", lw=1, label="ideal (speedup = engines)")
     bound = report["sequential"]["entries"]["bound_on_speedup"]  # entries: the finest split
-    ax.axhline(bound, color="grey", lw=1, ls=":", label=f"critical-path bound ({bound:.1f}x)")
+    top = max(max(counts) + 0.5, 2.5)
+    if bound <= top:  # a bound far above the plotted speedups would be a line nobody sees
+        ax.axhline(bound, color="grey", lw=1, ls=":", label=f"critical-path bound W/t_max ({bound:.2f}x)")
+    else:
+        ax.plot([], [], " ", label=f"critical-path bound W/t_max: {bound:.1f}x, above this plot")
     ax.set_xlabel("engines (MPI: worker ranks)")
     ax.set_ylabel("speedup over sequential (cluster start excluded)")
     ax.set_title(f"Parallel derivation, {report['simplify']} level, {report['robot']}")
-    ax.set_ylim(0, max(max(counts) + 0.5, 2.5))
+    ax.set_ylim(0, top)
     ax.set_xticks(counts)
     ax.legend(fontsize=8)
     fig.tight_layout()
@@ -504,7 +528,7 @@ def plot_crossover(crossover: dict, analysis: dict, path: Path | None = None):
 
 
 __all__ = [
-    "BENCH_SCHEMA_VERSION", "ReportError", "best_speedups", "check_report", "crossover_table", "derive_table", "engines_for_speedup",
+    "BENCH_SCHEMA_VERSION", "ReportError", "stored_results", "best_speedups", "check_report", "crossover_table", "derive_table", "engines_for_speedup",
     "extrapolation_table", "levels_table", "load_report", "load_stored", "measured_markdown", "numeric_table",
     "parallel_runs_table", "plot_crossover", "plot_growth", "plot_parallel", "summary_table",
 ]

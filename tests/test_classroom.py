@@ -43,7 +43,7 @@ def tracked_lessons_digest() -> str:
 def test_seeding_never_overwrites_a_students_work_and_reset_keeps_a_backup(tmp_path):
     copied = lab.seed(tmp_path)
     assert {p.name for p in copied} >= {LESSON, "08_performance.ipynb"}
-    assert (tmp_path / "solutions" / LESSON).exists()
+    assert not (tmp_path / "solutions").exists()  # the solved copies stay with the teacher
     edited = tmp_path / LESSON
     edited.write_text(edited.read_text().replace("Lesson 01", "Lesson 01 (my notes)"))
     assert lab.seed(tmp_path) == []  # a second `make lab` copies nothing
@@ -121,7 +121,8 @@ def test_make_lab_reset_passes_the_lesson_as_one_argument_never_to_the_shell(tmp
     clone = tmp_path / "clone"
     (clone / ".venv").symlink_to(ROOT / ".venv")  # the set-up is done: make needs only its stamp
     for value in ("03; touch injected", "03 elsewhere"):
-        result = subprocess.run(["make", "-s", "lab-reset", f"LESSON={value}"], cwd=clone, capture_output=True, text=True)
+        result = subprocess.run(["make", "-s", "-o", ".venv/.irb140-installed", "lab-reset", f"LESSON={value}"], cwd=clone,
+                                capture_output=True, text=True)
         assert result.returncode != 0 and "no single lesson" in result.stderr, result.stderr
     assert not (clone / "injected").exists() and not (clone / "elsewhere").exists()
 
@@ -264,7 +265,7 @@ def test_a_student_runs_a_lesson_top_to_bottom_in_jupyterlab(tmp_path):
                                ".filter(t => /Traceback|Error:/.test(t)).map(t => t.slice(0, 300))")
         assert errors == [], errors
         checks = page.evaluate("[...document.querySelectorAll('.jp-OutputArea-output')].map(o => o.textContent)"
-                               ".filter(t => t.includes('[not done]'))")
+                               ".filter(t => t.includes('not done yet'))")
         assert len(checks) >= 2, checks  # the shipped stubs run and say what to do
         assert code_cells > 8
     finally:

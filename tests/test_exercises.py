@@ -2,6 +2,7 @@
 in notebooks/solutions/answers.py passes, and typical wrong answers fail with the mistake named."""
 
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -95,24 +96,25 @@ def test_rnea():
     assert_feedback(namespace["check_rnea"](namespace["my_rnea"]), "correct", "N m")
     assert_feedback(exercises.check_rnea(namespace["my_rnea"], datasheet()), "correct")  # all six joints too
 
+    my_rnea = namespace["my_rnea"]  # typical mistakes, written on the student's own RNEA
+
     def double_gravity(robot, q, qd, qdd):
-        return rnea(robot, q, qd, qdd, gravity=2 * robot.numeric()[1])
+        return my_rnea(replace(robot, gravity=tuple(2 * g for g in robot.gravity)), q, qd, qdd)
 
     def flipped(robot, q, qd, qdd):
-        return rnea(robot, q, qd, qdd, gravity=-robot.numeric()[1])
+        return my_rnea(replace(robot, gravity=tuple(-g for g in robot.gravity)), q, qd, qdd)
 
     def no_velocity_terms(robot, q, qd, qdd):
-        return rnea(robot, q, np.zeros_like(qd), qdd)
+        return my_rnea(robot, q, np.zeros_like(qd), qdd)
     assert_feedback(exercises.check_rnea(double_gravity), "not yet right", "gravity part", "joint")
     assert_feedback(exercises.check_rnea(flipped), "not yet right", "wrong sign")
     assert_feedback(exercises.check_rnea(no_velocity_terms), "not yet right", "velocity part")
 
 
 def test_rnea_names_a_missing_parallel_axis_term():
-    from irb140.exercises import _without_parallel_axis
-    robot = exercises._three_link_robot_with_masses()
-    wrong = _without_parallel_axis(robot)
-    feedback = exercises.check_rnea(lambda r, q, qd, qdd: wrong(q, qd, qdd))
+    my_rnea = answer("rnea")["my_rnea"]
+    wrong = exercises.origin_inertia_robot(exercises._three_link_robot_with_masses())
+    feedback = exercises.check_rnea(lambda r, q, qd, qdd: my_rnea(wrong, q, qd, qdd))
     assert_feedback(feedback, "not yet right", "parallel-axis", "acceleration part")
 
 
@@ -153,7 +155,7 @@ def test_gravity_and_coriolis():
 
 def test_partition():
     namespace = answer("partition")
-    assert_feedback(namespace["check_partition"](namespace["partition"]), "correct", "[[0], [1, 2], [3], [4, 5]]")
+    assert_feedback(namespace["check_partition"](namespace["partition"]), "correct", "in all 6 cases")
 
     def paper(count, processes):
         return [list(range((p - 1) * count // processes, p * count // processes)) for p in range(1, processes)]
@@ -170,7 +172,7 @@ def test_partition_by_hand():
     namespace = answer("partition_by_hand")
     assert_feedback(namespace["check_partition_by_hand"](namespace["five"], namespace["seven"]), "correct")
     assert_feedback(exercises.check_partition_by_hand([[0, 1], [2, 3], [4, 5], []], namespace["seven"]),
-                    "not yet right", "numProcs = 5", "[1, 2, 1, 2]")
+                    "not yet right", "numProcs = 5", "not the corrected J_p")
     assert_feedback(exercises.check_partition_by_hand([[1], [2, 3], [4], [5, 6]], namespace["seven"]),
                     "not yet right", "from 1")
     assert_feedback(exercises.check_partition_by_hand(None, None), "not done")
@@ -295,3 +297,128 @@ def test_beyond_the_paper_exercises():
                     "viscous part alone")
     for feedback in (exercises.check_holding_torque(stub), exercises.check_friction_power(stub, small)):
         assert_feedback(feedback, "not done", "not done yet.")
+
+
+# --- checks that cannot be fooled (the course issue's adversarial pass) ------------------------------
+
+def corrected_split(count, processes):
+    """The corrected J_p as a student writes it."""
+    workers = processes - 1
+    return [list(range((p - 1) * count // workers, p * count // workers)) for p in range(1, processes)]
+
+
+def test_the_packages_own_implementation_is_refused_where_writing_it_is_the_exercise():
+    from irb140.kinematics import geometric_jacobian, wrench_torques
+    from irb140.parallel import paper_partition
+    from irb140.performance import fit_growth
+    from irb140.simulate import inverse_dynamics  # noqa: F401  (power and energies live there)
+    robot = datasheet()
+    cases = [
+        (exercises.check_rnea(lambda r, q, qd, qdd: rnea(r, q, qd, qdd)), "rnea.rnea"),
+        (exercises.check_pendulum_torque(lambda m, l, q, qdd, g: float(rnea(
+            exercises.robot_from_rows("p", [[l, 0, 0, 0]], [m], [[0, 0, 0]], [[0, 0, 0]], gravity=[0, -g, 0],
+                                      physical=False), [q], [0.0], [qdd])[0])), "rnea"),
+        (exercises.check_dh_transform(lambda a, d, alpha, theta: exercises._dh(a, d, alpha, theta)), "exercises._dh"),
+        (exercises.check_forward_kinematics(lambda rows, q: forward_kinematics(exercises._three_link_robot(rows),
+                                                                               np.array(q))[-1]), "kinematics"),
+        (exercises.check_partition(paper_partition), "parallel.paper_partition"),
+        (exercises.check_growth_fit(lambda n, s: (fit_growth(n, s)["exponential"]["factor"],
+                                                  fit_growth(n, s)["exponential"]["base"]),
+                                    [2, 3, 4, 5], [0.01, 0.05, 0.2, 0.9]), "performance"),
+        (exercises.check_holding_torque(lambda q: wrench_torques(robot, q, -6.0 * robot.numeric()[1])),
+         "kinematics.wrench_torques"),
+        (exercises.check_mass_matrix(lambda r, q, qd: derive(r).numeric().M(q)), "do the work"),
+    ]
+    for feedback, name in cases:
+        assert_feedback(feedback, "not yet right", "let the package's own", name)
+    # what the lessons do allow: the RNEA inside Algorithm 1, the Jacobian for J^T F
+    assert_feedback(exercises.check_holding_torque(lambda q: geometric_jacobian(robot, q)[:3].T
+                                                   @ (-6.0 * robot.numeric()[1])), "correct")
+
+
+def test_a_function_that_changes_its_inputs_cannot_change_the_reference():
+    """It zeroes q, then answers for q = 0: the reference is computed first, on the checker's own copy."""
+    my_rnea = answer("rnea")["my_rnea"]
+
+    def zeroing_rnea(robot, q, qd, qdd):
+        q[:] = 0.0
+        return my_rnea(robot, q, qd, qdd)
+
+    def zeroing_mass_matrix(robot, q, qd):
+        q[:] = 0.0
+        return np.column_stack([rnea(robot, q, np.zeros_like(qd), np.eye(robot.dof)[j], np.zeros(3))
+                                for j in range(robot.dof)])
+
+    def zeroing_tool_tip(q):
+        q[:] = 0.0
+        T = forward_kinematics(datasheet(), q)[-1]
+        return T[:3, 3] + 0.1 * T[:3, 2]
+    for feedback in (exercises.check_rnea(zeroing_rnea), exercises.check_mass_matrix(zeroing_mass_matrix),
+                     exercises.check_tool_tip(zeroing_tool_tip)):
+        assert_feedback(feedback, "not yet right", "read-only")
+
+
+def test_a_pose_the_arm_cannot_take_is_refused():
+    from scipy.optimize import least_squares
+    robot = datasheet()
+    # a pose that puts the flange on the target with the upper arm beyond +110 deg (q2 about 115 deg)
+    solution = least_squares(lambda x: forward_kinematics(robot, np.r_[x[:3], 0, x[3], 0])[-1][:3, 3]
+                             - exercises.TOOL_TARGET, np.radians([30, 120, -200, 60]))
+    outside = np.r_[solution.x[:3], 0, solution.x[3], 0]
+    assert np.linalg.norm(forward_kinematics(robot, outside)[-1][:3, 3] - exercises.TOOL_TARGET) < 1e-6
+    assert np.degrees(outside[1]) > 110
+    assert_feedback(exercises.check_pose_at_target(outside), "not yet right", "q2 = ", "outside the IRB 140's axis range")
+
+
+def test_text_booleans_complex_numbers_and_float_indices_are_not_numbers():
+    run = dict(sequential_s=177.3456, wall_s=102.0987, engines=2)
+    right = run["sequential_s"] / run["wall_s"]
+    for speedup, efficiency, word in (("1.737", 0.87, "text"), (True, True, "booleans"),
+                                      (right + 0j, right / 2 + 0j, "complex")):
+        assert_feedback(exercises.check_speedup(speedup, efficiency, run["sequential_s"], run["wall_s"], 2),
+                        "not yet right", word)
+    assert_feedback(exercises.check_critical_path_bound("2", [3.0, 1.0, 1.0, 1.0]), "not yet right", "text")
+    seven = [[k] for k in range(6)]
+    for five, word in (([[0.0], [1, 2], [3], [4.0, 5]], "not float"), ([["0"], [1, 2], [3], [4, 5]], "not str"),
+                       ([[4, 5], [3], [1, 2], [0]], "in order"), ("[[0], [1, 2], [3], [4, 5]]", "one list")):
+        assert_feedback(exercises.check_partition_by_hand(five, seven), "not yet right", word)
+    assert_feedback(exercises.check_partition(lambda count, processes: [[float(x) for x in part] for part in
+                                                                         corrected_split(count, processes)]),
+                    "not yet right", "not float")
+
+
+def test_both_partition_checkers_agree_on_every_answer():
+    seven = [[k] for k in range(6)]
+    for five in ([[0], [1, 2], [3], [4, 5]], [[0, 1], [2, 3], [4], [5]], [[0, 1], [2], [3, 4], [5]]):
+        by_hand = exercises.check_partition_by_hand(five, seven)
+        function = exercises.check_partition(
+            lambda count, processes, five=five: five if (count, processes) == (6, 5) else corrected_split(
+                count, processes))
+        assert by_hand.passed == function.passed, (five, str(by_hand), str(function))
+
+
+def test_a_speedup_from_the_printed_times_is_right():
+    sequential_s, parallel_s = 177.3456, 102.0987  # printed as 177.3 s and 102.1 s
+    printed = 177.3 / 102.1
+    assert_feedback(exercises.check_speedup(printed, printed / 2, sequential_s, parallel_s, 2), "correct")
+    assert_feedback(exercises.check_speedup(printed * 1.01, printed / 2, sequential_s, parallel_s, 2), "not yet right")
+
+
+def test_a_function_that_never_returns_is_stopped(monkeypatch):
+    import time
+    monkeypatch.setattr(exercises, "TIME_LIMIT_S", 1.0)
+
+    def forever(count, processes):
+        while True:
+            pass
+    start = time.monotonic()
+    assert_feedback(exercises.check_partition(forever), "not yet right", "did not return within 1 s")
+    assert time.monotonic() - start < 5
+
+
+def test_a_float32_answer_is_printed_with_the_digits_that_differ():
+    my_rnea = answer("rnea")["my_rnea"]
+    feedback = exercises.check_rnea(lambda r, q, qd, qdd: np.asarray(my_rnea(r, q, qd, qdd), dtype=np.float32))
+    assert feedback.status == "not yet right"
+    shown, expected = (part.split(" N m")[0] for part in str(feedback).split(" is ", 1)[1].split(", expected ", 1))
+    assert shown != expected, str(feedback)

@@ -34,11 +34,21 @@ def test_the_build_step_replaces_exercise_cells_and_clears_outputs():
     solved = make_solutions.solved(notebook, {"x": "x = 42\ncheck(x)\n"})
     assert "".join(solved["cells"][1]["source"]) == "x = 42\ncheck(x)"
     assert solved["cells"][1]["outputs"] == [] and solved["cells"][1]["execution_count"] is None
-    assert "../../results/a.json" in "".join(solved["cells"][2]["source"])  # one folder deeper
+    assert "".join(solved["cells"][2]["source"]) == 'open("../results/a.json")'  # other cells as they are
     assert "Solved copy" in "".join(solved["cells"][0]["source"])
     assert notebook["cells"][1]["source"] == ["x = ...\n", "check(x)"]  # the lesson itself is untouched
     with pytest.raises(ValueError, match="no answer"):
         make_solutions.solved(notebook, {})
+
+
+def test_lessons_find_the_stored_study_wherever_they_run():
+    """No lesson names the stored results by a path relative to its own folder: a student's lab copy
+    and the graded course's folders sit elsewhere (irb140.report.stored_results finds them)."""
+    import json
+    from pathlib import Path
+    for lesson in sorted((Path(__file__).parents[1] / "notebooks").glob("**/[0-9][0-9]_*.ipynb")):
+        sources = "".join("".join(c["source"]) for c in json.loads(lesson.read_text())["cells"] if c["cell_type"] == "code")
+        assert "../results" not in sources, lesson
 
 
 @pytest.mark.parametrize("lesson", LESSONS, ids=lambda p: p.stem)

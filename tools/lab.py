@@ -1,7 +1,7 @@
 """The students' lab: a git-ignored working folder seeded from the lessons, and JupyterLab on it.
 
     python tools/lab.py start [LAB]         seed LAB (default: lab/) and run JupyterLab on it
-    python tools/lab.py seed [LAB]          copy the lessons (and solved copies) that LAB lacks
+    python tools/lab.py seed [LAB]          copy the lessons (the student versions) that LAB lacks
     python tools/lab.py reset LESSON [LAB]  put a fresh copy of one lesson (e.g. 03) back, keeping
                                             the student's version in LAB/.backup/
 
@@ -24,9 +24,10 @@ DEFAULT_LAB = ROOT / "lab"
 
 
 def lesson_files() -> list[Path]:
-    """The lessons and their solved copies, relative to ``notebooks/``."""
-    found = sorted(LESSONS.glob("[0-9][0-9]_*.ipynb")) + sorted((LESSONS / "solutions").glob("[0-9][0-9]_*.ipynb"))
-    return [path.relative_to(LESSONS) for path in found]
+    """The lessons, relative to ``notebooks/``: the student versions (their exercise cells hold
+    stubs). The solved copies stay with the teacher (``notebooks/solutions/``, or nbgrader's source
+    in the graded course), never in a student's lab."""
+    return [path.relative_to(LESSONS) for path in sorted(LESSONS.glob("[0-9][0-9]_*.ipynb"))]
 
 
 class LabError(SystemExit):

@@ -2,8 +2,8 @@
 
 A lesson's exercise cell carries ``"exercise": "<name>"`` in its metadata; its solved copy has
 that cell's source replaced by the block ``# %% <name>`` of ``notebooks/solutions/answers.py``,
-its outputs cleared, and paths into ``../results`` pointed one folder further up (the copies live
-one folder deeper). ``make solutions`` runs this, then executes the copies so that their outputs
+its outputs cleared (the lessons find the stored study through ``irb140.report.stored_results``,
+so a copy one folder deeper needs no change of path). ``make solutions`` runs this, then executes the copies so that their outputs
 are stored for nbval. Nothing in a solved lesson is written by hand.
 
     python tools/make_solutions.py            # rewrite the solved copies that are out of step (unexecuted)
@@ -54,7 +54,7 @@ def solved(notebook: dict, answers: dict[str, str]) -> dict:
     for cell in copy_["cells"]:
         if cell["cell_type"] == "code":
             cell["outputs"], cell["execution_count"] = [], None
-        cell["source"] = [line.replace('"../results', '"../../results') for line in _lines(cell["source"])]
+        cell["source"] = _lines(cell["source"])
     first = copy_["cells"][0]
     if first["cell_type"] == "markdown":
         first["source"] = (["> **Solved copy**, built by `make solutions` from the lesson and `answers.py`; "
