@@ -220,7 +220,7 @@ def test_a_student_runs_a_lesson_top_to_bottom_in_jupyterlab(tmp_path):
                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env,
                               start_new_session=True)
     browser = None
-    deadline = time.time() + 240
+    deadline = time.time() + 360
     try:
         url = None
         log = []
@@ -246,21 +246,8 @@ def test_a_student_runs_a_lesson_top_to_bottom_in_jupyterlab(tmp_path):
             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env={**env, "HOME": str(profile)},
             start_new_session=True)
         page = DevTools(debug_port, deadline)
-        page.wait_for("document.querySelectorAll('.jp-Notebook .jp-Cell').length > 10", deadline, "the lesson to open")
         base = f"http://127.0.0.1:{port}"
-        wait_until(lambda: kernel_states(base, token) == ["idle"], deadline, "the lesson's kernel to start")
-        page.click("[...document.querySelectorAll('.lm-MenuBar-item')].find(e => e.textContent.trim() === 'Run')",
-                   "the Run menu")
-        run_all = ("[...document.querySelectorAll('.lm-Menu .lm-Menu-item')]"
-                   ".find(e => (e.querySelector('.lm-Menu-itemLabel') || e).textContent.trim() === 'Run All Cells')")
-        page.wait_for(f"{run_all} !== undefined", deadline, "the Run menu to open")
-        page.click(run_all, "the menu item Run All Cells")
-        code_cells = page.evaluate("document.querySelectorAll('.jp-Notebook .jp-CodeCell').length")
-        page.wait_for("(() => { const prompts = [...document.querySelectorAll('.jp-Notebook .jp-CodeCell "
-                      ".jp-InputPrompt')].map(p => p.textContent.trim());"
-                      "return prompts.length > 0 && prompts.every(p => /^\\[\\d+\\]:$/.test(p)); })()",
-                      deadline, "every cell to run")
-        wait_until(lambda: kernel_states(base, token) == ["idle"], deadline, "the kernel to be idle")
+        code_cells = run_all(page, base, token, deadline)
         errors = page.evaluate("[...document.querySelectorAll('.jp-OutputArea-output')].map(o => o.textContent)"
                                ".filter(t => /Traceback|Error:/.test(t)).map(t => t.slice(0, 300))")
         assert errors == [], errors
@@ -268,6 +255,38 @@ def test_a_student_runs_a_lesson_top_to_bottom_in_jupyterlab(tmp_path):
                                ".filter(t => t.includes('not done yet'))")
         assert len(checks) >= 2, checks  # the shipped stubs run and say what to do
         assert code_cells > 8
+
+        # the student answers the first exercise wrongly, reads what is off, fixes it, reads "correct"
+        wrong = answer_cell(page, "def dh_transform", DH_IN_DEGREES, "not yet right", deadline)
+        assert "degrees" in wrong, wrong  # the feedback names the mistake
+        right = answer_cell(page, "def dh_transform", DH_RIGHT, "correct", deadline)
+        assert "not yet right" not in right and "agree" in right, right
+
+        # lesson 07 after Run All: the sliders pose the arm and change the holding torques
+        for kind in ("rawKeyDown", "keyUp"):  # save (Ctrl+S): a notebook with unsaved changes holds the page
+            page.call("Input.dispatchKeyEvent", type=kind, modifiers=2, key="s", code="KeyS", windowsVirtualKeyCode=83)
+        page.wait_for("!document.querySelector('.jp-mod-dirty')", deadline, "the student's notebook to be saved")
+        page.call("Page.navigate", url=f"{base}/lab/tree/07_meshcat_animation.ipynb?token={token}")
+        run_all(page, base, token, deadline, kernels=2)
+        torques = ("[...document.querySelectorAll('.jp-OutputArea-output')].map(o => o.textContent)"
+                   ".find(t => t.includes('holding torques G(q)'))")
+        home = page.wait_for(torques, deadline, "the holding torques under the sliders")
+        page.evaluate("[...document.querySelectorAll('.widget-slider')][1].scrollIntoView({block: 'center'})")
+        page.evaluate("[...document.querySelectorAll('.widget-slider')][1].querySelector('.noUi-handle').focus()")
+        for _ in range(30):  # joint 2 forward by 30 steps of 1 degree, with the keyboard
+            for kind in ("rawKeyDown", "keyUp"):
+                page.call("Input.dispatchKeyEvent", type=kind, key="ArrowRight", code="ArrowRight",
+                          windowsVirtualKeyCode=39)
+        before = home.split("holding torques", 1)[1]
+        moved = page.wait_for(f"(() => {{ const t = {torques}; return t && t.split('holding torques')[1] !== "
+                              f"{json.dumps(before)} ? t : null; }})()", min(deadline, time.time() + 60),
+                              "the holding torques to follow the slider")
+        assert "q2 (deg)30.00" in moved, moved  # the slider itself moved by the 30 key presses
+        assert holding_torques(moved)[1] != holding_torques(home)[1], (home, moved)
+        wait_until(lambda: set(kernel_states(base, token)) == {"idle"}, deadline, "the kernels to be idle")
+        errors = page.evaluate("[...document.querySelectorAll('.jp-OutputArea-output')].map(o => o.textContent)"
+                               ".filter(t => /Traceback|Error:|ViewerError/.test(t)).map(t => t.slice(0, 300))")
+        assert errors == [], errors
     finally:
         if browser is not None:
             os.killpg(browser.pid, signal.SIGTERM)
@@ -283,6 +302,72 @@ def test_a_student_runs_a_lesson_top_to_bottom_in_jupyterlab(tmp_path):
         survivors = set(stack_processes()) - before_processes
     assert not survivors, survivors
     assert kernels_under(home) == []
+
+
+def run_all(page, base: str, token: str, deadline: float, kernels: int = 1) -> int:
+    """Run All Cells from JupyterLab's Run menu, as a student would; returns the number of code cells
+    once every one has run and the kernels are idle."""
+    page.wait_for("document.querySelectorAll('.jp-Notebook .jp-Cell').length > 10", deadline, "the lesson to open")
+    wait_until(lambda: kernel_states(base, token).count("idle") == kernels, deadline, "the lesson's kernel to start")
+    page.click("[...document.querySelectorAll('.lm-MenuBar-item')].find(e => e.textContent.trim() === 'Run')",
+               "the Run menu")
+    item = ("[...document.querySelectorAll('.lm-Menu .lm-Menu-item')]"
+            ".find(e => (e.querySelector('.lm-Menu-itemLabel') || e).textContent.trim() === 'Run All Cells')")
+    page.wait_for(f"{item} !== undefined", deadline, "the Run menu to open")
+    page.click(item, "the menu item Run All Cells")
+    page.wait_for("(() => { const prompts = [...document.querySelectorAll('.jp-Notebook .jp-CodeCell "
+                  ".jp-InputPrompt')].map(p => p.textContent.trim());"
+                  "return prompts.length > 0 && prompts.every(p => /^\\[\\d+\\]:$/.test(p)); })()",
+                  deadline, "every cell to run")
+    wait_until(lambda: set(kernel_states(base, token)) == {"idle"}, deadline, "the kernel to be idle")
+    return page.evaluate("document.querySelectorAll('.jp-Notebook .jp-CodeCell').length")
+
+
+DH_RIGHT = """def dh_transform(a, d, alpha, theta):
+    ct, st, ca, sa = np.cos(theta), np.sin(theta), np.cos(alpha), np.sin(alpha)
+    return np.array([[ct, -st * ca, st * sa, a * ct], [st, ct * ca, -ct * sa, a * st], [0.0, sa, ca, d], [0.0, 0.0, 0.0, 1.0]])
+
+
+check_dh_transform(dh_transform)"""
+DH_IN_DEGREES = DH_RIGHT.replace("ct, st, ca, sa = np.cos(theta), np.sin(theta), np.cos(alpha), np.sin(alpha)",
+                                 "theta, alpha = np.radians(theta), np.radians(alpha)\n"
+                                 "    ct, st, ca, sa = np.cos(theta), np.sin(theta), np.cos(alpha), np.sin(alpha)")
+
+
+def answer_cell(page, marker: str, code: str, status: str, deadline: float) -> str:
+    """Type ``code`` into the code cell whose source contains ``marker`` (select all, insert), run it
+    with Shift+Enter and return its output once it shows ``status`` (the feedback as the page shows it)."""
+    cell = (f"[...document.querySelectorAll('.jp-Notebook .jp-CodeCell')]"
+            f".find(c => c.querySelector('.jp-InputArea').textContent.includes({json.dumps(marker)}))")
+    page.evaluate(f"{cell}.scrollIntoView({{block: 'center'}})")  # a click lands only on what is in view
+    time.sleep(0.5)
+    page.click(f"{cell}.querySelector('.cm-content')", "the exercise cell's editor")
+    page.wait_for(f"{cell}.querySelector('.cm-content').contains(document.activeElement)", time.time() + 20,
+                  "the exercise cell's editor to take the keyboard")
+    deadline = min(deadline, time.time() + 90)
+    for kind in ("rawKeyDown", "keyUp"):
+        page.call("Input.dispatchKeyEvent", type=kind, modifiers=2, key="a", code="KeyA", windowsVirtualKeyCode=65)
+    page.call("Input.insertText", text=code)
+    for kind in ("rawKeyDown", "keyUp"):
+        page.call("Input.dispatchKeyEvent", type=kind, modifiers=8, key="Enter", code="Enter", windowsVirtualKeyCode=13)
+    other = "correct" if status == "not yet right" else "not yet right"
+    try:
+        return _wait_for_status(page, cell, status, other, deadline)
+    except AssertionError:
+        seen = page.evaluate(f"(() => {{ const c = {cell}; return c ? c.textContent.slice(0, 1500) : 'no cell'; }})()")
+        raise AssertionError(f"the check did not say {status}; the cell reads: {seen}") from None
+
+
+def _wait_for_status(page, cell, status, other, deadline):
+    return page.wait_for(f"(() => {{ const o = {cell}.querySelector('.jp-OutputArea'); const t = o ? o.textContent : '';"
+                         f" return t.includes({json.dumps(status)}) && !t.includes('not done') && "
+                         f"(!t.includes({json.dumps(other)}) || {json.dumps(status)} === 'not yet right') ? t : null; }})()",
+                         deadline, f"the check to say {status}")
+
+
+def holding_torques(text: str) -> list[float]:
+    """The numbers of the line 'holding torques G(q) (N m): [...]' the sliders print."""
+    return [float(x) for x in re.findall(r"-?\d+\.?\d*", text.split("holding torques G(q) (N m):", 1)[1])]
 
 
 def kernels_under(folder: Path) -> list[int]:
