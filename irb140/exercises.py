@@ -169,12 +169,15 @@ def _watched_call(function: Callable, args: list, forbidden: frozenset) -> tuple
                     or (GENERATED in forbidden and name.startswith(GENERATED))):
                 seen.append(f"{Path(name).stem}.{frame.f_code.co_name}" if name.endswith(".py") else name)
 
-    previous = sys.getprofile()
-    sys.setprofile(profile if forbidden else previous)
+    previous, previous_threads = sys.getprofile(), threading.getprofile()
+    if forbidden:  # this thread, and threads the student's function starts
+        sys.setprofile(profile)
+        threading.setprofile(profile)
     try:
         return function(*args), seen
     finally:
         sys.setprofile(previous)
+        threading.setprofile(previous_threads)
 
 
 def _call(function: Callable | None, *args, forbidden: frozenset = frozenset()):
@@ -224,7 +227,7 @@ def _real(value, what: str) -> np.ndarray:
     if kind == "O":
         items = raw.ravel().tolist()
         odd = next((x for x in items if isinstance(x, (bool, np.bool_)) or not isinstance(x, numbers.Real)), None)
-        if odd is not None or not items and raw.size:
+        if odd is not None:
             raise _Wrong(f"{what} should be real numbers, got {type(odd).__name__} {odd!r}")
     elif kind == "b":
         raise _Wrong(f"{what} should be numbers, got booleans ({raw.ravel()[:3].tolist()})")

@@ -336,6 +336,17 @@ def test_the_packages_own_implementation_is_refused_where_writing_it_is_the_exer
                                                    @ (-6.0 * robot.numeric()[1])), "correct")
 
 
+def test_the_packages_rnea_run_in_a_thread_is_refused_too():
+    def threaded(robot, q, qd, qdd):
+        import threading
+        out = {}
+        worker = threading.Thread(target=lambda: out.setdefault("tau", rnea(robot, q, qd, qdd)))
+        worker.start()
+        worker.join()
+        return out["tau"]
+    assert_feedback(exercises.check_rnea(threaded), "not yet right", "let the package's own", "rnea")
+
+
 def test_a_function_that_changes_its_inputs_cannot_change_the_reference():
     """It zeroes q, then answers for q = 0: the reference is computed first, on the checker's own copy."""
     my_rnea = answer("rnea")["my_rnea"]

@@ -183,6 +183,8 @@ def main(argv: list[str]) -> int:
     course = Path(argv[1]) if len(argv) > 1 else DEFAULT_COURSE
     if action not in ("source", "release", "autograde"):
         raise CourseError(f"course: unknown action {action!r}; use source, release or autograde")
+    if course.exists() and not course.is_dir():
+        raise CourseError(f"course: {course} is a file, not a course folder; move it away or name another folder")
     course.mkdir(parents=True, exist_ok=True)
     if action == "source":
         print(f"{course / 'source'}: {len(build_source(course))} lessons")
