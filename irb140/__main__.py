@@ -1,4 +1,5 @@
-"""Command line: ``python -m irb140 derive | demo | bench``."""
+"""Command line: ``irb140 derive | demo | bench`` (the installed console script), the same as
+``python -m irb140 ...``; ``--help`` on each command shows every option with its default."""
 
 from __future__ import annotations
 
@@ -16,14 +17,16 @@ from .report import ReportError, measured_markdown
 from .cache import load_or_derive, save_model
 from .derive import LEVELS, DerivationTooLong, derive
 from .files import write_json
-from .models import datasheet, paper
+from .models import arte, datasheet, gazebo_irb140, panda, paper, rtb_irb140
 from .plots import paper_figures
 from .simulate import inverse_dynamics
 from .trajectory import demo_trajectory
 from .verify import check_model
 from .viz import Viewer, ViewerError
 
-MODELS = {"paper": paper, "datasheet": datasheet}
+MODELS = {"paper": paper, "datasheet": datasheet}  # the demo's two IRB 140 models
+# every parameter set `derive --model` accepts: the IRB 140 models, the published sets, the Panda
+SETS = {**MODELS, "arte": arte, "rtb": rtb_irb140, "gazebo": gazebo_irb140, "panda": panda}
 
 
 def _summary(model, path=None) -> str:
@@ -104,6 +107,15 @@ def at_least(low: int):
     return parse
 
 
+class HelpWithDefaults(argparse.ArgumentDefaultsHelpFormatter):
+    """Every option's help ends with its default, unless the help says it already or there is none."""
+
+    def _get_help_string(self, action):
+        if action.default in (None, False) or "default" in (action.help or ""):
+            return action.help
+        return super()._get_help_string(action)
+
+
 class OneLineParser(argparse.ArgumentParser):
     """argparse with its errors on one line (the usage is one --help away)."""
 
@@ -114,7 +126,7 @@ class OneLineParser(argparse.ArgumentParser):
 def command_derive(args) -> int:
     if args.out is not None:
         output_file(args.out)
-    robot = MODELS[args.model]()
+    robot = SETS[args.model]()
     model = derive(robot, simplify=args.simplify, granularity=args.granularity)
     path = save_model(model, args.out) if args.out is not None else None
     print(_summary(model, path))
@@ -252,22 +264,27 @@ def command_bench(args) -> int:
 
 
 def main(argv=None) -> int:
-    parser = OneLineParser(prog="python -m irb140", description=__doc__)
+    prog = "irb140" if os.path.basename(sys.argv[0]) == "irb140" else "python -m irb140"  # the console script, or -m
+    parser = OneLineParser(prog=prog, description=__doc__, formatter_class=HelpWithDefaults)
     parser.add_argument("--version", action="version", version=__version__)
     commands = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
+    sub = {"formatter_class": HelpWithDefaults}
 
-    p = commands.add_parser("derive", help="derive M, C qd, G of an IRB 140 model and print a summary")
-    p.add_argument("--model", choices=sorted(MODELS), default="datasheet")
-    p.add_argument("--simplify", choices=LEVELS, default="canonical")
-    p.add_argument("--granularity", choices=("columns", "entries"), default="columns")
-    p.add_argument("--out", help="write the model to this JSON file")
+    p = commands.add_parser("derive", help="derive M, C qd, G of an IRB 140 model and print a summary", **sub)
+    p.add_argument("--model", choices=sorted(SETS), default="datasheet",
+                   help="the parameter set: the paper's Table I, the datasheet geometry, ARTE's, Robotics Toolbox's, "
+                        "the Gazebo package's, or the Panda")
+    p.add_argument("--simplify", choices=LEVELS, default="canonical", help="the simplification level")
+    p.add_argument("--granularity", choices=("columns", "entries"), default="columns",
+                   help="the task list: the paper's columns of M, or one task per entry")
+    p.add_argument("--out", help="write the model to this JSON file (default: print the summary only)")
     p.set_defaults(run=command_derive)
 
-    p = commands.add_parser("demo", help="derive and verify both IRB 140 models, write results/")
-    p.add_argument("--results", default="results")
+    p = commands.add_parser("demo", help="derive and verify both IRB 140 models, write results/", **sub)
+    p.add_argument("--results", default="results", help="the folder for the figures, CSV files and summary")
     p.set_defaults(run=command_demo)
 
-    p = commands.add_parser("bench", help="benchmarks, written to a new folder under results/runs/")
+    p = commands.add_parser("bench", help="benchmarks, written to a new folder under results/runs/", **sub)
     p.add_argument("what", choices=("all", "derive", "parallel", "numeric", "report"),
                    help="all: the whole performance study within --budget (bench.json and its figures); "
                         "report: print the README's table of measured figures from the stored results")
@@ -296,7 +313,7 @@ def main(argv=None) -> int:
         print("interrupted", file=sys.stderr)
         return 130
     except (UsageError, DerivationTooLong, ReportError, OSError) as error:  # what the user can fix: one line
-        print(f"python -m irb140 {args.command}: error: {error}", file=sys.stderr)
+        print(f"{prog} {args.command}: error: {error}", file=sys.stderr)
         return 2
 
 

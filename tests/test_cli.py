@@ -112,3 +112,23 @@ def test_bench_report_into_a_closed_pipe_prints_no_error(tmp_path):
     result = subprocess.run(f"{sys.executable} -m irb140 bench report --results {stored} | true", shell=True,
                             capture_output=True, text=True, cwd=tmp_path, timeout=120)
     assert result.stderr == "" and result.returncode == 0
+
+
+def test_derive_takes_every_parameter_set_and_each_has_a_vertical_first_joint(tmp_path):
+    """--model accepts every set the package has; each arm's first joint is vertical, so G1 is exactly 0."""
+    for name in ("paper", "datasheet", "arte", "rtb", "gazebo", "panda"):
+        out = tmp_path / f"{name}.json"
+        result = run("derive", "--model", name, "--out", str(out), cwd=tmp_path)
+        assert result.returncode == 0, (name, result.stderr)
+        model = load_model(out)
+        assert model.G[0] == 0 and model.G[1] != 0, name
+
+
+def test_every_option_says_its_default_and_the_console_script_runs(tmp_path):
+    from pathlib import Path
+    help_text = run("derive", "--help", cwd=tmp_path).stdout
+    assert "(default: datasheet)" in help_text and "(default: canonical)" in help_text
+    assert "(default: 10)" in run("bench", "--help", cwd=tmp_path).stdout
+    script = Path(sys.executable).parent / "irb140"  # installed by make setup (pyproject's [project.scripts])
+    result = subprocess.run([str(script), "derive", "--model", "bogus"], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 2 and result.stderr.startswith("irb140 derive: error:"), result.stderr

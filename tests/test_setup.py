@@ -124,3 +124,17 @@ def test_make_clean_removes_only_what_the_build_made(tmp_path):
     assert sorted(p.name for p in (clone / "results").iterdir()) == stored
     assert (clone / "lab" / "01_dh_kinematics.ipynb").read_text() == "a student's work"
     assert not (clone / "results" / "runs").exists() and not (clone / "results" / "summary.json").exists()
+
+
+def test_license_citation_and_version_agree():
+    import tomllib
+    from pathlib import Path
+    import yaml
+    import irb140
+    root = Path(__file__).resolve().parents[1]
+    project = tomllib.loads((root / "pyproject.toml").read_text())["project"]
+    citation = yaml.safe_load((root / "CITATION.cff").read_text())
+    assert project["license"] == citation["license"] == "MIT" and (root / "LICENSE").read_text().startswith("MIT License")
+    assert project["version"] == str(citation["version"]) == irb140.__version__
+    assert citation["references"][0]["title"].startswith("Evaluation of Sequential and Parallel Strategies for IRB 140")
+    assert project["scripts"]["irb140"] == "irb140.__main__:main"
