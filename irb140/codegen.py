@@ -554,3 +554,10 @@ def numeric_dynamics(model, backend: str = "numpy") -> NumericDynamics:
     sources = {name: numpy_source(name, program, n, shape) for name, (program, shape) in programs.items()}
     functions = {name: compile_source(source, name) for name, source in sources.items()}
     return NumericDynamics(n, functions, sources, counts, "numpy")
+
+__all__ = [
+    "ARGUMENTS", "BACKENDS", "BUILD_PREFIX", "C_BLOCK", "C_FLAGS", "C_HEADER", "c_source", "check_symbols", "CHUNK",
+    "compile_library", "compile_source", "CompilerMissing", "expression_program", "find_compiler",
+    "library_identity", "load_compiled", "numeric_dynamics", "NumericDynamics", "numpy_source", "Program",
+    "remove_stale_builds", "rnea_program", "SUM_CHUNK",
+]

@@ -142,3 +142,8 @@ def private_file_problem(path: Path) -> str | None:
 def private_mode() -> int:
     """The mode of a file only its owner may change: 0644 less the umask."""
     return 0o644 & ~current_umask()
+
+__all__ = [
+    "atomic_open", "cache_dir", "checked_target", "current_umask", "private_file_problem", "private_folder_problem",
+    "private_mode", "process_alive", "remove_stale_temporaries", "write_json",
+]

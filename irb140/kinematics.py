@@ -296,3 +296,10 @@ def check_joint_state(dof: int, q: Any, qd: Any, qdd: Any) -> tuple[np.ndarray, 
     if not (q.shape == qd.shape == qdd.shape):
         raise ValueError(f"q, qd, qdd: shapes differ ({q.shape}, {qd.shape}, {qdd.shape}); give equal shapes")
     return q, qd, qdd
+
+__all__ = [
+    "add", "centres_of_mass", "check_joint_array", "check_joint_state", "check_vector", "cross", "dh_transform",
+    "forward_kinematics", "forward_kinematics_symbolic", "frame_chain", "geometric_jacobian", "joint_trig",
+    "link_constants", "link_rotation", "link_translation", "LinkConstants", "matmul", "Matrix3", "matTvec",
+    "matvec", "numeric_constants", "Scalar", "Vector", "wrench_torques",
+]

@@ -220,3 +220,7 @@ def operation_counts(model: DynamicsModel) -> dict:
         }
     counts["total"] = sum(counts.values())
     return counts
+
+__all__ = [
+    "DrivenModel", "DynamicsModel", "operation_counts",
+]

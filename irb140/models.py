@@ -76,8 +76,9 @@ def exact(value: Any, where: str, angle: bool = False) -> sp.Expr:
 
     Text is read by :func:`parse_number` (numbers and multiples of pi only). For an ``angle``
     (a twist or a joint offset), a float within a relative 1e-12 of a multiple of pi/12 becomes
-    that multiple (``math.pi/2`` -> ``pi/2``); other values, and every non-angle, keep their
-    decimal value exactly (a 5e-13 inertia stays 5e-13). SymPy symbols and expressions pass
+    that multiple (``math.pi/2`` -> ``pi/2``), and one within 1e-3 but not 1e-12 of it is refused
+    with a hint (``1.5708`` typed for ``pi/2`` would make a slightly twisted, non-canonical arm);
+    other values, and every non-angle, keep their decimal value exactly (a 5e-13 inertia stays 5e-13). SymPy symbols and expressions pass
     through (symbolic parameters). ``where`` names the field in the error raised for NaN,
     infinity or a value that is not a number.
     """
@@ -97,6 +98,11 @@ def exact(value: Any, where: str, angle: bool = False) -> sp.Expr:
         twelfths = round(value / math.pi * 12)
         if twelfths != 0 and math.isclose(value, twelfths * math.pi / 12, rel_tol=1e-12, abs_tol=0):
             return sp.Rational(twelfths, 12) * sp.pi
+        if twelfths != 0 and math.isclose(value, twelfths * math.pi / 12, rel_tol=1e-3, abs_tol=0):
+            exact_angle = sp.Rational(twelfths, 12) * sp.pi  # a rounded decimal of it: 1.5708 for pi/2
+            raise ValueError(f"{where}: {value} is close to {exact_angle} ({float(exact_angle):.10g}) but not equal to "
+                             f"it; write the angle exactly, as the text '{exact_angle}' or as math.pi * "
+                             f"{sp.Rational(twelfths, 12)}, or give its full float")
     return sp.Rational(repr(float(value)))
 
 
@@ -892,3 +898,13 @@ def dh_table(robot: Robot) -> str:
         lines.append(f"| {i} | {text(link.a)} | {text(link.d)} | {text(link.alpha)} | {theta} | {text(link.mass)} "
                      f"| [{com}] | {diagonal} |")
     return "\n".join(lines)
+
+__all__ = [
+    "arte", "ARTE_COMS", "ARTE_DH", "ARTE_INERTIAS", "ARTE_MASSES", "barycentric_parameters", "COMS", "CONVENTIONS",
+    "datasheet", "DATASHEET_DH", "dh_table", "exact", "GAZEBO_COMS", "GAZEBO_INERTIAS", "gazebo_irb140",
+    "GAZEBO_JOINT_AXES", "GAZEBO_JOINT_ORIGINS", "GAZEBO_MASSES", "GRAVITY", "inertia_problems", "INERTIAL_NAMES",
+    "inertial_symbols", "INERTIAS", "Link", "MASSES", "NumericLink", "panda", "PANDA_DH", "PANDA_INERTIAS",
+    "PANDA_MASSES", "paper", "PAPER_DH", "parameter_values", "parse_number", "Payload", "payload", "planar_2link",
+    "random_chain", "Robot", "robot_from_rows", "RTB_COMS", "RTB_DH", "RTB_INERTIAS", "rtb_irb140", "RTB_MASSES",
+    "segment_midpoints", "substitution", "symbolic_robot", "to_modified", "with_payload", "zero_pose_frames",
+]

@@ -697,3 +697,10 @@ def _mpi_rank():
     except ImportError:
         return -1
     return MPI.COMM_WORLD.Get_rank()
+
+__all__ = [
+    "check_engine_count", "client_of", "Cluster", "cluster", "cluster_processes", "ClusterError", "descendants",
+    "engine_cap", "estimated_costs", "IncompleteDerivation", "load_balanced", "local_cluster", "LOOPBACK", "MARK",
+    "mpi_cluster", "mpi_master_worker", "mpiexec_path", "NO_ENGINES_GRACE_S", "paper_partition", "Progress",
+    "run_mpi", "run_parfor", "RunLog", "WATCHDOG", "watchdog",
+]

@@ -134,3 +134,8 @@ def plot_energy_drift(t, energy, ax=None, title="Free swing: total energy"):
     ax.set_title(title)
     ax.grid(alpha=0.3)
     return ax
+
+__all__ = [
+    "link_path", "paper_figures", "plot_energy", "plot_energy_drift", "plot_power", "plot_robot", "plot_torques",
+    "STYLES",
+]

@@ -239,3 +239,7 @@ def sum_of_angles(trig: TrigRing, poly: Poly, q, qd, qdd) -> sp.Expr:
         if b:
             total.append(sp.Rational(b.numerator, b.denominator) * sp.sin(angle) * factor)
     return sp.Add(*total)
+
+__all__ = [
+    "angle_expansion", "Poly", "sum_of_angles", "TrigRing",
+]

@@ -195,3 +195,7 @@ def rnea_in_ring(ring, robot: Robot, qd, qdd, gravity) -> list:
     g = [0 if x == 0 else ring.constant(x) for x in gravity]
     keep = lambda vector: [ring.reduce(x) for x in vector]  # noqa: E731
     return [ring.reduce(t) for t in rnea_generic(robot, constants, ring.c, ring.s, qd, qdd, g, keep=keep)]
+
+__all__ = [
+    "rnea", "rnea_generic", "rnea_in_ring", "rnea_symbolic", "Z",
+]

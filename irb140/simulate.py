@@ -231,3 +231,9 @@ def paper_figure_search(robots, payload_masses=(0.0, 2.0, 4.0, 6.0), speeds=(0.5
                 rows.append(FigureMatch(robot.name, float(mass), float(speed), **figures,
                                         peak_joint_speed=result.peak("qd"), error=error))
     return sorted(rows, key=lambda row: row.error)
+
+__all__ = [
+    "computed_torque", "feedforward", "FigureMatch", "forward_dynamics", "inverse_dynamics", "InverseDynamics",
+    "kinetic_energy", "paper_figure_search", "PAPER_FIGURES", "potential_energy", "RneaTorques", "Simulation",
+    "UNITS",
+]

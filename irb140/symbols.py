@@ -19,3 +19,7 @@ def joint_symbols(n: int) -> tuple[tuple[sp.Symbol, ...], tuple[sp.Symbol, ...],
     """
     make = lambda prefix: tuple(sp.symbols(f"{prefix}1:{n + 1}", real=True))  # noqa: E731
     return make("q"), make("qd"), make("qdd")
+
+__all__ = [
+    "joint_symbols",
+]

@@ -257,3 +257,8 @@ def assemble(robot: Robot, results: Sequence[TaskResult], simplify: str, method:
 def run_sequential(robot: Robot, tasks: Sequence[Task], simplify: str) -> list[TaskResult]:
     """Algorithm 1's runner: every task in turn, in this process."""
     return [run_task(robot, task, simplify) for task in tasks]
+
+__all__ = [
+    "assemble", "GRANULARITIES", "LEVELS", "run_sequential", "run_task", "Task", "task_list", "TaskResult",
+    "trigsimp_by_rates",
+]

@@ -168,3 +168,8 @@ def demo_path(profile: str = "quintic") -> JointPath:
 def demo_trajectory(rate: float = 100.0, profile: str = "quintic") -> Trajectory:
     """The demo path sampled at ``rate`` Hz."""
     return demo_path(profile).sample(rate)
+
+__all__ = [
+    "check_limits", "DEMO_DURATIONS", "demo_path", "demo_trajectory", "DEMO_WAYPOINTS_DEG", "IRB140_LIMITS",
+    "IRB140_LIMITS_DEG", "joint_path", "JointPath", "PROFILES", "Trajectory",
+]

@@ -84,3 +84,7 @@ def differing_entries(model: DynamicsModel, other: DynamicsModel) -> list[str]:
     for name in ("Cqd", "G"):
         found += [f"{name}[{i + 1}]" for i in range(n) if getattr(model, name)[i] != getattr(other, name)[i]]
     return found
+
+__all__ = [
+    "Check", "check_model", "differing_entries", "joint1_parallel_to_gravity",
+]

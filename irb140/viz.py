@@ -282,6 +282,9 @@ class Viewer:
         with self._talking():
             self._build(parts)
         self.show(np.zeros(robot.dof))
+        if "ipykernel" not in sys.modules:  # a script: say where to look (a notebook shows jupyter_cell instead)
+            print(f"meshcat viewer at {self.web_url} (open it in a browser; it stops with viewer.close() or "
+                  "with this process)", flush=True)
 
     @contextlib.contextmanager
     def _talking(self):
@@ -469,3 +472,9 @@ def pose_sliders(viewer: Viewer, numeric=None, limits=None):
     box = widgets.VBox(sliders + [output])
     display(box)
     return box
+
+__all__ = [
+    "ANSWER_TIMEOUT_S", "AXES", "COLOURS", "has_datasheet_geometry", "HOSTED_JUPYTER", "inline_cell",
+    "IRB140_SILHOUETTE", "LOOPBACK", "PAYLOAD_DENSITY", "pose_sliders", "serve", "silhouette_parts", "start_server",
+    "stop_server", "STYLES", "Viewer", "viewer_mode", "ViewerError", "visual_parts",
+]

@@ -60,3 +60,14 @@ def test_the_packages_own_imports_are_at_the_top_of_each_module():
     inside = [f"irb140/{path.name}:{line} imports {module}" for path in PACKAGE.glob("*.py")
               for line, module in own_imports(path, inside_functions_only=True)]
     assert not inside, "move these to the top of their module:\n" + "\n".join(sorted(set(inside)))
+
+
+def test_every_public_module_says_what_it_exports():
+    import importlib
+    from pathlib import Path
+    package = Path(__file__).resolve().parents[1] / "irb140"
+    assert (package / "py.typed").exists()  # the package ships its type hints (PEP 561)
+    for path in sorted(package.glob("[a-z]*.py")):
+        module = importlib.import_module(f"irb140.{path.stem}")
+        assert hasattr(module, "__all__"), path.name
+        assert [name for name in module.__all__ if not hasattr(module, name)] == [], path.name

@@ -235,3 +235,9 @@ def test_substituted_text_is_read_as_a_number_never_run_and_unknown_names_are_er
 def test_robot_from_rows_names_a_missing_list():
     with pytest.raises(ValueError, match="masses: expected a list with one entry per link, got None"):
         robot_from_rows("rod", [[1, 0, 0, 0]], None, [[-0.5, 0, 0]], [[0, 1, 1]])
+
+
+def test_a_twist_typed_as_a_rounded_decimal_is_refused_with_the_exact_angle_named():
+    with pytest.raises(ValueError, match=r"alpha.*1\.5708 is close to pi/2.*'pi/2'"):
+        robot_from_rows("rounded", [[0.1, 0, 1.5708, 0]], [1], [[0, 0, 0]], [[1, 1, 1]])
+    assert robot_from_rows("exact", [[0.1, 0, math.pi / 2, 0]], [1], [[0, 0, 0]], [[1, 1, 1]]).links[0].alpha == sp.pi / 2

@@ -284,3 +284,10 @@ def test_bad_viewer_arguments_are_clear_errors_naming_the_argument(viewer):
     with pytest.raises(ValueError, match="trajectory: needs at least one sample"):
         viewer.animate(empty)
     viewer.show(np.zeros(6))  # and the viewer still works
+
+
+def test_a_viewer_in_a_script_prints_where_to_look():
+    script = "from irb140.viz import Viewer\nfrom irb140.models import planar_2link\nViewer(planar_2link()).close()\n"
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert re.search(r"meshcat viewer at http://127\.0\.0\.1:\d+/static/", result.stdout), result.stdout
