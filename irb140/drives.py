@@ -25,14 +25,13 @@ import numpy as np
 import sympy as sp
 
 from .kinematics import check_joint_array
+from .models import check_real, whole_number
 
 
 def drive_number(value: Any, where: str, positive: bool) -> float:
     """``value`` as a drive parameter: a real, finite number, >= 0 (``positive``) or non-zero (a
     gear ratio); a ``ValueError`` naming ``where`` otherwise (text, None, booleans included)."""
-    if isinstance(value, (bool, np.bool_, str, bytes)) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{where}: expected a number, got {value!r}")
-    number = float(value)
+    number = float(check_real(value, where))
     if not math.isfinite(number) or (number < 0 if positive else number == 0):
         need = "a finite value >= 0" if positive else "a finite non-zero ratio"
         raise ValueError(f"{where}: {number} is not {need}")
@@ -122,8 +121,7 @@ def drive_train(dof: int, viscous: Any = 0.0, coulomb: Any = 0.0, gear_ratio: An
         >>> drives.reflected_inertia().tolist(), drives.friction([1.0, 0.0]).round(3).tolist()
         ([1.0, 1.0], [0.5, 0.0])
     """
-    if isinstance(dof, (bool, np.bool_)) or not isinstance(dof, (int, np.integer)) or dof < 1:
-        raise ValueError(f"dof: expected a whole number of joints >= 1, got {dof!r}")
+    whole_number(dof, "dof", of=" of joints")
 
     def per_joint(name, values, positive):
         if isinstance(values, (str, bytes)) or np.ndim(values) == 0:

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .drives import DriveTrain, drive_symbols
-from .models import Robot, parameter_values
+from .models import Robot, check_real, parameter_values, whole_number
 from .regressor import drive_parameters, numeric_regressor, regressor
 from .trajectory import IRB140_LIMITS, Trajectory
 
@@ -75,10 +75,8 @@ def random_excitation(n: int, seed: int, harmonics: int = 5, period_s: float = 1
     their middles) and of the speed limits: random coefficients, then scaled down until both hold.
     ``limits`` and ``speed_limits`` need a row per joint (the IRB 140's by default: give your own
     for another arm)."""
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
-        raise ValueError(f"n: expected a whole number of joints >= 1, got {n!r}")
-    if isinstance(harmonics, bool) or not isinstance(harmonics, (int, np.integer)) or harmonics < 1:
-        raise ValueError(f"harmonics: expected a whole number >= 1, got {harmonics!r}")
+    whole_number(n, "n", of=" of joints")
+    whole_number(harmonics, "harmonics")
     period_s = _positive(period_s, "period_s", "seconds")
     margin = _positive(margin, "margin", "of the ranges")
     if margin > 1:
@@ -106,8 +104,7 @@ def random_excitation(n: int, seed: int, harmonics: int = 5, period_s: float = 1
 
 
 def _positive(value, name: str, unit: str) -> float:
-    if isinstance(value, (bool, np.bool_, str)) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{name}: expected a number, got {value!r}")
+    check_real(value, name)
     if not (np.isfinite(value) and value > 0):
         raise ValueError(f"{name}: {value} is not a positive finite number ({unit})")
     return float(value)
@@ -384,10 +381,8 @@ def best_excitation(robot: Robot, candidates: int = 5, samples: int = 200, drive
     """The random excitation (seeds 0 .. candidates-1) whose base regressor has the smallest
     condition number, and that number. Options go to :func:`random_excitation` (an arm other
     than the IRB 140 needs its own ``limits`` and ``speed_limits``)."""
-    if isinstance(candidates, bool) or not isinstance(candidates, (int, np.integer)) or candidates < 1:
-        raise ValueError(f"candidates: expected a whole number >= 1, got {candidates!r}")
-    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 2:
-        raise ValueError(f"samples: expected a whole number >= 2, got {samples!r}")
+    whole_number(candidates, "candidates")
+    whole_number(samples, "samples", minimum=2)
     best = None
     for seed in range(candidates):
         excitation = random_excitation(robot.dof, seed, **options)

@@ -71,6 +71,23 @@ def parse_number(text: str, where: str) -> sp.Expr:
                      "a SymPy Symbol")
 
 
+def check_real(value: Any, where: str):
+    """``value`` itself when it is a plain real number (an int or float, NumPy's too); a
+    ``ValueError`` naming ``where`` for anything else (booleans, text, complex numbers, None)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{where}: expected a number, got {value!r}")
+    return value
+
+
+def whole_number(value: Any, where: str, minimum: int = 1, of: str = "") -> int:
+    """``value`` as an int of at least ``minimum`` (counts: joints, harmonics, candidates); a
+    ``ValueError`` naming ``where`` for floats, text, booleans and smaller numbers. ``of`` names
+    what is counted in the message (" of joints")."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise ValueError(f"{where}: expected a whole number{of} >= {minimum}, got {value!r}")
+    return int(value)
+
+
 def exact(value: Any, where: str, angle: bool = False) -> sp.Expr:
     """Return ``value`` as an exact SymPy number (floats by their decimal text: 0.352 -> 44/125).
 
@@ -88,8 +105,7 @@ def exact(value: Any, where: str, angle: bool = False) -> sp.Expr:
         return value
     if isinstance(value, str):
         return parse_number(value, where)
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{where}: expected a number, got {value!r}")
+    check_real(value, where)
     if isinstance(value, (int, np.integer)):
         return sp.Integer(int(value))
     if not math.isfinite(value):
@@ -900,11 +916,11 @@ def dh_table(robot: Robot) -> str:
     return "\n".join(lines)
 
 __all__ = [
-    "arte", "ARTE_COMS", "ARTE_DH", "ARTE_INERTIAS", "ARTE_MASSES", "barycentric_parameters", "COMS", "CONVENTIONS",
+    "arte", "ARTE_COMS", "ARTE_DH", "ARTE_INERTIAS", "ARTE_MASSES", "barycentric_parameters", "COMS", "check_real", "CONVENTIONS",
     "datasheet", "DATASHEET_DH", "dh_table", "exact", "GAZEBO_COMS", "GAZEBO_INERTIAS", "gazebo_irb140",
     "GAZEBO_JOINT_AXES", "GAZEBO_JOINT_ORIGINS", "GAZEBO_MASSES", "GRAVITY", "inertia_problems", "INERTIAL_NAMES",
     "inertial_symbols", "INERTIAS", "Link", "MASSES", "NumericLink", "panda", "PANDA_DH", "PANDA_INERTIAS",
     "PANDA_MASSES", "paper", "PAPER_DH", "parameter_values", "parse_number", "Payload", "payload", "planar_2link",
     "random_chain", "Robot", "robot_from_rows", "RTB_COMS", "RTB_DH", "RTB_INERTIAS", "rtb_irb140", "RTB_MASSES",
-    "segment_midpoints", "substitution", "symbolic_robot", "to_modified", "with_payload", "zero_pose_frames",
+    "segment_midpoints", "substitution", "symbolic_robot", "to_modified", "whole_number", "with_payload", "zero_pose_frames",
 ]

@@ -16,7 +16,7 @@ from typing import Sequence
 import sympy as sp
 
 from .model import DynamicsModel
-from .models import Robot
+from .models import Robot, whole_number
 from .ring import TrigRing, sum_of_angles
 from .rnea import rnea_in_ring, rnea_symbolic
 from .symbols import joint_symbols
@@ -62,8 +62,7 @@ def task_list(n: int, granularity: str = "columns") -> list[Task]:
     """
     if granularity not in GRANULARITIES:
         raise ValueError(f"granularity: {granularity!r} is not one of {GRANULARITIES}")
-    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-        raise ValueError(f"n: expected a whole number of joints >= 1, got {n!r}")
+    whole_number(n, "n", of=" of joints")
     every = tuple(range(n))
     if granularity == "columns":
         return ([Task("M", tuple(range(j, n)), column=j) for j in range(n)]
