@@ -18,8 +18,9 @@ dependencies:
   - ipykernel=7.4.0
   - pytest=9.2.0
   - nbval=0.11.0
-  - websocket-client=1.9.2
+  - playwright=1.63.0
   - nbgrader=0.9.6
+  - tqdm=4.70.1
   - pip
   - pip:
       - meshcat==0.3.2

@@ -12,17 +12,20 @@ import time
 from pathlib import Path
 
 from . import __version__
-from .bench import STAGES, bench_all, bench_derive, bench_numeric, bench_parallel
-from .report import ReportError, measured_markdown
+from .arms import arte, datasheet, gazebo_irb140, panda, paper, rtb_irb140
 from .cache import load_or_derive, save_model
-from .derive import LEVELS, DerivationTooLong, derive
+from .derivation import DerivationTooLong, derive
 from .files import write_json
-from .models import arte, datasheet, gazebo_irb140, panda, paper, rtb_irb140
 from .plots import paper_figures
+from .progress import progress_bar
 from .simulate import inverse_dynamics
+from .study.bench import bench_all, bench_derive, bench_numeric, bench_parallel, STAGES
+from .study.report import measured_markdown, ReportError
+from .tasks import LEVELS
 from .trajectory import demo_trajectory
 from .verify import check_model
-from .viz import Viewer, ViewerError
+from .meshcat_server import ViewerError
+from .viz import Viewer
 
 MODELS = {"paper": paper, "datasheet": datasheet}  # the demo's two IRB 140 models
 # every parameter set `derive --model` accepts: the IRB 140 models, the published sets, the Panda
@@ -164,8 +167,15 @@ def performance_demo(out: Path) -> dict:
     """A short performance study (lesson 08's, within 45 s and without clusters); prints its table."""
 
     print("performance study, short version (the full one: python -m irb140 bench all)")
-    report = bench_all(out, budget_s=45.0, max_n=6, stages=("derive", "symbolic", "growth"), filename="bench_demo.json",
-                       log=lambda line: print(line) if "|" in line or line.startswith(("wrote", "  skipped")) else None)
+    with progress_bar(None, "performance study (about 45 s)", unit="step", delay=0.0) as bar:
+        def log(line: str):
+            if "|" in line or line.startswith(("wrote", "  skipped")):
+                bar.write(line)  # the table, above the bar
+            else:
+                bar.set_postfix_str(line[:60], refresh=False)
+                bar.update(1)
+        report = bench_all(out, budget_s=45.0, max_n=6, stages=("derive", "symbolic", "growth"),
+                           filename="bench_demo.json", log=log)
     return {"report": str(out / "bench_demo.json"), "seconds": report["seconds"], "skipped": len(report["skipped"])}
 
 

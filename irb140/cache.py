@@ -21,11 +21,13 @@ from pathlib import Path
 import sympy as sp
 
 from . import __version__
-from .derive import LEVELS, DynamicsModel, derive
+from .tasks import LEVELS
+from .dynamics_model import DynamicsModel
+from .derivation import derive
 from .ring import TrigRing
-from .symbols import joint_symbols
+from .symbols import joint_symbols, model_entries
 from .files import cache_dir, private_file_problem, private_folder_problem, private_mode, write_json
-from .models import Robot, robot_from_rows
+from .robot import Robot, robot_from_rows
 
 FORMAT = "irb140-dynamics-model"
 FORMAT_VERSION = 3  # 3: canonical terms in FLINT's generator order (s, c, rates); levels readable (sums of angles) and trigsimp
@@ -162,7 +164,7 @@ def _robot_to_json(robot: Robot) -> dict:
 
 
 def _robot_from_json(data: dict) -> Robot:
-    """The stored robot, validated as :func:`irb140.models.robot_from_rows` validates one; it must
+    """The stored robot, validated as :func:`irb140.robot.robot_from_rows` validates one; it must
     be numeric (models of symbolic robots are never stored)."""
     symbols: dict = {}
     value = lambda node: expr_from_json(node, symbols)  # noqa: E731
@@ -195,8 +197,26 @@ def _checksum(content: dict) -> str:
 
 def save_model(model: DynamicsModel, path: str | os.PathLike, mode: int | None = None) -> Path:
     """Write ``model`` to ``path`` atomically (a temporary file, then a rename): a reader never
-    sees a half-written file, and a failed write leaves the old file as it was. ``mode`` as for
-    :func:`irb140.files.atomic_open` (the cache writes files only their owner may change)."""
+    sees a half-written file, and a failed write leaves the old file as it was.
+
+    Parameters
+    ----------
+    model : DynamicsModel
+    path : path-like
+        Where to write (its folder must exist).
+    mode : int, optional
+        File permissions, as for :func:`irb140.files.atomic_open` (the cache writes files only
+        their owner may change).
+
+    Returns
+    -------
+    pathlib.Path
+        The file written.
+
+    Examples
+    --------
+    See :func:`load_model`.
+    """
     if model.robot.is_symbolic:
         raise ValueError("save_model: models with symbolic parameters are not stored; derive them afresh")
     n = model.dof
@@ -229,8 +249,34 @@ def save_model(model: DynamicsModel, path: str | os.PathLike, mode: int | None =
 def load_model(path: str | os.PathLike, robot: Robot | None = None, simplify: str | None = None) -> DynamicsModel:
     """Read a model written by :func:`save_model`.
 
-    Raises :class:`ModelFileError` when the file is unreadable, damaged (checksum), from another
-    package version, or (when ``robot``/``simplify`` are given) for another robot or level.
+    Parameters
+    ----------
+    path : path-like
+        The model file.
+    robot : Robot, optional
+        The robot the file must be of.
+    simplify : str, optional
+        The level the file must be at.
+
+    Returns
+    -------
+    DynamicsModel
+
+    Raises
+    ------
+    ModelFileError
+        When the file is unreadable, damaged (checksum), from another package version, or (when
+        ``robot``/``simplify`` are given) for another robot or level.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from irb140.arms import planar_2link
+    >>> from irb140.derivation import derive
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path = save_model(derive(planar_2link()), pathlib.Path(folder) / "arm.json")
+    ...     load_model(path, planar_2link()).M[1, 1]
+    7/20
     """
     path = Path(path)
     try:
@@ -309,8 +355,8 @@ def _model_from_content(robot: Robot, content: dict) -> DynamicsModel:
             _check_canonical_terms(terms, n, quantity)
             return trig.from_terms(terms)
 
-        polynomials = {("M", i, j): read(content["M"][i][j], "M") for i in range(n) for j in range(i + 1)}
-        polynomials.update({(name, i): read(content[name][i], name) for name in ("Cqd", "G") for i in range(n)})
+        polynomials = {key: read(content[key[0]][key[1]][key[2]] if key[0] == "M" else content[key[0]][key[1]], key[0])
+                       for key in model_entries(n)}
         return DynamicsModel(robot, level, q, qd, qdd, method=method, timings=timings, sizes=sizes,
                              polynomials=polynomials)
 
@@ -363,6 +409,30 @@ def load_or_derive(robot: Robot, simplify: str = "canonical", directory: str | o
     model every lesson computes with); otherwise the model is derived and returned uncached, with a
     warning. Where the cache cannot be written (a read-only folder, say) the model is likewise
     returned uncached. Models of symbolic robots are derived and returned, never cached.
+
+    Parameters
+    ----------
+    robot : Robot
+    simplify : str
+        The level, as for :func:`irb140.derivation.derive`.
+    directory : path-like, optional
+        The cache folder (default: the user's cache, ``irb140.files.cache_dir()``).
+    **derive_options
+        Passed to :func:`irb140.derivation.derive` when the model is derived.
+
+    Returns
+    -------
+    DynamicsModel
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from irb140.arms import planar_2link
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     first = load_or_derive(planar_2link(), directory=folder)   # derived and cached
+    ...     again = load_or_derive(planar_2link(), directory=folder)   # read back
+    >>> again.M == first.M
+    True
     """
     if robot.is_symbolic:
         return derive(robot, simplify=simplify, **derive_options)

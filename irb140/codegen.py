@@ -16,17 +16,9 @@ last axis) and checks its input.
 
 from __future__ import annotations
 
-import contextlib
-import ctypes
-import hashlib
-import os
 import re
-import shutil
-import subprocess
-import tempfile
 import warnings
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Callable, Sequence
 
 import numpy as np
@@ -34,9 +26,10 @@ import sympy as sp
 from sympy.printing.c import C99CodePrinter
 from sympy.printing.numpy import NumPyPrinter
 
-from .files import cache_dir, private_file_problem, private_folder_problem, process_alive
 from .kinematics import check_joint_array, link_constants
-from .models import Robot
+from .native import compile_library, CompilerMissing, load_compiled
+from .ring import TrigRing
+from .robot import Robot
 from .rnea import rnea_generic
 from .symbols import joint_symbols
 
@@ -177,6 +170,19 @@ def expression_program(expressions: Sequence[sp.Expr], q: Sequence[sp.Symbol], i
     return _optimise(inputs, [], rewritten, trig)
 
 
+def polynomial_program(trig: TrigRing, polynomials: Sequence, inputs=("q",)) -> Program:
+    """Straight-line code from canonical ring elements directly: the ring's generators s_i, c_i are
+    the program's trigonometric symbols, so no cos/sin expressions are built only to be rewritten
+    back (the program equals :func:`expression_program`'s of the same entries)."""
+    if trig.parameters:
+        raise ValueError(f"code generation: parameters {[str(p) for p in trig.parameters][:5]} are symbols; "
+                         "substitute numbers first (DynamicsModel.subs)")
+    pairs = _trig_symbols(trig.n)
+    _, qd, qdd = trig.symbols
+    generators = [s for _, s in pairs] + [c for c, _ in pairs] + list(qd) + list(qdd)
+    return _optimise(inputs, [], [trig.expression(poly, generators) for poly in polynomials], pairs)
+
+
 def check_symbols(program: Program, n: int):
     """Refuse a program whose free symbols are not exactly its own: the inputs' entries (q1..qn,
     ...), c_i/s_i and the names it defines. A symbol's name is printed into the generated code
@@ -222,13 +228,9 @@ def compile_source(source: str, name: str) -> Callable:
     return namespace[name]
 
 
-# --- the compiled backend ---------------------------------------------------------------------------
+# --- the compiled backend: the C printer (building and loading the library: irb140.native) ----------
 
 BACKENDS = ("numpy", "c")
-# -ffast-math lets the compiler reorder sums (results move at the 1e-16 level) and call glibc's
-# vector sin/cos; inputs are checked with finite_bits, since it also assumes no NaN or infinity.
-# -march=native: the library is built for this processor (its flags are part of the cache key).
-C_FLAGS = ("-O3", "-march=native", "-ffast-math", "-fPIC", "-shared", "-Werror=implicit-function-declaration")
 
 
 C_BLOCK = 64  # samples per block: checks and trigonometry first, then the arithmetic
@@ -294,169 +296,6 @@ def c_source(name: str, program: Program, n: int, shape: tuple[int, ...]) -> str
     return "\n".join(lines)
 
 
-def _processor() -> str:
-    """What -march=native builds for: the CPU's feature flags (a cache shared between machines
-    must not hand one a library built for another)."""
-    import platform
-
-    with contextlib.suppress(OSError):
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith(("flags", "Features")):
-                return platform.machine() + line
-    return platform.machine() + platform.processor()
-
-
-def find_compiler() -> str | None:
-    """The C compiler to use: ``$CC``, else ``cc``, ``gcc`` or ``clang`` from PATH."""
-    for candidate in (os.environ.get("CC"), "cc", "gcc", "clang"):
-        if candidate and shutil.which(candidate):
-            return shutil.which(candidate)
-    return None
-
-
-class CompilerMissing(RuntimeError):
-    """The compiled backend is not available: no working C compiler, or its library could not be
-    built or put in place (callers fall back to NumPy with a warning)."""
-
-
-def library_identity(source: str, compiler: str) -> str:
-    """What a compiled library must say it is: a hash of its source, flags, compiler and processor."""
-    key = hashlib.sha256((source + " ".join(C_FLAGS) + compiler + _processor()).encode()).hexdigest()[:24]
-    return f"irb140-compiled-dynamics:{key}"
-
-
-def _identity_source(identity: str) -> str:
-    return (f'const char irb140_identity_text[] = "{identity}";\n'
-            "const char *irb140_identity(void) { return irb140_identity_text; }\n")
-
-
-def _trusted_file(library: Path, identity: str) -> bool:
-    """Checks made before a library is opened (opening runs its constructors): a regular file of
-    ours, writable by nobody else, that carries the identity we expect."""
-    if private_file_problem(library) is not None:
-        return False
-    try:
-        return identity.encode() in library.read_bytes()
-    except OSError:
-        return False
-
-
-def _open_checked(library: Path, identity: str):
-    """The opened library if it is the one we expect (checked before and after opening), else None."""
-    if not _trusted_file(library, identity):
-        return None
-    try:
-        handle = ctypes.CDLL(str(library))
-        identify = handle.irb140_identity
-    except (OSError, AttributeError):
-        return None
-    identify.argtypes, identify.restype = [], ctypes.c_char_p
-    says = identify()
-    return handle if says == identity.encode() else None
-
-
-def compile_library(source: str, directory: Path | None = None):
-    """Build ``source`` into a shared library once, cached by a hash of source, flags, compiler and
-    processor; returns the opened library (a ``ctypes.CDLL``).
-
-    The library carries that hash as its identity, checked before it is opened (a file without it
-    is never opened, so a foreign library's code never runs) and after (a library of another
-    model or a damaged one is rebuilt). The cache folder must be ours and writable only by us;
-    where it is not, or cannot be written, the library is built in a private temporary folder for
-    this process only, with a warning. Tries with OpenMP first, then without. A library is
-    written under a temporary name and renamed, so a half-built file is never loaded.
-    """
-    compiler = find_compiler()
-    if compiler is None:
-        raise CompilerMissing("no C compiler found (set CC, or install gcc)")
-    identity = library_identity(source, compiler)
-    source = source + "\n" + _identity_source(identity)
-    directory = Path(directory or cache_dir() / "compiled")
-    problem = private_folder_problem(directory)
-    if problem is not None:
-        warnings.warn(f"not caching the compiled library: {problem}; building it privately", stacklevel=3)
-        with tempfile.TemporaryDirectory(prefix="irb140-compiled-") as private:
-            return _build(source, compiler, Path(private) / "library.so", identity)  # stays mapped once opened
-    library = directory / f"irb140_{identity.rsplit(':', 1)[1]}.so"
-    if os.path.lexists(library):
-        handle = _open_checked(library, identity)
-        if handle is not None:
-            return handle
-        with contextlib.suppress(OSError):
-            library.unlink()  # not ours, another model's, or damaged: build it again
-    return _build(source, compiler, library, identity)
-
-
-BUILD_PREFIX = ".build."  # work folders: .build.<pid>.<random>, removed by the next build once <pid> is gone
-
-
-def remove_stale_builds(directory: Path):
-    """Delete the work folders of builds whose process no longer runs (killed by SIGKILL,
-    SIGTERM or SIGHUP mid-build, none of which runs Python's clean-up)."""
-    with contextlib.suppress(OSError):
-        for entry in directory.iterdir():
-            parts = entry.name[len(BUILD_PREFIX):].split(".")
-            if (entry.name.startswith(BUILD_PREFIX) and parts[0].isdigit() and int(parts[0]) != os.getpid()
-                    and not process_alive(int(parts[0])) and entry.is_dir() and not entry.is_symlink()):
-                shutil.rmtree(entry, ignore_errors=True)
-
-
-def _build(source: str, compiler: str, library: Path, identity: str):
-    """Compile ``source`` into ``library``. Everything the build writes, the compiler's own
-    temporaries too (TMPDIR), stays in one work folder beside the library, named after this
-    process, so that a build killed at any point leaves nothing the next one does not remove."""
-    remove_stale_builds(library.parent)
-    with tempfile.TemporaryDirectory(dir=library.parent, prefix=f"{BUILD_PREFIX}{os.getpid()}.") as work:
-        source_file = Path(work) / "generated.c"
-        source_file.write_text(source)
-        built = Path(work) / library.name
-        environment = {**os.environ, "TMPDIR": work}
-        errors = []
-        for extra in (["-fopenmp"], []):
-            result = subprocess.run([compiler, *C_FLAGS, *extra, "-o", str(built), str(source_file), "-lm"],
-                                    capture_output=True, text=True, env=environment)
-            if result.returncode != 0:
-                errors.append(result.stderr.strip()[-500:])
-                continue
-            if not built.is_file():
-                errors.append(f"{compiler} reported success but wrote no library")
-                continue
-            try:
-                os.replace(built, library)
-            except OSError as error:  # a folder or another file nobody may replace at the library's path
-                raise CompilerMissing(f"cannot put the built library at {library} ({error.strerror or error}); "
-                                      "remove what is there") from None
-            handle = _open_checked(library, identity)  # only a library that loads is kept
-            if handle is not None:
-                return handle
-            errors.append(f"the built library did not load or did not carry its identity {identity}")
-            library.unlink(missing_ok=True)
-    raise CompilerMissing(f"{compiler} could not build the generated code: {errors[-1]}")
-
-
-def load_compiled(handle, name: str, inputs: int, n: int, shape: tuple[int, ...]) -> Callable:
-    """A Python function calling ``name`` from the opened library ``handle`` on float64 arrays of
-    shape (n,) or (n, N); it returns None when an input holds NaN or infinity (the caller then
-    says which)."""
-    batch_function, single_function = getattr(handle, name), getattr(handle, f"{name}_single")
-    batch_function.argtypes = [ctypes.c_void_p] * (inputs + 1) + [ctypes.c_long]
-    single_function.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
-    batch_function.restype = single_function.restype = ctypes.c_long
-
-    def call(*arrays):
-        if arrays[0].ndim == 1:  # one sample: one packed input, two pointers, for a short call
-            packed = np.concatenate(arrays)
-            out = np.empty(shape)
-            bad = single_function(packed.ctypes.data, out.ctypes.data)
-        else:
-            arrays = [np.ascontiguousarray(a, dtype=np.float64) for a in arrays]
-            out = np.empty(shape + arrays[0].shape[1:])
-            bad = batch_function(*[a.ctypes.data for a in arrays], out.ctypes.data, arrays[0].shape[1])
-        return None if bad else out
-
-    return call
-
-
 ARGUMENTS = {"M": ("q",), "G": ("q",), "Cqd": ("q", "qd"), "tau": ("q", "qd", "qdd")}
 CHUNK = 2048  # samples per NumPy evaluation of a large batch
 
@@ -518,7 +357,7 @@ class NumericDynamics:
 
 
 def numeric_dynamics(model, backend: str = "numpy") -> NumericDynamics:
-    """Generate the numeric functions of a :class:`irb140.derive.DynamicsModel`: M, Cqd and G
+    """Generate the numeric functions of a :class:`irb140.dynamics_model.DynamicsModel`: M, Cqd and G
     from the model's own expressions, tau from the RNEA's straight-line program.
 
     ``backend="numpy"`` (always available) evaluates the generated expressions on arrays;
@@ -532,13 +371,21 @@ def numeric_dynamics(model, backend: str = "numpy") -> NumericDynamics:
         raise ValueError(f"robot {model.robot.name!r} has symbolic parameters; numeric functions need numbers: "
                          "substitute them first (DynamicsModel.subs)")
     n = model.dof
-    mass_entries = [model.M[i, j] for i in range(n) for j in range(n)]
-    programs = {
-        "M": (expression_program(mass_entries, model.q), (n, n)),
-        "G": (expression_program(list(model.G), model.q), (n,)),
-        "Cqd": (expression_program(list(model.Cqd), model.q, inputs=("q", "qd")), (n,)),
-        "tau": (rnea_program(model.robot), (n,)),
-    }
+    if model.polynomials is not None:  # canonical: from the terms themselves
+        trig, poly = model.robot.ring(), model.polynomials
+        programs = {
+            "M": (polynomial_program(trig, [poly["M", max(i, j), min(i, j)] for i in range(n) for j in range(n)]),
+                  (n, n)),
+            "G": (polynomial_program(trig, [poly["G", i] for i in range(n)]), (n,)),
+            "Cqd": (polynomial_program(trig, [poly["Cqd", i] for i in range(n)], inputs=("q", "qd")), (n,)),
+        }
+    else:
+        programs = {
+            "M": (expression_program([model.M[i, j] for i in range(n) for j in range(n)], model.q), (n, n)),
+            "G": (expression_program(list(model.G), model.q), (n,)),
+            "Cqd": (expression_program(list(model.Cqd), model.q, inputs=("q", "qd")), (n,)),
+        }
+    programs["tau"] = (rnea_program(model.robot), (n,))
     counts = {name: program.operation_count for name, (program, _) in programs.items()}
     if backend == "c":
         source = C_HEADER + "\n" + "\n".join(
@@ -556,8 +403,8 @@ def numeric_dynamics(model, backend: str = "numpy") -> NumericDynamics:
     return NumericDynamics(n, functions, sources, counts, "numpy")
 
 __all__ = [
-    "ARGUMENTS", "BACKENDS", "BUILD_PREFIX", "C_BLOCK", "C_FLAGS", "C_HEADER", "c_source", "check_symbols", "CHUNK",
-    "compile_library", "compile_source", "CompilerMissing", "expression_program", "find_compiler",
-    "library_identity", "load_compiled", "numeric_dynamics", "NumericDynamics", "numpy_source", "Program",
-    "remove_stale_builds", "rnea_program", "SUM_CHUNK",
+    "ARGUMENTS", "BACKENDS", "C_BLOCK", "C_HEADER", "c_source", "check_symbols", "CHUNK", "compile_source",
+    "expression_program", "numeric_dynamics", "NumericDynamics", "numpy_source", "polynomial_program", "Program",
+    "rnea_program",
+    "SUM_CHUNK",
 ]

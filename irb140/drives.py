@@ -25,7 +25,7 @@ import numpy as np
 import sympy as sp
 
 from .kinematics import check_joint_array
-from .models import check_real, whole_number
+from .robot import check_real, whole_number
 
 
 def drive_number(value: Any, where: str, positive: bool) -> float:
@@ -93,7 +93,7 @@ class DriveTrain:
         qd = check_joint_array(qd, self.dof, "qd")
         viscous, coulomb = (np.array([getattr(d, name) for d in self.drives]) for name in ("viscous", "coulomb"))
         shape = (-1,) + (1,) * (qd.ndim - 1)
-        return viscous.reshape(shape) * qd + coulomb.reshape(shape) * np.tanh(qd / self.coulomb_scale)
+        return friction_law(viscous.reshape(shape), coulomb.reshape(shape), qd, self.coulomb_scale)
 
     def torques(self, qd, qdd) -> np.ndarray:
         """The drive torques N^2 I_m qdd + F(qd) (module text)."""
@@ -175,7 +175,7 @@ class DrivenDynamics:
 
 
 def with_drives(numeric, drives: DriveTrain) -> DrivenDynamics:
-    """``numeric`` (a model's :meth:`~irb140.model.DynamicsModel.numeric` functions) with ``drives``."""
+    """``numeric`` (a model's :meth:`~irb140.dynamics_model.DynamicsModel.numeric` functions) with ``drives``."""
     return DrivenDynamics(numeric, check_drive_train(drives, numeric.dof))
 
 
@@ -187,10 +187,28 @@ def drive_symbols(joint: int) -> tuple[sp.Symbol, ...]:
     return tuple(sp.Symbol(f"{name}{joint}", real=True) for name in DRIVE_NAMES)
 
 
-def friction_columns(drives_scale: float, qd: np.ndarray, qdd: np.ndarray) -> Sequence[np.ndarray]:
+def friction_features(qd, scale, tanh=np.tanh) -> tuple:
+    """What the friction law multiplies F_v and F_c by: (qd, tanh(qd / v_s)), the one statement of
+    the law in the package. ``tanh`` is ``np.tanh`` for numbers, ``sp.tanh`` for symbols."""
+    return qd, tanh(qd / scale)
+
+
+def friction_law(viscous, coulomb, qd, scale, tanh=np.tanh):
+    """F(qd) = F_v qd + F_c tanh(qd / v_s) (module text), on numbers or symbols (see
+    :func:`friction_features`).
+
+    Example:
+        >>> float(friction_law(0.5, 2.0, 1.0, 0.01))
+        2.5
+    """
+    smooth, sign = friction_features(qd, scale, tanh)
+    return viscous * smooth + coulomb * sign
+
+
+def friction_columns(drives_scale: float, qd, qdd, tanh=np.tanh) -> Sequence:
     """The regressor columns of one joint's drive parameters (N^2 I_m, F_v, F_c): qdd, qd, tanh(qd / v_s)."""
-    return qdd, qd, np.tanh(qd / drives_scale)
+    return (qdd, *friction_features(qd, drives_scale, tanh))
 
 
 __all__ = ["DRIVE_NAMES", "Drive", "DriveTrain", "DrivenDynamics", "check_drive_train", "drive_number", "drive_symbols",
-           "drive_train", "friction_columns", "with_drives"]
+           "drive_train", "friction_columns", "friction_features", "friction_law", "with_drives"]

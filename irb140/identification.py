@@ -30,13 +30,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .drives import DriveTrain, drive_symbols
-from .models import Robot, check_real, parameter_values, whole_number
+from .drives import drive_symbols, DriveTrain
+from .robot import check_real, parameter_values, Robot, whole_number
 from .regressor import drive_parameters, numeric_regressor, regressor
-from .trajectory import IRB140_LIMITS, Trajectory
-
-IRB140_SPEED_LIMITS = tuple(np.deg2rad([200.0, 200.0, 260.0, 360.0, 360.0, 450.0]))
-"""The IRB 140's axis speeds (rad/s, ABB datasheet: 200, 200, 260, 360, 360, 450 deg/s)."""
+from .arms import IRB140_LIMITS, IRB140_SPEED_LIMITS
+from .trajectory import Trajectory
 
 
 @dataclass(frozen=True)
@@ -379,10 +377,15 @@ def parameter_names(robot: Robot, drives: DriveTrain | None = None) -> list[str]
 def best_excitation(robot: Robot, candidates: int = 5, samples: int = 200, drives: DriveTrain | None = None,
                     **options) -> tuple[FourierExcitation, float]:
     """The random excitation (seeds 0 .. candidates-1) whose base regressor has the smallest
-    condition number, and that number. Options go to :func:`random_excitation` (an arm other
-    than the IRB 140 needs its own ``limits`` and ``speed_limits``)."""
+    condition number, and that number. Options go to :func:`random_excitation`; ``limits`` and
+    ``speed_limits`` default to the robot's own (``robot.joint_limits``, ``robot.speed_limits``)
+    where it has them, else to the IRB 140's."""
     whole_number(candidates, "candidates")
     whole_number(samples, "samples", minimum=2)
+    if robot.joint_limits is not None:
+        options.setdefault("limits", robot.joint_limits)
+    if robot.speed_limits is not None:
+        options.setdefault("speed_limits", robot.speed_limits)
     best = None
     for seed in range(candidates):
         excitation = random_excitation(robot.dof, seed, **options)
@@ -394,6 +397,6 @@ def best_excitation(robot: Robot, candidates: int = 5, samples: int = 200, drive
     return best
 
 
-__all__ = ["BaseParameters", "ConsistentEstimate", "Estimate", "FourierExcitation", "IRB140_SPEED_LIMITS",
+__all__ = ["BaseParameters", "ConsistentEstimate", "Estimate", "FourierExcitation",
            "base_parameters", "best_excitation", "consistency_margins", "consistent_estimate", "estimate",
            "parameter_names", "pseudo_inertia", "random_excitation", "stacked_regressor", "true_parameters"]

@@ -13,7 +13,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 import sympy as sp
 
-from .models import Robot, barycentric_parameters
+from .robot import barycentric_parameters, Robot
 
 Scalar = Any  # a SymPy expression, a float, a NumPy array or a polynomial-ring element
 Vector = list  # three scalars
@@ -50,8 +50,8 @@ def link_constants(robot: Robot, convert: Callable[[sp.Expr], Scalar],
     so that no arithmetic is spent on them).
 
     With ``barycentric=True`` the constants also carry the barycentric inertial parameters
-    h = m r and I_o (:func:`irb140.models.barycentric_parameters`), expanded so that a robot
-    written in symbols m_i, mx_i, ..., XX_i (:func:`irb140.models.symbolic_robot`) gives
+    h = m r and I_o (:func:`irb140.robot.barycentric_parameters`), expanded so that a robot
+    written in symbols m_i, mx_i, ..., XX_i (:func:`irb140.robot.symbolic_robot`) gives
     polynomials in them.
     """
 
@@ -179,16 +179,24 @@ def numeric_constants(robot: Robot) -> list[LinkConstants]:
 
 
 def forward_kinematics(robot: Robot, q: Any) -> np.ndarray:
-    """T_0i for i = 0..n, numeric.
+    """The pose of every frame, T_0i for i = 0..n (eq. 14's rotations and origins), numeric.
 
-    ``q`` has shape (n,) or (n, N) for N samples; the result has shape (n+1, 4, 4) or
-    (n+1, 4, 4, N). Frame 0 is the base, frame n the flange (classic DH) or the last joint
-    (modified DH).
+    Parameters
+    ----------
+    robot : Robot
+    q : array_like, shape (n,) or (n, N)
+        Joint angles (rad): one pose, or N poses along the last axis.
 
-    Example:
-        >>> from irb140.models import planar_2link
-        >>> forward_kinematics(planar_2link(), [0, 0])[-1][:3, 3]
-        array([2., 0., 0.])
+    Returns
+    -------
+    numpy.ndarray, shape (n+1, 4, 4) or (n+1, 4, 4, N)
+        Frame 0 is the base, frame n the flange (classic DH) or the last joint (modified DH).
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> forward_kinematics(planar_2link(), [0, 0])[-1][:3, 3]
+    array([2., 0., 0.])
     """
     q = check_joint_array(q, robot.dof, "q")
     rotations, origins = frame_chain(robot, numeric_constants(robot), list(np.cos(q)), list(np.sin(q)))
@@ -209,7 +217,7 @@ def centres_of_mass(robot: Robot, q: Any) -> np.ndarray:
     ``q`` has shape (n,) or (n, N); the result has shape (n, 3) or (n, 3, N).
 
     Example:
-        >>> from irb140.models import planar_2link
+        >>> from irb140.arms import planar_2link
         >>> centres_of_mass(planar_2link(), [0, 0]).round(3).tolist()
         [[0.5, 0.0, 0.0], [1.5, 0.0, 0.0]]
     """
@@ -225,7 +233,7 @@ def geometric_jacobian(robot: Robot, q: Any) -> np.ndarray:
     pose ``q`` (n,). Column j is (z_j x (p - o_j), z_j) for joint j's axis z_j through o_j.
 
     Example:
-        >>> from irb140.models import planar_2link
+        >>> from irb140.arms import planar_2link
         >>> geometric_jacobian(planar_2link(), [0, 0])[:2]
         array([[0., 0.],
                [2., 1.]])
@@ -237,7 +245,7 @@ def geometric_jacobian(robot: Robot, q: Any) -> np.ndarray:
     tip = frames[-1][:3, 3]
     J = np.zeros((6, robot.dof))
     for j in range(robot.dof):
-        frame = frames[j] if robot.convention == "classic" else frames[j + 1]
+        frame = frames[robot.axis_frame(j + 1)]
         axis, point = frame[:3, 2], frame[:3, 3]
         J[:3, j] = np.cross(axis, tip - point)
         J[3:, j] = axis

@@ -17,10 +17,10 @@ from __future__ import annotations
 import time
 
 from .kinematics import add, cross, joint_trig, link_constants, link_rotation, link_translation, matmul, matvec
-from .model import DynamicsModel
-from .models import Robot
+from .dynamics_model import DynamicsModel
+from .robot import Robot
 from .ring import TrigRing
-from .symbols import joint_symbols
+from .symbols import joint_symbols, model_entries
 
 
 def _frames(trig: TrigRing, robot: Robot, constants):
@@ -38,12 +38,12 @@ def _frames(trig: TrigRing, robot: Robot, constants):
 
 def lagrange_model(robot: Robot) -> DynamicsModel:
     """M(q), C(q, q̇) q̇ and G(q) by the Lagrange route (module text), as a canonical
-    :class:`irb140.model.DynamicsModel` (``method="lagrange"``) comparable entry by entry with
+    :class:`irb140.dynamics_model.DynamicsModel` (``method="lagrange"``) comparable entry by entry with
     ``derive(robot)``. Numeric robots with twists and offsets that are multiples of pi/2.
 
     Example:
-        >>> from irb140.derive import derive
-        >>> from irb140.models import planar_2link
+        >>> from irb140.derivation import derive
+        >>> from irb140.arms import planar_2link
         >>> from irb140.verify import differing_entries
         >>> differing_entries(lagrange_model(planar_2link()), derive(planar_2link()))
         []
@@ -57,8 +57,7 @@ def lagrange_model(robot: Robot) -> DynamicsModel:
     keep = trig.reduce
     constants = link_constants(robot, trig.constant)
     rotations, origins = _frames(trig, robot, constants)
-    # joint j turns about z_{j-1} through o_{j-1} (classic DH) or about z_j through o_j (modified)
-    axis_frame = [j if robot.convention == "classic" else j + 1 for j in range(n)]
+    axis_frame = [robot.axis_frame(j + 1) for j in range(n)]  # joint j turns about that frame's z, through its origin
     axes = [[rotations[f][r][2] for r in range(3)] for f in axis_frame]
     gravity = [0 if x == 0 else trig.constant(x) for x in robot.gravity]
     M = [[trig.zero] * n for _ in range(n)]
@@ -89,9 +88,9 @@ def lagrange_model(robot: Robot) -> DynamicsModel:
                 gamma = (dM[i][j][k] + dM[i][k][j] - dM[j][k][i]) / 2
                 total = total + gamma * trig.qd[j] * trig.qd[k]
         Cqd.append(keep(total))
-    polynomials = {("M", i, j): M[i][j] for i in range(n) for j in range(i + 1)}
-    polynomials.update({("Cqd", i): Cqd[i] for i in range(n)})
-    polynomials.update({("G", i): G[i] for i in range(n)})
+    parts = {"M": M, "Cqd": Cqd, "G": G}
+    polynomials = {key: parts[key[0]][key[1]][key[2]] if key[0] == "M" else parts[key[0]][key[1]]
+                   for key in model_entries(n)}
     q, qd, qdd = joint_symbols(n)
     return DynamicsModel(robot, "canonical", q, qd, qdd, method="lagrange",
                          timings={"total": time.perf_counter() - start},

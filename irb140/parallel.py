@@ -17,7 +17,7 @@ A runner only decides *who runs which task*; every task is the same pure functio
 Clusters are context managers that always stop what they started (controller, engines, mpiexec),
 also on errors and Ctrl-C. Everything listens on 127.0.0.1 unless ``ip`` says otherwise. To use
 a real cluster instead (ipyparallel's Slurm/PBS/SSH launchers, or ``mpiexec`` across nodes), pass
-an existing ``ipyparallel.Client`` or view to :func:`irb140.derive.derive` as ``view=``.
+an existing ``ipyparallel.Client`` or view to :func:`irb140.derivation.derive` as ``view=``.
 """
 
 from __future__ import annotations
@@ -26,10 +26,7 @@ import concurrent.futures
 import contextlib
 import importlib.util
 import os
-import select
 import shutil
-import signal
-import subprocess
 import sys
 import tempfile
 import time
@@ -38,16 +35,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterator, Sequence
 
-from .tasks import Task, TaskResult, run_task, task_list
-from .models import Robot
+from .processes import (MARK, cluster_processes, reap, restore_signals, start_watchdog, stop_on_signals,
+                        stop_watchdog)
+from .progress import advance_to, progress_bar
+from .tasks import run_task, Task, task_list, TaskResult
+from .robot import Robot
 
 LOOPBACK = "127.0.0.1"
 ASSIGN, RESULT = 11, 12  # MPI message tags
-WATCHDOG = "irb140-cluster-watchdog"  # names the watchdog process (for ps)
-# Set in the environment of every process a cluster launches, its value the cluster's own folder:
-# stopping a cluster stops exactly the processes that carry its mark (and their descendants), never
-# other processes of the owner's
-MARK = "IRB140_CLUSTER"
 NO_ENGINES_GRACE_S = 3.0  # how long a run waits for an engine to come back before giving up
 
 
@@ -141,8 +136,8 @@ def cluster(engines: int = 2, mpi: bool = False, ip: str = LOOPBACK, timeout: fl
         config.MPIEngineSetLauncher.environment = {**({"UCX_NET_DEVICES": "lo"} if ip == LOOPBACK else {}), **mark}
     if engine_prefix:
         config.LocalEngineLauncher.engine_cmd = [*engine_prefix, sys.executable, "-m", "ipyparallel.engine"]
-    guard = _start_watchdog(profile_dir)
-    previous_handlers = _stop_on_signals()
+    guard = start_watchdog(profile_dir)
+    previous_handlers = stop_on_signals()
     started: dict[int, int] = {}
     client = handle = None
     try:
@@ -182,171 +177,10 @@ def cluster(engines: int = 2, mpi: bool = False, ip: str = LOOPBACK, timeout: fl
         if handle is not None:
             with contextlib.suppress(Exception):
                 handle.stop_cluster_sync()
-        _reap(started)
+        reap(started)
         shutil.rmtree(profile_dir, ignore_errors=True)
-        _stop_watchdog(guard)
-        _restore_signals(previous_handlers)
-
-
-# --- processes --------------------------------------------------------------------------------------
-
-def _start_time(pid: int) -> int | None:
-    """When ``pid`` started (clock ticks since boot), or None when it does not run: a pid and its
-    start time name one process, even after the pid is reused."""
-    try:
-        return int(Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[19])
-    except (OSError, ValueError, IndexError):
-        return None
-
-
-def _identities(pids) -> dict[int, int]:
-    return {pid: start for pid in pids if (start := _start_time(pid)) is not None}
-
-
-def _same_process(pid: int, start: int) -> bool:
-    return _start_time(pid) == start
-
-
-def _start_watchdog(profile_dir: str) -> subprocess.Popen:
-    """A small process that outlives this one: if this process dies without stopping its cluster
-    (SIGKILL, a crash), it kills every process the cluster started and removes ``profile_dir``.
-    It learns of this process's death from the end of its stdin pipe. Its own session keeps it
-    out of the terminal's SIGHUP and SIGINT."""
-    code = f"from irb140.parallel import watchdog; watchdog({os.getpid()}, {profile_dir!r})"
-    return subprocess.Popen([sys.executable, "-c", code, WATCHDOG], stdin=subprocess.PIPE,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
-
-
-def _stop_watchdog(guard: subprocess.Popen):
-    with contextlib.suppress(OSError, ValueError):
-        guard.stdin.write(b"done\n")
-        guard.stdin.close()
-    try:
-        guard.wait(timeout=10)
-    except subprocess.TimeoutExpired:
-        guard.kill()
-        guard.wait()
-
-
-def watchdog(owner: int, profile_dir: str, poll_s: float = 0.5):
-    """The watchdog's loop (run in its own process by :func:`cluster`): every ``poll_s`` seconds
-    note the cluster's processes (:func:`cluster_processes`, wherever they were re-parented); when
-    ``owner`` dies without saying "done", stop them all and remove the folder. Nothing else of the
-    owner's is touched."""
-    tracked: dict[int, int] = {}
-    while True:
-        ready, _, _ = select.select([sys.stdin], [], [], poll_s)
-        if ready:
-            line = sys.stdin.readline()
-            if line.strip() == "done":
-                return
-            if line == "":
-                break  # the pipe's other end closed: the owner is gone
-        if os.getppid() != owner:
-            break
-        tracked.update(cluster_processes(profile_dir, tracked))
-    tracked.update(cluster_processes(profile_dir, tracked))
-    tracked.pop(os.getpid(), None)
-    _reap(tracked, grace=3.0, terminate_first=True)
-    shutil.rmtree(profile_dir, ignore_errors=True)
-
-
-def _stop_on_signals() -> dict:
-    """Turn SIGTERM and SIGHUP (a dropped SSH session) into SystemExit while a cluster runs, so
-    that they also stop the engines (their default action would end this process and orphan
-    them). Main thread only, and only where nobody else handles the signal; returns the
-    handlers to put back."""
-    import threading
-
-    if threading.current_thread() is not threading.main_thread():
-        return {}
-    previous = {}
-
-    def stop(signum, frame):
-        raise SystemExit(128 + signum)
-
-    for number in (signal.SIGTERM, signal.SIGHUP):
-        handler = signal.getsignal(number)
-        if handler in (signal.SIG_DFL, None):
-            signal.signal(number, stop)
-            previous[number] = handler
-    return previous
-
-
-def _restore_signals(previous: dict):
-    for number, handler in previous.items():
-        signal.signal(number, handler)
-
-
-def _children() -> dict[int, list[int]]:
-    """parent pid -> child pids, for every process (from /proc)."""
-    children: dict[int, list[int]] = {}
-    for entry in Path("/proc").glob("[0-9]*"):
-        with contextlib.suppress(OSError, ValueError, IndexError):
-            parent = int(entry.joinpath("stat").read_text().rsplit(")", 1)[1].split()[1])
-            children.setdefault(parent, []).append(int(entry.name))
-    return children
-
-
-def _descendants_in(children: dict[int, list[int]], roots) -> set[int]:
-    found, stack = set(), list(roots)
-    while stack:
-        for child in children.get(stack.pop(), []):
-            if child not in found:
-                found.add(child)
-                stack.append(child)
-    return found
-
-
-def _marked(mark: str) -> set[int]:
-    """The processes whose environment carries ``IRB140_CLUSTER=<mark>``."""
-    needle = f"\0{MARK}={mark}\0".encode()
-    found = set()
-    for entry in Path("/proc").glob("[0-9]*"):
-        with contextlib.suppress(OSError, ValueError):
-            if needle in b"\0" + entry.joinpath("environ").read_bytes():
-                found.add(int(entry.name))
-    return found
-
-
-def cluster_processes(mark: str, tracked: dict[int, int] | None = None) -> dict[int, int]:
-    """pid -> start time of the processes a cluster launched: those whose environment carries its
-    mark (controller, engines, their nannies, mpiexec and its ranks, which inherit it), their
-    descendants, and the descendants of ``tracked`` processes that still run. Only what the
-    cluster itself launched: the owner's other children (a viewer's server, a Pool's workers,
-    another cluster) never carry this mark."""
-    roots = _marked(mark) | {pid for pid, start in (tracked or {}).items() if _same_process(pid, start)}
-    return _identities(roots | _descendants_in(_children(), roots))
-
-
-def descendants(pid: int) -> set[int]:
-    """Process ids of every descendant of ``pid`` (from /proc; empty where there is none)."""
-    return _descendants_in(_children(), [pid])
-
-
-def _reap(processes: dict[int, int], grace: float = 5.0, terminate_first: bool = False):
-    """Wait for the processes (pid -> start time) to exit, optionally asking them first (SIGTERM);
-    kill those still there after ``grace`` s (an engine's nanny outlives a killed engine for a
-    few seconds). A pid that now names another process is left alone."""
-    def alive(pid):
-        if not _same_process(pid, processes[pid]):
-            return False
-        with contextlib.suppress(OSError):
-            return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
-        return False
-
-    if terminate_first:
-        for pid in processes:
-            if alive(pid):
-                with contextlib.suppress(OSError):
-                    os.kill(pid, signal.SIGTERM)
-    deadline = time.monotonic() + grace
-    while any(alive(p) for p in processes) and time.monotonic() < deadline:
-        time.sleep(0.1)
-    for pid in processes:
-        if alive(pid):
-            with contextlib.suppress(OSError):
-                os.kill(pid, signal.SIGKILL)
+        stop_watchdog(guard)
+        restore_signals(previous_handlers)
 
 
 class Cluster:
@@ -355,6 +189,23 @@ class Cluster:
     ``Cluster(2)`` starts two local engines, ``Cluster(3, mpi=True)`` three MPI ranks (for
     Algorithm 2: the master, rank 0, and two workers). ``client`` is the connected
     ``ipyparallel.Client``.
+
+    Parameters
+    ----------
+    engines : int
+        Local engines, or MPI ranks with ``mpi=True``.
+    mpi : bool
+        Start the engines as the ranks of one MPI job (MPICH's ``mpiexec``).
+    **options
+        As for :func:`cluster`.
+
+    Examples
+    --------
+    Not run here (it starts processes)::
+
+        cluster = Cluster(2)
+        model = derive(datasheet(), method="parfor", view=cluster.client)
+        cluster.stop()
     """
 
     def __init__(self, engines: int = 2, mpi: bool = False, **options):
@@ -375,12 +226,52 @@ class Cluster:
 
 
 def local_cluster(engines: int = 2, **options):
-    """Local engines: the shared-memory, parfor-like flavour (see :func:`cluster`)."""
+    """Local engines: the shared-memory, parfor-like flavour of :func:`cluster` (Algorithm 3).
+
+    Parameters
+    ----------
+    engines : int
+        How many engines to start (at most 4 per core).
+    **options
+        As for :func:`cluster` (``ip``, ``timeout``).
+
+    Returns
+    -------
+    context manager
+        Yields a connected ``ipyparallel.Client``; stops every process it started on exit.
+
+    Examples
+    --------
+    Not run here (it starts processes)::
+
+        with local_cluster(2) as client:
+            model = derive(datasheet(), method="parfor", view=client)
+    """
     return cluster(engines, mpi=False, **options)
 
 
 def mpi_cluster(workers: int = 2, **options):
-    """MPI engines for Algorithm 2: ``workers`` worker ranks plus the master, rank 0."""
+    """MPI engines for Algorithm 2: ``workers`` worker ranks plus the master, rank 0.
+
+    Parameters
+    ----------
+    workers : int
+        How many worker ranks (the master is one more).
+    **options
+        As for :func:`cluster` (``launcher``, ``ip``, ``timeout``).
+
+    Returns
+    -------
+    context manager
+        Yields a connected ``ipyparallel.Client`` whose engines are the ranks of one MPI job.
+
+    Examples
+    --------
+    Not run here (it starts processes)::
+
+        with mpi_cluster(2) as client:
+            model = derive(datasheet(), method="mpi", view=client)
+    """
     with warnings.catch_warnings():  # cluster() warns, counting the busy ranks
         warnings.simplefilter("ignore")
         check_engine_count(workers, "MPI workers")
@@ -441,54 +332,6 @@ def _largest_first(robot, tasks, simplify):
     return [task for _, task in sorted(zip(costs, tasks), key=lambda pair: -pair[0])]
 
 
-# --- progress ---------------------------------------------------------------------------------------
-
-class Progress:
-    """Tasks done / total: a bar in a notebook, a line on the terminal; shown only after
-    ``delay`` seconds, so quick derivations print nothing."""
-
-    def __init__(self, total: int, label: str, delay: float = 2.0, enabled: bool = True):
-        self.total, self.label, self.delay, self.enabled = total, label, delay, enabled
-        self.start = time.perf_counter()
-        self.done = 0
-        self._widget = None
-        self._printed = False
-        self._shown = 0
-
-    def _in_notebook(self) -> bool:
-        try:
-            from IPython import get_ipython
-        except ImportError:
-            return False
-        shell = get_ipython()
-        return shell is not None and hasattr(shell, "kernel")
-
-    def update(self, done: int):
-        self.done = done
-        if not self.enabled or time.perf_counter() - self.start < self.delay:
-            return
-        if self._widget is None and self._in_notebook():
-            with contextlib.suppress(ImportError):
-                import ipywidgets
-                from IPython.display import display
-                self._widget = ipywidgets.IntProgress(min=0, max=self.total, description=self.label)
-                display(self._widget)
-        if self._widget is not None:
-            self._widget.value = done
-            self._widget.description = f"{self.label} {done}/{self.total}"
-        elif sys.stderr.isatty():
-            if done != self._shown:
-                print(f"\r{self.label}: {done}/{self.total} tasks", end="", file=sys.stderr, flush=True)
-                self._printed, self._shown = True, done
-        elif done * 4 // self.total > self._shown * 4 // self.total:  # a log: a line per quarter
-            print(f"{self.label}: {done}/{self.total} tasks", file=sys.stderr, flush=True)
-            self._shown = done
-
-    def close(self):
-        if self._printed:
-            print(file=sys.stderr)
-
-
 # --- runners ----------------------------------------------------------------------------------------
 
 @dataclass(frozen=True)
@@ -530,7 +373,7 @@ def run_parfor(robot: Robot, tasks: Sequence[Task], simplify: str, view, retries
     pending = {view.apply_async(run_task, robot, task, simplify): task for task in ordered}
     results: dict[Task, TaskResult] = {}
     failed: dict[Task, str] = {}
-    bar = Progress(len(ordered), f"parfor ({simplify})", enabled=progress)
+    bar = progress_bar(len(ordered), f"parfor ({simplify})", enabled=progress)
     alone_since = None  # when the last engine went away
     try:
         while pending:
@@ -553,7 +396,7 @@ def run_parfor(robot: Robot, tasks: Sequence[Task], simplify: str, view, retries
                         pending[view.apply_async(run_task, robot, task, simplify)] = task
                     else:
                         failed[task] = str(error).splitlines()[0] if str(error) else type(error).__name__
-            bar.update(len(results))
+            advance_to(bar, len(results))
     except BaseException:
         for ar in pending:  # Ctrl-C or another error: do not leave work running on the engines
             with contextlib.suppress(Exception):
@@ -659,7 +502,7 @@ def run_mpi(robot: Robot, tasks: Sequence[Task], simplify: str, view, schedule: 
     if sorted(ranks) != list(range(len(ranks))):
         raise ClusterError(f"the engines are not the ranks of one MPI job (ranks {ranks}); start them with mpi_cluster")
     async_result = direct.apply_async(mpi_master_worker, robot, tasks_to_send, simplify, schedule)
-    bar = Progress(len(tasks), f"mpi ({simplify})", enabled=progress)
+    bar = progress_bar(len(tasks), f"mpi ({simplify})", enabled=progress)
     engines = set(direct.targets if isinstance(direct.targets, list) else client_of(view).ids)
     gone_since = None
     try:
@@ -675,7 +518,7 @@ def run_mpi(robot: Robot, tasks: Sequence[Task], simplify: str, view, schedule: 
                                                   "without them (the other ranks stay busy until their cluster stops)")
             data = async_result.data
             master = data[ranks.index(0)] if isinstance(data, list) and data else {}
-            bar.update((master or {}).get("done", 0))
+            advance_to(bar, (master or {}).get("done", 0))
         try:
             outputs = async_result.get()
         except (ipp_error.EngineError, ipp_error.CompositeError) as error:
@@ -699,8 +542,7 @@ def _mpi_rank():
     return MPI.COMM_WORLD.Get_rank()
 
 __all__ = [
-    "check_engine_count", "client_of", "Cluster", "cluster", "cluster_processes", "ClusterError", "descendants",
-    "engine_cap", "estimated_costs", "IncompleteDerivation", "load_balanced", "local_cluster", "LOOPBACK", "MARK",
-    "mpi_cluster", "mpi_master_worker", "mpiexec_path", "NO_ENGINES_GRACE_S", "paper_partition", "Progress",
-    "run_mpi", "run_parfor", "RunLog", "WATCHDOG", "watchdog",
+    "check_engine_count", "client_of", "Cluster", "cluster", "ClusterError", "engine_cap", "estimated_costs",
+    "IncompleteDerivation", "load_balanced", "local_cluster", "LOOPBACK", "mpi_cluster", "mpi_master_worker",
+    "mpiexec_path", "NO_ENGINES_GRACE_S", "paper_partition", "run_mpi", "run_parfor", "RunLog",
 ]

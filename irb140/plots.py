@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .kinematics import forward_kinematics
-from .models import Robot
+from .robot import Robot
 
 
 def plot_robot(robot: Robot, q, ax=None, color="tab:blue", label=None, triads: bool = True, triad_length=0.05):

@@ -3,7 +3,7 @@
 For each link the RNEA needs only ten numbers, the *barycentric* inertial parameters
 pi_i = (m, m r_x, m r_y, m r_z, XX, XY, XZ, YY, YZ, ZZ) (mass, first moment, inertia about the
 link frame's origin), and it is linear in them (``irb140.rnea._link_wrench``). Running it in the
-canonical polynomial ring with these as extra variables (:func:`irb140.models.symbolic_robot`)
+canonical polynomial ring with these as extra variables (:func:`irb140.robot.symbolic_robot`)
 gives tau_i as a polynomial of degree one in pi, so the regressor is its derivative,
 Y_ij = d tau_i / d pi_j: a polynomial in cos q, sin q, qd, qdd (and symbolic lengths, if any).
 
@@ -19,13 +19,11 @@ from functools import cached_property
 import numpy as np
 import sympy as sp
 
-from .ring import TrigRing
-from .rnea import rnea_in_ring
+from .rnea import rnea_generic, rnea_in_ring
 from .symbols import joint_symbols
-from .drives import DriveTrain, check_drive_train, drive_symbols, friction_columns
-from .kinematics import LinkConstants, check_joint_state, numeric_constants
-from .models import Robot, exact, inertial_symbols, symbolic_robot
-from .rnea import rnea_generic
+from .drives import check_drive_train, drive_symbols, DriveTrain, friction_columns
+from .kinematics import check_joint_state, LinkConstants, numeric_constants
+from .robot import exact, inertial_symbols, Robot, symbolic_robot
 
 
 @dataclass(frozen=True)
@@ -59,7 +57,7 @@ class Regressor:
     @cached_property
     def Y(self) -> sp.Matrix:
         """The regressor as a SymPy matrix in ``q``, ``qd``, ``qdd`` (built once, on first use)."""
-        trig = TrigRing(self.robot.dof, self.robot.parameter_symbols())
+        trig = self.robot.ring()
         inertial = sp.Matrix([[trig.to_expr(trig.from_terms(terms), self.q, self.qd, self.qdd) for terms in row]
                               for row in self.polynomials])
         if self.coulomb_scale is None:
@@ -67,7 +65,7 @@ class Regressor:
         n, scale = self.robot.dof, exact(self.coulomb_scale, "drives coulomb_scale")
         drive = sp.zeros(n, 3 * n)
         for i in range(n):
-            drive[i, 3 * i:3 * i + 3] = sp.Matrix([[self.qdd[i], self.qd[i], sp.tanh(self.qd[i] / scale)]])
+            drive[i, 3 * i:3 * i + 3] = sp.Matrix([friction_columns(scale, self.qd[i], self.qdd[i], sp.tanh)])
         return inertial.row_join(drive)
 
 
@@ -75,8 +73,8 @@ def regressor(robot: Robot, drives: DriveTrain | None = None) -> Regressor:
     """The regressor Y with tau = Y(q, qd, qdd) pi, from the canonical RNEA (eqs. 14-22, barycentric form).
 
     ``robot`` is either numeric (its geometry is kept and its inertial parameters become the
-    symbols of :func:`irb140.models.inertial_symbols`) or already symbolic
-    (:func:`irb140.models.symbolic_robot`, lengths may be symbols too). Raises ``ValueError`` if
+    symbols of :func:`irb140.robot.inertial_symbols`) or already symbolic
+    (:func:`irb140.robot.symbolic_robot`, lengths may be symbols too). Raises ``ValueError`` if
     the torques are not linear in the inertial symbols, e.g. for a robot written with symbols for
     the mass and the centre of mass separately (use :func:`symbolic_robot` instead). With
     ``drives`` (beyond the paper; only its Coulomb velocity scale is used) the drive parameters
@@ -84,7 +82,7 @@ def regressor(robot: Robot, drives: DriveTrain | None = None) -> Regressor:
     :func:`drive_parameters` and are what identification estimates.
 
     Example:
-        >>> from irb140.models import planar_2link
+        >>> from irb140.arms import planar_2link
         >>> Y = regressor(planar_2link())
         >>> Y.shape
         (2, 20)
@@ -101,8 +99,8 @@ def regressor(robot: Robot, drives: DriveTrain | None = None) -> Regressor:
     parameters = tuple(p for i in range(1, n + 1) for p in inertial_symbols(i) if p in present)
     if not parameters:
         raise ValueError(f"robot {robot.name!r}: no inertial symbols m1, mx1, ..., ZZ1; build it with "
-                         "irb140.models.symbolic_robot")
-    trig = TrigRing(n, robot.parameter_symbols())
+                         "irb140.robot.symbolic_robot")
+    trig = robot.ring()
     tau = rnea_in_ring(trig, robot, trig.qd, trig.qdd, list(robot.gravity))
     position = {p: trig.parameters.index(p) for p in parameters}
     columns = [4 * n + position[p] for p in parameters]

@@ -22,6 +22,8 @@ from typing import Iterable, Sequence
 import flint
 import sympy as sp
 
+from .symbols import joint_symbols
+
 Poly = flint.fmpq_mpoly
 
 
@@ -53,6 +55,7 @@ class TrigRing:
         self.qd, self.qdd = list(gens[2 * n:3 * n]), list(gens[3 * n:4 * n])
         self.generators = len(gens)
         self.zero = self.context.from_dict({})
+        self.symbols = joint_symbols(n)  # (q, qd, qdd): what to_expr and from_expr write and read by default
         self._circles = [s**2 + c**2 - 1 for s, c in zip(self.s, self.c)]
 
     # --- building elements ---------------------------------------------------------------------------
@@ -105,18 +108,24 @@ class TrigRing:
         return self.context.from_dict({tuple(m): flint.fmpq(int(num), int(den)) for m, num, den in terms})
 
     # --- SymPy expressions ---------------------------------------------------------------------------
-    def expr_symbols(self, q, qd, qdd) -> list[sp.Expr]:
-        """What each exponent stands for: sin q_i, cos q_i, qd_i, qdd_i, the parameters."""
+    def expr_symbols(self, q=None, qd=None, qdd=None) -> list[sp.Expr]:
+        """What each exponent stands for: sin q_i, cos q_i, qd_i, qdd_i, the parameters (the joint
+        symbols default to the package's, :func:`irb140.symbols.joint_symbols`)."""
+        q, qd, qdd = (given if given is not None else default for given, default in zip((q, qd, qdd), self.symbols))
         return [sp.sin(x) for x in q] + [sp.cos(x) for x in q] + list(qd) + list(qdd) + list(self.parameters)
 
-    def to_expr(self, poly: Poly, q, qd, qdd) -> sp.Expr:
+    def to_expr(self, poly: Poly, q=None, qd=None, qdd=None) -> sp.Expr:
         """The expanded SymPy expression of a ring element, in cos q_i, sin q_i, qd_i, qdd_i."""
-        symbols = self.expr_symbols(q, qd, qdd)
+        return self.expression(poly, self.expr_symbols(q, qd, qdd))
+
+    def expression(self, poly: Poly, symbols: Sequence[sp.Expr]) -> sp.Expr:
+        """The expanded SymPy expression of a ring element with ``symbols[k]`` for generator k
+        (code generation passes plain symbols c_i, s_i, so no cos/sin is built and rewritten)."""
         return sp.Add(*[sp.Mul(sp.Rational(c.numerator, c.denominator),
                                *[x if e == 1 else x**e for x, e in zip(symbols, exponents) if e])
                         for exponents, c in self.terms(poly)])
 
-    def from_expr(self, expr: sp.Expr, q, qd, qdd) -> Poly:
+    def from_expr(self, expr: sp.Expr, q=None, qd=None, qdd=None) -> Poly:
         """A SymPy expression in sin/cos of the joints (sums of angles allowed) back into the ring."""
         gens = [sp.Dummy(f"g{k}") for k in range(self.generators)]
         mapping = dict(zip(self.expr_symbols(q, qd, qdd), gens))

@@ -28,8 +28,8 @@ from .kinematics import (
     LinkConstants, add, check_joint_state, cross, joint_trig, link_constants, link_rotation, link_translation,
     matTvec, matvec, numeric_constants,
 )
-from .drives import DriveTrain, check_drive_train
-from .models import Robot
+from .drives import check_drive_train, DriveTrain
+from .robot import Robot
 
 Z = [0, 0, 1]
 
@@ -155,7 +155,7 @@ def rnea(robot: Robot, q: Any, qd: Any, qdd: Any, gravity: Any = None, drives: D
     :mod:`irb140.drives`) adds each joint's friction and reflected rotor inertia.
 
     Example:
-        >>> from irb140.models import planar_2link
+        >>> from irb140.arms import planar_2link
         >>> rnea(planar_2link(), [0, 0], [0, 0], [0, 0]).round(4)   # arm straight out, held still
         array([19.62 ,  4.905])
     """

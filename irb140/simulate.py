@@ -22,9 +22,9 @@ import numpy as np
 
 from .files import atomic_open
 from .kinematics import centres_of_mass, check_joint_array
-from .models import Robot, payload, with_payload
+from .robot import Robot
 from .rnea import rnea
-from .trajectory import JointPath, Trajectory, demo_path, joint_path
+from .trajectory import JointPath, Trajectory
 
 UNITS = {"t": "s", "q": "rad", "qd": "rad/s", "qdd": "rad/s^2", "tau": "N m", "power": "W",
          "total_power": "W", "net_energy": "J", "drawn_energy": "J"}
@@ -70,8 +70,29 @@ class InverseDynamics:
 
 
 def inverse_dynamics(numeric, trajectory: Trajectory) -> InverseDynamics:
-    """Torques along a trajectory from the generated functions (vectorised over all samples),
-    with joint and total power and the net and drawn energy."""
+    """Torques along a trajectory (eq. 1), with joint and total power and the net and drawn energy
+    (the paper's Figs. 5-7), from the generated functions, vectorised over all samples.
+
+    Parameters
+    ----------
+    numeric : NumericDynamics
+        ``model.numeric()`` (or anything with ``dof`` and ``tau(q, qd, qdd)``).
+    trajectory : Trajectory
+
+    Returns
+    -------
+    InverseDynamics
+        ``tau``, ``power``, ``total_power``, ``net_energy``, ``drawn_energy`` per sample.
+
+    Examples
+    --------
+    >>> from irb140.arms import datasheet
+    >>> from irb140.cache import load_or_derive
+    >>> from irb140.trajectory import demo_trajectory
+    >>> result = inverse_dynamics(load_or_derive(datasheet()).numeric(), demo_trajectory(rate=20.0))
+    >>> result.tau.shape
+    (6, 125)
+    """
     from scipy.integrate import cumulative_trapezoid  # SciPy's integrators cost 0.4 s to import: only when used
     t = np.asarray(trajectory.t, dtype=float)
     if t.ndim != 1 or t.size < 2 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
@@ -115,9 +136,33 @@ def forward_dynamics(numeric, q0, qd0, duration: float, torque: Callable | None 
                      rate: float = 200.0, rtol: float = 1e-10, atol: float = 1e-12) -> Simulation:
     """Integrate qdd = M(q)^-1 (tau - C(q, qd) qd - G(q) - F(qd)) from (q0, qd0) for ``duration`` s.
 
-    ``torque(t, q, qd)`` gives the applied torques (default zero: a free swing under gravity).
-    F(qd), the friction, is ``numeric.F`` when ``numeric`` has one (:func:`irb140.drives.with_drives`).
-    The state is reported at ``rate`` Hz. Uses ``solve_ivp`` (DOP853) with tight tolerances.
+    Parameters
+    ----------
+    numeric : NumericDynamics
+        ``model.numeric()``; its friction ``F`` is used when it has one (:func:`irb140.drives.with_drives`).
+    q0, qd0 : array_like, shape (n,)
+        The initial state (rad, rad/s).
+    duration : float
+        Seconds to simulate.
+    torque : callable, optional
+        ``torque(t, q, qd)`` -> the applied torques (N m); default zero: a free swing under gravity.
+    rate : float
+        The state is reported at ``rate`` Hz.
+    rtol, atol : float
+        Tolerances of ``scipy.integrate.solve_ivp`` (DOP853).
+
+    Returns
+    -------
+    Simulation
+        ``t``, ``q``, ``qd`` at the reported times.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> from irb140.derivation import derive
+    >>> swing = forward_dynamics(derive(planar_2link()).numeric(), [0.0, 0.0], [0.0, 0.0], 0.5)
+    >>> bool(swing.q[0, -1] < 0)  # it falls under gravity
+    True
     """
     from scipy.integrate import solve_ivp  # SciPy's integrators cost 0.4 s to import: only when used
     n = numeric.dof
@@ -165,29 +210,6 @@ def feedforward(numeric, path: JointPath):
     return torque
 
 
-# --- the paper's figures: which arm, payload and speed could have produced them ------------------
-
-PAPER_FIGURES = {"peak_tau2": 125.0, "peak_power": 53.0, "drawn_energy": 70.0}
-"""Figs. 5-7 of the paper, read off the plots: joint-2 torque peaking near 125 N m, total power
-near 53 W, about 70 J over the motion (its trajectory and payload are not given)."""
-
-
-@dataclass(frozen=True)
-class FigureMatch:
-    """One point of :func:`paper_figure_search`: the arm, payload (kg) and speed factor, the three
-    figures it gives (N m, W, J), its fastest joint (rad/s) and the rms relative difference to the
-    paper's figures."""
-
-    robot: str
-    payload_kg: float
-    speed: float
-    peak_tau2: float
-    peak_power: float
-    drawn_energy: float
-    peak_joint_speed: float
-    error: float
-
-
 @dataclass(frozen=True)
 class RneaTorques:
     """The numeric RNEA in the shape :func:`inverse_dynamics` takes, for a
@@ -203,37 +225,8 @@ class RneaTorques:
         return rnea(self.robot, q, qd, qdd)
 
 
-def paper_figure_search(robots, payload_masses=(0.0, 2.0, 4.0, 6.0), speeds=(0.5, 1.0, 1.5, 2.0),
-                        path: JointPath | None = None, rate: float = 100.0,
-                        targets: dict | None = None) -> list[FigureMatch]:
-    """Figs. 5-7's three numbers (peak joint-2 torque, peak total power, drawn energy) for every
-    robot x point payload at the flange x speed factor (the path's segments ``speed`` times
-    faster), best match to ``targets`` (default :data:`PAPER_FIGURES`) first.
-
-    The path defaults to the demo path; its waypoints are kept, so every robot moves through the
-    same joint angles (which for parameter sets with other DH frames are other poses). A speed
-    factor s scales qd by s and qdd by s^2; ``peak_joint_speed`` says whether the real arm could
-    move that fast (its axes reach 200-450 deg/s).
-    """
-    targets = dict(PAPER_FIGURES if targets is None else targets)
-    base = path or demo_path()
-    trajectories = {speed: joint_path(base.waypoints, base.durations / speed, base.profile, base.blend,
-                                      check=False).sample(rate=rate) for speed in speeds}
-    rows = []
-    for robot in robots:
-        for mass in payload_masses:
-            loaded = robot if mass == 0 else with_payload(robot, payload(mass))
-            for speed, trajectory in trajectories.items():
-                result = inverse_dynamics(RneaTorques(loaded), trajectory)
-                figures = {"peak_tau2": result.peak("tau", 1), "peak_power": result.peak("total_power"),
-                           "drawn_energy": float(result.drawn_energy[-1])}
-                error = float(np.sqrt(np.mean([((figures[k] - v) / v) ** 2 for k, v in targets.items()])))
-                rows.append(FigureMatch(robot.name, float(mass), float(speed), **figures,
-                                        peak_joint_speed=result.peak("qd"), error=error))
-    return sorted(rows, key=lambda row: row.error)
-
 __all__ = [
-    "computed_torque", "feedforward", "FigureMatch", "forward_dynamics", "inverse_dynamics", "InverseDynamics",
-    "kinetic_energy", "paper_figure_search", "PAPER_FIGURES", "potential_energy", "RneaTorques", "Simulation",
+    "computed_torque", "feedforward", "forward_dynamics", "inverse_dynamics", "InverseDynamics",
+    "kinetic_energy", "potential_energy", "RneaTorques", "Simulation",
     "UNITS",
 ]

@@ -20,6 +20,22 @@ def joint_symbols(n: int) -> tuple[tuple[sp.Symbol, ...], tuple[sp.Symbol, ...],
     make = lambda prefix: tuple(sp.symbols(f"{prefix}1:{n + 1}", real=True))  # noqa: E731
     return make("q"), make("qd"), make("qdd")
 
-__all__ = [
-    "joint_symbols",
-]
+def model_entries(n: int) -> list[tuple]:
+    """The keys of a derived model's entries, 0-based, in order: ``("M", i, j)`` for the lower
+    triangle (i >= j, column by column), ``("Cqd", i)``, ``("G", i)``. One statement of the keys
+    every derivation, model file and count uses.
+
+    Example:
+        >>> model_entries(2)
+        [('M', 0, 0), ('M', 1, 0), ('M', 1, 1), ('Cqd', 0), ('Cqd', 1), ('G', 0), ('G', 1)]
+    """
+    return ([("M", i, j) for j in range(n) for i in range(j, n)] + [("Cqd", i) for i in range(n)]
+            + [("G", i) for i in range(n)])
+
+
+def entry_label(key: tuple) -> str:
+    """``("M", 1, 0)`` -> ``"M[2,1]"`` (1-based, as the lessons print entries)."""
+    return f"{key[0]}[{','.join(str(k + 1) for k in key[1:])}]"
+
+
+__all__ = ["entry_label", "joint_symbols", "model_entries"]

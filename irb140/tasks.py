@@ -3,7 +3,7 @@
 Algorithm 1 extracts each part of tau = M qdd + C qd + G (eq. 1) by running the RNEA with chosen
 inputs: a column j of M with qdd = e_j, qd = 0, g = 0; G with qd = qdd = 0; C qd with qdd = 0,
 g = 0. Each piece of that work is a :class:`Task`, and :func:`run_task` is a pure function of
-``(robot, task, simplify)``: a runner (``irb140.derive``'s sequential loop, ``irb140.parallel``'s
+``(robot, task, simplify)``: a runner (:func:`irb140.derivation.derive`'s sequential loop, ``irb140.parallel``'s
 engines) only decides who runs which task; :func:`assemble` puts the results together.
 """
 
@@ -15,11 +15,12 @@ from typing import Sequence
 
 import sympy as sp
 
-from .model import DynamicsModel
-from .models import Robot, whole_number
-from .ring import TrigRing, sum_of_angles
+from .dynamics_model import DynamicsModel
+from .robot import Robot, whole_number
+from .ring import sum_of_angles, TrigRing
 from .rnea import rnea_in_ring, rnea_symbolic
-from .symbols import joint_symbols
+from .progress import progress_bar
+from .symbols import entry_label, joint_symbols, model_entries
 
 LEVELS = ("none", "canonical", "readable", "trigsimp")
 GRANULARITIES = ("columns", "entries")
@@ -96,8 +97,8 @@ class TaskResult:
         """The entries as SymPy expressions in the joint symbols, keyed like ``entries``."""
         if self.simplify != "canonical":
             return dict(self.entries)
-        trig, symbols = self.ring(), joint_symbols(self.dof)
-        return {key: trig.to_expr(poly, *symbols) for key, poly in self.entries.items()}
+        trig = self.ring()
+        return {key: trig.to_expr(poly) for key, poly in self.entries.items()}
 
     def __reduce__(self):
         if self.simplify != "canonical":
@@ -158,7 +159,7 @@ def run_task(robot: Robot, task: Task, simplify: str = "canonical") -> TaskResul
         torques = _task_torques(robot, task, rnea_pass)
         entries = {_key(task, i): sp.sympify(torques[i]) for i in task.rows}
     else:
-        trig = TrigRing(n, robot.parameter_symbols())
+        trig = robot.ring()
 
         def rnea_pass(qd, qdd, gravity):
             return rnea_in_ring(trig, robot, trig.qd if qd is None else qd, qdd, gravity)
@@ -169,9 +170,9 @@ def run_task(robot: Robot, task: Task, simplify: str = "canonical") -> TaskResul
             if simplify == "canonical":
                 entries[_key(task, i)] = poly
             elif simplify == "readable":
-                entries[_key(task, i)] = sum_of_angles(trig, poly, *joint_symbols(n))
+                entries[_key(task, i)] = sum_of_angles(trig, poly, *trig.symbols)
             else:
-                entries[_key(task, i)] = trigsimp_by_rates(trig, poly, *joint_symbols(n))
+                entries[_key(task, i)] = trigsimp_by_rates(trig, poly, *trig.symbols)
     return TaskResult(task, entries, time.perf_counter() - start, simplify, n, robot.parameter_symbols())
 
 
@@ -210,8 +211,7 @@ def assemble(robot: Robot, results: Sequence[TaskResult], simplify: str, method:
     entries: dict = {}
     for result in results:
         entries.update(result.entries)
-    missing = [f"M[{i + 1},{j + 1}]" for j in range(n) for i in range(j, n) if ("M", i, j) not in entries]
-    missing += [f"G[{i + 1}]" for i in range(n) if ("G", i) not in entries]
+    missing = [entry_label(key) for key in model_entries(n) if key[0] != "Cqd" and key not in entries]
     pairs = [(j, k) for j in range(n) for k in range(j, n)]  # the qd_j qd_k of a C qd entry
     for i in range(n):
         if ("Cqd", i) not in entries and not all(("Cqd", i, j, k) in entries for j, k in pairs):
@@ -224,7 +224,7 @@ def assemble(robot: Robot, results: Sequence[TaskResult], simplify: str, method:
         name = result.task.quantity
         phase[name] = phase.get(name, 0.0) + result.seconds
     if simplify == "canonical":  # keep the polynomials; SymPy matrices are built when first used
-        trig = TrigRing(n, robot.parameter_symbols())
+        trig = robot.ring()
         polynomials = {key: value for key, value in entries.items() if len(key) == 3 and key[0] == "M"
                        or len(key) == 2}
         for i in range(n):
@@ -253,9 +253,15 @@ def assemble(robot: Robot, results: Sequence[TaskResult], simplify: str, method:
     return DynamicsModel(robot, simplify, q, qd, qdd, M, Cqd, G, method, phase, {})
 
 
-def run_sequential(robot: Robot, tasks: Sequence[Task], simplify: str) -> list[TaskResult]:
-    """Algorithm 1's runner: every task in turn, in this process."""
-    return [run_task(robot, task, simplify) for task in tasks]
+def run_sequential(robot: Robot, tasks: Sequence[Task], simplify: str, progress: bool = False) -> list[TaskResult]:
+    """Algorithm 1's runner: every task in turn, in this process (``progress``: a bar once the
+    work takes more than a couple of seconds, as the trigsimp level does for minutes)."""
+    results = []
+    with progress_bar(len(tasks), f"sequential ({simplify})", enabled=progress) as bar:
+        for task in tasks:
+            results.append(run_task(robot, task, simplify))
+            bar.update(1)
+    return results
 
 __all__ = [
     "assemble", "GRANULARITIES", "LEVELS", "run_sequential", "run_task", "Task", "task_list", "TaskResult",

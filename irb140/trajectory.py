@@ -20,10 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-# ABB IRB 140 axis ranges (product specification), in degrees: (lower, upper) per joint. They
-# apply to the datasheet model, whose q = 0 is the arm's home pose.
-IRB140_LIMITS_DEG = ((-180, 180), (-90, 110), (-230, 50), (-200, 200), (-115, 115), (-400, 400))
-IRB140_LIMITS = tuple((np.deg2rad(lo), np.deg2rad(hi)) for lo, hi in IRB140_LIMITS_DEG)
+from .arms import IRB140_LIMITS
+
 PROFILES = ("quintic", "trapezoidal")
 
 
@@ -118,12 +116,33 @@ def check_limits(q: np.ndarray, limits=IRB140_LIMITS, times=None):
 
 def joint_path(waypoints, durations, profile: str = "quintic", blend: float = 0.25,
                limits=IRB140_LIMITS, check: bool = True) -> JointPath:
-    """A validated :class:`JointPath` (waypoints in rad, one row per waypoint).
+    """A validated :class:`JointPath` through ``waypoints``, each segment starting and ending at rest.
 
-    Example:
-        >>> path = joint_path([[0] * 6, [0.5] * 6], [1.0])
-        >>> path.evaluate(0.5)[0].round(3)
-        array([0.25, 0.25, 0.25, 0.25, 0.25, 0.25])
+    Parameters
+    ----------
+    waypoints : array_like, shape (K, n)
+        Joint angles (rad), one row per waypoint.
+    durations : array_like, shape (K-1,)
+        Seconds per segment.
+    profile : {"quintic", "trapezoidal"}
+        The time scaling (module text).
+    blend : float
+        The trapezoidal profile's acceleration fraction of each segment.
+    limits : sequence of (low, high)
+        Joint ranges (rad) the waypoints must keep to; the IRB 140's by default.
+    check : bool
+        False skips the range check.
+
+    Returns
+    -------
+    JointPath
+        Evaluates at any time; ``sample(rate)`` gives a :class:`Trajectory`.
+
+    Examples
+    --------
+    >>> path = joint_path([[0] * 6, [0.5] * 6], [1.0])
+    >>> path.evaluate(0.5)[0].round(3)
+    array([0.25, 0.25, 0.25, 0.25, 0.25, 0.25])
     """
     if profile not in PROFILES:
         raise ValueError(f"profile: {profile!r} is not one of {PROFILES}")
@@ -166,10 +185,27 @@ def demo_path(profile: str = "quintic") -> JointPath:
 
 
 def demo_trajectory(rate: float = 100.0, profile: str = "quintic") -> Trajectory:
-    """The demo path sampled at ``rate`` Hz."""
+    """The demo path (the lessons' and the demo's motion) sampled at ``rate`` Hz.
+
+    Parameters
+    ----------
+    rate : float
+        Samples per second.
+    profile : {"quintic", "trapezoidal"}
+        The time scaling of each segment.
+
+    Returns
+    -------
+    Trajectory
+        Times ``t`` (N,) and ``q``, ``qd``, ``qdd`` (6, N).
+
+    Examples
+    --------
+    >>> demo_trajectory(rate=10.0).q.shape
+    (6, 63)
+    """
     return demo_path(profile).sample(rate)
 
 __all__ = [
-    "check_limits", "DEMO_DURATIONS", "demo_path", "demo_trajectory", "DEMO_WAYPOINTS_DEG", "IRB140_LIMITS",
-    "IRB140_LIMITS_DEG", "joint_path", "JointPath", "PROFILES", "Trajectory",
+    "check_limits", "DEMO_DURATIONS", "demo_path", "demo_trajectory", "DEMO_WAYPOINTS_DEG", "joint_path", "JointPath", "PROFILES", "Trajectory",
 ]

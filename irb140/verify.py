@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
-from .derive import DynamicsModel
+from .dynamics_model import DynamicsModel
 from .kinematics import forward_kinematics
 from .rnea import rnea
 
@@ -31,14 +31,39 @@ def joint1_parallel_to_gravity(model: DynamicsModel) -> bool:
     """Whether joint 1's axis is parallel to gravity (then gravity can exert no torque about it)."""
     robot = model.robot
     frames = forward_kinematics(robot, np.zeros(robot.dof))
-    axis = frames[0][:3, 2] if robot.convention == "classic" else frames[1][:3, 2]
+    axis = frames[robot.axis_frame(1)][:3, 2]
     gravity = np.array([float(g) for g in robot.gravity])
     return bool(np.linalg.norm(np.cross(axis, gravity)) < 1e-12 * max(1.0, np.linalg.norm(gravity)))
 
 
 def check_model(model: DynamicsModel, samples: int = 20, seed: int = 0, backend: str = "numpy") -> list[Check]:
-    """Run the checks; ``samples`` random states drawn with ``seed``; the numeric functions of
-    ``backend``. A model whose M, C qd or G is wrong (a C qd set to zero, say) fails."""
+    """The physics checks of a derived model: M symmetric and positive definite, G_1 = 0 for a
+    vertical first joint, C qd quadratic in qd, M qdd + C qd + G equal to the RNEA, and the
+    generated code equal to the expressions, at random states.
+
+    Parameters
+    ----------
+    model : DynamicsModel
+    samples : int
+        Random states to check at.
+    seed : int
+        Their seed.
+    backend : {"numpy", "c"}
+        Which generated functions to check.
+
+    Returns
+    -------
+    list of Check
+        Each with ``name``, ``passed`` and ``detail`` (the magnitude it measured). A model whose
+        M, C qd or G is wrong (a C qd set to zero, say) fails.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> from irb140.derivation import derive
+    >>> all(check.passed for check in check_model(derive(planar_2link()), samples=3))
+    True
+    """
     n = model.dof
     numeric = model.numeric(backend)
     rng = np.random.default_rng(seed)
@@ -72,8 +97,8 @@ def differing_entries(model: DynamicsModel, other: DynamicsModel) -> list[str]:
     Canonical models compare exactly (their form is unique), so an empty list means equal as functions.
 
     Example:
-        >>> from irb140.derive import derive
-        >>> from irb140.models import planar_2link
+        >>> from irb140.derivation import derive
+        >>> from irb140.arms import planar_2link
         >>> differing_entries(derive(planar_2link()), derive(planar_2link(m2=2)))
         ['M[1,1]', 'M[2,1]', 'M[2,2]', 'Cqd[1]', 'Cqd[2]', 'G[1]', 'G[2]']
     """

@@ -1,6 +1,6 @@
 """The robot in 3-D with meshcat: posed, animated along a trajectory, live and as an offline page.
 
-Two visual models, both hung on the DH frames: for any :class:`irb140.models.Robot`, sticks
+Two visual models, both hung on the DH frames: for any :class:`irb140.robot.Robot`, sticks
 (:func:`visual_parts`: a base, a body for each link between consecutive frame origins, a cylinder
 along each joint axis, a tool marker); for the datasheet geometry, an IRB 140 silhouette
 (:func:`silhouette_parts`: pedestal, shoulder housing, upper arm, forearm with its motor housing,
@@ -9,10 +9,8 @@ each named "frame i" in the viewer's scene tree). Everything a link carries hang
 node of its frame, so posing the robot is setting one transform per frame: T_0i from
 :func:`irb140.kinematics.forward_kinematics`.
 
-The server is started by :class:`Viewer` and bound to 127.0.0.1 only. meshcat 0.3.2's own web
-server listens on every interface (its tornado app is started with a port and no address), so
-the server here is meshcat's bridge with that one call bound to the requested host. The server is
-stopped by :meth:`Viewer.close` (or leaving a ``with`` block, or at interpreter exit).
+The server (:mod:`irb140.meshcat_server`) is started by :class:`Viewer` and bound to 127.0.0.1
+only; it is stopped by :meth:`Viewer.close` (or leaving a ``with`` block, or at interpreter exit).
 """
 
 from __future__ import annotations
@@ -21,112 +19,23 @@ import atexit
 import contextlib
 import io
 import os
-import re
-import select
-import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 
 from .files import atomic_open, checked_target
 from .kinematics import check_joint_array, forward_kinematics
-from .models import DATASHEET_DH, Payload, Robot, datasheet
+from .meshcat_server import LOOPBACK, start_server, stop_server, ViewerError
+from .arms import datasheet, DATASHEET_DH, IRB140_SILHOUETTE
+from .robot import Payload, Robot
 
-LOOPBACK = "127.0.0.1"
 ANSWER_TIMEOUT_S = 60  # how long a call waits for the server before it says the server is gone
 COLOURS = {"base": 0x555555, "link": 0xE8731A, "joint": 0x2F5C8F, "tool": 0xD62728, "trace": 0x1F77B4,
            "motor": 0x3C3C3C, "flange": 0x9A9A9A, "payload": 0x4E9A2E}
 STYLES = ("auto", "silhouette", "sticks")
 PAYLOAD_DENSITY = 2700.0  # kg/m^3 (aluminium): the drawn payload is a cube of the load's mass
 
-
-# --- the server ------------------------------------------------------------------------------------
-
-def serve(host: str = LOOPBACK):
-    """Run meshcat's ZMQ/websocket bridge with *both* its listeners on ``host`` (blocks).
-
-    Prints ``zmq_url=...`` and ``web_url=...`` like meshcat's own server, for the parent to read.
-    """
-    from meshcat.servers.zmqserver import ZMQWebSocketBridge
-
-    class BoundBridge(ZMQWebSocketBridge):
-        def make_app(self):
-            app = super().make_app()
-            listen = app.listen
-            app.listen = lambda port, **options: listen(port, address=self.host, **options)
-            return app
-
-    import tornado.ioloop
-
-    bridge = BoundBridge(host=host)
-    print(f"zmq_url={bridge.zmq_url}", flush=True)
-    print(f"web_url={bridge.web_url}", flush=True)
-    parent = os.getppid()
-
-    def stop_if_orphaned():  # the process that started us is gone: nobody will stop us
-        if os.getppid() != parent:
-            bridge.ioloop.stop()
-
-    tornado.ioloop.PeriodicCallback(stop_if_orphaned, 1000).start()
-    with contextlib.suppress(KeyboardInterrupt):
-        bridge.run()
-
-
-class ViewerError(RuntimeError):
-    """The meshcat server could not be started."""
-
-
-def start_server(host: str = LOOPBACK, timeout: float = 30.0, command=None):
-    """Start :func:`serve` in a child process; returns (process, zmq_url, web_url).
-
-    The wait for the server's two URLs is bounded by ``timeout`` seconds even when the server
-    prints nothing at all (the reads wait on ``select``, never in a blocking read); a server that
-    exits or stays silent is stopped and reported as a :class:`ViewerError`. ``command`` replaces
-    the server's command line (the tests use it to stand in a server that hangs)."""
-    code = f"from irb140.viz import serve; serve({host!r})"
-    # the trailing word only names the process, for whoever lists processes (ps, the tests)
-    process = subprocess.Popen(list(command or [sys.executable, "-c", code, "meshcat-server"]),
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
-    urls, pending, deadline = {}, b"", time.monotonic() + timeout
-    while len(urls) < 2:
-        left = deadline - time.monotonic()
-        ready = select.select([process.stdout], [], [], left)[0] if left > 0 else []
-        chunk = os.read(process.stdout.fileno(), 65536) if ready else b""
-        if not chunk:  # end of output (the server exited) or the time is up
-            silent = not ready
-            stop_server(process, keep_stderr=True)
-            error = process.stderr.read().decode(errors="replace")
-            process.stderr.close()
-            reason = (f"printed no address within {timeout:.0f} s" if silent
-                      else f"exited with code {process.returncode}")
-            raise ViewerError(f"the meshcat server did not start: it {reason} (is meshcat installed? pip install "
-                              f"meshcat){': ' + error[-800:] if error else ''}")
-        pending += chunk
-        *lines, pending = pending.split(b"\n")
-        for line in lines:
-            match = re.match(r"^(zmq_url|web_url)=(.*)$", line.decode(errors="replace").strip())
-            if match:
-                urls[match.group(1)] = match.group(2)
-    return process, urls["zmq_url"], urls["web_url"]
-
-
-def stop_server(process: subprocess.Popen, keep_stderr: bool = False):
-    """Stop a server process (and wait for it)."""
-    if process.poll() is None:
-        process.terminate()
-        try:
-            process.wait(timeout=5)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait()
-    for stream in (process.stdout, None if keep_stderr else process.stderr):
-        with contextlib.suppress(Exception):
-            stream.close()
-
-
-# --- geometry ----------------------------------------------------------------------------------------
 
 def _transform(rotation=None, translation=(0.0, 0.0, 0.0)) -> np.ndarray:
     """A 4x4 float64 transform (built here: meshcat.transformations is not numpy-2 safe with lists)."""
@@ -163,9 +72,7 @@ def visual_parts(robot: Robot, link_radius: float = 0.035, joint_radius: float =
         length = float(np.linalg.norm(start))
         if length > 1e-9:
             parts.append((i, f"link {i}", "link", (length, link_radius), _transform(_y_to(-start), start / 2)))
-        # joint i turns about z_{i-1} (classic) or z_i (modified); put its cylinder on that frame
-        node = i - 1 if robot.convention == "classic" else i
-        parts.append((node, f"joint {i}", "joint", (2.2 * joint_radius, joint_radius), _transform(_y_to(np.array([0.0, 0, 1])))))
+        parts.append((robot.axis_frame(i), f"joint {i}", "joint", (2.2 * joint_radius, joint_radius), _transform(_y_to(np.array([0.0, 0, 1])))))
     parts.append((robot.dof, "tool", "tool", 0.025, _transform()))
     if triads:
         parts += [(i, f"frame {i}", "triad", 0.08, _transform()) for i in range(robot.dof + 1)]
@@ -174,43 +81,20 @@ def visual_parts(robot: Robot, link_radius: float = 0.035, joint_radius: float =
 
 def has_datasheet_geometry(robot: Robot) -> bool:
     """Whether ``robot`` has the datasheet's DH rows (classic), whatever its mass properties:
-    :func:`irb140.models.datasheet`, :func:`irb140.models.gazebo_irb140`, either with a payload."""
+    :func:`irb140.arms.datasheet`, :func:`irb140.arms.gazebo_irb140`, either with a payload."""
     if robot.convention != "classic" or robot.dof != len(DATASHEET_DH):
         return False
     return all((mine.a, mine.d, mine.alpha, mine.theta_offset) == (theirs.a, theirs.d, theirs.alpha, theirs.theta_offset)
                for mine, theirs in zip(robot.links, datasheet().links))
 
 
-# The silhouette in the home pose (q = 0: upper arm up, forearm forward along x, base frame, m),
-# from the datasheet's dimensions: shoulder at (0.070, 0, 0.352), elbow 0.360 m above it, the
-# forearm's roll joint at x = 0.309, the wrist centre at x = 0.450 and the flange at x = 0.515 (all
-# at z = 0.712). The upper arm sits beside the shoulder housing, on the -y side, as on the real arm.
-# Each entry: (link that carries it, name, kind, size, centre, axis of a cylinder). Size is
-# (x, y, z) for a box, (length, radius) for a cylinder.
-IRB140_SILHOUETTE = [
-    (0, "foot", "base", (0.40, 0.32, 0.05), (-0.03, 0.0, 0.025), None),
-    (0, "pedestal", "base", (0.12, 0.13), (0.0, 0.0, 0.11), "z"),
-    (1, "column", "link", (0.12, 0.12), (0.0, 0.0, 0.23), "z"),
-    (1, "shoulder housing", "link", (0.22, 0.22, 0.14), (0.03, 0.0, 0.33), None),
-    (1, "axis-2 motor", "motor", (0.10, 0.06), (0.07, 0.16, 0.352), "y"),
-    (2, "shoulder hub", "link", (0.06, 0.075), (0.07, -0.14, 0.352), "y"),
-    (2, "upper arm", "link", (0.09, 0.06, 0.36), (0.07, -0.14, 0.532), None),
-    (2, "elbow hub", "link", (0.06, 0.065), (0.07, -0.14, 0.712), "y"),
-    (3, "elbow housing", "link", (0.14, 0.12, 0.14), (0.07, -0.07, 0.712), None),
-    (3, "forearm housing", "link", (0.33, 0.12, 0.12), (0.145, 0.0, 0.712), None),
-    (3, "wrist motor housing", "motor", (0.14, 0.055), (-0.09, 0.0, 0.712), "x"),
-    (4, "forearm tube", "link", (0.121, 0.05), (0.3695, 0.0, 0.712), "x"),
-    (5, "wrist", "link", (0.10, 0.045), (0.45, 0.0, 0.712), "y"),
-    (5, "wrist nose", "link", (0.05, 0.035), (0.475, 0.0, 0.712), "x"),
-    (6, "flange", "flange", (0.015, 0.032), (0.5075, 0.0, 0.712), "x"),
-]
 AXES = {"x": np.array([1.0, 0, 0]), "y": np.array([0.0, 1, 0]), "z": np.array([0.0, 0, 1])}
 
 
 def silhouette_parts(robot: Robot, load: Payload | None = None, joint_radius: float = 0.012, triads: bool = False):
     """The IRB 140 silhouette as scene parts, in the form of :func:`visual_parts`: the boxes and
     cylinders of ``IRB140_SILHOUETTE`` hung on the frames of the links that carry them, thin
-    joint axes (blue), the tool marker, and ``load`` (a :class:`irb140.models.Payload`) as a cube
+    joint axes (blue), the tool marker, and ``load`` (a :class:`irb140.robot.Payload`) as a cube
     of aluminium of its mass at its centre of mass in the flange frame.
 
     Each part is placed in the home pose and carried by its link: its transform in frame i is
@@ -219,15 +103,15 @@ def silhouette_parts(robot: Robot, load: Payload | None = None, joint_radius: fl
     """
     if not has_datasheet_geometry(robot):
         raise ValueError(f"robot {robot.name!r}: the IRB 140 silhouette is built for the datasheet geometry "
-                         "(irb140.models.datasheet's DH rows); draw this robot with style='sticks'")
+                         "(irb140.arms.datasheet's DH rows); draw this robot with style='sticks'")
     home = forward_kinematics(robot, np.zeros(robot.dof))
     parts = []
     for node, name, kind, size, centre, axis in IRB140_SILHOUETTE:
         rotation = None if axis is None else _y_to(AXES[axis])
         world = _transform(rotation, centre)
         parts.append((node, name, kind, size, np.linalg.inv(home[node]) @ world))
-    for i in range(1, robot.dof + 1):  # joint i turns about z_{i-1}
-        parts.append((i - 1, f"joint {i}", "joint", (0.30 if i <= 3 else 0.16, joint_radius),
+    for i in range(1, robot.dof + 1):
+        parts.append((robot.axis_frame(i), f"joint {i}", "joint", (0.30 if i <= 3 else 0.16, joint_radius),
                       _transform(_y_to(np.array([0.0, 0, 1])))))
     parts.append((robot.dof, "tool", "tool", 0.012, _transform()))
     if load is not None:
@@ -244,9 +128,26 @@ class Viewer:
 
     ``style``: ``"silhouette"`` (the IRB 140's housings, :func:`silhouette_parts`; datasheet
     geometry only), ``"sticks"`` (:func:`visual_parts`, any robot) or ``"auto"`` (the silhouette
-    where it fits). ``load``: a :class:`irb140.models.Payload` to draw at the flange (silhouette).
+    where it fits). ``load``: a :class:`irb140.robot.Payload` to draw at the flange (silhouette).
 
-    Example (not run here: it starts a server):
+    Parameters
+    ----------
+    robot : Robot
+    host : str
+        The address the server listens on (loopback unless asked).
+    triads : bool
+        Draw each frame's axes.
+    prefix : str
+        The robot's node in the meshcat scene.
+    style : {"auto", "silhouette", "sticks"}
+        As above.
+    load : Payload, optional
+        Drawn at the flange (silhouette).
+
+    Examples
+    --------
+    Not run here (it starts a server)::
+
         with Viewer(datasheet()) as viewer:
             viewer.show(np.zeros(6))
             viewer.to_html("robot.html")
@@ -259,7 +160,7 @@ class Viewer:
         if style not in STYLES:
             raise ValueError(f"style: {style!r} is not one of {STYLES}")
         if load is not None and not isinstance(load, Payload):
-            raise ValueError(f"load: expected a payload, e.g. load=irb140.models.payload(6, com=[0, 0, 0.05]), "
+            raise ValueError(f"load: expected a payload, e.g. load=irb140.robot.payload(6, com=[0, 0, 0.05]), "
                              f"got {load!r}")
         if style == "auto":
             style = "silhouette" if has_datasheet_geometry(robot) else "sticks"
@@ -475,6 +376,5 @@ def pose_sliders(viewer: Viewer, numeric=None, limits=None):
 
 __all__ = [
     "ANSWER_TIMEOUT_S", "AXES", "COLOURS", "has_datasheet_geometry", "HOSTED_JUPYTER", "inline_cell",
-    "IRB140_SILHOUETTE", "LOOPBACK", "PAYLOAD_DENSITY", "pose_sliders", "serve", "silhouette_parts", "start_server",
-    "stop_server", "STYLES", "Viewer", "viewer_mode", "ViewerError", "visual_parts",
+    "PAYLOAD_DENSITY", "pose_sliders", "silhouette_parts", "STYLES", "Viewer", "viewer_mode", "visual_parts",
 ]

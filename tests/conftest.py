@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from irb140.derive import derive
-from irb140.models import datasheet, paper
+from irb140.derivation import derive
+from irb140.arms import datasheet, paper
 
 
 @pytest.fixture(scope="session")

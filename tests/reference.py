@@ -11,9 +11,8 @@ from irb140.kinematics import forward_kinematics
 
 def joint_axes(robot, frames):
     """(axis, point) of every joint in the base frame."""
-    if robot.convention == "classic":  # joint i turns about z_{i-1} through o_{i-1}
-        return [(frames[i][:3, 2], frames[i][:3, 3]) for i in range(robot.dof)]
-    return [(frames[i + 1][:3, 2], frames[i + 1][:3, 3]) for i in range(robot.dof)]
+    frame = [robot.axis_frame(joint) for joint in range(1, robot.dof + 1)]  # z of that frame, through its origin
+    return [(frames[f][:3, 2], frames[f][:3, 3]) for f in frame]
 
 
 def jacobian_dynamics(robot, q):

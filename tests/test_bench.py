@@ -7,9 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from irb140.bench import bench_all
-from irb140.measure import measured
-from irb140.report import BENCH_SCHEMA_VERSION, check_report, load_report
+from irb140.study.bench import bench_all
+from irb140.study.measure import measured
+from irb140.study.report import BENCH_SCHEMA_VERSION, check_report, load_report
 
 RESULTS = Path(__file__).resolve().parents[1] / "results" / "bench.json"
 

@@ -5,9 +5,9 @@ import warnings
 
 import pytest
 
-from irb140.cache import ModelFileError, cache_path, load_model, load_or_derive, save_model
-from irb140.derive import derive
-from irb140.models import paper, planar_2link, random_chain
+from irb140.cache import cache_path, load_model, load_or_derive, ModelFileError, save_model
+from irb140.derivation import derive
+from irb140.arms import paper, planar_2link, random_chain
 
 
 def test_round_trip_is_exact_for_each_level(tmp_path):
@@ -208,7 +208,7 @@ def test_a_read_only_cache_returns_the_model_uncached(tmp_path):
 
 
 def test_symbolic_models_are_derived_and_returned_not_cached(tmp_path):
-    from irb140.models import symbolic_robot
+    from irb140.robot import symbolic_robot
     model = load_or_derive(symbolic_robot(planar_2link()), directory=tmp_path)
     assert model.robot.is_symbolic and list(tmp_path.iterdir()) == []
 
@@ -230,7 +230,7 @@ def _forged_double_g2(path):
 @pytest.mark.skipif(__import__("os").geteuid() != 0, reason="needs root to give a file to another user")
 def test_a_model_file_in_a_folder_others_can_write_is_never_loaded(tmp_path):
     import os
-    from irb140.models import datasheet
+    from irb140.arms import datasheet
     robot = datasheet()
     truth = derive(robot).G[1]
     shared = tmp_path / "shared"

@@ -1,5 +1,5 @@
 """The classroom path, driven by a real browser: `make lab`'s JupyterLab on a seeded lab folder,
-a lesson opened in headless Chromium (over the DevTools protocol), Run All through the menus, no
+a lesson opened in headless Chromium (Debian's, driven by Playwright), Run All through the menus, no
 error output, the kernel idle at the end, the tracked lessons untouched, and everything stopped."""
 
 import hashlib
@@ -133,54 +133,19 @@ def test_the_lab_command_listens_on_loopback_and_allows_root_only_for_root(tmp_p
     assert ("--allow-root" in command) == (os.geteuid() == 0)
 
 
-class DevTools:
-    """A minimal client of Chromium's DevTools protocol (one page)."""
+def remaining_ms(deadline: float) -> float:
+    """What is left until ``deadline`` (a time.time()) as a Playwright timeout, in milliseconds."""
+    return max(1000.0, (deadline - time.time()) * 1000.0)
 
-    def __init__(self, port: int, deadline: float):
-        import websocket
-        while True:
-            try:
-                pages = json.loads(urllib.request.urlopen(f"http://127.0.0.1:{port}/json", timeout=2).read())
-                page = next(p for p in pages if p["type"] == "page")
-                break
-            except (OSError, StopIteration, ValueError):
-                if time.time() > deadline:
-                    raise
-                time.sleep(0.3)
-        self.socket = websocket.create_connection(page["webSocketDebuggerUrl"], timeout=30)
-        self.next_id = 0
 
-    def call(self, method: str, **params):
-        self.next_id += 1
-        self.socket.send(json.dumps({"id": self.next_id, "method": method, "params": params}))
-        while True:
-            message = json.loads(self.socket.recv())
-            if message.get("id") == self.next_id:
-                if "error" in message:
-                    raise RuntimeError(f"{method}: {message['error']}")
-                return message.get("result", {})
-
-    def evaluate(self, expression: str):
-        result = self.call("Runtime.evaluate", expression=expression, returnByValue=True, awaitPromise=True)
-        if "exceptionDetails" in result:
-            raise RuntimeError(f"page script failed: {result['exceptionDetails']}")
-        return result["result"].get("value")
-
-    def wait_for(self, expression: str, deadline: float, what: str):
-        while time.time() < deadline:
-            value = self.evaluate(expression)
-            if value:
-                return value
-            time.sleep(0.5)
-        raise AssertionError(f"timed out waiting for {what}")
-
-    def click(self, element_js: str, what: str):
-        """A real mouse click (move, press, release) at the centre of the element ``element_js`` finds."""
-        box = self.evaluate(f"(() => {{ const e = {element_js}; if (!e) return null;"
-                            "const r = e.getBoundingClientRect(); return [r.x + r.width / 2, r.y + r.height / 2]; })()")
-        assert box, f"nothing on the page is {what}"
-        for kind in ("mouseMoved", "mousePressed", "mouseReleased"):
-            self.call("Input.dispatchMouseEvent", type=kind, x=box[0], y=box[1], button="left", clickCount=1)
+def wait_for(page, expression: str, deadline: float, what: str):
+    """The truthy value of the page script ``expression`` once it has one; an AssertionError naming
+    ``what`` when ``deadline`` passes first."""
+    from playwright.sync_api import TimeoutError as PlaywrightTimeout
+    try:
+        return page.wait_for_function(expression, timeout=remaining_ms(deadline), polling=500).json_value()
+    except PlaywrightTimeout:
+        raise AssertionError(f"timed out waiting for {what}") from None
 
 
 def kernel_states(base: str, token: str) -> list[str]:
@@ -201,6 +166,8 @@ def wait_until(condition, deadline: float, what: str):
 @pytest.mark.skipif(CHROMIUM is None, reason="Chromium is not installed: `apt-get install chromium` (as .ci/run "
                     "does) to drive JupyterLab in a real browser")
 def test_a_student_runs_a_lesson_top_to_bottom_in_jupyterlab(tmp_path):
+    from playwright.sync_api import sync_playwright
+
     before_digest, before_processes = tracked_lessons_digest(), set(stack_processes())
     workspace = tmp_path / "lab"
     lab.seed(workspace)
@@ -214,12 +181,11 @@ def test_a_student_runs_a_lesson_top_to_bottom_in_jupyterlab(tmp_path):
            "JUPYTER_RUNTIME_DIR": str(home / "runtime"), "IPYTHONDIR": str(home / ".ipython"),
            "JUPYTERLAB_SETTINGS_DIR": str(home / "lab-settings"),
            "JUPYTERLAB_WORKSPACES_DIR": str(home / "workspaces")}
-    port, debug_port = free_port(), free_port()
+    port = free_port()
     jupyter = str(Path(sys.executable).parent / "jupyter")
     server = subprocess.Popen(lab.jupyter_command(workspace, jupyter, port=port, open_browser=False),
                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env,
                               start_new_session=True)
-    browser = None
     deadline = time.time() + 360
     try:
         url = None
@@ -235,62 +201,21 @@ def test_a_student_runs_a_lesson_top_to_bottom_in_jupyterlab(tmp_path):
         token = url.split("token=")[1]
         addresses = listening_addresses([server.pid])
         assert addresses and all(a.startswith("127.0.0.1:") for a in addresses), addresses
-
-        profile = tmp_path / "chromium"
-        browser = subprocess.Popen(
-            [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--use-angle=swiftshader",
-             "--enable-unsafe-swiftshader", "--disable-quic", "--no-first-run", "--disable-background-networking",
-             "--disable-component-update", "--disable-sync", f"--user-data-dir={profile}", "--window-size=1400,1000",
-             f"--remote-debugging-port={debug_port}", "--remote-debugging-address=127.0.0.1",
-             f"http://127.0.0.1:{port}/lab/tree/{LESSON}?token={token}"],
-            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env={**env, "HOME": str(profile)},
-            start_new_session=True)
-        page = DevTools(debug_port, deadline)
         base = f"http://127.0.0.1:{port}"
-        code_cells = run_all(page, base, token, deadline)
-        errors = page.evaluate("[...document.querySelectorAll('.jp-OutputArea-output')].map(o => o.textContent)"
-                               ".filter(t => /Traceback|Error:/.test(t)).map(t => t.slice(0, 300))")
-        assert errors == [], errors
-        checks = page.evaluate("[...document.querySelectorAll('.jp-OutputArea-output')].map(o => o.textContent)"
-                               ".filter(t => t.includes('not done yet'))")
-        assert len(checks) >= 2, checks  # the shipped stubs run and say what to do
-        assert code_cells > 8
-
-        # the student answers the first exercise wrongly, reads what is off, fixes it, reads "correct"
-        wrong = answer_cell(page, "def dh_transform", DH_IN_DEGREES, "not yet right", deadline)
-        assert "degrees" in wrong, wrong  # the feedback names the mistake
-        right = answer_cell(page, "def dh_transform", DH_RIGHT, "correct", deadline)
-        assert "not yet right" not in right and "agree" in right, right
-
-        # lesson 07 after Run All: the sliders pose the arm and change the holding torques
-        for kind in ("rawKeyDown", "keyUp"):  # save (Ctrl+S): a notebook with unsaved changes holds the page
-            page.call("Input.dispatchKeyEvent", type=kind, modifiers=2, key="s", code="KeyS", windowsVirtualKeyCode=83)
-        page.wait_for("!document.querySelector('.jp-mod-dirty')", deadline, "the student's notebook to be saved")
-        page.call("Page.navigate", url=f"{base}/lab/tree/07_meshcat_animation.ipynb?token={token}")
-        run_all(page, base, token, deadline, kernels=2)
-        torques = ("[...document.querySelectorAll('.jp-OutputArea-output')].map(o => o.textContent)"
-                   ".find(t => t.includes('holding torques G(q)'))")
-        home = page.wait_for(torques, deadline, "the holding torques under the sliders")
-        page.evaluate("[...document.querySelectorAll('.widget-slider')][1].scrollIntoView({block: 'center'})")
-        page.evaluate("[...document.querySelectorAll('.widget-slider')][1].querySelector('.noUi-handle').focus()")
-        for _ in range(30):  # joint 2 forward by 30 steps of 1 degree, with the keyboard
-            for kind in ("rawKeyDown", "keyUp"):
-                page.call("Input.dispatchKeyEvent", type=kind, key="ArrowRight", code="ArrowRight",
-                          windowsVirtualKeyCode=39)
-        before = home.split("holding torques", 1)[1]
-        moved = page.wait_for(f"(() => {{ const t = {torques}; return t && t.split('holding torques')[1] !== "
-                              f"{json.dumps(before)} ? t : null; }})()", min(deadline, time.time() + 60),
-                              "the holding torques to follow the slider")
-        assert "q2 (deg)30.00" in moved, moved  # the slider itself moved by the 30 key presses
-        assert holding_torques(moved)[1] != holding_torques(home)[1], (home, moved)
-        wait_until(lambda: set(kernel_states(base, token)) == {"idle"}, deadline, "the kernels to be idle")
-        errors = page.evaluate("[...document.querySelectorAll('.jp-OutputArea-output')].map(o => o.textContent)"
-                               ".filter(t => /Traceback|Error:|ViewerError/.test(t)).map(t => t.slice(0, 300))")
-        assert errors == [], errors
+        with sync_playwright() as playwright:
+            # Debian's chromium, driven by Playwright's own protocol client: nothing is downloaded
+            browser = playwright.chromium.launch(
+                executable_path=CHROMIUM, headless=True, env={**env, "HOME": str(tmp_path / "chromium")},
+                args=["--no-sandbox", "--disable-gpu", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
+                      "--disable-quic", "--no-first-run", "--disable-background-networking",
+                      "--disable-component-update", "--disable-sync"])
+            try:
+                page = browser.new_page(viewport={"width": 1400, "height": 1000})
+                page.goto(f"{base}/lab/tree/{LESSON}?token={token}", timeout=remaining_ms(deadline))
+                student_session(page, base, token, deadline)
+            finally:
+                browser.close()
     finally:
-        if browser is not None:
-            os.killpg(browser.pid, signal.SIGTERM)
-            browser.wait(30)
         os.killpg(server.pid, signal.SIGTERM)  # JupyterLab shuts its kernels down on SIGTERM
         server.wait(60)
     assert tracked_lessons_digest() == before_digest  # the student worked on copies
@@ -304,21 +229,61 @@ def test_a_student_runs_a_lesson_top_to_bottom_in_jupyterlab(tmp_path):
     assert kernels_under(home) == []
 
 
+OUTPUTS = "[...document.querySelectorAll('.jp-OutputArea-output')].map(o => o.textContent)"
+
+
+def student_session(page, base: str, token: str, deadline: float):
+    """What a student does: Run All in lesson 01, a wrong answer, its feedback, the fix; then
+    lesson 07's sliders after Run All."""
+    code_cells = run_all(page, base, token, deadline)
+    errors = page.evaluate(f"{OUTPUTS}.filter(t => /Traceback|Error:/.test(t)).map(t => t.slice(0, 300))")
+    assert errors == [], errors
+    checks = page.evaluate(f"{OUTPUTS}.filter(t => t.includes('not done yet'))")
+    assert len(checks) >= 2, checks  # the shipped stubs run and say what to do
+    assert code_cells > 8
+
+    # the student answers the first exercise wrongly, reads what is off, fixes it, reads "correct"
+    wrong = answer_cell(page, "def dh_transform", DH_IN_DEGREES, "not yet right", deadline)
+    assert "degrees" in wrong, wrong  # the feedback names the mistake
+    right = answer_cell(page, "def dh_transform", DH_RIGHT, "correct", deadline)
+    assert "not yet right" not in right and "agree" in right, right
+
+    # lesson 07 after Run All: the sliders pose the arm and change the holding torques
+    page.keyboard.press("Control+s")  # save: a notebook with unsaved changes holds the page
+    wait_for(page, "!document.querySelector('.jp-mod-dirty')", deadline, "the student's notebook to be saved")
+    page.goto(f"{base}/lab/tree/07_meshcat_animation.ipynb?token={token}", timeout=remaining_ms(deadline))
+    run_all(page, base, token, deadline, kernels=2)
+    torques = f"{OUTPUTS}.find(t => t.includes('holding torques G(q)'))"
+    home = wait_for(page, torques, deadline, "the holding torques under the sliders")
+    handle = page.locator(".widget-slider").nth(1).locator(".noUi-handle")
+    handle.scroll_into_view_if_needed(timeout=remaining_ms(deadline))
+    handle.focus()
+    for _ in range(30):  # joint 2 forward by 30 steps of 1 degree, with the keyboard
+        page.keyboard.press("ArrowRight")
+    before = home.split("holding torques", 1)[1]
+    moved = wait_for(page, f"(() => {{ const t = {torques}; return t && t.split('holding torques')[1] !== "
+                           f"{json.dumps(before)} ? t : null; }})()", min(deadline, time.time() + 60),
+                     "the holding torques to follow the slider")
+    assert "q2 (deg)30.00" in moved, moved  # the slider itself moved by the 30 key presses
+    assert holding_torques(moved)[1] != holding_torques(home)[1], (home, moved)
+    wait_until(lambda: set(kernel_states(base, token)) == {"idle"}, deadline, "the kernels to be idle")
+    errors = page.evaluate(f"{OUTPUTS}.filter(t => /Traceback|Error:|ViewerError/.test(t)).map(t => t.slice(0, 300))")
+    assert errors == [], errors
+
+
 def run_all(page, base: str, token: str, deadline: float, kernels: int = 1) -> int:
-    """Run All Cells from JupyterLab's Run menu, as a student would; returns the number of code cells
-    once every one has run and the kernels are idle."""
-    page.wait_for("document.querySelectorAll('.jp-Notebook .jp-Cell').length > 10", deadline, "the lesson to open")
+    """Run All Cells from JupyterLab's Run menu, as a student would (mouse clicks on the menu);
+    returns the number of code cells once every one has run and the kernels are idle."""
+    wait_for(page, "document.querySelectorAll('.jp-Notebook .jp-Cell').length > 10", deadline, "the lesson to open")
     wait_until(lambda: kernel_states(base, token).count("idle") == kernels, deadline, "the lesson's kernel to start")
-    page.click("[...document.querySelectorAll('.lm-MenuBar-item')].find(e => e.textContent.trim() === 'Run')",
-               "the Run menu")
-    item = ("[...document.querySelectorAll('.lm-Menu .lm-Menu-item')]"
-            ".find(e => (e.querySelector('.lm-Menu-itemLabel') || e).textContent.trim() === 'Run All Cells')")
-    page.wait_for(f"{item} !== undefined", deadline, "the Run menu to open")
-    page.click(item, "the menu item Run All Cells")
-    page.wait_for("(() => { const prompts = [...document.querySelectorAll('.jp-Notebook .jp-CodeCell "
-                  ".jp-InputPrompt')].map(p => p.textContent.trim());"
-                  "return prompts.length > 0 && prompts.every(p => /^\\[\\d+\\]:$/.test(p)); })()",
-                  deadline, "every cell to run")
+    page.locator(".lm-MenuBar-item").filter(has_text=re.compile(r"^\s*Run\s*$")).click(timeout=remaining_ms(deadline))
+    page.locator(".lm-Menu .lm-Menu-item").filter(
+        has=page.locator(".lm-Menu-itemLabel").filter(has_text=re.compile(r"^\s*Run All Cells\s*$"))
+    ).click(timeout=remaining_ms(deadline))
+    wait_for(page, "(() => { const prompts = [...document.querySelectorAll('.jp-Notebook .jp-CodeCell "
+                   ".jp-InputPrompt')].map(p => p.textContent.trim());"
+                   "return prompts.length > 0 && prompts.every(p => /^\\[\\d+\\]:$/.test(p)); })()",
+             deadline, "every cell to run")
     wait_until(lambda: set(kernel_states(base, token)) == {"idle"}, deadline, "the kernel to be idle")
     return page.evaluate("document.querySelectorAll('.jp-Notebook .jp-CodeCell').length")
 
@@ -335,34 +300,31 @@ DH_IN_DEGREES = DH_RIGHT.replace("ct, st, ca, sa = np.cos(theta), np.sin(theta),
 
 
 def answer_cell(page, marker: str, code: str, status: str, deadline: float) -> str:
-    """Type ``code`` into the code cell whose source contains ``marker`` (select all, insert), run it
-    with Shift+Enter and return its output once it shows ``status`` (the feedback as the page shows it)."""
+    """Type ``code`` into the code cell whose source contains ``marker`` (click into its editor,
+    select all, insert), run it with Shift+Enter and return its output once it shows ``status``
+    (the feedback as the page shows it)."""
     cell = (f"[...document.querySelectorAll('.jp-Notebook .jp-CodeCell')]"
             f".find(c => c.querySelector('.jp-InputArea').textContent.includes({json.dumps(marker)}))")
-    page.evaluate(f"{cell}.scrollIntoView({{block: 'center'}})")  # a click lands only on what is in view
-    time.sleep(0.5)
-    page.click(f"{cell}.querySelector('.cm-content')", "the exercise cell's editor")
-    page.wait_for(f"{cell}.querySelector('.cm-content').contains(document.activeElement)", time.time() + 20,
-                  "the exercise cell's editor to take the keyboard")
+    editor = (page.locator(".jp-Notebook .jp-CodeCell")
+              .filter(has=page.locator(".jp-InputArea").filter(has_text=marker)).first.locator(".cm-content"))
+    editor.scroll_into_view_if_needed(timeout=remaining_ms(deadline))
+    editor.click(timeout=remaining_ms(deadline))
+    wait_for(page, f"{cell}.querySelector('.cm-content').contains(document.activeElement)", time.time() + 20,
+             "the exercise cell's editor to take the keyboard")
     deadline = min(deadline, time.time() + 90)
-    for kind in ("rawKeyDown", "keyUp"):
-        page.call("Input.dispatchKeyEvent", type=kind, modifiers=2, key="a", code="KeyA", windowsVirtualKeyCode=65)
-    page.call("Input.insertText", text=code)
-    for kind in ("rawKeyDown", "keyUp"):
-        page.call("Input.dispatchKeyEvent", type=kind, modifiers=8, key="Enter", code="Enter", windowsVirtualKeyCode=13)
+    page.keyboard.press("Control+a")
+    page.keyboard.insert_text(code)
+    page.keyboard.press("Shift+Enter")
     other = "correct" if status == "not yet right" else "not yet right"
     try:
-        return _wait_for_status(page, cell, status, other, deadline)
+        return wait_for(page, f"(() => {{ const o = {cell}.querySelector('.jp-OutputArea'); "
+                              f"const t = o ? o.textContent : ''; return t.includes({json.dumps(status)}) && "
+                              f"!t.includes('not done') && (!t.includes({json.dumps(other)}) || "
+                              f"{json.dumps(status)} === 'not yet right') ? t : null; }})()",
+                        deadline, f"the check to say {status}")
     except AssertionError:
         seen = page.evaluate(f"(() => {{ const c = {cell}; return c ? c.textContent.slice(0, 1500) : 'no cell'; }})()")
         raise AssertionError(f"the check did not say {status}; the cell reads: {seen}") from None
-
-
-def _wait_for_status(page, cell, status, other, deadline):
-    return page.wait_for(f"(() => {{ const o = {cell}.querySelector('.jp-OutputArea'); const t = o ? o.textContent : '';"
-                         f" return t.includes({json.dumps(status)}) && !t.includes('not done') && "
-                         f"(!t.includes({json.dumps(other)}) || {json.dumps(status)} === 'not yet right') ? t : null; }})()",
-                         deadline, f"the check to say {status}")
 
 
 def holding_torques(text: str) -> list[float]:

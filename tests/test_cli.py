@@ -5,7 +5,7 @@ import subprocess
 import sys
 
 from irb140.cache import load_model
-from irb140.models import paper
+from irb140.arms import paper
 
 
 def run(*args, cwd):

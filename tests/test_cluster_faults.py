@@ -12,17 +12,17 @@ from pathlib import Path
 
 import pytest
 
-from irb140 import parallel
-from irb140.derive import derive
-from irb140.models import datasheet, paper
+from irb140 import parallel, processes
+from irb140.derivation import derive
+from irb140.arms import datasheet, paper
 
 os.environ.setdefault("IPP_NONINTERACTIVE", "1")
 
 HOLD = """
 import os, sys, time
-from irb140 import parallel
+from irb140 import parallel, processes
 with parallel.cluster(2, mpi={mpi}) as client:
-    print(" ".join(str(p) for p in parallel.descendants(os.getpid())), flush=True)
+    print(" ".join(str(p) for p in processes.descendants(os.getpid())), flush=True)
     time.sleep(300)
 """
 
@@ -71,7 +71,7 @@ def test_ranks_outliving_a_killed_mpiexec_are_stopped_with_the_cluster():
     with pytest.raises(KeyboardInterrupt):
         with parallel.mpi_cluster(2) as client:
             ranks = client[:].apply_sync(os.getpid)
-            started = parallel.descendants(os.getpid())
+            started = processes.descendants(os.getpid())
             mpiexec = [p for p in started if b"mpiexec" in Path(f"/proc/{p}/cmdline").read_bytes()]
             os.kill(mpiexec[0], signal.SIGKILL)
             time.sleep(1.0)
@@ -95,7 +95,7 @@ def test_a_dead_mpi_rank_ends_the_run_with_an_error():
 
 
 def test_engine_counts_are_checked_before_anything_starts():
-    before = parallel.descendants(os.getpid())
+    before = processes.descendants(os.getpid())
     with pytest.raises(ValueError, match=r"engines: 100 is more than this machine's cap .*pass its client as view="):
         derive(paper(), method="parfor", engines=100)
     with pytest.raises(ValueError, match="MPI workers: need at least 1, got -1"):
@@ -103,7 +103,7 @@ def test_engine_counts_are_checked_before_anything_starts():
     with pytest.raises(ValueError, match="MPI workers: need at least 1, got 0"):
         with parallel.mpi_cluster(0):
             pass
-    assert parallel.descendants(os.getpid()) == before
+    assert processes.descendants(os.getpid()) == before
     with pytest.warns(UserWarning, match="more engines than cores"):
         parallel.check_engine_count((os.cpu_count() or 1) + 1)
 
@@ -114,7 +114,7 @@ def test_stopping_a_cluster_spares_every_other_process_of_its_owner():
     import multiprocessing
 
     from irb140.viz import Viewer
-    from irb140.models import planar_2link
+    from irb140.arms import planar_2link
 
     first = parallel.Cluster(1)
     sleeper = subprocess.Popen(["sleep", "300"])
@@ -181,9 +181,9 @@ def test_the_watchdog_stops_the_cluster_of_a_killed_owner_and_nothing_else(tmp_p
 
 
 def test_engines_that_cannot_start_under_a_prefix_give_the_packages_error():
-    before = parallel.descendants(os.getpid())
+    before = processes.descendants(os.getpid())
     with pytest.raises(parallel.ClusterError, match="engines"):
         with parallel.cluster(1, engine_prefix=["false"], timeout=15):
             pass
     time.sleep(1)
-    assert parallel.descendants(os.getpid()) == before
+    assert processes.descendants(os.getpid()) == before

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from irb140.codegen import rnea_program
-from irb140.models import planar_2link
+from irb140.arms import planar_2link
 from irb140.rnea import rnea
 
 
@@ -36,7 +36,7 @@ def test_straight_line_program_is_far_smaller_than_the_expanded_model(irb140_mod
 
 
 def test_constant_outputs_broadcast_over_a_batch():
-    numeric = __import__("irb140.derive", fromlist=["derive"]).derive(planar_2link()).numeric()
+    numeric = __import__("irb140.derivation", fromlist=["derive"]).derive(planar_2link()).numeric()
     M = numeric.M(np.zeros((2, 5)))
     assert M.shape == (2, 2, 5)
     np.testing.assert_allclose(M[1, 1], 0.35)

@@ -4,8 +4,11 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from irb140.derive import DynamicsModel, assemble, derive, run_sequential, task_list
-from irb140.models import paper, planar_2link, random_chain, robot_from_rows, to_modified
+from irb140.dynamics_model import DynamicsModel
+from irb140.tasks import assemble, run_sequential, task_list
+from irb140.derivation import derive
+from irb140.arms import paper, planar_2link, random_chain
+from irb140.robot import robot_from_rows, to_modified
 from irb140.ring import TrigRing
 from irb140.rnea import rnea
 from irb140.verify import joint1_parallel_to_gravity
@@ -172,7 +175,7 @@ def test_a_symbolic_twist_is_a_clear_error_not_a_polynomial_error():
 
 def test_a_derivation_estimated_at_hours_is_refused_before_it_starts():
     import time
-    from irb140.derive import DerivationTooLong
+    from irb140.derivation import DerivationTooLong
     start = time.perf_counter()
     with pytest.raises(DerivationTooLong, match=r"a 'canonical' derivation of 16 joints is estimated at about \d+ h"
                                                 r".*allow_long=True"):
@@ -185,8 +188,8 @@ def test_each_level_has_its_own_law_above_the_measured_growth_study():
     study (results/bench.json): never below a measurement of a second or more, at most 20 times above."""
     import json
     from pathlib import Path
-    from irb140.bench import growth_chain
-    from irb140.derive import estimated_seconds
+    from irb140.study.bench import growth_chain
+    from irb140.derivation import estimated_seconds
     study = json.loads((Path(__file__).parent.parent / "results" / "bench.json").read_text())["growth"]["levels"]
     compared = {}
     for level in ("canonical", "none", "readable", "trigsimp"):
@@ -202,7 +205,7 @@ def test_a_long_readable_derivation_is_refused_by_the_readable_law():
     """random_chain(11) took past 11 minutes at the readable level while the canonical law put it at
     seconds; random_chain(10) (206 s measured) stays allowed."""
     import time
-    from irb140.derive import DerivationTooLong, estimated_seconds
+    from irb140.derivation import DerivationTooLong, estimated_seconds
     start = time.perf_counter()
     with pytest.raises(DerivationTooLong, match=r"a 'readable' derivation of 11 joints is estimated at about \d+ min"):
         derive(random_chain(11), simplify="readable")
@@ -231,7 +234,7 @@ def evaluate_terms(terms, values):
 
 
 def test_the_panda_in_modified_dh_equals_the_numeric_rnea(rng):
-    from irb140.models import panda
+    from irb140.arms import panda
     model = derive(panda(), count_ops=False)
     trig = TrigRing(7)
     assert model.G[0] == 0  # joint 1 vertical
@@ -251,7 +254,7 @@ def test_operation_counts_from_the_polynomials_equal_sympys_count_ops():
     SymPy expressions: the two must agree entry for entry."""
     from dataclasses import replace
 
-    from irb140.model import operation_counts
+    from irb140.dynamics_model import operation_counts
     model = derive(paper(), count_ops=False)
     assert model.polynomials is not None
     from_terms = operation_counts(model)

@@ -6,10 +6,10 @@ import pytest
 import sympy as sp
 
 from irb140.cache import load_or_derive
-from irb140.drives import drive_train, with_drives
-from irb140.derive import derive
-from irb140.drives import drive_symbols
-from irb140.models import datasheet, parameter_values, payload, with_payload
+from irb140.drives import drive_symbols, drive_train, with_drives
+from irb140.derivation import derive
+from irb140.arms import datasheet
+from irb140.robot import parameter_values, payload, with_payload
 from irb140.regressor import drive_parameters, numeric_regressor, regressor
 from irb140.rnea import rnea
 from irb140.simulate import forward_dynamics, kinetic_energy, potential_energy

@@ -8,9 +8,10 @@ from pathlib import Path
 import numpy as np
 
 from irb140 import exercises
-from irb140.derive import derive, run_task, task_list
+from irb140.derivation import derive
+from irb140.tasks import run_task, task_list
 from irb140.kinematics import forward_kinematics
-from irb140.models import datasheet, planar_2link
+from irb140.arms import datasheet, planar_2link
 from irb140.rnea import rnea
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tools"))
@@ -113,7 +114,7 @@ def test_rnea():
 
 def test_rnea_names_a_missing_parallel_axis_term():
     my_rnea = answer("rnea")["my_rnea"]
-    wrong = exercises.origin_inertia_robot(exercises._three_link_robot_with_masses())
+    wrong = exercises.origin_inertia_robot(exercises.lesson02._three_link_robot_with_masses())
     feedback = exercises.check_rnea(lambda r, q, qd, qdd: my_rnea(wrong, q, qd, qdd))
     assert_feedback(feedback, "not yet right", "parallel-axis", "acceleration part")
 
@@ -255,7 +256,7 @@ def test_parfor_results_on_a_real_cluster():
 
 
 def test_identification_exercises():
-    Y3, beta, tau = exercises._identification_data()
+    Y3, beta, tau = exercises.lesson09._identification_data()
     n, p, samples = Y3.shape
     stack = answer("stacked_regressor")
     assert_feedback(stack["check_stacked_regressor"](stack["stack"]), "correct", "sample by sample")
@@ -269,7 +270,7 @@ def test_identification_exercises():
     assert np.allclose(solved["beta"], beta, atol=0.05)  # the data's own parameters, up to the noise
     assert_feedback(exercises.check_least_squares(np.linalg.lstsq(Yb, tau.reshape(-1), rcond=None)[0], Yb, tau),
                     "not yet right", "joint by joint")
-    predicted = answer("prediction", Yb_validation=Yb, beta_hat=beta, robot=exercises._three_link_robot())
+    predicted = answer("prediction", Yb_validation=Yb, beta_hat=beta, robot=exercises.lesson01._three_link_robot())
     assert_feedback(predicted["check_prediction"](predicted["predicted"], Yb, beta, n), "correct", "N m")
     assert_feedback(exercises.check_prediction((Yb @ beta).reshape(n, -1), Yb, beta, n), "not yet right",
                     "reshape(n, N)")
@@ -310,16 +311,17 @@ def corrected_split(count, processes):
 def test_the_packages_own_implementation_is_refused_where_writing_it_is_the_exercise():
     from irb140.kinematics import geometric_jacobian, wrench_torques
     from irb140.parallel import paper_partition
-    from irb140.performance import fit_growth
+    from irb140.robot import robot_from_rows
+    from irb140.study.performance import fit_growth
     from irb140.simulate import inverse_dynamics  # noqa: F401  (power and energies live there)
     robot = datasheet()
     cases = [
         (exercises.check_rnea(lambda r, q, qd, qdd: rnea(r, q, qd, qdd)), "rnea.rnea"),
         (exercises.check_pendulum_torque(lambda m, l, q, qdd, g: float(rnea(
-            exercises.robot_from_rows("p", [[l, 0, 0, 0]], [m], [[0, 0, 0]], [[0, 0, 0]], gravity=[0, -g, 0],
+            robot_from_rows("p", [[l, 0, 0, 0]], [m], [[0, 0, 0]], [[0, 0, 0]], gravity=[0, -g, 0],
                                       physical=False), [q], [0.0], [qdd])[0])), "rnea"),
-        (exercises.check_dh_transform(lambda a, d, alpha, theta: exercises._dh(a, d, alpha, theta)), "exercises._dh"),
-        (exercises.check_forward_kinematics(lambda rows, q: forward_kinematics(exercises._three_link_robot(rows),
+        (exercises.check_dh_transform(lambda a, d, alpha, theta: exercises.feedback.dh_matrix(a, d, alpha, theta)), "feedback.dh_matrix"),
+        (exercises.check_forward_kinematics(lambda rows, q: forward_kinematics(exercises.lesson01._three_link_robot(rows),
                                                                                np.array(q))[-1]), "kinematics"),
         (exercises.check_partition(paper_partition), "parallel.paper_partition"),
         (exercises.check_growth_fit(lambda n, s: (fit_growth(n, s)["exponential"]["factor"],
@@ -417,7 +419,7 @@ def test_a_speedup_from_the_printed_times_is_right():
 
 def test_a_function_that_never_returns_is_stopped(monkeypatch):
     import time
-    monkeypatch.setattr(exercises, "TIME_LIMIT_S", 1.0)
+    monkeypatch.setattr(exercises.feedback, "TIME_LIMIT_S", 1.0)
 
     def forever(count, processes):
         while True:

@@ -4,11 +4,10 @@ their promise with noise, and the excitation stays inside the arm's ranges and s
 import numpy as np
 
 from irb140.drives import drive_train
-from irb140.identification import (IRB140_SPEED_LIMITS, base_parameters, best_excitation, consistent_estimate, estimate,
-                                   random_excitation, stacked_regressor, true_parameters)
-from irb140.models import datasheet
+from irb140.arms import datasheet, IRB140_LIMITS, IRB140_SPEED_LIMITS
+from irb140.identification import (base_parameters, best_excitation, consistent_estimate, estimate, random_excitation,
+                                   stacked_regressor, true_parameters)
 from irb140.rnea import rnea
-from irb140.trajectory import IRB140_LIMITS
 
 ROBOT = datasheet()
 
@@ -79,7 +78,7 @@ def test_a_validation_trajectory_is_predicted_within_the_noise():
 
 def test_a_pseudo_inertia_tells_a_real_body_from_an_impossible_one():
     from irb140.identification import pseudo_inertia
-    from irb140.models import barycentric_parameters
+    from irb140.robot import barycentric_parameters
     for link in ROBOT.links:  # every link of a real model: positive definite
         assert np.linalg.eigvalsh(pseudo_inertia([float(x) for x in barycentric_parameters(link)])).min() > 0
     # 1 kg whose inertia about its centre breaks the triangle inequality (Izz > Ixx + Iyy): no body has it
@@ -93,7 +92,7 @@ def test_the_consistent_estimate_fits_like_least_squares_with_real_bodies(rng):
     torques are blind, fits the same data as well, with every link a real body and every drive
     parameter >= 0, and its base parameters are the truth's (noise-free) or the LS estimate's."""
     from irb140.identification import consistency_margins, consistent_estimate
-    from irb140.models import gazebo_irb140
+    from irb140.arms import gazebo_irb140
     drives = drive_train(6, viscous=[4, 5, 3, 0.5, 0.4, 0.2], coulomb=[2, 2.5, 1.5, 0.3, 0.3, 0.1],
                          gear_ratio=100, rotor_inertia=1e-4)
     truth = true_parameters(ROBOT, drives)
@@ -146,12 +145,23 @@ def test_torques_must_be_finite_and_of_the_exact_shape_of_the_regressor():
 
 def test_excitations_that_cannot_be_are_refused():
     import pytest
-    from irb140.models import panda
+    from irb140.arms import random_chain
     for options, message in (({"margin": 0}, "margin: 0"), ({"margin": 1.5}, "leave the joint ranges"),
                              ({"period_s": 0}, "period_s: 0"), ({"period_s": -2}, "period_s: -2")):
         with pytest.raises(ValueError, match=message):
             random_excitation(6, seed=0, **options)
     with pytest.raises(ValueError, match="limits: 6 joint ranges for 7 joints"):
-        best_excitation(panda())
+        best_excitation(random_chain(7))  # no limits of its own: the IRB 140's do not fit
     with pytest.raises(ValueError, match="candidates: expected a whole number >= 1"):
         best_excitation(datasheet(), candidates=0)
+
+
+def test_an_arm_that_carries_its_limits_is_excited_inside_them():
+    from irb140.arms import panda
+    arm = panda()  # Franka's ranges, not the IRB 140's: joint 4 only between -176 and -4 degrees
+    excitation, condition = best_excitation(arm, candidates=1, samples=120)
+    path = excitation.sample(400)
+    low, high = np.asarray(arm.joint_limits).T
+    assert np.all(path.q.min(axis=1) >= low[:, None].ravel()) and np.all(path.q.max(axis=1) <= high)
+    assert np.all(np.abs(path.qd).max(axis=1) <= np.asarray(arm.speed_limits) + 1e-12)
+    assert path.q[3].max() < 0 and np.isfinite(condition)

@@ -4,10 +4,11 @@ Jacobian, and a payload that every route sees."""
 import numpy as np
 import pytest
 
-from irb140.derive import derive
+from irb140.derivation import derive
 from irb140.kinematics import forward_kinematics, geometric_jacobian, wrench_torques
 from irb140.lagrange import lagrange_model
-from irb140.models import datasheet, panda, paper, payload, planar_2link, random_chain, to_modified, with_payload
+from irb140.arms import datasheet, panda, paper, planar_2link, random_chain
+from irb140.robot import payload, to_modified, with_payload
 from irb140.rnea import rnea
 from irb140.verify import differing_entries
 
@@ -29,7 +30,7 @@ def test_the_comparison_can_fail():
 
 
 def test_lagrange_refuses_symbolic_parameters():
-    from irb140.models import symbolic_robot
+    from irb140.robot import symbolic_robot
     with pytest.raises(ValueError, match="numeric parameters"):
         lagrange_model(symbolic_robot(planar_2link()))
 
@@ -81,7 +82,7 @@ def test_payload_values_are_checked():
 
 
 def test_published_parameter_sets_load_with_their_own_frames_and_masses(rng):
-    from irb140.models import arte, gazebo_irb140, rtb_irb140
+    from irb140.arms import arte, gazebo_irb140, rtb_irb140
     for robot, total in ((arte(), 81.0), (rtb_irb140(), 71.512), (gazebo_irb140(), 71.6279)):
         links, _ = robot.numeric()
         assert sum(link.mass for link in links) == pytest.approx(total)

@@ -8,11 +8,10 @@ import pytest
 import sympy as sp
 
 from irb140.kinematics import centres_of_mass, forward_kinematics
-from irb140.models import (
-    COMS, DATASHEET_DH, GAZEBO_COMS, GAZEBO_INERTIAS, GAZEBO_JOINT_AXES, GAZEBO_JOINT_ORIGINS, INERTIAS, MASSES,
-    datasheet, gazebo_irb140, inertia_problems, paper, planar_2link, random_chain, robot_from_rows,
-    segment_midpoints, to_modified,
-)
+from irb140.arms import (COMS, DATASHEET_DH, GAZEBO_COMS, GAZEBO_INERTIAS, GAZEBO_JOINT_AXES, GAZEBO_JOINT_ORIGINS,
+                         INERTIAS, MASSES, datasheet, gazebo_irb140, paper, planar_2link, random_chain,
+                         segment_midpoints)
+from irb140.robot import inertia_problems, robot_from_rows, to_modified
 
 GOOD = dict(dh=[[0, 0, 0, 0], [1, 0, 0, 0]], masses=[1, 1], coms=[[0, 0, 0], [-0.5, 0, 0]],
             inertias=[[1, 1, 1], [0, 0.1, 0.1]])
@@ -202,7 +201,7 @@ def test_small_values_are_kept_and_only_angles_snap_to_pi():
 @pytest.mark.parametrize("value, message", [(sp.nan, "not a finite real number"), (sp.zoo, "not a finite real number"),
                                             (-1, "negative"), (sp.I, "not a finite real number")])
 def test_subs_validates_like_robot_from_rows(value, message):
-    from irb140.models import symbolic_robot
+    from irb140.robot import symbolic_robot
     symbolic = symbolic_robot(planar_2link())
     values = {s: 1 for s in symbolic.parameter_symbols()}
     values[sp.Symbol("m1", real=True)] = value
@@ -213,8 +212,9 @@ def test_subs_validates_like_robot_from_rows(value, message):
 def test_substituted_text_is_read_as_a_number_never_run_and_unknown_names_are_errors(tmp_path, monkeypatch):
     """Robot.subs and DynamicsModel.subs once sent a string value through sympify/nsimplify, which
     evaluates it as Python."""
-    from irb140.derive import derive
-    from irb140.models import parameter_values, planar_2link, symbolic_robot
+    from irb140.derivation import derive
+    from irb140.robot import parameter_values, symbolic_robot
+    from irb140.arms import planar_2link
     monkeypatch.chdir(tmp_path)
     symbolic = symbolic_robot(planar_2link())
     values = parameter_values(planar_2link())
@@ -241,3 +241,52 @@ def test_a_twist_typed_as_a_rounded_decimal_is_refused_with_the_exact_angle_name
     with pytest.raises(ValueError, match=r"alpha.*1\.5708 is close to pi/2.*'pi/2'"):
         robot_from_rows("rounded", [[0.1, 0, 1.5708, 0]], [1], [[0, 0, 0]], [[1, 1, 1]])
     assert robot_from_rows("exact", [[0.1, 0, math.pi / 2, 0]], [1], [[0, 0, 0]], [[1, 1, 1]]).links[0].alpha == sp.pi / 2
+
+
+# --- what travels with the arm: its axis ranges and speeds ---------------------------------------
+
+def test_the_irb140_in_the_datasheets_frames_carries_abbs_axis_ranges_and_speeds():
+    from irb140.arms import IRB140_LIMITS_DEG
+    for arm in (datasheet(), gazebo_irb140()):
+        assert np.allclose(np.rad2deg(arm.joint_limits), IRB140_LIMITS_DEG)
+        assert np.allclose(np.rad2deg(arm.speed_limits), [200, 200, 260, 360, 360, 450])
+    # Table I's zero angles are not the arm's calibration pose: the paper's robot has speeds only
+    assert paper().joint_limits is None and paper().speed_limits == datasheet().speed_limits
+    assert random_chain(3).joint_limits is None
+
+
+def test_limits_follow_the_robot_through_payloads_conventions_and_truncation():
+    from irb140.robot import payload, with_payload
+    arm = datasheet()
+    assert with_payload(arm, payload(6)).joint_limits == arm.joint_limits
+    assert to_modified(arm).joint_limits == arm.joint_limits  # the same joints, other frames
+    first = arm.first_links(3)
+    assert first.dof == 3 and first.joint_limits == arm.joint_limits[:3] and first.speed_limits == arm.speed_limits[:3]
+    with pytest.raises(ValueError, match="count: .* has 6 links, not 7"):
+        arm.first_links(7)
+
+
+@pytest.mark.parametrize("limits, speeds, message", [
+    ([(-1, 1)], None, "joint_limits: expected 2 .* one per joint"),
+    ([(-1, 1), (1, -1)], None, "joint 2's range .* needs finite low < high"),
+    ([(-1, 1), ("a", 1)], None, "joint_limits: joint 2: expected a number"),
+    ([(-1, 1), (-1, float("nan"))], None, "joint 2's range"),
+    ([(-1, 1), (-1, 1, 2)], None, "is not a \\(low, high\\) pair"),
+    (None, [1.0, 0.0], "joint 2's speed 0.0 rad/s must be positive"),
+    (None, [1.0], "speed_limits: expected 2 speeds"),
+    (None, "fast", "speed_limits: expected 2 speeds"),
+])
+def test_bad_limits_are_refused_naming_the_joint(limits, speeds, message):
+    with pytest.raises(ValueError, match=message):
+        build(joint_limits=limits, speed_limits=speeds)
+
+
+def test_the_joint_axis_frame_is_said_once_for_both_conventions():
+    # classic DH turns joint i about z_{i-1}, modified about z_i: the axis of joint 1 of the same
+    # physical arm is the same line whichever way its frames are written
+    arm = datasheet()
+    classic = forward_kinematics(arm, np.zeros(6))[arm.axis_frame(1)]
+    modified_arm = to_modified(arm)
+    modified = forward_kinematics(modified_arm, np.zeros(6))[modified_arm.axis_frame(1)]
+    assert (arm.axis_frame(1), modified_arm.axis_frame(1)) == (0, 1)
+    np.testing.assert_allclose(classic[:3, 2], modified[:3, 2], atol=1e-12)

@@ -9,9 +9,9 @@ import subprocess
 
 import pytest
 
-from irb140 import parallel
-from irb140.derive import derive
-from irb140.models import datasheet
+from irb140 import parallel, processes
+from irb140.derivation import derive
+from irb140.arms import datasheet
 
 from conftest import listening_addresses
 
@@ -56,7 +56,7 @@ def test_engines_on_another_host_give_the_sequential_model(second_host):
         namespaces = client[:].apply_sync(os.readlink, "/proc/self/ns/net")
         here = os.readlink("/proc/self/ns/net")
         assert len(namespaces) == 2 and here not in namespaces, "the engines should run on host B"
-        sockets = listening_addresses(parallel.descendants(os.getpid()))
+        sockets = listening_addresses(processes.descendants(os.getpid()))
         controller = [s for s in sockets if s.startswith(HOST_A + ":")]
         assert controller, sockets  # the controller listens on the veth address host B reaches...
         wide = [s for s in sockets if not s.startswith((HOST_A + ":", "127."))]

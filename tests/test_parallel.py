@@ -8,9 +8,10 @@ import threading
 
 import pytest
 
-from irb140 import parallel
-from irb140.derive import derive, task_list
-from irb140.models import datasheet, paper, random_chain
+from irb140 import parallel, processes
+from irb140.derivation import derive
+from irb140.tasks import task_list
+from irb140.arms import datasheet, paper, random_chain
 
 from conftest import listening_addresses, stack_processes
 
@@ -93,7 +94,7 @@ def test_an_existing_client_or_view_is_accepted(local_engines):
 @pytest.mark.parametrize("mpi", [False, True], ids=["local", "mpi"])
 def test_every_listener_is_on_loopback(mpi):
     with parallel.cluster(2, mpi=mpi) as client:
-        pids = parallel.descendants(os.getpid())
+        pids = processes.descendants(os.getpid())
         assert len(client.ids) == 2
         sockets = listening_addresses(pids)
         assert sockets, "the controller should be listening"
@@ -122,7 +123,7 @@ def test_an_engine_that_dies_mid_derivation_has_its_tasks_rerun():
 
 
 def test_a_failing_task_is_reported_by_name(local_engines):
-    from irb140.models import robot_from_rows
+    from irb140.robot import robot_from_rows
     odd = robot_from_rows("odd twist", [[0.1, 0, 0.3, 0]], [1], [[0, 0, 0]], [[1, 1, 1]])
     # derive() refuses this robot up front; the runner itself must name the task that failed remotely
     with pytest.raises(parallel.IncompleteDerivation, match=r"unfinished tasks: .*M\[1; 1\]"):

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from irb140.performance import amdahl_speedup, break_even_work, extrapolate, fit_growth, list_schedule
+from irb140.study.performance import amdahl_speedup, break_even_work, extrapolate, fit_growth, list_schedule
 
 
 def test_fit_growth_tells_exponential_from_polynomial():

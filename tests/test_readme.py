@@ -3,7 +3,7 @@
 import re
 from pathlib import Path
 
-from irb140.report import measured_markdown
+from irb140.study.report import measured_markdown
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -6,11 +6,9 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from irb140.derive import derive
-from irb140.models import (
-    barycentric_parameters, datasheet, parameter_values, planar_2link, random_chain, robot_from_rows,
-    symbolic_robot, to_modified,
-)
+from irb140.derivation import derive
+from irb140.robot import barycentric_parameters, parameter_values, robot_from_rows, symbolic_robot, to_modified
+from irb140.arms import datasheet, planar_2link, random_chain
 from irb140.regressor import base_parameter_count, numeric_regressor, regressor
 from irb140.rnea import rnea
 

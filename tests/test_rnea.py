@@ -5,7 +5,8 @@ import pytest
 import sympy as sp
 
 from irb140.kinematics import forward_kinematics, forward_kinematics_symbolic
-from irb140.models import datasheet, paper, planar_2link, random_chain, to_modified
+from irb140.arms import datasheet, paper, planar_2link, random_chain
+from irb140.robot import to_modified
 from irb140.rnea import rnea, rnea_symbolic
 
 from reference import jacobian_dynamics
@@ -122,7 +123,7 @@ def test_bad_state_gives_a_clear_error(argument, value, message):
 
 def test_complex_joint_values_are_refused_not_cast():
     import warnings
-    from irb140.models import planar_2link
+    from irb140.arms import planar_2link
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # a cast would only warn (ComplexWarning)
         with pytest.raises(ValueError, match="q: complex values are not joint angles"):

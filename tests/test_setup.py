@@ -135,6 +135,12 @@ def test_license_citation_and_version_agree():
     project = tomllib.loads((root / "pyproject.toml").read_text())["project"]
     citation = yaml.safe_load((root / "CITATION.cff").read_text())
     assert project["license"] == citation["license"] == "MIT" and (root / "LICENSE").read_text().startswith("MIT License")
-    assert project["version"] == str(citation["version"]) == irb140.__version__
+    # one version source: irb140.__version__, which pyproject.toml reads and CITATION.cff repeats
+    assert project["dynamic"] == ["version"] and "version" not in project
+    assert tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]["dynamic"]["version"] == \
+        {"attr": "irb140.__version__"}
+    assert str(citation["version"]) == irb140.__version__, "CITATION.cff's version: update it with irb140.__version__"
+    import importlib.metadata
+    assert importlib.metadata.version("irb140") == irb140.__version__
     assert citation["references"][0]["title"].startswith("Evaluation of Sequential and Parallel Strategies for IRB 140")
     assert project["scripts"]["irb140"] == "irb140.__main__:main"

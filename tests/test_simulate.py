@@ -7,10 +7,9 @@ import numpy as np
 import pytest
 
 from irb140.rnea import rnea
-from irb140.simulate import (
-    computed_torque, feedforward, forward_dynamics, inverse_dynamics, kinetic_energy, potential_energy,
-)
-from irb140.trajectory import DEMO_DURATIONS, DEMO_WAYPOINTS_DEG, demo_path, demo_trajectory, joint_path
+from irb140.simulate import (computed_torque, feedforward, forward_dynamics, inverse_dynamics, kinetic_energy,
+                             potential_energy)
+from irb140.trajectory import DEMO_DURATIONS, demo_path, demo_trajectory, DEMO_WAYPOINTS_DEG, joint_path
 
 
 @pytest.fixture(scope="module")
@@ -114,8 +113,8 @@ def test_forward_dynamics_refuses_bad_input(datasheet_numeric):
 
 
 def test_the_paper_figure_search_measures_what_the_simulation_measures():
-    from irb140.models import datasheet, paper
-    from irb140.simulate import paper_figure_search
+    from irb140.arms import datasheet, paper
+    from irb140.study.figures import paper_figure_search
     from irb140.trajectory import demo_path
     rows = paper_figure_search([paper(), datasheet()], payload_masses=(0.0, 3.0), speeds=(1.0, 2.0))
     assert len(rows) == 8 and [r.error for r in rows] == sorted(r.error for r in rows)

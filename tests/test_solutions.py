@@ -43,7 +43,7 @@ def test_the_build_step_replaces_exercise_cells_and_clears_outputs():
 
 def test_lessons_find_the_stored_study_wherever_they_run():
     """No lesson names the stored results by a path relative to its own folder: a student's lab copy
-    and the graded course's folders sit elsewhere (irb140.report.stored_results finds them)."""
+    and the graded course's folders sit elsewhere (irb140.study.report.stored_results finds them)."""
     import json
     from pathlib import Path
     for lesson in sorted((Path(__file__).parents[1] / "notebooks").glob("**/[0-9][0-9]_*.ipynb")):

@@ -3,9 +3,8 @@
 import numpy as np
 import pytest
 
-from irb140.trajectory import (
-    DEMO_WAYPOINTS_DEG, IRB140_LIMITS, demo_path, demo_trajectory, joint_path,
-)
+from irb140.trajectory import demo_path, demo_trajectory, DEMO_WAYPOINTS_DEG, joint_path
+from irb140.arms import IRB140_LIMITS
 
 
 @pytest.mark.parametrize("profile", ["quintic", "trapezoidal"])

@@ -37,9 +37,9 @@ def test_code_generation_refuses_symbols_that_are_not_its_inputs(name):
 @pytest.mark.parametrize("name", ["c1", "s2", "x0", "p0", "r3"])
 def test_a_models_expression_may_not_use_the_names_code_generation_gives_its_own_values(name):
     """Symbol('c1') in a model once compiled as cos q1: generation's internal names are not inputs."""
-    from irb140.model import DynamicsModel
-    from irb140.models import planar_2link
-    from irb140.derive import derive
+    from irb140.dynamics_model import DynamicsModel
+    from irb140.arms import planar_2link
+    from irb140.derivation import derive
     model = derive(planar_2link(), simplify="none")
     forged = DynamicsModel(model.robot, "none", model.q, model.qd, model.qdd, model.M, model.Cqd,
                            sp.Matrix([model.G[0] + sp.Symbol(name), model.G[1]]))
@@ -55,7 +55,7 @@ def compiled_tau(cache, robot="two", env=None):
     script = textwrap.dedent(f"""
         import warnings, numpy as np
         from irb140.cache import load_or_derive
-        from irb140.models import planar_2link, random_chain
+        from irb140.arms import planar_2link, random_chain
         model = load_or_derive({ROBOTS[robot]})
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
@@ -185,7 +185,7 @@ def test_impossible_targets_get_clear_errors(tmp_path):
 def test_a_build_killed_midway_leaves_nothing_behind_after_the_next_build(tmp_path, how):
     cache, scratch = tmp_path / "cache", tmp_path / "tmp"
     scratch.mkdir()
-    script = "from irb140.cache import load_or_derive; from irb140.models import datasheet; " \
+    script = "from irb140.cache import load_or_derive; from irb140.arms import datasheet; " \
              "load_or_derive(datasheet()).numeric('c')"
     builder = subprocess.Popen([sys.executable, "-c", script], stderr=subprocess.DEVNULL,
                                env={**os.environ, "IRB140_CACHE_DIR": str(cache), "TMPDIR": str(scratch)})

@@ -12,10 +12,11 @@ import numpy as np
 import pytest
 
 from irb140.kinematics import forward_kinematics
-from irb140.models import datasheet, gazebo_irb140, paper, payload, with_payload
+from irb140.arms import datasheet, gazebo_irb140, paper
+from irb140.robot import payload, with_payload
 from irb140.plots import link_path
 from irb140.trajectory import demo_trajectory
-from irb140.viz import COLOURS, Viewer, has_datasheet_geometry, silhouette_parts, visual_parts
+from irb140.viz import COLOURS, has_datasheet_geometry, silhouette_parts, Viewer, visual_parts
 
 from conftest import listening_addresses, stack_processes
 
@@ -175,7 +176,7 @@ def test_no_server_survives_close():
 
 def test_a_closed_viewer_says_so_instead_of_waiting_forever(tmp_path):
     import threading
-    from irb140.viz import ViewerError
+    from irb140.meshcat_server import ViewerError
     closed = Viewer(paper(), triads=False)
     closed.close()
     outcome = {}
@@ -198,7 +199,7 @@ def test_a_closed_viewer_says_so_instead_of_waiting_forever(tmp_path):
 
 
 def test_a_viewer_whose_server_died_says_so(tmp_path):
-    from irb140.viz import ViewerError
+    from irb140.meshcat_server import ViewerError
     with Viewer(paper(), triads=False) as orphan:
         orphan.process.kill()
         orphan.process.wait()
@@ -246,7 +247,7 @@ def test_inline_cell_renders_the_robot_with_no_server_running(tmp_path):
 
 def test_stick_figure_draws_link_1_as_the_column_then_its_offset():
     from irb140.plots import link_path
-    from irb140.models import to_modified
+    from irb140.robot import to_modified
     robot = datasheet()
     frames = forward_kinematics(robot, np.zeros(6))
     path = link_path(robot, frames)
@@ -261,7 +262,7 @@ def test_stick_figure_draws_link_1_as_the_column_then_its_offset():
 
 def test_a_server_that_stalls_before_printing_its_address_is_stopped_within_the_timeout():
     import time
-    from irb140.viz import ViewerError, start_server
+    from irb140.meshcat_server import ViewerError, start_server
     started = time.monotonic()
     with pytest.raises(ViewerError, match="printed no address within 2 s"):
         start_server(timeout=2.0, command=[sys.executable, "-c", "import time; time.sleep(120)"])
@@ -287,7 +288,7 @@ def test_bad_viewer_arguments_are_clear_errors_naming_the_argument(viewer):
 
 
 def test_a_viewer_in_a_script_prints_where_to_look():
-    script = "from irb140.viz import Viewer\nfrom irb140.models import planar_2link\nViewer(planar_2link()).close()\n"
+    script = "from irb140.viz import Viewer\nfrom irb140.arms import planar_2link\nViewer(planar_2link()).close()\n"
     result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stderr
     assert re.search(r"meshcat viewer at http://127\.0\.0\.1:\d+/static/", result.stdout), result.stdout

@@ -43,9 +43,9 @@ DEFAULT_COURSE = ROOT / "course"
 POINTS = 1
 # Hidden tests: the same check on a robot the student never saw (their code must not assume one).
 HIDDEN = {
-    "rnea": ("from irb140.models import datasheet", "check_rnea(my_rnea, datasheet())"),
-    "mass_matrix": ("from irb140.models import planar_2link", "check_mass_matrix(mass_matrix, planar_2link())"),
-    "gravity_and_coriolis": ("from irb140.models import planar_2link",
+    "rnea": ("from irb140.arms import datasheet", "check_rnea(my_rnea, datasheet())"),
+    "mass_matrix": ("from irb140.arms import planar_2link", "check_mass_matrix(mass_matrix, planar_2link())"),
+    "gravity_and_coriolis": ("from irb140.arms import planar_2link",
                              "check_gravity_and_coriolis(gravity_and_coriolis, planar_2link())"),
     "forward_kinematics": ("", "check_forward_kinematics(flange_pose, [(0.1, 0.2, 1.5707963267948966, 0.3), "
                                "(0.25, 0.0, 0.0, 0.0), (0.0, 0.1, -1.5707963267948966, -0.4)])"),

@@ -2,7 +2,7 @@
 
 A lesson's exercise cell carries ``"exercise": "<name>"`` in its metadata; its solved copy has
 that cell's source replaced by the block ``# %% <name>`` of ``notebooks/solutions/answers.py``,
-its outputs cleared (the lessons find the stored study through ``irb140.report.stored_results``,
+its outputs cleared (the lessons find the stored study through ``irb140.study.report.stored_results``,
 so a copy one folder deeper needs no change of path). ``make solutions`` runs this, then executes the copies so that their outputs
 are stored for nbval. Nothing in a solved lesson is written by hand.
 

@@ -1,7 +1,7 @@
 """The benchmark reports: their schema and loading, the tables and figures drawn from them, and
 the helpers that lessons and the README use to show stored results.
 
-``python -m irb140 bench ...`` (:mod:`irb140.bench`) writes ``results/bench.json`` (the study of
+``python -m irb140 bench ...`` (:mod:`irb140.study.bench`) writes ``results/bench.json`` (the study of
 lesson 08, checked by :func:`check_report`), ``bench_derive.json`` and ``bench_parallel.json``.
 Everything that reads them lives here, so that a lesson prints a table with one call instead of
 walking the JSON, and the README's figures come from :func:`measured_markdown`.
@@ -29,7 +29,7 @@ def stored_results(name: str = "") -> Path:
     """The study stored with the lessons, ``results/`` beside the package in the repository (or
     the file ``name`` in it): the same folder whichever folder a lesson runs in (the lessons, a
     student's lab copy, a graded course's folders)."""
-    return Path(__file__).resolve().parent.parent / "results" / name
+    return Path(__file__).resolve().parents[2] / "results" / name
 
 
 class ReportError(ValueError):

@@ -13,9 +13,10 @@ from dataclasses import dataclass, field, replace
 import sympy as sp
 
 from .codegen import numeric_dynamics
-from .drives import DriveTrain, DrivenDynamics, check_drive_train, with_drives
-from .models import Robot, exact, substitution
+from .drives import check_drive_train, DrivenDynamics, DriveTrain, friction_law, with_drives
+from .robot import exact, Robot, substitution
 from .ring import TrigRing
+from .symbols import model_entries
 
 
 class _FromPolynomials:
@@ -45,10 +46,33 @@ class DynamicsModel:
     ``M`` is n x n (symmetric), ``Cqd`` and ``G`` are n x 1, all SymPy matrices in the symbols
     ``q``, ``qd``. ``timings`` holds seconds per phase, ``sizes`` operation counts (and, for the
     canonical level, the number of terms of the canonical polynomials). A canonical model also
-    keeps its ``polynomials`` (elements of :class:`irb140.ring.TrigRing` keyed ``("M", i, j)`` for i >= j, ``("Cqd", i)``,
-    ``("G", i)``); its SymPy matrices are built from them when first used. A model given explicit
-    matrices (``dataclasses.replace(model, Cqd=...)``) drops the polynomials, so the two never
+    keeps its ``polynomials`` (elements of :class:`irb140.ring.TrigRing` keyed by
+    :func:`irb140.symbols.model_entries`: ``("M", i, j)`` for i >= j, ``("Cqd", i)``, ``("G", i)``);
+    its SymPy matrices are built from them when first used. A model given explicit matrices (``dataclasses.replace(model, Cqd=...)``) drops the polynomials, so the two never
     disagree.
+
+    Attributes
+    ----------
+    robot : Robot
+        The robot it was derived for.
+    simplify : str
+        Its level.
+    q, qd, qdd : tuple of sympy.Symbol
+        The joint symbols.
+    M, Cqd, G : sympy.Matrix
+        The mass matrix (n x n), C(q, qd) qd and G(q) (n x 1).
+    method, timings, sizes
+        How it was derived, seconds per phase, operation counts.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> from irb140.derivation import derive
+    >>> model = derive(planar_2link())
+    >>> model.G[1]
+    -981*sin(q1)*sin(q2)/200 + 981*cos(q1)*cos(q2)/200
+    >>> model.numeric().M([0.0, 0.0]).round(3).tolist()
+    [[2.7, 0.85], [0.85, 0.35]]
     """
 
     robot: Robot
@@ -72,7 +96,7 @@ class DynamicsModel:
             raise ValueError("DynamicsModel: give M, Cqd and G, or the canonical polynomials")
 
     def _matrix_from_polynomials(self, name: str) -> sp.Matrix:
-        trig, n = TrigRing(self.dof, self.robot.parameter_symbols()), self.dof
+        trig, n = self.robot.ring(), self.dof
 
         def entry(*key):
             return trig.to_expr(self.polynomials[key], self.q, self.qd, self.qdd)
@@ -91,7 +115,7 @@ class DynamicsModel:
 
     def canonical_ring(self) -> tuple[TrigRing, list, list, list]:
         """M, Cqd and G as canonical ring elements (whatever this model's simplification level)."""
-        trig = TrigRing(self.dof, self.robot.parameter_symbols())
+        trig = self.robot.ring()
         n = self.dof
         if self.polynomials is not None:
             poly = self.polynomials
@@ -121,8 +145,8 @@ class DynamicsModel:
         """The model with numbers for its symbolic parameters: that of ``robot.subs(values)``.
 
         ``values`` maps parameter symbols (or their names) to numbers, read as
-        :func:`irb140.models.substitution` reads them (text never runs as code), e.g.
-        ``irb140.models.parameter_values(paper())`` for a model of ``symbolic_robot(paper())``.
+        :func:`irb140.robot.substitution` reads them (text never runs as code), e.g.
+        ``irb140.robot.parameter_values(paper())`` for a model of ``symbolic_robot(paper())``.
         The canonical form stays canonical (expanded), so the result can be compared exactly.
         """
         values = substitution(values, self.robot.parameter_symbols())
@@ -156,9 +180,9 @@ class DrivenModel:
     functions as numbers (the model's generated code plus the drive terms).
 
     Example:
-        >>> from irb140.derive import derive
+        >>> from irb140.derivation import derive
         >>> from irb140.drives import drive_train
-        >>> from irb140.models import planar_2link
+        >>> from irb140.arms import planar_2link
         >>> driven = derive(planar_2link()).with_drives(drive_train(2, viscous=0.5, coulomb=1, gear_ratio=10,
         ...                                                                     rotor_inertia=0.001))
         >>> driven.F[0], driven.M[1, 1] - driven.model.M[1, 1]
@@ -188,7 +212,7 @@ class DrivenModel:
     def F(self) -> sp.Matrix:
         """The friction torques F(qd), n x 1."""
         scale = exact(self.drives.coulomb_scale, "drives coulomb_scale")
-        return sp.Matrix([self._exact(j, "viscous") * qd + self._exact(j, "coulomb") * sp.tanh(qd / scale)
+        return sp.Matrix([friction_law(self._exact(j, "viscous"), self._exact(j, "coulomb"), qd, scale, sp.tanh)
                           for j, qd in enumerate(self.model.qd)])
 
     def tau(self) -> sp.Matrix:
@@ -208,10 +232,10 @@ def operation_counts(model: DynamicsModel) -> dict:
     """
     n = model.dof
     if model.polynomials is not None:
-        trig = TrigRing(n, model.robot.parameter_symbols())
-        count = lambda *key: trig.operation_count(model.polynomials[key])  # noqa: E731
-        counts = {"M": sum(count("M", i, j) for j in range(n) for i in range(j, n)),
-                  "Cqd": sum(count("Cqd", i) for i in range(n)), "G": sum(count("G", i) for i in range(n))}
+        trig = model.robot.ring()
+        counts = {"M": 0, "Cqd": 0, "G": 0}
+        for key in model_entries(n):
+            counts[key[0]] += trig.operation_count(model.polynomials[key])
     else:
         counts = {
             "M": sum(int(sp.count_ops(model.M[i, j])) for j in range(n) for i in range(j, n)),

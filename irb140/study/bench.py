@@ -1,7 +1,7 @@
 """Benchmarks, written as JSON to ``results/`` (speed is measured here, never in tests).
 
-The stages of the study; the harness they run in is :mod:`irb140.measure`, and what reads their
-results (schema, tables, figures) is :mod:`irb140.report`.
+The stages of the study; the harness they run in is :mod:`irb140.study.measure`, and what reads their
+results (schema, tables, figures) is :mod:`irb140.study.report`.
 
 ``bench_derive`` measures the sequential derivation (Algorithm 1) of both IRB 140 models at each
 simplification level, the naive route (raw trees through ``trigsimp`` entry by entry, stopped at a
@@ -17,22 +17,24 @@ import contextlib
 import json
 import multiprocessing
 import time
-from dataclasses import replace
 from pathlib import Path
 from typing import Iterator
 
 import sympy as sp
 
-from . import parallel
-from .cache import load_or_derive
-from .codegen import expression_program, rnea_program
-from .derive import assemble, derive, operation_counts, run_sequential, run_task, task_list
-from .files import write_json
-from .models import Robot, datasheet, panda, paper, parameter_values, random_chain, symbolic_robot
+from .. import parallel
+from ..cache import load_or_derive
+from ..codegen import expression_program, rnea_program
+from ..tasks import assemble, run_sequential, run_task, task_list
+from ..derivation import derive
+from ..dynamics_model import operation_counts
+from ..files import write_json
+from ..robot import parameter_values, Robot, symbolic_robot
+from ..arms import datasheet, panda, paper, random_chain
 from .performance import break_even_work, extrapolate, fit_growth, list_schedule
-from .regressor import base_parameter_count, regressor
-from .rnea import rnea
-from .measure import Budget, best_of, machine, measured, spin
+from ..regressor import base_parameter_count, regressor
+from ..rnea import rnea
+from .measure import best_of, Budget, machine, measured, spin
 from .report import BENCH_SCHEMA_VERSION, check_report, plot_crossover, plot_growth, plot_parallel, summary_table
 
 
@@ -224,7 +226,7 @@ GROWTH_LEVELS = ("canonical", "none", "readable", "trigsimp", "naive")
 def growth_chain(n: int, seed: int = 2026) -> Robot:
     """The first n links of one random 10-link chain (so that each n adds a link to the last)."""
     chain = random_chain(max(n, 10), seed=seed)
-    return replace(chain, name=f"random chain, first {n} links (seed {seed})", links=chain.links[:n])
+    return chain.first_links(n, name=f"random chain, first {n} links (seed {seed})")
 
 
 def _expression_ops_after_cse(model) -> int:
@@ -267,7 +269,7 @@ def bench_growth(budget: Budget, max_n: int = 10, levels=GROWTH_LEVELS, cap_s: f
     a level that did not finish at some n, or whose last growth factor predicts more than 1.5 times
     the time it could have, is not tried for larger n (recorded in the budget's ``skipped``).
     Also records the operation count of the generated tau program (the straight-line RNEA after
-    CSE) for every n, and fits of the growth (:func:`irb140.performance.fit_growth`).
+    CSE) for every n, and fits of the growth (:func:`irb140.study.performance.fit_growth`).
     """
 
     report = {"chains": "growth_chain(n): first n links of random_chain(10, seed=2026)", "cap_s": cap_s,
@@ -456,11 +458,11 @@ def crossover_analysis(crossover: dict, works: dict, task_seconds: list | None, 
     ``works`` names derivations, each ``{"work_s": ..., "task_seconds": [...]}`` (its sequential
     seconds and the times of the tasks it splits into; optionally ``"measured_wall_s"``, per
     method, of a run on a running cluster), e.g. the canonical and trigsimp IRB 140 models.
-    The break-even curves assume evenly shared work (:func:`irb140.performance.break_even_work`,
+    The break-even curves assume evenly shared work (:func:`irb140.study.performance.break_even_work`,
     a lower bound); the verdicts schedule the actual task times (largest first, measured
     overhead per task), so a single large task counts, and a measured run decides where there is
     one. ``task_seconds`` (trigsimp, entries) feed
-    :func:`irb140.performance.extrapolate`.
+    :func:`irb140.study.performance.extrapolate`.
     """
 
     analysis = {"break_even_work_s": [], "works": {name: {"work_s": w["work_s"], "tasks": len(w["task_seconds"])}

@@ -1,7 +1,7 @@
 """The measurement harness of the benchmarks: what a number was measured on, best-of timing, a
 wall-clock budget, and measurements in a child process that a timeout can stop.
 
-Nothing here knows about robots; :mod:`irb140.bench` measures with it.
+Nothing here knows about robots; :mod:`irb140.study.bench` measures with it.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from typing import Callable, Iterator
 
 import sympy as sp
 
-from . import __version__
+from .. import __version__
 
 
 def machine() -> dict:

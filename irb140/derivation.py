@@ -8,8 +8,8 @@ the Coriolis terms into M; here qd = 0 there, as the method needs.)
 Each piece of that work is a task (:mod:`irb140.tasks`), a pure function of ``(robot, task,
 simplify)``, so a runner only decides *who* runs which task: :func:`derive` runs them in turn
 (Algorithm 1) or hands the same list to the parallel runners (:mod:`irb140.parallel`, Algorithms 2
-and 3), then assembles a :class:`irb140.model.DynamicsModel`. The names of those modules are
-importable from here too.
+and 3), then assembles a :class:`irb140.dynamics_model.DynamicsModel`. (The module is
+named for the work; :func:`derive` is the call.)
 
 Simplification levels:
 
@@ -38,17 +38,12 @@ import warnings
 import sympy as sp
 
 from . import parallel
-from .model import DynamicsModel, operation_counts
-from .models import Robot
-from .ring import TrigRing
-from .symbols import joint_symbols
-from .tasks import GRANULARITIES, LEVELS, Task, TaskResult, assemble, run_sequential, run_task, task_list
+from .dynamics_model import DynamicsModel, operation_counts
+from .robot import Robot
+from .tasks import assemble, LEVELS, run_sequential, task_list
 
-__all__ = [
-    "DerivationTooLong", "DynamicsModel", "GRANULARITIES", "LEVELS", "METHODS", "Task", "TaskResult", "TrigRing",
-    "assemble", "derive", "estimated_seconds", "joint_symbols", "operation_counts", "run_sequential", "run_task",
-    "task_list",
-]
+__all__ = ["DerivationTooLong", "derive", "estimated_seconds", "GROWTH_LAWS", "LONG_DERIVATION_S", "METHODS",
+           "SECONDS_PER_TERM"]
 
 METHODS = ("sequential", "parfor", "mpi")
 
@@ -131,11 +126,48 @@ def derive(robot: Robot, simplify: str = "canonical", granularity: str = "column
     ``LONG_DERIVATION_S`` it raises :class:`DerivationTooLong` with the estimate, unless
     ``allow_long=True``.
 
-    Example:
-        >>> from irb140.models import planar_2link
-        >>> model = derive(planar_2link())
-        >>> model.M[1, 1]
-        7/20
+    Parameters
+    ----------
+    robot : Robot
+        A numeric or symbolic robot (:func:`irb140.robot.symbolic_robot`).
+    simplify : {"canonical", "readable", "trigsimp", "none"}
+        The level (module text).
+    granularity : {"columns", "entries"}
+        One task per column of M (and one for G, one for C qd), or one per entry.
+    count_ops : bool
+        Count the operations of the result (``model.sizes``).
+    method : {"sequential", "parfor", "mpi"}
+        Algorithm 1 in this process, Algorithm 3 (a load-balanced view) or Algorithm 2 (rank 0
+        sends each MPI worker its share; see :mod:`irb140.parallel`).
+    engines : int
+        Engines of the cluster started when ``view`` is None (MPI: workers plus the master rank);
+        it is stopped again.
+    view : ipyparallel Client or view, optional
+        A running cluster to use instead.
+    schedule : {"paper", "dynamic"}
+        MPI's static J_p partition, or one task at a time to whichever worker is free.
+    progress : bool
+        Show a progress bar for work that takes more than a couple of seconds.
+    allow_long : bool
+        Derive even when the growth law estimates more than ``LONG_DERIVATION_S``.
+
+    Returns
+    -------
+    DynamicsModel
+        M, C qd and G; all methods give identical models.
+
+    Raises
+    ------
+    DerivationTooLong
+        When the estimate (:func:`estimated_seconds`) is above ``LONG_DERIVATION_S`` and
+        ``allow_long`` is False; the message gives the estimate.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> model = derive(planar_2link())
+    >>> model.M[1, 1]
+    7/20
     """
     if simplify not in LEVELS:
         raise ValueError(f"simplify: {simplify!r} is not one of {LEVELS}")
@@ -157,7 +189,7 @@ def derive(robot: Robot, simplify: str = "canonical", granularity: str = "column
     tasks = task_list(robot.dof, granularity)
     timings = {}
     if method == "sequential":
-        results = run_sequential(robot, tasks, simplify)
+        results = run_sequential(robot, tasks, simplify, progress=progress)
     else:
         with contextlib.ExitStack() as stack:
             if view is None:

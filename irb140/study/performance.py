@@ -1,7 +1,7 @@
 """Reading benchmark numbers: growth fits, and when parallel derivation pays (pure functions).
 
 The paper's section IV ranks sequential, MPI and parfor by scalability and claims a 3.7x parfor
-speedup without a timing table. These functions turn measured numbers (``irb140.bench``) into
+speedup without a timing table. These functions turn measured numbers (``irb140.study.bench``) into
 the answers: how cost grows with the number of joints, what the cluster's fixed costs are worth
 in work, and what more cores could give (an Amdahl bound and a list-scheduling extrapolation of
 the measured task times).

@@ -1,6 +1,7 @@
-"""Robot models: DH rows, masses, centres of mass, inertias and gravity as plain, validated values.
+"""The robot as a value: DH rows, masses, centres of mass, inertias, gravity and joint limits, validated.
 
-A :class:`Robot` is a frozen value. Every parameter is kept *exact* (``0.352`` becomes
+A :class:`Robot` is a frozen value (the arms themselves, the paper's and the published sets, are in
+:mod:`irb140.arms`). Every parameter is kept *exact* (``0.352`` becomes
 ``44/125``, ``pi/2`` stays ``pi/2``) so that the symbolic derivation works in exact arithmetic;
 :meth:`Robot.numeric` gives the same numbers as floats for numeric work.
 
@@ -20,7 +21,6 @@ In both, link i's centre of mass and inertia (about the centre of mass) are give
 from __future__ import annotations
 
 import math
-import random
 import re
 import warnings
 from dataclasses import dataclass, replace
@@ -28,6 +28,8 @@ from typing import Any, Iterable, Sequence
 
 import numpy as np
 import sympy as sp
+
+from .ring import TrigRing
 
 CONVENTIONS = ("classic", "modified")
 
@@ -122,7 +124,7 @@ def exact(value: Any, where: str, angle: bool = False) -> sp.Expr:
     return sp.Rational(repr(float(value)))
 
 
-def _vector(values: Any, length: int, where: str, angles: Sequence[bool] = ()) -> tuple[sp.Expr, ...]:
+def exact_vector(values: Any, length: int, where: str, angles: Sequence[bool] = ()) -> tuple[sp.Expr, ...]:
     if isinstance(values, (str, bytes)):  # list("1000") would read as 1, 0, 0, 0
         raise ValueError(f"{where}: expected {length} numbers, got the text {values!r}; give a list")
     try:
@@ -141,12 +143,12 @@ def _inertia(values: Any, where: str) -> tuple[tuple[sp.Expr, ...], ...]:
         raise ValueError(f"{where}: expected a 3x3 matrix or 3 diagonal entries, got the text {values!r}")
     rows = np.asarray(values, dtype=object)
     if rows.shape == (3,):
-        diagonal = _vector(values, 3, where)
+        diagonal = exact_vector(values, 3, where)
         zero = sp.Integer(0)
         return tuple(tuple(diagonal[r] if r == c else zero for c in range(3)) for r in range(3))
     if rows.shape != (3, 3):
         raise ValueError(f"{where}: expected a 3x3 matrix or 3 diagonal entries, got shape {rows.shape}")
-    matrix = tuple(_vector(row, 3, f"{where}[{r}]") for r, row in enumerate(values))
+    matrix = tuple(exact_vector(row, 3, f"{where}[{r}]") for r, row in enumerate(values))
     for r in range(3):
         for c in range(r + 1, 3):
             if sp.simplify(matrix[r][c] - matrix[c][r]) != 0:
@@ -211,14 +213,38 @@ class NumericLink:
 class Robot:
     """A serial chain of revolute joints (any number), validated on construction.
 
-    Build one with :func:`robot_from_rows` (from plain numbers) or with the ready models
-    :func:`paper`, :func:`datasheet`, :func:`planar_2link`, :func:`random_chain`.
+    Build one with :func:`robot_from_rows` (from plain numbers) or take a ready arm from
+    :mod:`irb140.arms` (``paper()``, ``datasheet()``, ``planar_2link()``, ``random_chain(n)`` ...).
+    ``joint_limits`` and ``speed_limits`` are the arm's axis ranges (rad) and speeds (rad/s), where
+    known.
+
+    Attributes
+    ----------
+    name : str
+    links : tuple of Link
+        DH row and mass properties per link, exact.
+    gravity : 3-tuple
+        The gravity vector in the base frame (m/s^2).
+    convention : {"classic", "modified"}
+    joint_limits : tuple of (low, high), optional
+        Axis ranges (rad).
+    speed_limits : tuple, optional
+        Axis speeds (rad/s).
+
+    Examples
+    --------
+    >>> from irb140.arms import datasheet
+    >>> arm = datasheet()
+    >>> arm.dof, arm.convention, arm.is_symbolic
+    (6, 'classic', False)
     """
 
     name: str
     links: tuple[Link, ...]
     gravity: tuple[sp.Expr, sp.Expr, sp.Expr]
     convention: str = "classic"
+    joint_limits: tuple[tuple[float, float], ...] | None = None  # (low, high) per joint, rad
+    speed_limits: tuple[float, ...] | None = None  # per joint, rad/s
 
     def __post_init__(self):
         if self.convention not in CONVENTIONS:
@@ -227,11 +253,45 @@ class Robot:
             raise ValueError("links: a robot needs at least one link")
         if len(self.gravity) != 3:
             raise ValueError(f"gravity: expected 3 numbers, got {len(self.gravity)}")
+        if self.joint_limits is not None:
+            object.__setattr__(self, "joint_limits", joint_ranges(self.joint_limits, len(self.links)))
+        if self.speed_limits is not None:
+            object.__setattr__(self, "speed_limits", joint_speeds(self.speed_limits, len(self.links)))
 
     @property
     def dof(self) -> int:
         """Number of joints."""
         return len(self.links)
+
+    def axis_frame(self, joint: int) -> int:
+        """The frame whose z axis is joint ``joint``'s axis (joints 1..n): classic DH turns joint i
+        about z_{i-1}, modified DH about z_i.
+
+        Example:
+            >>> from irb140.arms import datasheet, panda
+            >>> datasheet().axis_frame(1), panda().axis_frame(1)
+            (0, 1)
+        """
+        return joint - 1 if self.convention == "classic" else joint
+
+    def first_links(self, count: int, name: str | None = None) -> "Robot":
+        """The chain of this robot's first ``count`` links (and their joints' limits).
+
+        Example:
+            >>> from irb140.arms import datasheet
+            >>> datasheet().first_links(3).dof
+            3
+        """
+        count = whole_number(count, "count", of=" of links")
+        if count > self.dof:
+            raise ValueError(f"count: {self.name!r} has {self.dof} links, not {count}")
+        return replace(self, name=name or f"{self.name}, first {count} links", links=self.links[:count],
+                       joint_limits=None if self.joint_limits is None else self.joint_limits[:count],
+                       speed_limits=None if self.speed_limits is None else self.speed_limits[:count])
+
+    def ring(self) -> TrigRing:
+        """The polynomial ring of this robot's dynamics: its joints and its parameter symbols."""
+        return TrigRing(self.dof, self.parameter_symbols())
 
     @property
     def is_symbolic(self) -> bool:
@@ -312,6 +372,33 @@ class Robot:
                        gravity=tuple(sub(g, f"gravity[{k}]") for k, g in enumerate(self.gravity)))
 
 
+def joint_ranges(limits: Any, count: int) -> tuple[tuple[float, float], ...]:
+    """``limits`` as ``count`` (low, high) ranges in rad, finite with low < high; a ``ValueError``
+    naming the joint otherwise."""
+    if isinstance(limits, (str, bytes)) or not hasattr(limits, "__len__") or len(limits) != count:
+        raise ValueError(f"joint_limits: expected {count} (low, high) ranges in rad, one per joint, got {limits!r}")
+    ranges = []
+    for joint, pair in enumerate(limits, start=1):
+        if isinstance(pair, (str, bytes)) or not hasattr(pair, "__len__") or len(pair) != 2:
+            raise ValueError(f"joint_limits: joint {joint}'s range {pair!r} is not a (low, high) pair")
+        low, high = (float(check_real(x, f"joint_limits: joint {joint}")) for x in pair)
+        if not (math.isfinite(low) and math.isfinite(high) and low < high):
+            raise ValueError(f"joint_limits: joint {joint}'s range ({low}, {high}) needs finite low < high")
+        ranges.append((low, high))
+    return tuple(ranges)
+
+
+def joint_speeds(speeds: Any, count: int) -> tuple[float, ...]:
+    """``speeds`` as ``count`` positive, finite speeds in rad/s; a ``ValueError`` naming the joint otherwise."""
+    if isinstance(speeds, (str, bytes)) or not hasattr(speeds, "__len__") or len(speeds) != count:
+        raise ValueError(f"speed_limits: expected {count} speeds in rad/s, one per joint, got {speeds!r}")
+    values = tuple(float(check_real(x, f"speed_limits: joint {joint}")) for joint, x in enumerate(speeds, start=1))
+    for joint, value in enumerate(values, start=1):
+        if not (math.isfinite(value) and value > 0):
+            raise ValueError(f"speed_limits: joint {joint}'s speed {value} rad/s must be positive and finite")
+    return values
+
+
 def substitution(values: dict, symbols: Sequence[sp.Symbol], where: str = "values") -> dict[sp.Symbol, sp.Expr]:
     """``values`` as exact substitutions for ``symbols`` (a robot's parameter symbols).
 
@@ -367,20 +454,52 @@ def robot_from_rows(
     gravity: Sequence[Any] = (0, 0, "-9.81"),
     convention: str = "classic",
     physical: bool = True,
+    joint_limits: Sequence[Sequence[Any]] | None = None,
+    speed_limits: Sequence[Any] | None = None,
 ) -> Robot:
     """Build a validated :class:`Robot` from plain numbers.
 
-    ``dh`` has one row (a, d, alpha, theta_offset) per link; ``masses``, ``coms`` (3 numbers each)
-    and ``inertias`` (3x3, or the 3 diagonal entries) one entry per link. Raises ``ValueError``
-    naming the link and the field for: wrong lengths, NaN/inf, negative mass, non-symmetric
-    inertia, a gravity vector that is not 3 long, and (unless ``physical=False``) inertias that no
-    real body has. With ``physical=False`` such inertias load with a warning saying what is wrong:
-    lumped textbook models (the classic Puma 560's link 1 has no mass and only I_zz) need that.
+    Numbers are kept exact: text and floats are read by their decimal text (``"0.352"`` and
+    ``0.352`` become 44/125), ``"pi/2"`` stays pi/2 (text never reaches ``sympify``).
 
-    Example:
-        >>> r = robot_from_rows("rod", [[1, 0, 0, 0]], [2], [[-0.5, 0, 0]], [[0, 1, 1]])
-        >>> r.links[0].com
-        (-1/2, 0, 0)
+    Parameters
+    ----------
+    name : str
+        What to call the robot.
+    dh : sequence of rows
+        One DH row (a, d, alpha, theta_offset) per link, in ``convention``.
+    masses : sequence
+        One mass per link (kg, >= 0).
+    coms : sequence of 3-vectors
+        Each link's centre of mass in its link frame (m).
+    inertias : sequence
+        Each link's inertia about its centre of mass (kg m^2): a 3x3 matrix, or its 3 diagonal entries.
+    gravity : 3-vector
+        The gravity vector in the base frame (m/s^2).
+    convention : {"classic", "modified"}
+        Standard (Table I) or Craig's DH.
+    physical : bool
+        False loads inertias no real body has with a warning saying what is wrong (lumped textbook
+        models, such as the classic Puma 560's link 1 with only I_zz, need that).
+    joint_limits, speed_limits : optional
+        (low, high) per joint in rad, and speeds in rad/s; paths and excitations use them.
+
+    Returns
+    -------
+    Robot
+
+    Raises
+    ------
+    ValueError
+        Naming the link and the field: wrong lengths, text that is not a number, NaN or infinity,
+        a negative mass, a non-symmetric or (unless ``physical=False``) unphysical inertia, a
+        gravity vector that is not 3 long.
+
+    Examples
+    --------
+    >>> r = robot_from_rows("rod", [[1, 0, 0, 0]], [2], [[-0.5, 0, 0]], [[0, 1, 1]])
+    >>> r.links[0].com
+    (-1/2, 0, 0)
     """
     if convention not in CONVENTIONS:
         raise ValueError(f"convention: {convention!r} is not one of {CONVENTIONS}; use 'classic' or 'modified'")
@@ -395,288 +514,17 @@ def robot_from_rows(
     for field_name, values in (("masses", masses), ("coms", coms), ("inertias", inertias)):
         if len(values) != count:
             raise ValueError(f"{field_name}: {len(values)} entries for {count} DH rows; give one per link")
-    gravity_exact = _vector(gravity, 3, "gravity")
+    gravity_exact = exact_vector(gravity, 3, "gravity")
     links = []
     for index in range(count):
         where = f"link {index + 1}"
-        row = _vector(dh[index], 4, f"{where} DH row (a, d, alpha, theta_offset)", angles=(False, False, True, True))
+        row = exact_vector(dh[index], 4, f"{where} DH row (a, d, alpha, theta_offset)", angles=(False, False, True, True))
         mass = exact(masses[index], f"{where} mass")
-        com = _vector(coms[index], 3, f"{where} com")
+        com = exact_vector(coms[index], 3, f"{where} com")
         inertia = _inertia(inertias[index], f"{where} inertia")
         links.append(_checked_link(Link(*row, mass=mass, com=com, inertia=inertia), where, physical, name))
-    return Robot(name=name, links=tuple(links), gravity=gravity_exact, convention=convention)
-
-
-# --- The paper's parameters (section II) ---------------------------------------------------------
-
-MASSES = ["9.0", "8.5", "4.8", "1.2", "1.0", "0.5"]
-COMS = [  # eqs. (2)-(7), in the link frames
-    ["0.025", "0.0", "0.10"],
-    ["0.035", "0.0", "0.07"],
-    ["0.0", "0.02", "0.05"],
-    ["0.0", "0.028", "0.0"],
-    ["0.0", "0.0", "0.015"],
-    ["0.0", "0.0", "0.012"],
-]
-INERTIAS = [  # eqs. (8)-(13), diagonal, about the centre of mass
-    ["0.1", "0.08", "0.05"],
-    ["0.08", "0.075", "0.06"],
-    ["0.05", "0.04", "0.03"],
-    ["0.015", "0.012", "0.01"],
-    ["0.008", "0.005", "0.008"],
-    ["0.002", "0.0015", "0.001"],
-]
-GRAVITY = ["0", "0", "-9.81"]
-
-# Table I as printed (classic DH: a, d, alpha, theta offset). Three alpha cells are garbled in the
-# paper's text and are read as follows:
-#   link 2: "Ó"          -> 0     (a zero with a stray accent)
-#   link 4: "π/2 − π/2"  -> 0     (the expression as printed evaluates to zero)
-#   link 6: "oʻ"         -> 0     (a letter o with a stray mark, i.e. zero)
-# Also note a_3 = 0 in the table, although the real arm has a 0.360 m upper arm (see datasheet()).
-PAPER_DH = [
-    ["0", "0.352", "pi/2", "0"],
-    ["0.070", "0", "0", "0"],
-    ["0", "0", "-pi/2", "0"],
-    ["0", "0.380", "0", "0"],
-    ["0", "0", "-pi/2", "0"],
-    ["0", "0.065", "0", "0"],
-]
-
-# The real IRB 140 geometry of Fig. 2 (classic DH, base at the floor): shoulder height 0.352 m,
-# shoulder offset 0.070 m, upper arm 0.360 m, forearm 0.380 m, flange 0.065 m. The offsets on
-# joints 2 and 3 make q = 0 the arm's home pose (upper arm vertical, forearm horizontal, wrist
-# centre at x = 0.450 m, z = 0.712 m, as in Fig. 2) instead of an upper arm lying horizontal.
-DATASHEET_DH = [
-    ["0.070", "0.352", "-pi/2", "0"],
-    ["0.360", "0", "0", "-pi/2"],
-    ["0", "0", "pi/2", "pi"],
-    ["0", "0.380", "-pi/2", "0"],
-    ["0", "0", "pi/2", "0"],
-    ["0", "0.065", "0", "0"],
-]
-
-
-def paper() -> Robot:
-    """The IRB 140 exactly as printed in the paper: Table I and eqs. (2)-(13), g = [0, 0, -9.81].
-
-    The garbled alpha cells of Table I are read as 0 (links 2, 4 and 6; see ``PAPER_DH``). With
-    a_3 = 0 and these twists this is *not* the geometry of the real arm: its static joint-2
-    gravity torque is 13.9 N m at q = 0 and at most 26.3 N m in any pose, while the paper's
-    Fig. 5 shows 80-125 N m. Its links total 25 kg; the real IRB 140 weighs about 98 kg (ABB
-    datasheet), so these are the numbers of a much lighter arm (lesson 10 compares published sets).
-    """
-    return robot_from_rows("IRB 140 (paper, Table I)", PAPER_DH, MASSES, COMS, INERTIAS, GRAVITY)
-
-
-def segment_midpoints(dh: Sequence[Sequence[Any]]) -> list[tuple[sp.Expr, sp.Expr, sp.Expr]]:
-    """Centres of mass by a stated rule: each link's at the midpoint of the segment its classic DH
-    row spans, from frame i-1's origin to frame i's.
-
-    Frame i-1's origin, seen from frame i, is -(a_i, d_i sin alpha_i, d_i cos alpha_i) (invert
-    Rz(theta) Tz(d) Tx(a) Rx(alpha)); half of it is the midpoint, whatever the joint angle. A link
-    whose row has a = d = 0 (the elbow and wrist housings) gets its centre of mass on its joint axis
-    at the frame origin. Exact: the twists are multiples of pi/2.
-
-    Example:
-        >>> segment_midpoints([[1, 0, 0, 0], ["0", "0.4", "-pi/2", "0"]])
-        [(-1/2, 0, 0), (0, 1/5, 0)]
-    """
-    midpoints = []
-    for index, row in enumerate(dh, start=1):
-        a, d, alpha, _ = _vector(row, 4, f"link {index} DH row (a, d, alpha, theta_offset)",
-                                 angles=(False, False, True, True))
-        midpoints.append(tuple(-x / 2 for x in (a, d * sp.sin(alpha), d * sp.cos(alpha))))
-    return midpoints
-
-
-def datasheet() -> Robot:
-    """The IRB 140 with the geometry of the ABB datasheet (Fig. 2) and the paper's masses and inertias.
-
-    DH (classic): d1 = 0.352, a1 = 0.070, a2 = 0.360, d4 = 0.380, d6 = 0.065;
-    alpha = -pi/2, 0, pi/2, -pi/2, pi/2, 0; joint offsets 0, -pi/2, pi, 0, 0, 0 so that q = 0 is
-    the home pose of Fig. 2 (upper arm up, forearm forward).
-
-    Masses and inertias are the paper's (25 kg in all, against about 98 kg for the real arm). Its
-    centres of mass were written for Table I's frames and do not fit these (the upper arm's would
-    land 35 mm beyond the elbow), so each link's is placed by :func:`segment_midpoints`: the middle
-    of the column, of the upper arm and of the forearm, the elbow and wrist housings on their axes,
-    and half-way from the wrist centre to the flange. Use :func:`arte` or :func:`rtb_irb140` for
-    published sets in their own frames.
-
-    Example:
-        >>> datasheet().links[1].com  # the middle of the 0.360 m upper arm
-        (-9/50, 0, 0)
-    """
-    return robot_from_rows("IRB 140 (datasheet geometry)", DATASHEET_DH, MASSES, segment_midpoints(DATASHEET_DH),
-                           INERTIAS, GRAVITY)
-
-
-# ARTE (A Robotics Toolbox for Education, A. Gil, Universidad Miguel Hernandez de Elche),
-# robots/ABB/IRB140/parameters.m: its own DH frames (theta = q + offset), masses (kg), centres of
-# mass in the link frames (m) and diagonal inertias (kg m^2) about them.
-ARTE_DH = [["0.070", "0.352", "-pi/2", "0"], ["0.360", "0", "0", "-pi/2"], ["0", "0", "-pi/2", "0"],
-           ["0", "0.380", "pi/2", "0"], ["0", "0", "-pi/2", "0"], ["0", "0.065", "0", "pi"]]
-ARTE_MASSES = ["25", "27", "15", "10", "2.5", "1.5"]
-ARTE_COMS = [["0", "0", "0"], ["-0.05", "0.006", "0.1"], ["-0.0203", "-0.0141", "0.070"], ["0", "0.019", "0"],
-             ["0", "0", "0"], ["0", "0", "0.032"]]
-ARTE_INERTIAS = [["0", "0.35", "0"], ["0.13", "0.524", "0.539"], ["0.066", "0.086", "0.0125"],
-                 ["1.8e-3", "1.3e-3", "1.8e-3"], ["0.3e-3", "0.4e-3", "0.3e-3"], ["0.15e-3", "0.15e-3", "0.04e-3"]]
-
-
-def arte() -> Robot:
-    """The IRB 140 as ARTE gives it (robots/ABB/IRB140/parameters.m, A. Gil, 2012), in ARTE's own
-    DH frames (joint 2 offset -pi/2, joint 6 offset +pi; q = 0 is the arm upright).
-
-    Its authors warn that these dynamic parameters "do not correspond to the actual IRB 140 robot"
-    and are "for educational purposes" (81 kg in all). Two of its inertias are values no real body
-    has, both breaking the triangle inequality of the principal moments: link 1's (0, 0.35, 0), a
-    lumped value of which only I_yy acts (about joint 1's axis), and link 3's (0.066, 0.086, 0.0125):
-    0.066 + 0.0125 < 0.086. They are loaded as published (``physical=False``), without the warning
-    :func:`robot_from_rows` would give, since this docstring says it.
-    """
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # link 1's lumped inertia: said in the docstring
-        return robot_from_rows("IRB 140 (ARTE parameters)", ARTE_DH, ARTE_MASSES, ARTE_COMS, ARTE_INERTIAS, GRAVITY,
-                               physical=False)
-
-
-# Robotics Toolbox for Python (P. Corke et al.), roboticstoolbox/models/DH/IRB140.py, after ARTE's
-# frames without the offsets: masses (kg) of links 1-3 and a massless wrist, centres of mass (m) and
-# full inertias (kg m^2) about them. The toolbox scales link 2's centre of mass by 1e3 instead of
-# 1e-3 and leaves link 3's in mm; both are read here as the millimetres they are.
-RTB_DH = [["0.070", "0.352", "-pi/2", "0"], ["0.360", "0", "0", "0"], ["0", "0", "-pi/2", "0"],
-          ["0", "0.380", "pi/2", "0"], ["0", "0", "-pi/2", "0"], ["0", "0.065", "0", "0"]]
-RTB_MASSES = ["34.65536", "15.99459", "20.86205", "0", "0", "0"]
-RTB_COMS = [["0.02787", "0.04312", "-0.08903"], ["0.19829", "0.00973", "0.09243"], ["-0.00456", "-0.07996", "-0.00586"],
-            ["0", "0", "0"], ["0", "0", "0"], ["0", "0", "0"]]
-RTB_INERTIAS = [
-    [["0.51205253974", "0.00136133588", "0.05130502072"], ["0.00136133588", "0.46407468859", "0.07033555604"],
-     ["0.05130502072", "0.07033555604", "0.46274552612"]],
-    [["0.0948179144", "-0.00385971277", "0.03793201701"], ["-0.00385971277", "0.32860416324", "-0.00108897086"],
-     ["0.03793201701", "-0.00108897086", "0.27746300488"]],
-    [["0.50006091595", "-0.00186325217", "0.00093487578"], ["-0.00186325217", "0.07515267069", "-0.01520413009"],
-     ["0.00093487578", "-0.01520413009", "0.51542475434"]],
-    ["0", "0", "0"], ["0", "0", "0"], ["0", "0", "0"]]
-
-
-def rtb_irb140() -> Robot:
-    """The IRB 140 as Robotics Toolbox for Python models it (``roboticstoolbox.models.DH.IRB140``),
-    with its two unit slips corrected: link 2's centre of mass is scaled by 1e3 there (198 m from the
-    joint) and link 3's is left in millimetres; both are read as millimetres here.
-
-    Links 1-3 carry 34.7, 16.0 and 20.9 kg (71.5 kg in all); the wrist is massless, so M(q) is
-    singular in its last three rows (forward dynamics needs rotor inertia or a wrist mass). No joint
-    offsets: q = 0 has the upper arm horizontal, unlike :func:`datasheet`.
-
-    How its centres of mass read: link 2's x = 0.19829 m is the Gazebo set's 0.1983 m measured from
-    joint 2 along the upper arm (:func:`gazebo_irb140`), so it was most likely written from the
-    shoulder, not in DH frame 2, whose origin is at the elbow: taken in frame 2, as published, it lies
-    0.198 m beyond the elbow, and the joint-2 holding torque at q = 0 comes out about half as large
-    again as with the value read from the shoulder (lesson 10 computes both). Link 3's y = -0.080 m
-    puts its centre 80 mm off the arm's plane, probably for the same reason. Kept as published.
-    """
-    return robot_from_rows("IRB 140 (Robotics Toolbox parameters)", RTB_DH, RTB_MASSES, RTB_COMS, RTB_INERTIAS,
-                           GRAVITY)
-
-# The IRB 140 of a public ROS/Gazebo simulation package (S. Realpe Rua, Universidad Nacional de
-# Colombia: GitSRealpe/abb_irb140_ros_sim, irb140_sim/urdf/irb140.xacro and irb140_joints.xacro).
-# URDF: every joint frame has rpy = 0, so at q = 0 all link frames are parallel to the base; the
-# joint origins are given here in the base frame at q = 0 (the sums of the URDF's joint offsets),
-# each link's centre of mass in its link frame and its inertia (Ixx, Iyy, Izz, Ixy, Iyz, Ixz) about
-# it, in kg and m. The fixed base (26.36 kg) carries no joint torque and is left out.
-GAZEBO_JOINT_ORIGINS = [["0", "0", "0"], ["0.070", "0", "0.352"], ["0.070", "-0.065", "0.712"],
-                        ["0.309", "0", "0.712"], ["0.450", "0", "0.712"], ["0.515", "0", "0.712"]]
-GAZEBO_JOINT_AXES = [[0, 0, 1], [0, 1, 0], [0, 1, 0], [1, 0, 0], [0, 1, 0], [1, 0, 0]]
-GAZEBO_MASSES = ["34.56", "15.99", "16.9793", "3.7398", "0.3039", "0.0549"]
-GAZEBO_COMS = [["0.0281", "0.0438", "0.2634"], ["-0.0097", "-0.0924", "0.1983"], ["0.0196", "0.0725", "-0.0057"],
-               ["0.0726", "-0.0012", "-0.0014"], ["-0.0014", "0.0006", "-0.0002"], ["-0.013", "0", "0"]]
-GAZEBO_INERTIAS = [["0.5087", "0.4612", "0.4567", "-0.0014", "-0.0688", "-0.0524"],
-                   ["0.3286", "0.2775", "0.0948", "0.0010", "0.0379", "-0.0038"],
-                   ["0.0682", "0.1990", "0.1823", "0.0063", "0.0007", "0.004"],
-                   ["0.0073", "0.0153", "0.0172", "0.0004", "0", "-0.0001"],
-                   ["0.001", "0.002", "0.001", "0", "0", "0"],
-                   ["0.00001", "0.00001", "0.00001", "0", "0", "0"]]
-
-
-def zero_pose_frames(dh: Sequence[Sequence[Any]]) -> list[sp.Matrix]:
-    """The exact base-frame pose of every classic DH frame 0..n at q = 0 (theta = the offsets;
-    T_{i-1,i} = Rz(theta) Tz(d) Tx(a) Rx(alpha), as in the module text)."""
-    frames = [sp.eye(4)]
-    for index, row in enumerate(dh, start=1):
-        a, d, alpha, offset = _vector(row, 4, f"link {index} DH row (a, d, alpha, theta_offset)",
-                                      angles=(False, False, True, True))
-        c, s, ca, sa = sp.cos(offset), sp.sin(offset), sp.cos(alpha), sp.sin(alpha)
-        frames.append(frames[-1] * sp.Matrix([[c, -s * ca, s * sa, a * c], [s, c * ca, -c * sa, a * s],
-                                              [0, sa, ca, d], [0, 0, 0, 1]]))
-    return frames
-
-
-def gazebo_irb140() -> Robot:
-    """The IRB 140 with the inertials of a public ROS/Gazebo simulation package, in the datasheet's
-    DH frames (GitSRealpe/abb_irb140_ros_sim, irb140_sim/urdf/irb140.xacro; S. Realpe Rua).
-
-    Its moving links weigh 34.56, 15.99, 16.98, 3.74, 0.30 and 0.055 kg (71.6 kg; with its 26.36 kg
-    base, the real arm's 98 kg). The package does not say where they come from; they look
-    CAD-derived (full inertia tensors, four significant digits). Robotics Toolbox's links 1 and 2
-    (:func:`rtb_irb140`: 34.66, 15.99 kg) have its masses; its link 3 (20.86 kg) is this set's link 3
-    with the wrist added (16.98 + 3.74 + 0.30 + 0.05 = 21.08 kg), not link 3 alone. The URDF's zero pose is the
-    datasheet's home pose, so each link's centre of mass and inertia are carried from the URDF
-    link frame (parallel to the base at q = 0) into the DH frame of :func:`datasheet` exactly:
-    r_DH = R^T (p_joint + r_URDF - o), I_DH = R^T I R, with R, o frame i's pose at q = 0.
-
-    Example:
-        >>> round(gazebo_irb140().links[1].com[0], 4)  # along the upper arm, from the elbow
-        -0.1617
-    """
-    frames = zero_pose_frames(DATASHEET_DH)
-    coms, inertias = [], []
-    for index in range(6):
-        where = f"Gazebo link {index + 1}"
-        joint = sp.Matrix(_vector(GAZEBO_JOINT_ORIGINS[index], 3, f"{where} joint origin"))
-        com = sp.Matrix(_vector(GAZEBO_COMS[index], 3, f"{where} com"))
-        xx, yy, zz, xy, yz, xz = _vector(GAZEBO_INERTIAS[index], 6, f"{where} inertia")
-        inertia = sp.Matrix([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
-        rotation, origin = frames[index + 1][:3, :3], frames[index + 1][:3, 3]
-        coms.append(list(rotation.T * (joint + com - origin)))
-        inertias.append((rotation.T * inertia * rotation).tolist())
-    return robot_from_rows("IRB 140 (Gazebo package, CAD inertials)", DATASHEET_DH, GAZEBO_MASSES, coms, inertias,
-                           GRAVITY)
-
-
-
-# The Franka Emika Panda as Robotics Toolbox for Python models it (roboticstoolbox.models.DH.Panda,
-# modified DH, P. Corke et al.): rows (a_{i-1}, d_i, alpha_{i-1}, offset), masses (kg) and inertias
-# [Ixx, Iyy, Izz, Ixy, Iyz, Ixz] (kg m^2) about each centre of mass; that model gives no centres of
-# mass, so they are at the frame origins here too.
-PANDA_DH = [["0", "0.333", "0", "0"], ["0", "0", "-pi/2", "0"], ["0", "0.316", "pi/2", "0"],
-            ["0.0825", "0", "pi/2", "0"], ["-0.0825", "0.384", "-pi/2", "0"], ["0", "0", "pi/2", "0"],
-            ["0.088", "0.107", "pi/2", "0"]]
-PANDA_MASSES = ["4.970684", "0.646926", "3.228604", "3.587895", "1.225946", "1.666555", "0.735522"]
-PANDA_INERTIAS = [  # Ixx, Iyy, Izz, Ixy, Iyz, Ixz
-    ["7.03370e-01", "7.06610e-01", "9.11700e-03", "-1.39000e-04", "1.91690e-02", "6.77200e-03"],
-    ["7.96200e-03", "2.81100e-02", "2.59950e-02", "-3.92500e-03", "7.04000e-04", "1.02540e-02"],
-    ["3.72420e-02", "3.61550e-02", "1.08300e-02", "-4.76100e-03", "-1.28050e-02", "-1.13960e-02"],
-    ["2.58530e-02", "1.95520e-02", "2.83230e-02", "7.79600e-03", "8.64100e-03", "-1.33200e-03"],
-    ["3.55490e-02", "2.94740e-02", "8.62700e-03", "-2.11700e-03", "2.29000e-04", "-4.03700e-03"],
-    ["1.96400e-03", "4.35400e-03", "5.43300e-03", "1.09000e-04", "3.41000e-04", "-1.15800e-03"],
-    ["1.25160e-02", "1.00270e-02", "4.81500e-03", "-4.28000e-04", "-7.41000e-04", "-1.19600e-03"],
-]
-
-
-def panda() -> Robot:
-    """The 7-joint Franka Emika Panda in modified DH, with the parameters of Robotics Toolbox for
-    Python's ``models.DH.Panda`` (kinematics from Franka's documentation; masses and inertias about
-    the centres of mass as that model gives them, centres of mass at the frame origins since it
-    gives none; the massless tool offset left out). A 7-axis arm for the derivation benchmarks.
-
-    Example:
-        >>> panda().dof, panda().convention
-        (7, 'modified')
-    """
-    inertias = [[[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]] for xx, yy, zz, xy, yz, xz in PANDA_INERTIAS]
-    return robot_from_rows("Franka Emika Panda (Robotics Toolbox parameters)", PANDA_DH, PANDA_MASSES,
-                           [["0", "0", "0"]] * 7, inertias, GRAVITY, convention="modified")
+    return Robot(name=name, links=tuple(links), gravity=gravity_exact, convention=convention,
+                 joint_limits=joint_limits, speed_limits=speed_limits)
 
 
 @dataclass(frozen=True)
@@ -691,13 +539,27 @@ class Payload:
 
 
 def payload(mass: Any, com: Any = (0, 0, 0), inertia: Any = (0, 0, 0)) -> Payload:
-    """A validated :class:`Payload` (a point mass at the flange origin by default).
+    """A validated :class:`Payload`: a rigid load fixed to the last link.
 
-    Example:
-        >>> payload(6, com=[0, 0, "0.1"]).com
-        (0, 0, 1/10)
+    Parameters
+    ----------
+    mass : number or text
+        Its mass (kg, > 0).
+    com : 3-vector
+        Its centre of mass in the last link's frame (m; the flange origin by default).
+    inertia : 3-vector or 3x3
+        Its inertia about its centre of mass (kg m^2; a point mass by default).
+
+    Returns
+    -------
+    Payload
+
+    Examples
+    --------
+    >>> payload(6, com=[0, 0, "0.1"]).com
+    (0, 0, 1/10)
     """
-    load = Payload(exact(mass, "payload mass"), _vector(com, 3, "payload com"), _inertia(inertia, "payload inertia"))
+    load = Payload(exact(mass, "payload mass"), exact_vector(com, 3, "payload com"), _inertia(inertia, "payload inertia"))
     if not load.mass.free_symbols and load.mass <= 0:
         raise ValueError(f"payload mass: {load.mass} kg; a payload needs a positive mass (no payload: leave it out)")
     problems = inertia_problems([[float(x) for x in row] for row in load.inertia])
@@ -707,17 +569,32 @@ def payload(mass: Any, com: Any = (0, 0, 0), inertia: Any = (0, 0, 0)) -> Payloa
 
 
 def with_payload(robot: Robot, load: Payload) -> Robot:
-    """``robot`` carrying ``load`` on its last link: that link's mass, centre of mass and inertia
-    become those of the two bodies together (inertias moved to the common centre of mass by the
-    parallel-axis theorem), exactly, so every route — RNEA, derivation, code, simulation — sees it.
+    """``robot`` carrying ``load`` on its last link.
 
-    Example:
-        >>> arm = with_payload(planar_2link(), payload(1, com=[1, 0, 0]))
-        >>> arm.links[1].mass, arm.links[1].com
-        (2, (1/4, 0, 0))
+    That link's mass, centre of mass and inertia become those of the two bodies together (inertias
+    moved to the common centre of mass by the parallel-axis theorem), exactly, so every route —
+    RNEA, derivation, code, simulation — sees it.
+
+    Parameters
+    ----------
+    robot : Robot
+    load : Payload
+        From :func:`payload`.
+
+    Returns
+    -------
+    Robot
+        A new robot; ``robot`` itself is unchanged.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> arm = with_payload(planar_2link(), payload(1, com=[1, 0, 0]))
+    >>> arm.links[1].mass, arm.links[1].com
+    (2, (1/4, 0, 0))
     """
     if not isinstance(load, Payload):
-        raise ValueError(f"load: expected a Payload (irb140.models.payload(mass, com, inertia)), got {load!r}")
+        raise ValueError(f"load: expected a Payload (irb140.robot.payload(mass, com, inertia)), got {load!r}")
     last = robot.links[-1]
     mass = last.mass + load.mass
     own, other = sp.Matrix(last.com), sp.Matrix(load.com)
@@ -731,65 +608,6 @@ def with_payload(robot: Robot, load: Payload) -> Robot:
                    inertia=tuple(tuple(sp.simplify(total[r, c]) for c in range(3)) for r in range(3)))
     name = f"{robot.name} + {load.mass} kg payload"
     return replace(robot, name=name, links=robot.links[:-1] + (link,))
-
-
-def planar_2link(
-    l1: Any = "1", l2: Any = "1", lc1: Any = "0.5", lc2: Any = "0.5",
-    m1: Any = "1", m2: Any = "1", i1: Any = "0.1", i2: Any = "0.1", g: Any = "9.81",
-) -> Robot:
-    """The textbook two-link planar arm (Spong, Hutchinson & Vidyasagar, section 7.4).
-
-    Joints about z, links in the x-y plane, gravity g along -y. Link i has length ``li``, its
-    centre of mass ``lci`` from joint i, and moment of inertia ``ii`` about the z axis through its
-    centre of mass (a thin rod: I = diag(0, ii, ii)). In classic DH frame i sits at the *end* of
-    link i, so the centre of mass is at x = lci - li in frame i.
-    """
-    l1, l2, lc1, lc2 = (exact(v, name) for v, name in ((l1, "l1"), (l2, "l2"), (lc1, "lc1"), (lc2, "lc2")))
-    i1, i2 = exact(i1, "i1"), exact(i2, "i2")
-    return robot_from_rows(
-        "planar 2-link",
-        [[l1, 0, 0, 0], [l2, 0, 0, 0]],
-        [m1, m2],
-        [[lc1 - l1, 0, 0], [lc2 - l2, 0, 0]],
-        [[0, i1, i1], [0, i2, i2]],
-        gravity=[0, -exact(g, "g"), 0],
-    )
-
-
-def _random_rotation(rng: random.Random) -> sp.Matrix:
-    """An exact rational rotation: the Cayley transform (I - S)(I + S)^-1 of a rational skew S."""
-    x, y, z = (sp.Rational(rng.randint(-5, 5), 10) for _ in range(3))
-    skew = sp.Matrix([[0, -z, y], [z, 0, -x], [-y, x, 0]])
-    return (sp.eye(3) - skew) * (sp.eye(3) + skew).inv()
-
-
-def random_chain(n: int, seed: int = 0, convention: str = "classic") -> Robot:
-    """A random but physically valid n-joint revolute chain with exact rational parameters.
-
-    Twists are multiples of pi/2 (as in almost all industrial arms), lengths and offsets up to
-    0.5 m, masses 0.5-10 kg, and each inertia that of a solid box turned by a random rotation,
-    so it is full (not diagonal), positive definite and obeys the triangle inequality.
-    Gravity is [0, 0, -9.81].
-    """
-    if n < 1:
-        raise ValueError(f"n: a chain needs at least 1 joint, got {n}")
-    rng = random.Random(seed)
-
-    def length():
-        return sp.Rational(rng.randint(0, 50), 100)
-
-    dh, masses, coms, inertias = [], [], [], []
-    for _ in range(n):
-        dh.append([length(), length(), sp.pi / 2 * rng.choice([-1, 0, 1]), 0])
-        mass = sp.Rational(rng.randint(5, 100), 10)
-        masses.append(mass)
-        coms.append([sp.Rational(rng.randint(-10, 10), 100) for _ in range(3)])
-        bx, by, bz = (sp.Rational(rng.randint(2, 40), 100) for _ in range(3))
-        box = sp.diag(by**2 + bz**2, bx**2 + bz**2, bx**2 + by**2) * mass / 12
-        rotation = _random_rotation(rng)
-        inertias.append((rotation * box * rotation.T).tolist())
-    return robot_from_rows(f"random {n}-link (seed {seed})", dh, masses, coms, inertias,
-                           gravity=GRAVITY, convention=convention)
 
 
 # --- symbolic parameters --------------------------------------------------------------------------
@@ -835,7 +653,7 @@ def symbolic_robot(robot: Robot, lengths: bool = False) -> Robot:
     parameter_values(robot, lengths))`` gives back ``robot``'s numbers exactly.
 
     Example:
-        >>> from irb140.models import planar_2link
+        >>> from irb140.arms import planar_2link
         >>> symbolic_robot(planar_2link()).parameter_symbols()[:3]
         (XX1, XX2, XY1)
     """
@@ -892,8 +710,7 @@ def to_modified(robot: Robot) -> Robot:
             inertia=tuple(tuple(inertia[r, col] for col in range(3)) for r in range(3)),
         ))
         previous_a, previous_alpha = link.a, link.alpha
-    return Robot(name=f"{robot.name}, modified DH", links=tuple(links), gravity=robot.gravity,
-                 convention="modified")
+    return replace(robot, name=f"{robot.name}, modified DH", links=tuple(links), convention="modified")
 
 
 def dh_table(robot: Robot) -> str:
@@ -915,12 +732,10 @@ def dh_table(robot: Robot) -> str:
                      f"| [{com}] | {diagonal} |")
     return "\n".join(lines)
 
+
 __all__ = [
-    "arte", "ARTE_COMS", "ARTE_DH", "ARTE_INERTIAS", "ARTE_MASSES", "barycentric_parameters", "COMS", "check_real", "CONVENTIONS",
-    "datasheet", "DATASHEET_DH", "dh_table", "exact", "GAZEBO_COMS", "GAZEBO_INERTIAS", "gazebo_irb140",
-    "GAZEBO_JOINT_AXES", "GAZEBO_JOINT_ORIGINS", "GAZEBO_MASSES", "GRAVITY", "inertia_problems", "INERTIAL_NAMES",
-    "inertial_symbols", "INERTIAS", "Link", "MASSES", "NumericLink", "panda", "PANDA_DH", "PANDA_INERTIAS",
-    "PANDA_MASSES", "paper", "PAPER_DH", "parameter_values", "parse_number", "Payload", "payload", "planar_2link",
-    "random_chain", "Robot", "robot_from_rows", "RTB_COMS", "RTB_DH", "RTB_INERTIAS", "rtb_irb140", "RTB_MASSES",
-    "segment_midpoints", "substitution", "symbolic_robot", "to_modified", "whole_number", "with_payload", "zero_pose_frames",
+    "barycentric_parameters", "check_real", "CONVENTIONS", "dh_table", "exact", "exact_vector", "inertia_problems",
+    "INERTIAL_NAMES", "inertial_symbols", "joint_ranges", "joint_speeds", "Link", "NumericLink",
+    "parameter_values", "parse_number", "Payload", "payload", "Robot", "robot_from_rows", "substitution",
+    "symbolic_robot", "to_modified", "whole_number", "with_payload",
 ]

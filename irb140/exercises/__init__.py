@@ -1,0 +1,60 @@
+"""Checkers for the lessons' exercises: one function per exercise, each giving specific feedback.
+
+A checker takes what the student wrote (a function, or a value), compares it with the package's
+own result on a few inputs, and returns a :class:`Feedback`: *not done yet* with a hint while
+the stub is unfilled, *correct* with the largest difference it measured and the tolerance, or
+*not yet right* naming the entry, joint or sample that is off, by how much, and, where it
+recognises one, the typical mistake behind it (each checker knows a few, computed as
+deliberately wrong answers and compared with the student's).
+
+Example:
+    >>> from irb140.exercises import check_critical_path_bound
+    >>> check_critical_path_bound(None, [3.0, 1.0, 1.0, 1.0]).status
+    'not done'
+    >>> print(check_critical_path_bound(2.0, [3.0, 1.0, 1.0, 1.0]))
+    [correct] critical-path bound: 2 (exact: 2, tolerance 1e-09)
+"""
+
+from .feedback import Feedback, grade
+from .lesson01 import check_dh_transform, check_forward_kinematics, DH_SAMPLES, FK_SAMPLES, THREE_LINK_ROWS
+from .lesson02 import check_pendulum_torque, check_rnea, origin_inertia_robot
+from .lesson03 import check_gravity_and_coriolis, check_mass_matrix
+from .lesson04 import check_parfor_results, check_speedup
+from .lesson05 import check_partition, check_partition_by_hand
+from .lesson06 import check_energy, check_power
+from .lesson07 import check_pose_at_target, check_tool_tip, TOOL_TARGET
+from .lesson08 import check_critical_path_bound, check_growth_fit
+from .lesson09 import check_least_squares, check_prediction, check_stacked_regressor
+from .lesson10 import check_friction_power, check_holding_torque, HOLDING_POSES
+
+__all__ = [
+    "Feedback",
+    "grade",
+    "DH_SAMPLES",
+    "check_dh_transform",
+    "THREE_LINK_ROWS",
+    "FK_SAMPLES",
+    "check_forward_kinematics",
+    "origin_inertia_robot",
+    "check_rnea",
+    "check_pendulum_torque",
+    "check_mass_matrix",
+    "check_gravity_and_coriolis",
+    "check_parfor_results",
+    "check_speedup",
+    "check_partition",
+    "check_partition_by_hand",
+    "check_power",
+    "check_energy",
+    "TOOL_TARGET",
+    "check_pose_at_target",
+    "check_tool_tip",
+    "check_growth_fit",
+    "check_critical_path_bound",
+    "check_stacked_regressor",
+    "check_least_squares",
+    "check_prediction",
+    "HOLDING_POSES",
+    "check_holding_torque",
+    "check_friction_power",
+]

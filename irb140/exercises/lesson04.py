@@ -1,0 +1,78 @@
+"""The checkers of lesson 04 (the task list on engines).
+
+Each returns a :class:`irb140.exercises.feedback.Feedback`; see that module for the rules every
+checker follows.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from ..robot import Robot
+from ..tasks import assemble, task_list, TaskResult
+from ..verify import differing_entries
+from .feedback import checked_array, compare, CORRECT, Feedback, NotDone, run_check, WRONG, Wrong
+
+def check_parfor_results(results: Sequence | None, robot: Robot, reference) -> Feedback:
+    """Lesson 04: ``results`` is what mapping :func:`irb140.tasks.run_task` over
+    ``task_list(robot.dof)`` on the engines returned; they must assemble into ``reference`` (the
+    sequentially derived model of the same level)."""
+    exercise = "Algorithm 1's tasks on engines"
+    n = robot.dof
+
+    def body():
+        if results is None or results is Ellipsis:
+            raise NotDone
+        items = list(results)
+        if not items:
+            raise NotDone
+        strangers = [type(r).__name__ for r in items if not isinstance(r, TaskResult)]
+        if strangers:
+            raise Wrong(f"expected TaskResult values (what run_task returns), got {strangers[0]}")
+        expected_tasks = set(task_list(n, "columns")) | set(task_list(n, "entries"))
+        foreign = [r.task.label for r in items if r.task not in expected_tasks]
+        if foreign:
+            raise Wrong(f"task {foreign[0]} is not one of this robot's tasks")
+        labels = [r.task.label for r in items]
+        twice = sorted({label for label in labels if labels.count(label) > 1})
+        try:
+            model = assemble(robot, items, items[0].simplify, "parfor")
+        except ValueError as error:
+            raise Wrong(f"{error} (did you map over every task of task_list(robot.dof)?)") from None
+        differences = differing_entries(model, reference)
+        if differences:
+            return Feedback(exercise, WRONG, f"{len(differences)} entries differ from the sequential model, first "
+                                             f"{differences[0]} (same level? same robot?)", float(len(differences)), 0.0)
+        note = f"; {len(twice)} task(s) computed twice" if twice else ""
+        return Feedback(exercise, CORRECT, f"{len(items)} results assemble into the sequential model exactly "
+                                           f"(0 of {n * (n + 1) // 2 + 2 * n} entries differ){note}", 0.0, 0.0)
+    return run_check(exercise, "Make a load-balanced view of client and map run_task over the tasks; each call "
+                          "needs the robot, the task and the level.", body)
+
+
+def check_speedup(speedup: float | None, efficiency: float | None, sequential_s: float, parallel_s: float,
+                  engines: int, printed_s: float = 0.1) -> Feedback:
+    """Lesson 04: speedup S = T_sequential / T_parallel and efficiency E = S / P from measured times.
+    The lesson prints the times to ``printed_s`` seconds, so a speedup computed from the printed
+    numbers is right: the tolerance is what that rounding can move S by."""
+    exercise = "speedup and efficiency"
+    rounding = (sequential_s / parallel_s) * (printed_s / 2 / sequential_s + printed_s / 2 / parallel_s)
+
+    def body():
+        if any(value is None or value is Ellipsis for value in (speedup, efficiency)):
+            raise NotDone
+        expected_s = sequential_s / parallel_s
+        expected_e = expected_s / engines
+        answer = checked_array([speedup, efficiency], (2,), "(speedup, efficiency)")
+        mistakes = {"T_parallel / T_sequential (the ratio upside down)": [parallel_s / sequential_s,
+                                                                          parallel_s / sequential_s / engines],
+                    "multiplying by the engine count instead of dividing": [expected_s, expected_s * engines]}
+        return compare(exercise, answer, np.array([expected_s, expected_e]), rounding + 1e-9,
+                        lambda i: ("the speedup", "the efficiency")[i[0]], "", mistakes,
+                        f"S = {expected_s:.2f}, E = {expected_e:.2f}; ")
+    return run_check(exercise, "The speedup says how many times faster than sequential; the efficiency is the "
+                          "speedup per engine.", body)
+
+__all__ = ["check_parfor_results", "check_speedup"]

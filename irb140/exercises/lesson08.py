@@ -1,0 +1,63 @@
+"""The checkers of lesson 08 (growth laws).
+
+Each returns a :class:`irb140.exercises.feedback.Feedback`; see that module for the rules every
+checker follows.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from typing import Callable, Sequence
+
+import numpy as np
+
+from ..study.performance import fit_growth
+from .feedback import call_student, checked_array, compare, Feedback, NotDone, own, run_check, Wrong
+
+def check_growth_fit(fit_exponential: Callable | None, n: Sequence[float], seconds: Sequence[float]) -> Feedback:
+    """Lesson 08: ``fit_exponential(n, seconds)`` -> (A, b) of the least-squares fit
+    seconds = A b^n, a straight line through (n, log seconds); compared with
+    :func:`irb140.study.performance.fit_growth` on the same points."""
+    exercise = "exponential growth fit"
+    n, seconds = np.asarray(n, dtype=float), np.asarray(seconds, dtype=float)
+    fit = fit_growth(n, seconds)["exponential"]
+
+    def body():
+        answer = call_student(fit_exponential, n, seconds, forbidden=own("study/performance"))
+        if not isinstance(answer, (tuple, list)) or len(answer) != 2:
+            raise Wrong("return two numbers: (A, b) of seconds = A b^n")
+        answer = checked_array(answer, (2,), "(A, b)")
+        expected = np.array([fit["factor"], fit["base"]])
+        slope, intercept = np.polyfit(n, np.log10(seconds), 1)
+        linear_slope, linear_intercept = np.polyfit(n, seconds, 1)
+        mistakes = {"taking the log10 slope as the base itself (b = 10**slope)": [10 ** intercept, slope],
+                    "np.exp of a log10 slope (mixing logarithm bases)": [np.exp(intercept), np.exp(slope)],
+                    "a straight-line fit of the seconds themselves": [linear_intercept, linear_slope]}
+        return compare(exercise, answer, expected, 1e-6 * float(np.max(np.abs(expected))),
+                        lambda i: ("A", "b")[i[0]], "", mistakes, f"seconds = {expected[0]:.3g} x {expected[1]:.3f}^n; ")
+    return run_check(exercise, "A straight line through (n, log seconds) by np.polyfit; then undo the logarithm "
+                          "for A and b.", body)
+
+
+def check_critical_path_bound(bound: float | None, task_seconds: Sequence[float]) -> Feedback:
+    """Lesson 08 (and 04): the critical-path bound on any speedup, total work divided by the
+    largest task, W / t_max: no schedule finishes before its largest task does."""
+    exercise = "critical-path bound"
+
+    def body():
+        if bound is None or bound is Ellipsis:
+            raise NotDone
+        times = np.asarray(task_seconds, dtype=float)
+        expected = float(times.sum() / times.max())
+        answer = checked_array([bound], (1,), "the bound")
+        mistakes = {"the largest task divided by the work (upside down)": [times.max() / times.sum()],
+                    "the number of tasks (true only if all tasks are equal)": [float(times.size)],
+                    "the work divided by the mean task (that is the number of tasks)": [times.sum() / times.mean()]}
+        result = compare(exercise, answer, np.array([expected]), 1e-9, lambda i: "the bound", "", mistakes)
+        if result.passed:
+            return replace(result, message=f"{float(bound):g} (exact: {expected:g}, tolerance 1e-09)")
+        return result
+    return run_check(exercise, "The work is the sum of the task times; no schedule finishes before its largest "
+                          "task.", body)
+
+__all__ = ["check_growth_fit", "check_critical_path_bound"]

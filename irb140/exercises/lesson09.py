@@ -1,0 +1,87 @@
+"""The checkers of lesson 09 (identification).
+
+Each returns a :class:`irb140.exercises.feedback.Feedback`; see that module for the rules every
+checker follows.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+from .feedback import call_student, checked_array, compare, Feedback, NotDone, own, real_array, run_check, Wrong
+
+def _identification_data(seed: int = 9):
+    """A small identification problem: a base regressor (rows sample by sample) and torques."""
+    rng = np.random.default_rng(seed)
+    n, samples, p = 3, 40, 5
+    Y3 = rng.normal(size=(n, p, samples))
+    beta = rng.uniform(-2, 2, p)
+    tau = np.einsum("ipk,p->ik", Y3, beta) + rng.normal(0, 0.01, (n, samples))
+    return Y3, beta, tau
+
+
+def check_stacked_regressor(stack: Callable | None) -> Feedback:
+    """Lesson 09: ``stack(Y)`` turns the regressor of N samples, shape (n, p, N), into one matrix
+    (n N, p) whose rows go sample by sample (all n joints of sample 1, then of sample 2, ...), the
+    order in which ``tau.T.reshape(-1)`` stacks the torques."""
+    exercise = "stacked regressor"
+    Y3, _, _ = _identification_data()
+    n, p, samples = Y3.shape
+
+    def body():
+        expected = np.moveaxis(Y3, 2, 0).reshape(-1, p)
+        answer = call_student(stack, Y3, forbidden=own("identification"))
+        shaped = real_array(answer, "the stacked regressor")
+        if shaped.shape == (p, n * samples):
+            raise Wrong(f"shape {shaped.shape} is the transpose: one row per joint and sample, one column per parameter")
+        answer = checked_array(answer, expected.shape, "the stacked regressor")
+        mistakes = {"stacking joint by joint (all samples of joint 1, then joint 2): the rows no longer match "
+                    "tau.T.reshape(-1)": np.moveaxis(Y3, 1, 2).reshape(-1, p)}
+        return compare(exercise, answer, expected, 1e-12,
+                        lambda i: f"row {i[0]} (sample {i[0] // n + 1}, joint {i[0] % n + 1}), column {i[1]}", "",
+                        mistakes, "rows sample by sample; ")
+    return run_check(exercise, "Put the samples first (np.moveaxis), then merge samples and joints into rows.", body)
+
+
+def check_least_squares(beta: np.ndarray | None, Yb: np.ndarray, tau: np.ndarray) -> Feedback:
+    """Lesson 09: ``beta``, the least-squares estimate of the base parameters from the stacked base
+    regressor ``Yb`` (n N, r) and the measured torques ``tau`` (n, N)."""
+    exercise = "least-squares estimate"
+
+    def body():
+        if beta is None or beta is Ellipsis:
+            raise NotDone
+        answer = checked_array(beta, (Yb.shape[1],), "beta")
+        measured = np.asarray(tau, dtype=float).T.reshape(-1)
+        expected = np.linalg.lstsq(Yb, measured, rcond=None)[0]
+        wrong_order = np.asarray(tau, dtype=float).reshape(-1)
+        mistakes = {"stacking the torques joint by joint (tau.reshape(-1)) while the regressor goes sample by "
+                    "sample (use tau.T.reshape(-1))": np.linalg.lstsq(Yb, wrong_order, rcond=None)[0],
+                    "Yb.T @ tau without solving the normal equations": Yb.T @ measured}
+        scale = float(np.max(np.abs(expected)))
+        return compare(exercise, answer, expected, 1e-6 * scale, lambda i: f"beta[{i[0]}]", "", mistakes)
+    return run_check(exercise, "Stack the torques as the rows are stacked (sample by sample), then solve in the "
+                          "least-squares sense (np.linalg.lstsq).", body)
+
+
+def check_prediction(predicted: np.ndarray | None, Yb_validation: np.ndarray, beta: np.ndarray, n: int) -> Feedback:
+    """Lesson 09: the torques (n, N) the estimate predicts along the validation trajectory, from
+    its stacked base regressor ``Yb_validation`` (n N, r) and the estimate ``beta``."""
+    exercise = "validation torques"
+
+    def body():
+        if predicted is None or predicted is Ellipsis:
+            raise NotDone
+        flat = Yb_validation @ np.asarray(beta, dtype=float)
+        expected = flat.reshape(-1, n).T
+        answer = checked_array(predicted, expected.shape, "the predicted torques")
+        mistakes = {"reshape(n, N) of rows that go sample by sample (reshape(-1, n).T undoes the stacking)":
+                    flat.reshape(n, -1)}
+        return compare(exercise, answer, expected, 1e-9,
+                        lambda i: f"joint {i[0] + 1}, sample {i[1]}", " N m", mistakes)
+    return run_check(exercise, "Multiply the base regressor by the estimate, then undo the stacking: rows go "
+                          "sample by sample.", body)
+
+__all__ = ["check_stacked_regressor", "check_least_squares", "check_prediction"]

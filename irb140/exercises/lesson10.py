@@ -1,0 +1,69 @@
+"""The checkers of lesson 10 (beyond the paper).
+
+Each returns a :class:`irb140.exercises.feedback.Feedback`; see that module for the rules every
+checker follows.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+from ..arms import datasheet
+from ..drives import drive_train
+from ..kinematics import geometric_jacobian, wrench_torques
+from ..robot import Robot
+from .feedback import call_student, checked_array, compare, Feedback, own_function, run_check
+
+HOLDING_POSES = [(0.0, 0.0, 0.0, 0.0, 0.0, 0.0), (0.3, -0.8, 0.4, 0.2, 0.9, 0.0), (-1.0, 0.5, -1.2, 0.0, -0.4, 1.0)]
+
+
+def check_holding_torque(holding_torque: Callable | None, mass: float = 6.0, robot: Robot | None = None) -> Feedback:
+    """Lesson 10: ``holding_torque(q)`` -> the joint torques (n,) that hold a point load of ``mass``
+    kg at the flange still, tau = Jᵀ F with F = -m g the force the arm exerts on the load (up)."""
+    exercise = "holding torque of a load"
+    robot = robot or datasheet()
+    _, gravity = robot.numeric()
+
+    def body():
+        result = None
+        for q in HOLDING_POSES:
+            J = geometric_jacobian(robot, np.array(q))
+            expected = wrench_torques(robot, np.array(q), -mass * gravity)
+            answer = checked_array(call_student(holding_torque, np.array(q), forbidden=own_function("kinematics", "wrench_torques")),
+                            (robot.dof,), "the torques")
+            mistakes = {"F = m g (the load's weight, pointing down) instead of the force the arm exerts on it":
+                        -expected,
+                        "the angular rows of J used for the force (J[3:] instead of J[:3])":
+                        J[3:].T @ (-mass * gravity),
+                        "g = 1 (the mass alone as the force)": expected / np.linalg.norm(gravity)}
+            result = compare(exercise, answer, expected, 1e-9,
+                              lambda i: f"joint {i[0] + 1} at q = {list(q)}", " N m", mistakes)
+            if not result.passed:
+                return result
+        return result
+    return run_check(exercise, "The torques are J transposed times the force the arm exerts on the load; which "
+                          "rows of J belong to a force?", body)
+
+
+def check_friction_power(friction_power: Callable | None, drives=None) -> Feedback:
+    """Lesson 10: ``friction_power(qd)`` -> the power friction takes from the joints, summed, at each
+    sample (N,): sum_i F_i(qd_i) qd_i >= 0, with F from ``drives.friction``."""
+    exercise = "power lost to friction"
+    drives = drives or drive_train(3, viscous=[4.0, 2.0, 1.0], coulomb=[2.0, 1.0, 0.5])
+    rng = np.random.default_rng(10)
+    qd = rng.uniform(-2, 2, (drives.dof, 50))
+
+    def body():
+        F = drives.friction(qd)
+        expected = (F * qd).sum(axis=0)
+        answer = checked_array(call_student(friction_power, qd), (qd.shape[1],), "the power per sample")
+        viscous = np.array([d.viscous for d in drives.drives])[:, None]
+        mistakes = {"the viscous part alone (F_v qd^2), without Coulomb friction": (viscous * qd**2).sum(axis=0),
+                    "F qd of joint 1 alone, not summed over the joints": F[0] * qd[0]}
+        return compare(exercise, answer, expected, 1e-9, lambda i: f"sample {i[0]}", " W", mistakes,
+                        f"never negative (smallest {expected.min():.3f} W); ")
+    return run_check(exercise, "Multiply each joint's friction by its rate, then add the joints.", body)
+
+__all__ = ["HOLDING_POSES", "check_holding_torque", "check_friction_power"]
