@@ -16,10 +16,14 @@ last axis) and checks its input.
 
 from __future__ import annotations
 
+import ctypes
+import hashlib
+import json
 import re
 import warnings
-from dataclasses import dataclass
-from typing import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Sequence
 
 import numpy as np
 import sympy as sp
@@ -27,11 +31,11 @@ from sympy.printing.c import C99CodePrinter
 from sympy.printing.numpy import NumPyPrinter
 
 from .kinematics import check_joint_array, link_constants
-from .native import compile_library, CompilerMissing, load_compiled
+from .native import compile_library, CompilerMissing, load_compiled, load_single
 from .ring import TrigRing
 from .robot import Robot
 from .rnea import rnea_generic
-from .symbols import joint_symbols
+from .symbols import joint_symbols, model_entries
 
 
 @dataclass(frozen=True)
@@ -296,6 +300,71 @@ def c_source(name: str, program: Program, n: int, shape: tuple[int, ...]) -> str
     return "\n".join(lines)
 
 
+FLOAT64 = np.dtype(np.float64)
+def accel_source(n: int) -> str:
+    """C source of ``long accel_single(in, out)``: forward dynamics of one state in one call,
+    qdd = M(q)^-1 (tau - C(q, qd) qd - G(q)) with ``in`` = (q, qd, tau) one after the other. It
+    uses the library's ``M_single``, ``Cqd_single`` and ``G_single`` and solves by a Cholesky
+    factorisation M = L L^T (M is symmetric positive definite for a physical arm); it returns the
+    number of bad inputs, or -1 when M(q) is not positive definite. ``rk4_single(in, h, out)`` is
+    one Runge-Kutta step of ``h`` seconds with the torque held, from four such calls."""
+    return f"""
+long accel_single(const double *restrict in, double *restrict out) {{
+    double M[{n * n}], cqd[{n}], g[{n}], b[{n}];
+    long bad = M_single(in, M) + Cqd_single(in, cqd) + G_single(in, g);
+    if (bad) return bad;
+    for (int i = 0; i < {n}; ++i) b[i] = in[{2 * n} + i] - cqd[i] - g[i];
+    for (int j = 0; j < {n}; ++j) {{  /* L overwrites M's lower triangle */
+        double d = M[j * {n} + j];
+        for (int k = 0; k < j; ++k) d -= M[j * {n} + k] * M[j * {n} + k];
+        if (!(d > 0.0)) return -1;
+        d = sqrt(d);
+        M[j * {n} + j] = d;
+        for (int i = j + 1; i < {n}; ++i) {{
+            double s = M[i * {n} + j];
+            for (int k = 0; k < j; ++k) s -= M[i * {n} + k] * M[j * {n} + k];
+            M[i * {n} + j] = s / d;
+        }}
+    }}
+    for (int i = 0; i < {n}; ++i) {{  /* L y = b */
+        double s = b[i];
+        for (int k = 0; k < i; ++k) s -= M[i * {n} + k] * b[k];
+        b[i] = s / M[i * {n} + i];
+    }}
+    for (int i = {n - 1}; i >= 0; --i) {{  /* L^T x = y */
+        double s = b[i];
+        for (int k = i + 1; k < {n}; ++k) s -= M[k * {n} + i] * out[k];
+        out[i] = s / M[i * {n} + i];
+    }}
+    return 0;
+}}
+
+/* one classical Runge-Kutta step of h seconds with the torque held (a zero-order hold):
+   in = (q, qd, tau), out = (q, qd) after the step */
+long rk4_single(const double *restrict in, double h, double *restrict out) {{
+    double s[{3 * n}], a1[{n}], a2[{n}], a3[{n}], a4[{n}];
+    const double *q = in, *qd = in + {n};
+    long bad = accel_single(in, a1);
+    for (int i = 0; i < {n}; ++i) {{ s[i] = q[i] + 0.5 * h * qd[i]; s[{n} + i] = qd[i] + 0.5 * h * a1[i]; s[{2 * n} + i] = in[{2 * n} + i]; }}
+    if (!bad) bad = accel_single(s, a2);
+    double qd2[{n}];
+    for (int i = 0; i < {n}; ++i) qd2[i] = s[{n} + i];
+    for (int i = 0; i < {n}; ++i) {{ s[i] = q[i] + 0.5 * h * qd2[i]; s[{n} + i] = qd[i] + 0.5 * h * a2[i]; }}
+    if (!bad) bad = accel_single(s, a3);
+    double qd3[{n}];
+    for (int i = 0; i < {n}; ++i) qd3[i] = s[{n} + i];
+    for (int i = 0; i < {n}; ++i) {{ s[i] = q[i] + h * qd3[i]; s[{n} + i] = qd[i] + h * a3[i]; }}
+    if (!bad) bad = accel_single(s, a4);
+    if (bad) return bad;
+    for (int i = 0; i < {n}; ++i) {{
+        out[i] = q[i] + h / 6.0 * (qd[i] + 2.0 * qd2[i] + 2.0 * qd3[i] + s[{n} + i]);
+        out[{n} + i] = qd[i] + h / 6.0 * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i]);
+    }}
+    return 0;
+}}
+"""
+
+
 ARGUMENTS = {"M": ("q",), "G": ("q",), "Cqd": ("q", "qd"), "tau": ("q", "qd", "qdd")}
 CHUNK = 2048  # samples per NumPy evaluation of a large batch
 
@@ -307,7 +376,8 @@ class NumericDynamics:
     ``M(q)`` -> (n, n[, N]); ``Cqd(q, qd)``, ``G(q)`` -> (n[, N]), evaluating the model's own
     expressions; ``tau(q, qd, qdd)`` -> (n[, N]), the RNEA's straight-line program (fast; checked
     against M qdd + Cqd + G by :func:`irb140.verify.check_model`).
-    ``sources`` holds the generated code and ``operation_counts`` its size after CSE.
+    ``sources`` holds the code generated in this process (none when a cached library was found)
+    and ``operation_counts`` its size after CSE.
     """
 
     dof: int
@@ -315,15 +385,17 @@ class NumericDynamics:
     sources: dict
     operation_counts: dict
     backend: str = "numpy"
+    model: Any = field(default=None, repr=False, compare=False)  # for what is generated on first use (C)
 
     def _call(self, name: str, *arrays):
+        if self.backend == "c":  # float64 arrays of one shape go straight in (the C code checks NaN and inf)
+            first = arrays[0]
+            if (type(first) is np.ndarray and first.dtype is FLOAT64 and 0 < first.ndim < 3 and first.shape[0] == self.dof
+                    and all(type(a) is np.ndarray and a.dtype is FLOAT64 and a.shape == first.shape for a in arrays[1:])):
+                out = self.functions[name](*arrays)
+                if out is not None:
+                    return out
         names = ARGUMENTS[name]
-        if self.backend == "c" and len({np.shape(a) for a in arrays}) == 1 and all(
-                type(a) is np.ndarray and a.dtype == np.float64 and a.ndim in (1, 2) and a.shape[0] == self.dof
-                for a in arrays):
-            out = self.functions[name](*arrays)  # the C code checks for NaN and infinity itself
-            if out is not None:
-                return out
         checked = [check_joint_array(a, self.dof, label) for a, label in zip(arrays, names)]
         if len({a.shape for a in checked}) > 1:
             raise ValueError(f"{', '.join(names)}: shapes differ ({[a.shape for a in checked]}); give equal shapes")
@@ -355,21 +427,58 @@ class NumericDynamics:
         """Inverse dynamics tau = M qdd + C qd + G, by the RNEA's straight-line program."""
         return self._call("tau", q, qd, qdd)
 
+    def accel(self, q, qd, tau):
+        """Forward dynamics of one state, qdd = M(q)^-1 (tau - C(q, qd) qd - G(q)), (n,): with the
+        C backend one compiled call (M, C qd, G and a Cholesky solve); else NumPy's solve."""
+        function = self.functions.get("accel")
+        if function is not None:
+            args = [q, qd, tau]
+            if all(type(a) is np.ndarray and a.dtype is FLOAT64 and a.shape == (self.dof,) for a in args):
+                out = function(*args)
+                if out is not None:
+                    return out
+        q, qd, tau = (check_joint_array(a, self.dof, label) for a, label in ((q, "q"), (qd, "qd"), (tau, "tau")))
+        if not (q.shape == qd.shape == tau.shape == (self.dof,)):
+            raise ValueError(f"q, qd, tau: one state each, shape ({self.dof},); got {q.shape}, {qd.shape}, {tau.shape}")
+        try:
+            return np.linalg.solve(self.M(q), tau - self.Cqd(q, qd) - self.G(q))
+        except np.linalg.LinAlgError:
+            raise ValueError(f"M(q) is not positive definite at q = {q.round(4).tolist()}: no forward dynamics "
+                             "(a massless link needs rotor inertia, irb140.drives)") from None
 
-def numeric_dynamics(model, backend: str = "numpy") -> NumericDynamics:
-    """Generate the numeric functions of a :class:`irb140.dynamics_model.DynamicsModel`: M, Cqd and G
-    from the model's own expressions, tau from the RNEA's straight-line program.
+    def rk4_step(self, q, qd, tau, step: float):
+        """One classical Runge-Kutta step of ``step`` seconds from (q, qd) with ``tau`` held over it:
+        the new (q, qd). One compiled call with the C backend (four forward dynamics); None where
+        the backend has none, or the state or M(q) is bad (the caller then takes the NumPy route,
+        which says what is wrong)."""
+        function = self.functions.get("rk4")
+        if function is None:
+            return None
+        out = function(q, qd, tau, float(step))
+        return None if out is None else (out[:self.dof], out[self.dof:])
 
-    ``backend="numpy"`` (always available) evaluates the generated expressions on arrays;
-    ``backend="c"`` compiles the same expressions as C (cached after the first build, OpenMP when
-    the compiler has it). Without a working C compiler it says so once (a warning) and falls back
-    to NumPy; ``NumericDynamics.backend`` tells which one is in use.
-    """
-    if backend not in BACKENDS:
-        raise ValueError(f"backend: {backend!r} is not available; use one of {BACKENDS}")
-    if model.robot.is_symbolic:
-        raise ValueError(f"robot {model.robot.name!r} has symbolic parameters; numeric functions need numbers: "
-                         "substitute them first (DynamicsModel.subs)")
+    def C(self, q, qd):
+        """The Coriolis matrix C(q, qd), (n, n[, N]), with C qd = Cqd and dM/dt - 2C skew-symmetric
+        (:meth:`irb140.dynamics_model.DynamicsModel.coriolis_matrix`; beyond the paper). NumPy
+        code generated from the canonical terms on the first call, whatever the backend."""
+        if "C" not in self.functions:
+            if self.model is None:
+                raise ValueError("C: these functions were made without their model; use model.numeric()")
+            trig, matrix = self.model.coriolis_ring()
+            n = self.dof
+            program = polynomial_program(trig, [matrix[i][j] for i in range(n) for j in range(n)], inputs=("q", "qd"))
+            self.sources["C"] = numpy_source("C", program, n, (n, n))
+            self.operation_counts["C"] = program.operation_count
+            self.functions["C"] = compile_source(self.sources["C"], "C")
+        q, qd = check_joint_array(q, self.dof, "q"), check_joint_array(qd, self.dof, "qd")
+        if q.shape != qd.shape:
+            raise ValueError(f"q, qd: shapes differ ({q.shape}, {qd.shape}); give equal shapes")
+        return self.functions["C"](q, qd)
+
+
+def model_programs(model) -> dict:
+    """name -> (Program, output shape) of M, G, C qd (from the canonical terms when the model has
+    them, else from its expressions) and tau (the RNEA's straight-line program)."""
     n = model.dof
     if model.polynomials is not None:  # canonical: from the terms themselves
         trig, poly = model.robot.ring(), model.polynomials
@@ -386,24 +495,88 @@ def numeric_dynamics(model, backend: str = "numpy") -> NumericDynamics:
             "Cqd": (expression_program(list(model.Cqd), model.q, inputs=("q", "qd")), (n,)),
         }
     programs["tau"] = (rnea_program(model.robot), (n,))
-    counts = {name: program.operation_count for name, (program, _) in programs.items()}
+    return programs
+
+
+_GENERATOR_FILES = (Path(__file__), Path(__file__).with_name("native.py"))
+
+
+def model_fingerprint(model) -> str:
+    """What a model's compiled library is, without generating it: a hash of the generator's own
+    code (this module and :mod:`irb140.native`), the robot (every parameter), the level and the
+    model's terms (or expressions). Two models with one fingerprint give the same C source."""
+    digest = hashlib.sha256()
+    for path in _GENERATOR_FILES:
+        digest.update(path.read_bytes())
+    digest.update(model.robot.key().encode())
+    digest.update(model.simplify.encode())
+    if model.polynomials is not None:
+        trig = model.robot.ring()
+        for key in model_entries(model.dof):
+            digest.update(repr((key, trig.to_terms(model.polynomials[key]))).encode())
+    else:
+        for matrix in (model.M, model.Cqd, model.G):
+            digest.update(sp.srepr(matrix).encode())
+    return "model:" + digest.hexdigest()
+
+
+def _counts_source(counts: dict) -> str:
+    """The operation counts, kept in the library so that a cached one can report them."""
+    text = json.dumps(counts, sort_keys=True).replace('"', '\\"')
+    return f'\nconst char *irb140_counts(void) {{ return "{text}"; }}\n'
+
+
+def _library_counts(library) -> dict:
+    function = library.irb140_counts
+    function.argtypes, function.restype = [], ctypes.c_char_p
+    return json.loads(function().decode())
+
+
+def numeric_dynamics(model, backend: str = "numpy") -> NumericDynamics:
+    """Generate the numeric functions of a :class:`irb140.dynamics_model.DynamicsModel`: M, Cqd and G
+    from the model's own expressions, tau from the RNEA's straight-line program.
+
+    ``backend="numpy"`` (always available) evaluates the generated expressions on arrays;
+    ``backend="c"`` compiles the same expressions as C (cached after the first build, OpenMP when
+    the compiler has it). Without a working C compiler it says so once (a warning) and falls back
+    to NumPy; ``NumericDynamics.backend`` tells which one is in use.
+    """
+    if backend not in BACKENDS:
+        raise ValueError(f"backend: {backend!r} is not available; use one of {BACKENDS}")
+    if model.robot.is_symbolic:
+        raise ValueError(f"robot {model.robot.name!r} has symbolic parameters; numeric functions need numbers: "
+                         "substitute them first (DynamicsModel.subs)")
+    n = model.dof
     if backend == "c":
-        source = C_HEADER + "\n" + "\n".join(
-            c_source(name, program, n, shape) for name, (program, shape) in programs.items())
+        counts: dict = {}
+        generated: dict = {}
+
+        def source() -> str:  # called only when the library is not in the cache yet
+            programs = model_programs(model)
+            counts.update({name: program.operation_count for name, (program, _) in programs.items()})
+            generated["c"] = (C_HEADER + "\n" + "\n".join(c_source(name, program, n, shape)
+                                                          for name, (program, shape) in programs.items())
+                              + accel_source(n) + _counts_source(counts))
+            return generated["c"]
         try:
-            library = compile_library(source)  # opened and checked
+            library = compile_library(source, key=model_fingerprint(model))  # opened and checked
         except CompilerMissing as error:
             warnings.warn(f"compiled backend unavailable ({error}); using the numpy backend", stacklevel=2)
         else:
-            functions = {name: load_compiled(library, name, len(program.inputs), n, shape)
-                         for name, (program, shape) in programs.items()}
-            return NumericDynamics(n, functions, {"c": source}, counts, "c")
+            shapes = {"M": (n, n), "G": (n,), "Cqd": (n,), "tau": (n,)}
+            functions = {name: load_compiled(library, name, len(ARGUMENTS[name]), n, shape)
+                         for name, shape in shapes.items()}
+            functions["accel"] = load_single(library, "accel", 3, n, (n,))
+            functions["rk4"] = load_single(library, "rk4", 3, n, (2 * n,), scalars=1)
+            return NumericDynamics(n, functions, generated, counts or _library_counts(library), "c", model)
+    programs = model_programs(model)
+    counts = {name: program.operation_count for name, (program, _) in programs.items()}
     sources = {name: numpy_source(name, program, n, shape) for name, (program, shape) in programs.items()}
     functions = {name: compile_source(source, name) for name, source in sources.items()}
-    return NumericDynamics(n, functions, sources, counts, "numpy")
+    return NumericDynamics(n, functions, sources, counts, "numpy", model)
 
 __all__ = [
-    "ARGUMENTS", "BACKENDS", "C_BLOCK", "C_HEADER", "c_source", "check_symbols", "CHUNK", "compile_source",
+    "accel_source", "ARGUMENTS", "BACKENDS", "C_BLOCK", "C_HEADER", "c_source", "check_symbols", "CHUNK", "compile_source",
     "expression_program", "numeric_dynamics", "NumericDynamics", "numpy_source", "polynomial_program", "Program",
     "rnea_program",
     "SUM_CHUNK",

@@ -48,8 +48,9 @@ class DynamicsModel:
     canonical level, the number of terms of the canonical polynomials). A canonical model also
     keeps its ``polynomials`` (elements of :class:`irb140.ring.TrigRing` keyed by
     :func:`irb140.symbols.model_entries`: ``("M", i, j)`` for i >= j, ``("Cqd", i)``, ``("G", i)``);
-    its SymPy matrices are built from them when first used. A model given explicit matrices (``dataclasses.replace(model, Cqd=...)``) drops the polynomials, so the two never
-    disagree.
+    its SymPy matrices are built from them when first used. A model given explicit matrices
+    (``dataclasses.replace(model, Cqd=...)``) drops the polynomials, so the two never disagree.
+    :meth:`numeric` is made once per backend and kept with the model.
 
     Attributes
     ----------
@@ -87,6 +88,12 @@ class DynamicsModel:
     timings: dict = field(default_factory=dict)
     sizes: dict = field(default_factory=dict)
     polynomials: dict | None = field(default=None, repr=False, compare=False)
+    _numeric: dict = field(default_factory=dict, init=False, repr=False, compare=False)  # backend -> functions
+
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        state["_numeric"] = {}  # compiled functions stay in their process
+        return state
 
     def __post_init__(self):
         given = [self.__dict__.get(f"_{name}") is not None for name in ("M", "Cqd", "G")]
@@ -126,20 +133,31 @@ class DynamicsModel:
         M = [[M[i][j] if i >= j else M[j][i] for j in range(n)] for i in range(n)]
         return trig, M, [to_ring(x) for x in self.Cqd], [to_ring(x) for x in self.G]
 
-    def christoffel(self) -> list[list[list[sp.Expr]]]:
-        """Christoffel symbols of the first kind, Gamma[i][j][k] = 1/2 (dM_ij/dq_k + dM_ik/dq_j - dM_jk/dq_i)."""
+    def _christoffel_ring(self):
         trig, M, _, _ = self.canonical_ring()
         n = self.dof
         dM = [[[trig.diff_q(M[i][j], k) for k in range(n)] for j in range(n)] for i in range(n)]
-        return [[[trig.to_expr((dM[i][j][k] + dM[i][k][j] - dM[j][k][i]) / 2, self.q, self.qd, self.qdd)
-                  for k in range(n)] for j in range(n)] for i in range(n)]
+        return trig, [[[(dM[i][j][k] + dM[i][k][j] - dM[j][k][i]) / 2 for k in range(n)] for j in range(n)]
+                      for i in range(n)]
+
+    def christoffel(self) -> list[list[list[sp.Expr]]]:
+        """Christoffel symbols of the first kind, Gamma[i][j][k] = 1/2 (dM_ij/dq_k + dM_ik/dq_j - dM_jk/dq_i)."""
+        trig, gamma = self._christoffel_ring()
+        return [[[trig.to_expr(g, self.q, self.qd, self.qdd) for g in row] for row in plane] for plane in gamma]
+
+    def coriolis_ring(self) -> tuple[TrigRing, list[list]]:
+        """C(q, qd) as canonical ring elements, C_ij = sum_k Gamma_ijk qd_k (see :meth:`coriolis_matrix`)."""
+        trig, gamma = self._christoffel_ring()
+        n = self.dof
+        return trig, [[sum((gamma[i][j][k] * trig.qd[k] for k in range(n)), trig.zero) for j in range(n)]
+                      for i in range(n)]
 
     def coriolis_matrix(self) -> sp.Matrix:
         """C(q, qd) with C_ij = sum_k Gamma_ijk qd_k (beyond the paper): C qd equals Cqd and
         dM/dt - 2C is skew-symmetric for this choice. Canonical form."""
-        gamma = self.christoffel()
+        trig, C = self.coriolis_ring()
         n = self.dof
-        return sp.Matrix(n, n, lambda i, j: sp.expand(sum(gamma[i][j][k] * self.qd[k] for k in range(n))))
+        return sp.Matrix(n, n, lambda i, j: trig.to_expr(C[i][j], self.q, self.qd, self.qdd))
 
     def subs(self, values: dict) -> "DynamicsModel":
         """The model with numbers for its symbolic parameters: that of ``robot.subs(values)``.
@@ -160,8 +178,12 @@ class DynamicsModel:
                        G=self.G.applyfunc(sub), polynomials=None)
 
     def numeric(self, backend: str = "numpy"):
-        """Fast numeric callables M(q), Cqd(q, qd), G(q), tau(q, qd, qdd) (the matlabFunction step)."""
-        return numeric_dynamics(self, backend=backend)
+        """Fast numeric callables M(q), Cqd(q, qd), G(q), tau(q, qd, qdd) and the Coriolis matrix
+        C(q, qd) (the matlabFunction step), made on the first call for each backend and kept with
+        the model: later calls return the same functions at once."""
+        if backend not in self._numeric:
+            self._numeric[backend] = numeric_dynamics(self, backend=backend)
+        return self._numeric[backend]
 
     def with_drives(self, drives: DriveTrain) -> "DrivenModel":
         """This model with a drive train's terms (beyond the paper): see :class:`DrivenModel`."""

@@ -17,6 +17,7 @@ import os
 import shutil
 import subprocess
 import tempfile
+import threading
 import warnings
 from pathlib import Path
 from typing import Callable
@@ -92,9 +93,14 @@ def _open_checked(library: Path, identity: str):
     return handle if says == identity.encode() else None
 
 
-def compile_library(source: str, directory: Path | None = None):
+def compile_library(source: str | Callable[[], str], directory: Path | None = None, key: str | None = None):
     """Build ``source`` into a shared library once, cached by a hash of source, flags, compiler and
     processor; returns the opened library (a ``ctypes.CDLL``).
+
+    ``key`` stands for the source in that hash when the caller has a cheaper statement of what the
+    source will be (a fingerprint of the model and of the generator); ``source`` may then be a
+    function that writes it, called only when the library must be built, so a cached library is
+    found without generating its code.
 
     The library carries that hash as its identity, checked before it is opened (a file without it
     is never opened, so a foreign library's code never runs) and after (a library of another
@@ -106,14 +112,19 @@ def compile_library(source: str, directory: Path | None = None):
     compiler = find_compiler()
     if compiler is None:
         raise CompilerMissing("no C compiler found (set CC, or install gcc)")
-    identity = library_identity(source, compiler)
-    source = source + "\n" + _identity_source(identity)
+    if key is None and callable(source):
+        source = source()
+    identity = library_identity(source if key is None else key, compiler)
+
+    def full_source() -> str:
+        return (source() if callable(source) else source) + "\n" + _identity_source(identity)
+
     directory = Path(directory or cache_dir() / "compiled")
     problem = private_folder_problem(directory)
     if problem is not None:
         warnings.warn(f"not caching the compiled library: {problem}; building it privately", stacklevel=3)
         with tempfile.TemporaryDirectory(prefix="irb140-compiled-") as private:
-            return _build(source, compiler, Path(private) / "library.so", identity)  # stays mapped once opened
+            return _build(full_source(), compiler, Path(private) / "library.so", identity)  # stays mapped once opened
     library = directory / f"irb140_{identity.rsplit(':', 1)[1]}.so"
     if os.path.lexists(library):
         handle = _open_checked(library, identity)
@@ -121,7 +132,7 @@ def compile_library(source: str, directory: Path | None = None):
             return handle
         with contextlib.suppress(OSError):
             library.unlink()  # not ours, another model's, or damaged: build it again
-    return _build(source, compiler, library, identity)
+    return _build(full_source(), compiler, library, identity)
 
 
 BUILD_PREFIX = ".build."  # work folders: .build.<pid>.<random>, removed by the next build once <pid> is gone
@@ -171,27 +182,53 @@ def _build(source: str, compiler: str, library: Path, identity: str):
     raise CompilerMissing(f"{compiler} could not build the generated code: {errors[-1]}")
 
 
-def load_compiled(handle, name: str, inputs: int, n: int, shape: tuple[int, ...]) -> Callable:
-    """A Python function calling ``name`` from the opened library ``handle`` on float64 arrays of
-    shape (n,) or (n, N); it returns None when an input holds NaN or infinity (the caller then
-    says which)."""
-    batch_function, single_function = getattr(handle, name), getattr(handle, f"{name}_single")
-    batch_function.argtypes = [ctypes.c_void_p] * (inputs + 1) + [ctypes.c_long]
-    single_function.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
-    batch_function.restype = single_function.restype = ctypes.c_long
+def load_single(handle, name: str, inputs: int, n: int, shape: tuple[int, ...], scalars: int = 0) -> Callable:
+    """A Python function calling ``name_single(in, [scalars,] out)`` from the opened library
+    ``handle`` for one sample: ``inputs`` float64 arrays of shape (n,) packed one after the other
+    in ``in``, then ``scalars`` doubles, the result of ``shape`` read from ``out``. It returns None
+    when the C code reports a bad input (non-zero), else a new array.
+
+    The inputs are copied into a buffer made once, whose address is known, and the result out of
+    another: each ``ndarray.ctypes.data`` costs about 1.5 us here, a bare ctypes call 0.5 us.
+    The buffers are per thread, so that threads calling the same function never share one.
+    """
+    function = getattr(handle, f"{name}_single")
+    function.argtypes = [ctypes.c_void_p] + [ctypes.c_double] * scalars + [ctypes.c_void_p]
+    function.restype = ctypes.c_long
+    buffers = threading.local()
 
     def call(*arrays):
-        if arrays[0].ndim == 1:  # one sample: one packed input, two pointers, for a short call
-            packed = np.concatenate(arrays)
-            out = np.empty(shape)
-            bad = single_function(packed.ctypes.data, out.ctypes.data)
-        else:
-            arrays = [np.ascontiguousarray(a, dtype=np.float64) for a in arrays]
-            out = np.empty(shape + arrays[0].shape[1:])
-            bad = batch_function(*[a.ctypes.data for a in arrays], out.ctypes.data, arrays[0].shape[1])
+        if not hasattr(buffers, "packed"):
+            buffers.packed, buffers.out = np.empty(inputs * n), np.empty(shape)
+            buffers.addresses = (ctypes.c_void_p(buffers.packed.ctypes.data), ctypes.c_void_p(buffers.out.ctypes.data))
+            buffers.views = [buffers.packed[k * n:(k + 1) * n] for k in range(inputs)]
+        for view, array in zip(buffers.views, arrays):
+            view[:] = array
+        packed, out = buffers.addresses
+        return None if function(packed, *arrays[inputs:], out) else buffers.out.copy()
+
+    return call
+
+
+def load_compiled(handle, name: str, inputs: int, n: int, shape: tuple[int, ...]) -> Callable:
+    """A Python function calling ``name`` from the opened library ``handle`` on float64 arrays of
+    shape (n,) (through :func:`load_single`) or (n, N); it returns None when an input holds NaN or
+    infinity (the caller then says which)."""
+    batch_function = getattr(handle, name)
+    batch_function.argtypes = [ctypes.c_void_p] * (inputs + 1) + [ctypes.c_long]
+    batch_function.restype = ctypes.c_long
+    single = load_single(handle, name, inputs, n, shape)
+
+    def call(*arrays):
+        if arrays[0].ndim == 1:
+            return single(*arrays)
+        arrays = [np.ascontiguousarray(a, dtype=np.float64) for a in arrays]
+        out = np.empty(shape + arrays[0].shape[1:])
+        bad = batch_function(*[a.ctypes.data for a in arrays], out.ctypes.data, arrays[0].shape[1])
         return None if bad else out
 
     return call
 
 
-__all__ = ["BUILD_PREFIX", "C_FLAGS", "CompilerMissing", "compile_library", "find_compiler", "library_identity", "load_compiled", "remove_stale_builds"]
+__all__ = ["BUILD_PREFIX", "C_FLAGS", "CompilerMissing", "compile_library", "find_compiler", "library_identity",
+           "load_compiled", "load_single", "remove_stale_builds"]

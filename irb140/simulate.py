@@ -132,6 +132,130 @@ class Simulation:
     message: str
 
 
+def accelerations(numeric, q, qd, tau) -> np.ndarray:
+    """Forward dynamics of one state, qdd = M(q)^-1 (tau - C(q, qd) qd - G(q) - F(qd)) (eq. 1 solved
+    for qdd; F is ``numeric.F`` when ``numeric`` has drives, else 0): one compiled call with the C
+    backend (:meth:`irb140.codegen.NumericDynamics.accel`, a Cholesky solve), NumPy's solve otherwise.
+
+    Parameters
+    ----------
+    numeric : NumericDynamics or DrivenDynamics
+        ``model.numeric()``, or it with drives (:func:`irb140.drives.with_drives`).
+    q, qd, tau : array_like, shape (n,)
+        Joint angles (rad), rates (rad/s), applied torques (N m).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+        The joint accelerations (rad/s^2).
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> from irb140.derivation import derive
+    >>> numeric = derive(planar_2link()).numeric()
+    >>> accelerations(numeric, [0.0, 0.0], [0.0, 0.0], numeric.G([0.0, 0.0])).round(12).tolist()  # held
+    [0.0, 0.0]
+    """
+    if not hasattr(numeric, "F") and hasattr(numeric, "accel"):
+        return numeric.accel(q, qd, tau)  # the C backend: one compiled call
+    q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
+    friction = numeric.F(qd) if hasattr(numeric, "F") else 0.0
+    return np.linalg.solve(numeric.M(q), np.asarray(tau, dtype=float) - numeric.Cqd(q, qd) - numeric.G(q) - friction)
+
+
+INTEGRATORS = ("rk4", "semi-implicit-euler")
+
+
+def fixed_step(numeric, q0, qd0, duration: float, step: float, torque: Callable | None = None,
+               method: str = "rk4") -> Simulation:
+    """Forward dynamics at a fixed step, as a control loop runs: at each step the torque is computed
+    once from the state (``torque(t, q, qd)``, the controller) and held over the step (a zero-order
+    hold), then the state is advanced by ``method``.
+
+    ``"rk4"``: the classical fourth-order Runge-Kutta step (error O(step^4): halving the step cuts
+    a free swing's energy drift about 16 times). ``"semi-implicit-euler"`` (symplectic Euler, for
+    teaching): qd += step qdd(q, qd), then q += step qd with the *new* rate; first order, but its
+    energy error stays bounded instead of drifting.
+
+    Parameters
+    ----------
+    numeric : NumericDynamics or DrivenDynamics
+        ``model.numeric()`` (friction included when it has drives).
+    q0, qd0 : array_like, shape (n,)
+        The initial state (rad, rad/s).
+    duration : float
+        Seconds to simulate.
+    step : float
+        The step (s), e.g. 0.001 for a 1 kHz loop.
+    torque : callable, optional
+        ``torque(t, q, qd)`` -> the torques to hold over the step (N m); default zero: a free swing.
+    method : {"rk4", "semi-implicit-euler"}
+
+    Returns
+    -------
+    Simulation
+        The state at every step (``t``, ``q``, ``qd``) and the torque held from it (``tau``).
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> from irb140.derivation import derive
+    >>> swing = fixed_step(derive(planar_2link()).numeric(), [0.0, 0.0], [0.0, 0.0], 0.5, 0.01)
+    >>> swing.q.shape, bool(swing.q[0, -1] < 0)
+    ((2, 51), True)
+    """
+    n = numeric.dof
+    q, qd = check_joint_array(q0, n, "q0").copy(), check_joint_array(qd0, n, "qd0").copy()
+    if q.ndim != 1 or qd.ndim != 1:
+        raise ValueError(f"q0, qd0: one state of shape ({n},) each")
+    if method not in INTEGRATORS:
+        raise ValueError(f"method: {method!r} is not one of {INTEGRATORS}")
+    for value, name in ((duration, "duration"), (step, "step")):
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) or not (
+                np.isfinite(value) and value > 0):
+            raise ValueError(f"{name}: {value!r} s must be a positive number of seconds")
+    steps = int(round(duration / step))
+    if steps < 1:
+        raise ValueError(f"step: {step} s is longer than the duration {duration} s")
+    if steps > 10_000_000:
+        raise ValueError(f"step: {steps} steps of {step} s; give a longer step or a shorter duration")
+    applied = torque or (lambda t, q, qd: np.zeros(n))
+    # the C backend does a whole RK4 step in one call (no drives: their friction is not compiled)
+    compiled_rk4 = getattr(numeric, "rk4_step", None) if method == "rk4" and not hasattr(numeric, "F") else None
+    t = np.arange(steps + 1) * step
+    qs, qds, taus = np.empty((n, steps + 1)), np.empty((n, steps + 1)), np.empty((n, steps + 1))
+    for k in range(steps + 1):
+        qs[:, k], qds[:, k] = q, qd
+        tau = np.asarray(applied(t[k], q, qd), dtype=float)
+        if tau.shape != (n,):
+            raise ValueError(f"torque: the controller returned shape {tau.shape} at t = {t[k]:.4f} s; "
+                             f"return one torque per joint, shape ({n},)")
+        taus[:, k] = tau
+        if k == steps:
+            break
+        compiled = compiled_rk4 and compiled_rk4(q, qd, tau, step)
+        if compiled is not None:
+            q, qd = compiled
+        elif method == "rk4":
+            a1 = accelerations(numeric, q, qd, tau)
+            q2, qd2 = q + 0.5 * step * qd, qd + 0.5 * step * a1
+            a2 = accelerations(numeric, q2, qd2, tau)
+            q3, qd3 = q + 0.5 * step * qd2, qd + 0.5 * step * a2
+            a3 = accelerations(numeric, q3, qd3, tau)
+            q4, qd4 = q + step * qd3, qd + step * a3
+            a4 = accelerations(numeric, q4, qd4, tau)
+            q = q + step / 6 * (qd + 2 * qd2 + 2 * qd3 + qd4)
+            qd = qd + step / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
+        else:
+            qd = qd + step * accelerations(numeric, q, qd, tau)
+            q = q + step * qd
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
+            raise RuntimeError(f"fixed-step {method}: the state left the finite numbers at t = {t[k + 1]:.4f} s; "
+                               "take a smaller step")
+    return Simulation(t, qs, qds, taus, f"{steps} fixed steps of {step} s ({method})")
+
+
 def forward_dynamics(numeric, q0, qd0, duration: float, torque: Callable | None = None,
                      rate: float = 200.0, rtol: float = 1e-10, atol: float = 1e-12) -> Simulation:
     """Integrate qdd = M(q)^-1 (tau - C(q, qd) qd - G(q) - F(qd)) from (q0, qd0) for ``duration`` s.
@@ -174,10 +298,7 @@ def forward_dynamics(numeric, q0, qd0, duration: float, torque: Callable | None 
 
     def rhs(t, state):
         q, qd = state[:n], state[n:]
-        tau = applied(t, q, qd)
-        friction = numeric.F(qd) if hasattr(numeric, "F") else 0.0
-        qdd = np.linalg.solve(numeric.M(q), tau - numeric.Cqd(q, qd) - numeric.G(q) - friction)
-        return np.concatenate([qd, qdd])
+        return np.concatenate([qd, accelerations(numeric, q, qd, applied(t, q, qd))])
 
     times = np.linspace(0.0, duration, int(round(duration * rate)) + 1)
     solution = solve_ivp(rhs, (0.0, duration), np.concatenate([q0, qd0]), method="DOP853", t_eval=times,
@@ -226,7 +347,7 @@ class RneaTorques:
 
 
 __all__ = [
-    "computed_torque", "feedforward", "forward_dynamics", "inverse_dynamics", "InverseDynamics",
-    "kinetic_energy", "potential_energy", "RneaTorques", "Simulation",
+    "accelerations", "computed_torque", "feedforward", "fixed_step", "forward_dynamics", "INTEGRATORS",
+    "inverse_dynamics", "InverseDynamics", "kinetic_energy", "potential_energy", "RneaTorques", "Simulation",
     "UNITS",
 ]

@@ -76,6 +76,8 @@ class JointPath:
 
     def evaluate(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """q, qd, qdd at times ``t`` (scalar or array), each of shape (n,) or (n, len(t))."""
+        if np.ndim(t) == 0:
+            return self._at(float(t))
         times = np.atleast_1d(np.asarray(t, dtype=float))
         starts = np.concatenate([[0.0], np.cumsum(self.durations)])
         segment = np.clip(np.searchsorted(starts, times, side="right") - 1, 0, len(self.durations) - 1)
@@ -83,10 +85,21 @@ class JointPath:
         u = np.clip((times - starts[segment]) / T, 0.0, 1.0)
         s, ds, dds = _scaling(u, self.profile, self.blend)
         start, step = self.waypoints[segment].T, (self.waypoints[segment + 1] - self.waypoints[segment]).T
-        q, qd, qdd = start + step * s, step * ds / T, step * dds / T**2
-        if np.ndim(t) == 0:
-            return q[:, 0], qd[:, 0], qdd[:, 0]
-        return q, qd, qdd
+        return start + step * s, step * ds / T, step * dds / T**2
+
+    def _at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`evaluate` at one time, the same arithmetic without the array machinery (a
+        controller asks for one time per step)."""
+        segment, start, last = 0, 0.0, len(self.durations) - 1
+        while segment < last and t >= start + self.durations[segment]:
+            start += self.durations[segment]  # the running sum np.cumsum makes, in the same order
+            segment += 1
+        T = float(self.durations[segment])
+        # the scaling on a one-sample array: NumPy's array power rounds as the batch route does
+        s, ds, dds = (x[0] for x in _scaling(np.array([min(max((t - start) / T, 0.0), 1.0)]), self.profile, self.blend))
+        begin = self.waypoints[segment]
+        step = self.waypoints[segment + 1] - begin
+        return begin + step * s, step * ds / T, step * dds / T**2
 
     def sample(self, rate: float) -> Trajectory:
         """Samples at ``rate`` Hz from 0 to the end (both included)."""

@@ -78,7 +78,7 @@ def test_a_benchmark_run_never_replaces_the_stored_study(tmp_path):
     import shutil
     from pathlib import Path
     stored = Path(__file__).resolve().parents[1] / "results"
-    shutil.copytree(stored, tmp_path / "results")
+    shutil.copytree(stored, tmp_path / "results", ignore=shutil.ignore_patterns("runs"))  # the study, not past runs
     before = {p.name: p.read_bytes() for p in (tmp_path / "results").iterdir() if p.is_file()}
     result = run("bench", "all", "--budget", "5", "--stages", "derive", cwd=tmp_path)
     assert result.returncode == 0, result.stderr

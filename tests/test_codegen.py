@@ -72,8 +72,10 @@ def test_compiled_backend_equals_numpy(irb140_models, name, rng):
 def test_without_a_compiler_the_numpy_backend_is_used(irb140_models, monkeypatch, tmp_path):
     monkeypatch.delenv("CC", raising=False)
     monkeypatch.setenv("PATH", str(tmp_path))  # a PATH with no compiler on it
+    from dataclasses import replace
+    model = replace(irb140_models["paper"], method="a fresh copy")  # whose functions are not made yet
     with pytest.warns(UserWarning, match="compiled backend unavailable .*no C compiler found"):
-        numeric = irb140_models["paper"].numeric(backend="c")
+        numeric = model.numeric(backend="c")
     assert numeric.backend == "numpy"
     assert numeric.tau(np.zeros(6), np.zeros(6), np.zeros(6)).shape == (6,)
 

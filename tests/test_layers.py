@@ -17,7 +17,7 @@ LAYERS = ["__init__", "files", "symbols", "ring", "progress", "processes", "mesh
           "arms", "drives", "trajectory", "rnea", "native", "codegen", "dynamics_model", "lagrange", "tasks", "parallel",
           "derivation", "cache", "verify", "regressor", "identification", "simulate", "plots", "viz",
           "exercises.feedback", *(f"exercises.lesson{n:02d}" for n in range(1, 11)), "exercises",
-          "study.measure", "study.report", "study.figures", "study.bench", "study", "__main__"]
+          "study.measure", "study.report", "study.figures", "study.peers", "study.bench", "study", "__main__"]
 
 
 def module_name(path: Path) -> str:

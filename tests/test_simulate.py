@@ -135,3 +135,152 @@ def test_the_paper_figure_search_measures_what_the_simulation_measures():
     target = {"peak_tau2": row.peak_tau2, "peak_power": row.peak_power, "drawn_energy": row.drawn_energy}
     best = paper_figure_search([datasheet()], (0.0, 3.0), (1.0, 2.0), targets=target)[0]
     assert (best.payload_kg, best.speed, best.error) == (0.0, 1.0, 0.0)
+
+
+# --- using the model: kept numeric functions, the Coriolis matrix, fixed-step loops (issue 22) ---
+
+def test_numeric_functions_are_made_once_per_model_and_backend(irb140_models):
+    model = irb140_models["paper"]
+    first = model.numeric()
+    assert model.numeric() is first and model.numeric(backend="c") is not first
+    assert replace(model, method="copied").numeric() is not first  # another model value, its own functions
+
+
+def test_the_numeric_coriolis_matrix_gives_cqd_and_a_skew_mdot_minus_2c(datasheet_numeric, rng):
+    q, qd = rng.uniform(-2.0, 2.0, (2, 6, 5))
+    C = datasheet_numeric.C(q, qd)
+    assert C.shape == (6, 6, 5)
+    np.testing.assert_allclose(np.einsum("ijk,jk->ik", C, qd), datasheet_numeric.Cqd(q, qd), atol=1e-12)
+    for k in range(5):
+        np.testing.assert_allclose(datasheet_numeric.C(q[:, k], qd[:, k]), C[:, :, k], atol=1e-14)
+        h = 1e-6  # dM/dt along the motion, by central differences
+        M_dot = (datasheet_numeric.M(q[:, k] + h * qd[:, k]) - datasheet_numeric.M(q[:, k] - h * qd[:, k])) / (2 * h)
+        S = M_dot - 2 * C[:, :, k]
+        assert np.max(np.abs(S + S.T)) < 1e-7 * max(1.0, np.max(np.abs(M_dot)))  # skew: passivity
+        assert np.max(np.abs(S)) > 1e-3  # and not trivially zero
+
+
+def test_accelerations_invert_the_inverse_dynamics(datasheet_numeric, rng):
+    from irb140.simulate import accelerations
+    for _ in range(5):
+        q, qd, qdd = rng.uniform(-2.0, 2.0, (3, 6))
+        np.testing.assert_allclose(accelerations(datasheet_numeric, q, qd, datasheet_numeric.tau(q, qd, qdd)), qdd,
+                                   atol=1e-9)
+
+
+def _swing_energy_drift(numeric, robot, step, method, duration=1.0):
+    from irb140.simulate import fixed_step
+    swing = fixed_step(numeric, np.deg2rad([0, 30, -20, 10, 40, 0]), np.zeros(6), duration, step, method=method)
+    energy = kinetic_energy(numeric, swing.q, swing.qd) + potential_energy(robot, swing.q)
+    return np.max(np.abs(energy - energy[0])) / abs(energy[0]), swing
+
+
+def test_rk4_conserves_a_free_swings_energy_to_fourth_order(irb140_models, datasheet_numeric):
+    robot = irb140_models["datasheet"].robot
+    coarse, swing = _swing_energy_drift(datasheet_numeric, robot, 4e-3, "rk4")
+    fine, _ = _swing_energy_drift(datasheet_numeric, robot, 2e-3, "rk4")
+    assert np.max(np.abs(swing.qd)) > 1.0 and fine < 1e-6
+    assert 10 < coarse / fine < 25  # halving the step: about 2^4 = 16 times less drift
+    reference = forward_dynamics(datasheet_numeric, swing.q[:, 0], swing.qd[:, 0], 1.0, rate=250)
+    np.testing.assert_allclose(swing.q[:, -1], reference.q[:, -1], atol=1e-5)  # the adaptive route agrees
+
+
+def test_semi_implicit_euler_is_first_order_with_a_bounded_energy_error(irb140_models, datasheet_numeric):
+    robot = irb140_models["datasheet"].robot
+    coarse, _ = _swing_energy_drift(datasheet_numeric, robot, 2e-3, "semi-implicit-euler")
+    fine, _ = _swing_energy_drift(datasheet_numeric, robot, 1e-3, "semi-implicit-euler")
+    assert 1.5 < coarse / fine < 3  # first order: halving the step about halves the error
+    longer, _ = _swing_energy_drift(datasheet_numeric, robot, 2e-3, "semi-implicit-euler", duration=3.0)
+    assert longer < 3 * coarse  # symplectic: three times as long, no secular drift
+
+
+def test_a_fixed_step_swing_with_drives_loses_what_friction_dissipates():
+    from irb140.arms import datasheet
+    from irb140.cache import load_or_derive
+    from irb140.drives import drive_train, with_drives
+    from irb140.simulate import fixed_step
+    robot = datasheet()
+    drives = drive_train(6, viscous=[4.0, 5.0, 3.0, 0.5, 0.4, 0.2], coulomb=[2.0, 2.5, 1.5, 0.3, 0.3, 0.1])
+    driven = with_drives(load_or_derive(robot).numeric(), drives)
+    swing = fixed_step(driven, np.deg2rad([0, 30, -20, 10, 40, 0]), np.zeros(6), 1.0, 5e-4)
+    energy = kinetic_energy(driven, swing.q, swing.qd) + potential_energy(robot, swing.q)
+    power = (driven.F(swing.qd) * swing.qd).sum(axis=0)
+    dissipated = np.concatenate([[0.0], np.cumsum(np.diff(swing.t) * 0.5 * (power[1:] + power[:-1]))])
+    lost = energy[0] - energy
+    assert lost[-1] > 1.0
+    np.testing.assert_allclose(lost, dissipated, atol=2e-3 * lost[-1])
+
+
+def test_computed_torque_at_1_khz_tracks_the_demo_with_a_zero_order_hold(datasheet_numeric):
+    from irb140.simulate import fixed_step
+    path = demo_path()
+    q0, qd0, _ = path.evaluate(0.0)
+    run = fixed_step(datasheet_numeric, q0, qd0, 2.0, 1e-3, computed_torque(datasheet_numeric, path))
+    error = run.q - path.evaluate(run.t)[0]
+    assert run.q.shape == (6, 2001) and run.tau.shape == (6, 2001)
+    assert np.sqrt(np.mean(error ** 2)) < 1e-4  # the model is the plant: only the hold's lag is left
+    np.testing.assert_allclose(run.tau[:, 0], computed_torque(datasheet_numeric, path)(0.0, q0, qd0))
+
+
+@pytest.mark.parametrize("options, message", [
+    ({"method": "euler"}, "method: 'euler' is not one of"),
+    ({"step": 0.0}, "step: 0.0 s must be a positive"),
+    ({"step": float("nan")}, "step: nan s"),
+    ({"step": 2.0}, "longer than the duration"),
+    ({"duration": -1.0}, "duration: -1.0 s"),
+    ({"step": "0.001"}, "step: '0.001' s must be a positive number"),
+    ({"q0": np.zeros((6, 2))}, "one state of shape"),
+    ({"torque": lambda t, q, qd: 1.0}, "torque: the controller returned shape \\(\\) at t = 0.0000 s"),
+])
+def test_fixed_step_refuses_bad_input(datasheet_numeric, options, message):
+    from irb140.simulate import fixed_step
+    arguments = {"q0": np.zeros(6), "qd0": np.zeros(6), "duration": 1.0, "step": 1e-3, **options}
+    qd0 = np.zeros(arguments["q0"].shape) if "q0" in options else arguments["qd0"]
+    with pytest.raises(ValueError, match=message):
+        fixed_step(datasheet_numeric, arguments["q0"], qd0, arguments["duration"], arguments["step"],
+                   arguments.get("torque"), method=arguments.get("method", "rk4"))
+
+
+def test_the_compiled_forward_dynamics_and_rk4_step_equal_the_numpy_route(irb140_models, rng):
+    from irb140.simulate import fixed_step
+    model = irb140_models["datasheet"]
+    compiled, plain = model.numeric(backend="c"), model.numeric()
+    if compiled.backend != "c":
+        pytest.skip("no C compiler here")
+    for _ in range(5):
+        q, qd, qdd = rng.uniform(-2.0, 2.0, (3, 6))
+        tau = plain.tau(q, qd, qdd)
+        np.testing.assert_allclose(compiled.accel(q, qd, tau), qdd, atol=1e-9)
+        np.testing.assert_allclose(compiled.accel(q, qd, tau), plain.accel(q, qd, tau), atol=1e-12)
+    path = demo_path()
+    q0, qd0, _ = path.evaluate(0.0)
+    fast = fixed_step(compiled, q0, qd0, 0.5, 1e-3, computed_torque(compiled, path))
+    slow = fixed_step(plain, q0, qd0, 0.5, 1e-3, computed_torque(plain, path))
+    np.testing.assert_allclose(fast.q, slow.q, atol=1e-12)
+    np.testing.assert_allclose(fast.qd, slow.qd, atol=1e-10)
+
+
+def test_forward_dynamics_of_a_massless_wrist_says_why_it_cannot_be(irb140_models):
+    from irb140.arms import rtb_irb140
+    from irb140.cache import load_or_derive
+    model = load_or_derive(rtb_irb140())  # links 4-6 carry no mass: M(q) is singular
+    for backend in ("numpy", "c"):
+        with pytest.raises(ValueError, match="M\\(q\\) is not positive definite .* rotor inertia"):
+            model.numeric(backend=backend).accel(np.zeros(6), np.zeros(6), np.zeros(6))
+    with pytest.raises(ValueError, match="q: contains NaN"):
+        irb140_models["datasheet"].numeric(backend="c").accel(np.full(6, np.nan), np.zeros(6), np.zeros(6))
+
+
+def test_one_state_calls_from_several_threads_get_their_own_answers(irb140_models, rng):
+    import concurrent.futures
+    model = irb140_models["datasheet"]
+    compiled, plain = model.numeric(backend="c"), model.numeric()
+    states = [tuple(rng.uniform(-2.0, 2.0, (3, 6))) for _ in range(4)]
+
+    def work(state):
+        return [compiled.tau(*state) for _ in range(300)]
+    with concurrent.futures.ThreadPoolExecutor(4) as pool:
+        results = list(pool.map(work, states))
+    for state, answers in zip(states, results):
+        expected = plain.tau(*state)
+        assert max(np.max(np.abs(a - expected)) for a in answers) < 1e-9

@@ -1,6 +1,7 @@
 """Trust boundaries of generated code and written files: nothing from outside becomes running code,
 the compiled cache opens only its own libraries, and files keep the modes users expect."""
 
+import json
 import os
 import signal
 import stat
@@ -215,3 +216,33 @@ def test_a_folder_at_the_librarys_path_or_a_compiler_that_writes_nothing_falls_b
     silent.chmod(0o755)
     backend, error, output = compiled_tau(tmp_path / "other", env={"CC": str(silent)})
     assert backend == "numpy" and error < 1e-12 and "reported success but wrote no library" in output, output
+
+
+WARM = """
+import json, sys
+from irb140.cache import load_or_derive
+from irb140.arms import planar_2link
+model = load_or_derive(planar_2link(l1=sys.argv[1]))
+compiled = model.numeric("c")
+print(json.dumps({"backend": compiled.backend, "generated": sorted(compiled.sources),
+                  "counts": compiled.operation_counts, "tau": compiled.tau([0.3, 0.2], [0.1, 0.4], [1.0, 2.0]).tolist()}))
+"""
+
+
+def warm_run(cache, l1="1"):
+    result = subprocess.run([sys.executable, "-c", WARM, l1], capture_output=True, text=True, timeout=300,
+                            env={**os.environ, "IRB140_CACHE_DIR": str(cache)})
+    assert result.returncode == 0, result.stderr[-2000:]
+    return json.loads(result.stdout.strip().splitlines()[-1])
+
+
+@needs_cc
+def test_a_cached_library_is_found_without_generating_its_code(tmp_path):
+    cold = warm_run(tmp_path)
+    assert cold["backend"] == "c" and cold["generated"] == ["c"]  # built: its code was generated
+    warm = warm_run(tmp_path)  # a new process, the cache warm: the library is named by the model's fingerprint
+    assert warm["backend"] == "c" and warm["generated"] == [], "the source was generated again"
+    assert warm["counts"] == cold["counts"] and warm["tau"] == cold["tau"]
+    assert len(libraries(tmp_path)) == 1
+    other = warm_run(tmp_path, l1="2")  # another robot: another fingerprint, its own library
+    assert other["tau"] != cold["tau"] and len(libraries(tmp_path)) == 2

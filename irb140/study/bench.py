@@ -34,7 +34,10 @@ from ..arms import datasheet, panda, paper, random_chain
 from .performance import break_even_work, extrapolate, fit_growth, list_schedule
 from ..regressor import base_parameter_count, regressor
 from ..rnea import rnea
+from ..simulate import accelerations, computed_torque, fixed_step
+from ..trajectory import demo_path
 from .measure import best_of, Budget, machine, measured, spin
+from .peers import pinocchio_available, pinocchio_model
 from .report import BENCH_SCHEMA_VERSION, check_report, plot_crossover, plot_growth, plot_parallel, summary_table
 
 
@@ -212,10 +215,86 @@ def bench_numeric(out_dir: str | Path | None = None, samples: int = 1_000_000, l
     seconds, _ = best_of(2, lambda: [rnea(robot, q[:, k], qd[:, k], qdd[:, k]) for k in range(loop)])
     report["python_loop_rnea"] = {"samples": loop, "samples_per_s": loop / seconds}
     log(f"Python loop over the numeric RNEA: {loop / seconds:,.0f} samples/s")
+    report["use"] = bench_model_use(model, log)
     if out_dir is not None:
         write_json(Path(out_dir) / "bench_numeric.json", report)
         log(f"wrote {Path(out_dir) / 'bench_numeric.json'}")
     return report
+
+
+def bench_model_use(model, log=print) -> dict:
+    """What a simulation or a controller pays: a second ``model.numeric()`` (kept with the model),
+    one call of M, G, C qd and of the forward dynamics, and 10 s of the demo motion under
+    computed-torque control at 1 kHz (RK4, the control law in Python, the C backend)."""
+    import timeit
+
+    import numpy as np
+
+    numeric = model.numeric(backend="c")
+    start = time.perf_counter()
+    model.numeric(backend="c")
+    again_ms = (time.perf_counter() - start) * 1e3
+    q, qd = np.full(model.dof, 0.3), np.full(model.dof, 0.2)
+    tau = numeric.G(q)
+    calls = {"M": lambda: numeric.M(q), "G": lambda: numeric.G(q), "Cqd": lambda: numeric.Cqd(q, qd),
+             "accelerations": lambda: accelerations(numeric, q, qd, tau)}
+    single_us = {name: min(timeit.repeat(call, number=2000, repeat=5)) / 2000 * 1e6 for name, call in calls.items()}
+    path = demo_path()
+    control = computed_torque(numeric, path)
+    q0, qd0, _ = path.evaluate(0.0)
+    seconds, run = best_of(2, lambda: fixed_step(numeric, q0, qd0, 10.0, 1e-3, control, "rk4"))
+    error = run.q - path.evaluate(run.t)[0]
+    entry = {"second_numeric_ms": again_ms, "single_call_us": single_us, "control_loop_s": seconds,
+             "control_loop_rms_error_rad": float(np.sqrt(np.mean(error ** 2))),
+             "targets": {"second_numeric_ms": 20.0, "control_loop_s": 0.5}}
+    log(f"model.numeric() again: {again_ms:.3f} ms; one call: "
+        + ", ".join(f"{name} {us:.1f} us" for name, us in single_us.items()))
+    log(f"computed torque, 10 s at 1 kHz (RK4, law in Python): {seconds:.2f} s, rms tracking error "
+        f"{entry['control_loop_rms_error_rad']:.1e} rad")
+    if pinocchio_available():
+        entry["pinocchio"] = bench_pinocchio(model, path, q, qd, tau, log)
+    return entry
+
+
+def bench_pinocchio(model, path, q, qd, tau, log=print) -> dict:
+    """The same calls and the same control loop on Pinocchio (``pin``), in the same run: one call of
+    ``rnea``, ``crba`` and ``aba``, and 10 s at 1 kHz of computed torque (M by ``crba``, C qd + G by
+    ``nonLinearEffects``) integrated by RK4 over ``aba`` with the torque held, as
+    :func:`irb140.simulate.fixed_step` does."""
+    import timeit
+
+    import numpy as np
+    import pinocchio as pin
+
+    peer = pinocchio_model(model.robot)
+    data = peer.createData()
+    qdd = np.zeros(model.dof)
+    calls = {"rnea": lambda: pin.rnea(peer, data, q, qd, qdd), "crba": lambda: pin.crba(peer, data, q),
+             "aba": lambda: pin.aba(peer, data, q, qd, tau)}
+    single_us = {name: min(timeit.repeat(call, number=2000, repeat=5)) / 2000 * 1e6 for name, call in calls.items()}
+
+    def loop():
+        step, (q_now, qd_now, _) = 1e-3, path.evaluate(0.0)
+        for k in range(10_000):
+            q_d, qd_d, qdd_d = path.evaluate(k * step)
+            M = pin.crba(peer, data, q_now)
+            M = np.triu(M) + np.triu(M, 1).T
+            held = M @ (qdd_d + 40.0 * (qd_d - qd_now) + 400.0 * (q_d - q_now)) + pin.nonLinearEffects(
+                peer, data, q_now, qd_now)
+            a1 = pin.aba(peer, data, q_now, qd_now, held)
+            q2, qd2 = q_now + 0.5 * step * qd_now, qd_now + 0.5 * step * a1
+            a2 = pin.aba(peer, data, q2, qd2, held)
+            q3, qd3 = q_now + 0.5 * step * qd2, qd_now + 0.5 * step * a2
+            a3 = pin.aba(peer, data, q3, qd3, held)
+            q4, qd4 = q_now + step * qd3, qd_now + step * a3
+            a4 = pin.aba(peer, data, q4, qd4, held)
+            q_now = q_now + step / 6 * (qd_now + 2 * qd2 + 2 * qd3 + qd4)
+            qd_now = qd_now + step / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
+        return q_now
+    seconds, _ = best_of(2, loop)
+    log("Pinocchio " + pin.__version__ + ": " + ", ".join(f"{name} {us:.2f} us" for name, us in single_us.items())
+        + f"; the same control loop {seconds:.2f} s")
+    return {"version": pin.__version__, "single_call_us": single_us, "control_loop_s": seconds}
 
 
 # --- growth with the number of joints -------------------------------------------------------------
@@ -604,5 +683,5 @@ def bench_all(out_dir: str | Path, budget_s: float = 600.0, max_n: int = 10, eng
 
 __all__ = [
     "STAGES", "bench_all", "bench_crossover", "bench_derive", "bench_growth", "bench_numeric", "bench_parallel",
-    "bench_symbolic", "crossover_analysis", "growth_chain", "naive_m11",
+    "bench_model_use", "bench_pinocchio", "bench_symbolic", "crossover_analysis", "growth_chain", "naive_m11",
 ]
