@@ -2,22 +2,74 @@
 in a log, and nothing at all for work that ends within the delay.
 
 Every long step of the package reports through :func:`progress_bar` (the derivation's tasks,
-sequential or parallel; the benchmarks' stages), so that none runs for minutes without a word.
+sequential or parallel; the demo's study), so that none runs for minutes without a word. The bar
+itself is made only once the work has taken :data:`SHOW_AFTER_S` (tqdm's notebook widget would
+otherwise appear, and stay in the notebook's metadata, for every quick derivation).
 """
 
 from __future__ import annotations
 
 import sys
+import time
 
 from tqdm.auto import tqdm
 
 SHOW_AFTER_S = 2.0  # quick work prints nothing
 
 
-def progress_bar(total: int | None, label: str, enabled: bool = True, delay: float | None = None, unit: str = "task"):
-    """A tqdm bar of ``total`` steps called ``label``, shown once the work has taken ``delay``
-    seconds (``enabled=False``: never). Use it as a context manager and call ``advance_to(bar, done)``
-    or ``bar.update(1)``.
+class LazyBar:
+    """A tqdm bar that comes into being only after ``delay`` seconds of work (see :func:`progress_bar`)."""
+
+    def __init__(self, total: int | None, label: str, enabled: bool, delay: float, unit: str):
+        self.total, self.label, self.enabled, self.delay, self.unit = total, label, enabled, delay, unit
+        self.n, self.postfix = 0, ""
+        self._start, self._bar = time.monotonic(), None
+
+    def _shown(self):
+        if self._bar is None and self.enabled and time.monotonic() - self._start >= self.delay:
+            interactive = getattr(sys.stderr, "isatty", lambda: False)()
+            in_notebook = tqdm.__module__ == "tqdm.notebook"  # what tqdm.auto chose: a widget, closed when done
+            self._bar = tqdm(total=self.total, desc=self.label, unit=self.unit, initial=self.n, file=sys.stderr,
+                             mininterval=0.2 if interactive or in_notebook else 15.0, dynamic_ncols=True,
+                             leave=not in_notebook, postfix=self.postfix or None)
+        return self._bar
+
+    def update(self, steps: int = 1):
+        self.n += steps
+        if self._bar is not None:
+            self._bar.update(steps)
+        else:
+            self._shown()  # made now if it is time, starting at self.n
+
+    def set_postfix_str(self, text: str, refresh: bool = True):
+        self.postfix = text
+        bar = self._shown()
+        if bar is not None:
+            bar.set_postfix_str(text, refresh=refresh)
+
+    def write(self, line: str):
+        """Print ``line`` above the bar (or plainly while there is none)."""
+        if self._bar is not None:
+            self._bar.write(line)
+        else:
+            print(line, flush=True)
+
+    def close(self):
+        if self._bar is not None:
+            self._bar.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def progress_bar(total: int | None, label: str, enabled: bool = True, delay: float | None = None,
+                 unit: str = "task") -> LazyBar:
+    """A progress bar of ``total`` steps called ``label``, made (with tqdm) only once the work has
+    taken ``delay`` seconds; ``enabled=False``: never. Use it as a context manager and call
+    ``advance_to(bar, done)`` or ``bar.update(1)``.
 
     Parameters
     ----------
@@ -34,21 +86,17 @@ def progress_bar(total: int | None, label: str, enabled: bool = True, delay: flo
 
     Returns
     -------
-    tqdm.auto.tqdm
-        The bar (on stderr; in a notebook, a widget).
+    LazyBar
+        On stderr; in a notebook, tqdm's widget.
 
     Examples
     --------
-    >>> with progress_bar(3, "demo", delay=60) as bar:  # quick work: nothing is shown
+    >>> with progress_bar(3, "demo") as bar:  # quick work: nothing is shown
     ...     advance_to(bar, 3)
     >>> bar.n
     3
     """
-    interactive = getattr(sys.stderr, "isatty", lambda: False)()
-    in_notebook = tqdm.__module__ == "tqdm.notebook"  # what tqdm.auto chose: a widget, closed when done
-    return tqdm(total=total, desc=label, unit=unit, disable=not enabled,
-                delay=SHOW_AFTER_S if delay is None else delay, file=sys.stderr,
-                mininterval=0.2 if interactive or in_notebook else 15.0, dynamic_ncols=True, leave=not in_notebook)
+    return LazyBar(total, label, enabled, SHOW_AFTER_S if delay is None else delay, unit)
 
 
 def advance_to(bar, done: int):
@@ -57,4 +105,4 @@ def advance_to(bar, done: int):
         bar.update(done - bar.n)
 
 
-__all__ = ["advance_to", "progress_bar", "SHOW_AFTER_S"]
+__all__ = ["advance_to", "LazyBar", "progress_bar", "SHOW_AFTER_S"]

@@ -311,15 +311,56 @@ def forward_dynamics(numeric, q0, qd0, duration: float, torque: Callable | None 
 
 
 def computed_torque(numeric, path: JointPath, kp: float = 400.0, kd: float = 40.0):
-    """The computed-torque law tau = M(q) (qdd_d + kd (qd_d - qd) + kp (q_d - q)) + C qd + G,
-    tracking ``path``; returns ``torque(t, q, qd)`` for :func:`forward_dynamics`."""
+    """The computed-torque law tau = M(q) (qdd_d + kd (qd_d - qd) + kp (q_d - q)) + C qd + G
+    (+ F(qd) when ``numeric`` has drives), tracking ``path``; returns ``torque(t, q, qd)`` for
+    :func:`forward_dynamics` or :func:`fixed_step`. ``kp``, ``kd`` (1/s^2, 1/s): one number, or
+    one per joint."""
 
     def torque(t, q, qd):
         q_d, qd_d, qdd_d = path.evaluate(t)
         command = qdd_d + kd * (qd_d - qd) + kp * (q_d - q)
-        return numeric.M(q) @ command + numeric.Cqd(q, qd) + numeric.G(q)
+        tau = numeric.M(q) @ command + numeric.Cqd(q, qd) + numeric.G(q)
+        return tau + numeric.F(qd) if hasattr(numeric, "F") else tau
 
     return torque
+
+
+def pd_control(numeric, path: JointPath, kp, kd, gravity: bool = True):
+    """The PD law tau = Kp (q_d - q) + Kd (qd_d - qd), with the model's G(q) added when ``gravity``
+    (PD with gravity compensation: with M, C from the model it needs nothing but G; holding a fixed
+    goal it is stable for any positive gains, since dM/dt - 2C is skew-symmetric). ``kp``, ``kd``:
+    one number, or one per joint. Returns ``torque(t, q, qd)`` for :func:`fixed_step`.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> from irb140.derivation import derive
+    >>> from irb140.trajectory import joint_path
+    >>> numeric = derive(planar_2link()).numeric()
+    >>> hold = pd_control(numeric, joint_path([[0.0, 0.0], [0.0, 0.0]], [1.0], check=False), 100.0, 10.0)
+    >>> hold(0.0, np.zeros(2), np.zeros(2)).round(3).tolist()  # at the goal: exactly the weight
+    [19.62, 4.905]
+    """
+
+    def torque(t, q, qd):
+        q_d, qd_d, _ = path.evaluate(t)
+        law = kp * (q_d - q) + kd * (qd_d - qd)
+        return law + numeric.G(q) if gravity else law
+
+    return torque
+
+
+def tracking_error(q, q_desired) -> float:
+    """The rms tracking error (rad): the square root of the mean over the samples of
+    |q - q_desired|^2, the squared error summed over the joints; ``q`` and ``q_desired`` (n, N).
+
+    Examples
+    --------
+    >>> tracking_error(np.array([[0.3, 0.0], [0.4, 0.0]]), np.zeros((2, 2)))  # |e| = 0.5, then 0
+    0.3535533905932738
+    """
+    error = np.asarray(q, dtype=float) - np.asarray(q_desired, dtype=float)
+    return float(np.sqrt(np.mean(np.sum(error ** 2, axis=0))))
 
 
 def feedforward(numeric, path: JointPath):
@@ -348,6 +389,6 @@ class RneaTorques:
 
 __all__ = [
     "accelerations", "computed_torque", "feedforward", "fixed_step", "forward_dynamics", "INTEGRATORS",
-    "inverse_dynamics", "InverseDynamics", "kinetic_energy", "potential_energy", "RneaTorques", "Simulation",
+    "inverse_dynamics", "InverseDynamics", "kinetic_energy", "pd_control", "tracking_error", "potential_energy", "RneaTorques", "Simulation",
     "UNITS",
 ]

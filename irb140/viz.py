@@ -172,6 +172,7 @@ class Viewer:
         else:
             parts = visual_parts(robot, triads=triads)
         self.robot, self.prefix, self.style = robot, prefix, style
+        self._parts = [part for part in parts if part[2] != "triad"]  # what a ghost copy draws
         self.process, self.zmq_url, self.web_url = start_server(host)
         atexit.register(self.close)
         with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints the URL on connecting
@@ -203,25 +204,26 @@ class Viewer:
             raise ViewerError(f"the meshcat server did not answer within {ANSWER_TIMEOUT_S} s ({error}); "
                               "close this viewer and open a new one") from None
 
-    def _node(self, index: int) -> str:
-        return f"{self.prefix}/frame {index}"
+    def _node(self, index: int, prefix: str | None = None) -> str:
+        return f"{prefix or self.prefix}/frame {index}"
 
-    def _build(self, parts):
+    def _build(self, parts, prefix: str | None = None, opacity: float = 1.0):
         import meshcat.geometry as g
 
-        self.visualizer[self.prefix].delete()
+        prefix = prefix or self.prefix
+        self.visualizer[prefix].delete()
         # a light background (the robot's blue joints vanish into meshcat's default blue sky) and
         # a camera near enough that the arm fills the view
         self.visualizer["/Background"].set_property("top_color", [1.0, 1.0, 1.0])
         self.visualizer["/Background"].set_property("bottom_color", [0.85, 0.87, 0.9])
         self.visualizer["/Cameras/default/rotated/<object>"].set_property("position", [1.1, 0.8, 0.9])
         for node, name, kind, size, local in parts:
-            target = self.visualizer[f"{self._node(node)}/{name}"]
+            target = self.visualizer[f"{self._node(node, prefix)}/{name}"]
             if kind == "triad":
                 target.set_object(g.triad(size))
                 target.set_transform(local)
                 continue
-            material = g.MeshLambertMaterial(color=COLOURS[kind])
+            material = g.MeshLambertMaterial(color=COLOURS[kind], opacity=opacity, transparent=opacity < 1.0)
             if np.ndim(size) == 0:  # a sphere of this radius
                 target.set_object(g.Sphere(size), material)
             elif len(size) == 3:  # a box of these sides
@@ -245,9 +247,12 @@ class Viewer:
             for index, frame in enumerate(frames):
                 visualizer[self._node(index)].set_transform(np.ascontiguousarray(frame, dtype=np.float64))
 
-    def animate(self, trajectory, trace: bool = True, max_rate: float = 50.0, play: bool = True):
+    def animate(self, trajectory, trace: bool = True, max_rate: float = 50.0, play: bool = True, ghost=None):
         """A meshcat animation of ``trajectory`` at its real time rate (samples thinned to at
-        most ``max_rate`` per second), with the tool path drawn as a line if ``trace``."""
+        most ``max_rate`` per second), with the tool path drawn as a line if ``trace``.
+
+        ``ghost``: a second motion of the same arm at the same times (a desired path beside the
+        actual one, say), drawn as a translucent copy of the robot (node ``"<prefix> ghost"``)."""
         if isinstance(max_rate, bool) or not isinstance(max_rate, (int, float)) or not 0 < max_rate < float("inf"):
             raise ValueError(f"max_rate: {max_rate!r} frames per second; give a positive number (default 50)")
         t = np.asarray(getattr(trajectory, "t", None), dtype=float)
@@ -259,18 +264,29 @@ class Viewer:
         picked = np.arange(0, t.size, step)
         rate = 1.0 / (t[picked[1]] - t[picked[0]]) if picked.size > 1 else 1.0
         frames = self.frames(trajectory.q[:, picked])
+        ghost_frames = None
+        if ghost is not None:
+            ghost_q = check_joint_array(getattr(ghost, "q", None), self.robot.dof, "ghost.q")
+            if ghost_q.shape != np.shape(trajectory.q):
+                raise ValueError(f"ghost.q: shape {ghost_q.shape}, but the trajectory's is {np.shape(trajectory.q)}; "
+                                 "give the ghost's pose at each of the trajectory's times")
+            ghost_frames = self.frames(ghost_q[:, picked])
         with self._talking():
-            return self._send_animation(trajectory, frames, picked, rate, trace, play)
+            if ghost_frames is not None:
+                self._build(self._parts, prefix=f"{self.prefix} ghost", opacity=0.3)
+            return self._send_animation(trajectory, frames, picked, rate, trace, play, ghost_frames)
 
-    def _send_animation(self, trajectory, frames, picked, rate, trace, play):
+    def _send_animation(self, trajectory, frames, picked, rate, trace, play, ghost_frames=None):
         import meshcat.animation
         import meshcat.geometry as g
 
         animation = meshcat.animation.Animation(default_framerate=rate)
+        copies = [(self.prefix, frames)] + ([(f"{self.prefix} ghost", ghost_frames)] if ghost_frames is not None else [])
         for k in range(picked.size):
             with animation.at_frame(self.visualizer, k) as frame:
-                for index in range(self.robot.dof + 1):
-                    frame[self._node(index)].set_transform(np.ascontiguousarray(frames[index, :, :, k]))
+                for prefix, poses in copies:
+                    for index in range(self.robot.dof + 1):
+                        frame[self._node(index, prefix)].set_transform(np.ascontiguousarray(poses[index, :, :, k]))
         if trace:
             tool = np.ascontiguousarray(forward_kinematics(self.robot, trajectory.q)[-1, :3, 3, :], dtype=np.float32)
             self.visualizer["trace"].set_object(g.Line(g.PointsGeometry(tool), g.LineBasicMaterial(color=COLOURS["trace"])))

@@ -282,3 +282,15 @@ def test_a_task_of_an_unknown_level_or_a_list_for_no_joints_is_refused():
     for bad in (-1, 0, 2.5, True):
         with pytest.raises(ValueError, match="n: expected a whole number of joints >= 1"):
             task_list(bad)
+
+
+def test_a_long_sequential_derivation_says_how_far_it_is_and_a_quick_one_says_nothing(capsys, monkeypatch):
+    import irb140.progress
+    derive(planar_2link(), progress=True)
+    assert capsys.readouterr().err == ""  # well within the delay: no bar at all
+    monkeypatch.setattr(irb140.progress, "SHOW_AFTER_S", 0.0)  # as if every task took long
+    derive(planar_2link(), progress=True)
+    shown = capsys.readouterr().err
+    assert "sequential (canonical)" in shown and "4/4" in shown
+    derive(planar_2link(), progress=False)
+    assert capsys.readouterr().err == ""

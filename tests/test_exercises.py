@@ -435,3 +435,47 @@ def test_a_float32_answer_is_printed_with_the_digits_that_differ():
     assert feedback.status == "not yet right"
     shown, expected = (part.split(" N m")[0] for part in str(feedback).split(" is ", 1)[1].split(", expected ", 1))
     assert shown != expected, str(feedback)
+
+
+# --- lesson 11: control with the derived model ----------------------------------------------------
+
+def test_the_control_checkers_accept_the_answers_and_say_not_done_for_stubs():
+    for name, check in (("pd_gravity", "check_pd_gravity"), ("computed_torque_law", "check_computed_torque"),
+                        ("rms_error", "check_rms_error")):
+        solved = answer(name)
+        assert_feedback(getattr(exercises, check)(solved[name]), "correct", "largest difference")
+        assert_feedback(getattr(exercises, check)(stub), "not done", "not done yet.")
+
+
+def test_the_control_checkers_name_the_typical_mistakes():
+    kp_sign = exercises.check_pd_gravity(lambda q, qd, goal, kp, kd, G: kp * (goal - q) + kd * qd + G(q))
+    assert_feedback(kp_sign, "not yet right", "+Kd qd")
+    sagging = exercises.check_pd_gravity(lambda q, qd, goal, kp, kd, G: kp * (goal - q) - kd * qd)
+    assert_feedback(sagging, "not yet right", "no gravity term")
+    outside = exercises.check_computed_torque(lambda q, qd, q_d, qd_d, qdd_d, kp, kd, M, Cqd, G:
+                                              M(q) @ qdd_d + kd * (qd_d - qd) + kp * (q_d - q) + Cqd(q, qd) + G(q))
+    assert_feedback(outside, "not yet right", "PD terms left outside M")
+    swapped = exercises.check_computed_torque(lambda q, qd, q_d, qd_d, qdd_d, kp, kd, M, Cqd, G:
+                                              M(q) @ (qdd_d + kp * (qd_d - qd) + kd * (q_d - q)) + Cqd(q, qd) + G(q))
+    assert_feedback(swapped, "not yet right", "Kp and Kd swapped")
+    averaged = exercises.check_rms_error(lambda q, q_desired: np.sqrt(np.mean((q - q_desired) ** 2)))
+    assert_feedback(averaged, "not yet right", "the joints averaged, not summed")
+    no_root = exercises.check_rms_error(lambda q, q_desired: np.mean(np.sum((q - q_desired) ** 2, axis=0)))
+    assert_feedback(no_root, "not yet right", "without the square root")
+
+
+def test_the_control_checkers_refuse_the_packages_laws_and_what_is_not_a_number():
+    from irb140.simulate import computed_torque, tracking_error
+    from irb140.trajectory import joint_path
+
+    def packaged(q, qd, q_d, qd_d, qdd_d, kp, kd, M, Cqd, G):
+        class Model:
+            pass
+        model = Model()
+        model.M, model.Cqd, model.G = M, Cqd, G
+        path = joint_path([q_d, q_d], [1.0], check=False)
+        return computed_torque(model, path, kp, kd)(0.0, q, qd)
+    assert_feedback(exercises.check_computed_torque(packaged), "not yet right", "simulate.computed_torque")
+    assert_feedback(exercises.check_rms_error(tracking_error), "not yet right", "simulate.tracking_error")
+    assert_feedback(exercises.check_rms_error(lambda q, q_d: True), "not yet right", "booleans")
+    assert_feedback(exercises.check_pd_gravity(lambda q, qd, goal, kp, kd, G: [0.0] * 5), "not yet right", "shape (6,)")

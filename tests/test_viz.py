@@ -292,3 +292,19 @@ def test_a_viewer_in_a_script_prints_where_to_look():
     result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stderr
     assert re.search(r"meshcat viewer at http://127\.0\.0\.1:\d+/static/", result.stdout), result.stdout
+
+
+def test_a_ghost_follows_its_own_motion_beside_the_arm(viewer):
+    from dataclasses import replace as replaced
+    actual = demo_trajectory(rate=20.0)
+    desired = replaced(actual, q=actual.q + np.deg2rad(5.0))
+    animation = viewer.animate(actual, ghost=desired, play=False)
+    clips = {path.lower(): clip for path, clip in animation.clips.items()}
+    ghost = sorted(p for p in clips if "/robot ghost/frame" in p)
+    assert len(ghost) == 7 and len([p for p in clips if "/robot/frame" in p]) == 7, sorted(clips)[:4]
+    # each copy keeps its own motion: the ghost's frame 6 is the desired pose, not the actual one
+    first = clips[next(p for p in ghost if p.endswith("frame 6"))].tracks["position"].values[0]
+    expected = forward_kinematics(viewer.robot, desired.q[:, 0])[-1][:3, 3]
+    np.testing.assert_allclose(first, expected, atol=1e-9)
+    with pytest.raises(ValueError, match="ghost.q: shape"):
+        viewer.animate(actual, ghost=replaced(actual, q=actual.q[:, :5]))

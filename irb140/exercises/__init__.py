@@ -26,6 +26,7 @@ from .lesson07 import check_pose_at_target, check_tool_tip, TOOL_TARGET
 from .lesson08 import check_critical_path_bound, check_growth_fit
 from .lesson09 import check_least_squares, check_prediction, check_stacked_regressor
 from .lesson10 import check_friction_power, check_holding_torque, HOLDING_POSES
+from .lesson11 import check_computed_torque, check_pd_gravity, check_rms_error, GAINS
 
 __all__ = [
     "Feedback",
@@ -57,4 +58,8 @@ __all__ = [
     "HOLDING_POSES",
     "check_holding_torque",
     "check_friction_power",
+    "GAINS",
+    "check_computed_torque",
+    "check_pd_gravity",
+    "check_rms_error",
 ]

@@ -185,3 +185,26 @@ def friction_power(qd):
 
 
 check_friction_power(friction_power, small)
+
+# %% pd_gravity
+def pd_gravity(q, qd, q_goal, kp, kd, gravity):
+    return kp * (q_goal - q) - kd * qd + gravity(q)
+
+
+check_pd_gravity(pd_gravity)
+
+# %% computed_torque_law
+def computed_torque_law(q, qd, q_d, qd_d, qdd_d, kp, kd, M, Cqd, G):
+    command = qdd_d + kd * (qd_d - qd) + kp * (q_d - q)
+    return M(q) @ command + Cqd(q, qd) + G(q)
+
+
+check_computed_torque(computed_torque_law)
+
+# %% rms_error
+def rms_error(q, q_desired):
+    error = q - q_desired
+    return np.sqrt(np.mean(np.sum(error ** 2, axis=0)))
+
+
+check_rms_error(rms_error)

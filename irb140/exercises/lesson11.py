@@ -1,0 +1,119 @@
+"""The checkers of lesson 11 (control with the derived model).
+
+Each returns a :class:`irb140.exercises.feedback.Feedback`; see that module for the rules every
+checker follows. The model's functions a law needs (G, or M, C qd and G) are handed to the
+student's function, so it is their law that is checked, on states they never saw.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+from ..arms import datasheet
+from ..cache import load_or_derive
+from .feedback import call_student, checked_array, compare, Feedback, own_function, random_states, run_check
+
+GAINS = (np.array([400.0, 300.0, 250.0, 80.0, 60.0, 40.0]), np.array([40.0, 30.0, 25.0, 8.0, 6.0, 4.0]))
+"""Kp and Kd of the checks, one per joint (different per joint: a law must not mix them up)."""
+
+# the package's own laws: a student's law may not hand the work to them
+_LAWS = own_function("simulate", "computed_torque", "feedforward", "fixed_step", "forward_dynamics", "pd_control",
+                     "tracking_error")
+
+
+def _model_functions():
+    """The datasheet IRB 140 and its model's G(q), M(q) and C(q, qd) qd (the NumPy functions of its
+    derived model: what the lesson's laws use, and code the student's law may call)."""
+    robot = datasheet()
+    numeric = load_or_derive(robot).numeric()
+    return robot, numeric.G, numeric.M, numeric.Cqd
+
+
+def check_pd_gravity(pd_gravity: Callable | None) -> Feedback:
+    """Lesson 11: ``pd_gravity(q, qd, q_goal, kp, kd, gravity)`` -> tau = Kp (q_goal - q) - Kd qd + G(q),
+    the PD law with gravity compensation for holding ``q_goal`` (``kp``, ``kd``: one gain per joint;
+    ``gravity(q)``: the model's G)."""
+    exercise = "PD with gravity compensation"
+    robot, gravity, _, _ = _model_functions()
+    kp, kd = GAINS
+    states = random_states(robot.dof, count=3, seed=11)
+    goal = np.deg2rad([10.0, -20.0, 30.0, 0.0, 45.0, -10.0])
+    references = [(q, qd, kp * (goal - q) - kd * qd + gravity(q), gravity(q)) for q, qd, _ in states]
+
+    def body():
+        result = None
+        for q, qd, expected, G in references:
+            answer = checked_array(call_student(pd_gravity, q, qd, goal, kp, kd, gravity, forbidden=_LAWS),
+                                   (robot.dof,), "the torques")
+            mistakes = {"+Kd qd (damping that pushes the motion on instead of braking it)": expected + 2 * kd * qd,
+                        "no gravity term (the plain PD law, which sags under the arm's weight)": expected - G,
+                        "G subtracted instead of added": expected - 2 * G,
+                        "Kp (q - q_goal) (the error's sign turned round)": expected - 2 * kp * (goal - q)}
+            result = compare(exercise, answer, expected, 1e-9, lambda i: f"joint {i[0] + 1}'s torque", " N m", mistakes)
+            if not result.passed:
+                return result
+        return result
+    return run_check(exercise, "Spring towards the goal, damper on the rate, and the model's gravity added so that "
+                          "the spring has no weight to hold: Kp (q_goal - q) - Kd qd + G(q).", body)
+
+
+def check_computed_torque(computed_torque_law: Callable | None) -> Feedback:
+    """Lesson 11: ``computed_torque_law(q, qd, q_d, qd_d, qdd_d, kp, kd, M, Cqd, G)`` -> tau =
+    M(q) (qdd_d + Kd (qd_d - qd) + Kp (q_d - q)) + Cqd(q, qd) + G(q), the computed-torque law
+    (``M``, ``Cqd``, ``G``: the model's functions)."""
+    exercise = "computed-torque law"
+    robot, gravity, mass_matrix, coriolis = _model_functions()
+    kp, kd = GAINS
+    desired = random_states(robot.dof, count=3, seed=12)
+    actual = random_states(robot.dof, count=3, seed=13)
+    references = []
+    for (q_d, qd_d, qdd_d), (q, qd, _) in zip(desired, actual):
+        M, Cqd, G = mass_matrix(q), coriolis(q, qd), gravity(q)
+        command = qdd_d + kd * (qd_d - qd) + kp * (q_d - q)
+        references.append(((q, qd, q_d, qd_d, qdd_d), M @ command + Cqd + G, {
+            "M applied to the desired acceleration only (qdd_d), the PD terms left outside M":
+                M @ qdd_d + kd * (qd_d - qd) + kp * (q_d - q) + Cqd + G,
+            "no C qd term (the velocity coupling left uncompensated)": M @ command + G,
+            "Kp and Kd swapped": M @ (qdd_d + kp * (qd_d - qd) + kd * (q_d - q)) + Cqd + G,
+            "no gravity term": M @ command + Cqd}))
+
+    def body():
+        result = None
+        for arguments, expected, mistakes in references:
+            answer = checked_array(call_student(computed_torque_law, *arguments, kp, kd, mass_matrix, coriolis, gravity,
+                                                forbidden=_LAWS), (robot.dof,), "the torques")
+            result = compare(exercise, answer, expected, 1e-8, lambda i: f"joint {i[0] + 1}'s torque", " N m", mistakes)
+            if not result.passed:
+                return result
+        return result
+    return run_check(exercise, "Ask the model for the torque of the acceleration you want: the desired acceleration "
+                          "plus the PD correction, through M(q), then add C qd and G.", body)
+
+
+def check_rms_error(rms_error: Callable | None) -> Feedback:
+    """Lesson 11: ``rms_error(q, q_desired)`` -> the rms tracking error (rad), sqrt of the mean over
+    the samples of |q - q_desired|^2 (the squared error summed over the joints), for q of shape (n, N)."""
+    exercise = "rms tracking error"
+    rng = np.random.default_rng(14)
+    q_desired = rng.uniform(-1.0, 1.0, (6, 400))
+    q = q_desired + rng.normal(0.0, 1e-3, (6, 400)) * np.arange(1, 7)[:, None]
+    error = q - q_desired
+    expected = float(np.sqrt(np.mean(np.sum(error ** 2, axis=0))))
+    mistakes = {"the mean of the squares without the square root": np.mean(np.sum(error ** 2, axis=0)),
+                "the mean over joints and samples together (sqrt(mean(e^2)): the joints averaged, not summed)":
+                    float(np.sqrt(np.mean(error ** 2))),
+                "the mean absolute error": float(np.mean(np.abs(error))),
+                "the largest error": float(np.max(np.linalg.norm(error, axis=0)))}
+
+    def body():
+        answer = checked_array(call_student(rms_error, q, q_desired, forbidden=_LAWS), (), "the rms error")
+        return compare(exercise, np.array(answer), np.array(expected), 1e-9 * max(1.0, expected),
+                       lambda i: "the rms error", " rad", {k: np.array(v) for k, v in mistakes.items()},
+                       f"{expected:.4g} rad over {q.shape[1]} samples; ")
+    return run_check(exercise, "At each sample the error is a vector over the joints: square its length, average over "
+                          "the samples, then take the square root.", body)
+
+
+__all__ = ["check_computed_torque", "check_pd_gravity", "check_rms_error", "GAINS"]
