@@ -145,9 +145,20 @@ def segment_midpoints(dh: Sequence[Sequence[Any]]) -> list[tuple[sp.Expr, sp.Exp
     whose row has a = d = 0 (the elbow and wrist housings) gets its centre of mass on its joint axis
     at the frame origin. Exact: the twists are multiples of pi/2.
 
-    Example:
-        >>> segment_midpoints([[1, 0, 0, 0], ["0", "0.4", "-pi/2", "0"]])
-        [(-1/2, 0, 0), (0, 1/5, 0)]
+    Parameters
+    ----------
+    dh : sequence of rows
+        Classic DH rows (a, d, alpha, theta_offset), numbers or text.
+
+    Returns
+    -------
+    list of 3-tuples of sympy.Expr
+        One centre of mass per link, in its link frame (m).
+
+    Examples
+    --------
+    >>> segment_midpoints([[1, 0, 0, 0], ["0", "0.4", "-pi/2", "0"]])
+    [(-1/2, 0, 0), (0, 1/5, 0)]
     """
     midpoints = []
     for index, row in enumerate(dh, start=1):
@@ -296,7 +307,23 @@ GAZEBO_INERTIAS = [["0.5087", "0.4612", "0.4567", "-0.0014", "-0.0688", "-0.0524
 
 
 def zero_pose_frames(dh: Sequence[Sequence[Any]]) -> list[sp.Matrix]:
-    """The exact base-frame pose of every classic DH frame 0..n at q = 0 (theta = the offsets)."""
+    """The exact base-frame pose of every classic DH frame 0..n at q = 0 (theta = the offsets).
+
+    Parameters
+    ----------
+    dh : sequence of rows
+        Classic DH rows (a, d, alpha, theta_offset), numbers or text.
+
+    Returns
+    -------
+    list of sympy.Matrix
+        n + 1 homogeneous 4x4 transforms, the base frame first.
+
+    Examples
+    --------
+    >>> zero_pose_frames([[1, 0, 0, 0]])[1][:3, 3].T
+    Matrix([[1, 0, 0]])
+    """
     frames = [sp.eye(4)]
     for index, row in enumerate(dh, start=1):
         a, d, alpha, offset = exact_vector(row, 4, f"link {index} DH row (a, d, alpha, theta_offset)",

@@ -34,7 +34,16 @@ FORMAT_VERSION = 3  # 3: canonical terms in FLINT's generator order (s, c, rates
 
 
 class ModelFileError(ValueError):
-    """A model file that is missing, damaged, or made for another robot, level or version."""
+    """A model file that is missing, damaged, or made for another robot, level or version.
+
+    A ``ValueError``; its message names the file and what is wrong with it, and nothing is
+    loaded when it is raised.
+
+    Examples
+    --------
+    >>> issubclass(ModelFileError, ValueError)
+    True
+    """
 
 
 # --- a safe JSON form of SymPy expressions -------------------------------------------------------
@@ -43,7 +52,23 @@ _FUNCTIONS = {"cos": sp.cos, "sin": sp.sin}
 
 
 def expr_to_json(expr: sp.Expr):
-    """A SymPy expression as nested lists (only the node types the models use)."""
+    """A SymPy expression as nested lists (only the node types the models use).
+
+    Parameters
+    ----------
+    expr : sympy.Expr
+        Built of integers, rationals, symbols, sums, products, integer powers, cos and sin.
+
+    Returns
+    -------
+    list
+        A JSON-ready tree; :func:`expr_from_json` reads it back.
+
+    Examples
+    --------
+    >>> expr_to_json(2 * sp.cos(sp.Symbol("q1")))
+    ['mul', ['int', '2'], ['cos', ['sym', 'q1']]]
+    """
     expr = sp.sympify(expr)
     if expr.is_Integer:
         return ["int", str(expr)]
@@ -85,10 +110,35 @@ def _integer(value, what: str = "integer") -> int:
 
 
 def expr_from_json(node, symbols: dict, depth: int = 0):
-    """Inverse of :func:`expr_to_json`; ``symbols`` maps names to the SymPy symbols to use.
+    """The SymPy expression a nested list stands for (the inverse of :func:`expr_to_json`).
 
-    Only the node types above, the names the package writes, bounded integers and exponents and
-    trees at most ``MAX_DEPTH`` deep are accepted; anything else raises :class:`ModelFileError`.
+    Only the node types :func:`expr_to_json` writes, the symbol names given, bounded integers and
+    exponents and trees at most ``MAX_DEPTH`` deep are accepted: the file is untrusted, and no
+    text ever reaches ``sympify``.
+
+    Parameters
+    ----------
+    node : list
+        The JSON form.
+    symbols : dict
+        Name -> SymPy symbol, the only names allowed.
+    depth : int
+        The depth of ``node`` in the whole tree (for the bound; callers leave it 0).
+
+    Returns
+    -------
+    sympy.Expr
+
+    Raises
+    ------
+    ModelFileError
+        For any node, name or number outside what is accepted.
+
+    Examples
+    --------
+    >>> q1 = sp.Symbol("q1")
+    >>> expr_from_json(["mul", ["int", "2"], ["cos", ["sym", "q1"]]], {"q1": q1})
+    2*cos(q1)
     """
     if depth > MAX_DEPTH:
         raise ModelFileError(f"expression nested deeper than {MAX_DEPTH} levels")
@@ -184,7 +234,26 @@ def _robot_from_json(data: dict) -> Robot:
 
 
 def model_key(robot: Robot, simplify: str) -> str:
-    """What a stored model must match: the robot's parameters, the level and the package version."""
+    """What a stored model must match: the robot's parameters, the level and the package version.
+
+    Parameters
+    ----------
+    robot : Robot
+        The robot.
+    simplify : str
+        The simplification level.
+
+    Returns
+    -------
+    str
+        A SHA-256 hex digest; any change of parameter, level or version changes it.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> model_key(planar_2link(), "canonical") == model_key(planar_2link(), "readable")
+    False
+    """
     text = repr((robot.key(), simplify, __version__, FORMAT_VERSION))
     return hashlib.sha256(text.encode()).hexdigest()
 
@@ -395,7 +464,28 @@ def _check_canonical_terms(terms, n: int, quantity: str):
 
 
 def cache_path(robot: Robot, simplify: str, directory: str | os.PathLike | None = None) -> Path:
-    """The cache file for this robot and level."""
+    """The cache file for a robot and a simplification level.
+
+    Parameters
+    ----------
+    robot : Robot
+        The robot the model is for.
+    simplify : str
+        The level (``"canonical"``, ``"readable"``, ...).
+    directory : path, optional
+        The cache folder (default :func:`irb140.files.cache_dir`).
+
+    Returns
+    -------
+    pathlib.Path
+        ``model-<first 20 hex digits of model_key>-<level>.json`` in that folder.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> cache_path(planar_2link(), "canonical", "/tmp").name.endswith("-canonical.json")
+    True
+    """
     return Path(directory or cache_dir()) / f"model-{model_key(robot, simplify)[:20]}-{simplify}.json"
 
 

@@ -66,14 +66,47 @@ SECONDS_PER_TERM = {"readable": 2e-3, "trigsimp": 0.1}
 
 
 class DerivationTooLong(ValueError):
-    """A derivation estimated to take longer than the limit; ``derive(..., allow_long=True)`` runs it."""
+    """A derivation estimated to take longer than the limit; ``derive(..., allow_long=True)`` runs it.
+
+    A ``ValueError`` raised before any work starts; its message gives the estimate.
+
+    Examples
+    --------
+    >>> issubclass(DerivationTooLong, ValueError)
+    True
+    """
 
 
 def estimated_seconds(robot: Robot, simplify: str) -> float:
-    """The estimate of a sequential derivation's time on a 2-core machine, by the level's own law
-    (an upper bound: the laws are those of dense chains). The readable and trigsimp levels are
+    """The estimated time of a sequential derivation on a 2-core machine, by the level's own law.
+
+    An upper bound: the laws are those of dense chains. The readable and trigsimp levels are
     estimated from the number of terms of the canonical form, which is derived for that (quick
-    where the estimate is small)."""
+    where the estimate is small).
+
+    Parameters
+    ----------
+    robot : Robot
+        The robot to derive.
+    simplify : str
+        One of ``LEVELS``.
+
+    Returns
+    -------
+    float
+        Seconds.
+
+    Raises
+    ------
+    ValueError
+        For a level that is not one of ``LEVELS``.
+
+    Examples
+    --------
+    >>> from irb140.arms import datasheet
+    >>> estimated_seconds(datasheet(), "canonical") < 1
+    True
+    """
     if simplify not in LEVELS:
         raise ValueError(f"simplify: {simplify!r} is not one of {LEVELS}")
     if simplify in SECONDS_PER_TERM:

@@ -192,23 +192,32 @@ class DynamicsModel:
 
 @dataclass(frozen=True)
 class DrivenModel:
-    """The derived dynamics with drive-train terms (beyond the paper, :mod:`irb140.drives`):
+    """The derived dynamics with drive-train terms (beyond the paper, :mod:`irb140.drives`)::
 
         tau = (M(q) + diag(N^2 I_m)) qdd + C(q, qd) qd + G(q) + F(qd),
         F_i(qd) = F_v,i qd_i + F_c,i tanh(qd_i / v_s).
 
     ``M``, ``Cqd``, ``G`` and ``F`` are SymPy matrices in the model's symbols, with the drive
     values as exact numbers (their decimal text: 0.1 -> 1/10); ``numeric()`` gives the same
-    functions as numbers (the model's generated code plus the drive terms).
+    functions as numbers (the model's generated code plus the drive terms). Build one with
+    ``model.with_drives(drives)``.
 
-    Example:
-        >>> from irb140.derivation import derive
-        >>> from irb140.drives import drive_train
-        >>> from irb140.arms import planar_2link
-        >>> driven = derive(planar_2link()).with_drives(drive_train(2, viscous=0.5, coulomb=1, gear_ratio=10,
-        ...                                                                     rotor_inertia=0.001))
-        >>> driven.F[0], driven.M[1, 1] - driven.model.M[1, 1]
-        (qd1/2 + tanh(100*qd1), 1/10)
+    Parameters
+    ----------
+    model : DynamicsModel
+        The rigid-body model.
+    drives : DriveTrain
+        Gear ratios, rotor inertias and friction per joint.
+
+    Examples
+    --------
+    >>> from irb140.derivation import derive
+    >>> from irb140.drives import drive_train
+    >>> from irb140.arms import planar_2link
+    >>> driven = derive(planar_2link()).with_drives(drive_train(2, viscous=0.5, coulomb=1, gear_ratio=10,
+    ...                                                                     rotor_inertia=0.001))
+    >>> driven.F[0], driven.M[1, 1] - driven.model.M[1, 1]
+    (qd1/2 + tanh(100*qd1), 1/10)
     """
 
     model: DynamicsModel
@@ -250,7 +259,25 @@ def operation_counts(model: DynamicsModel) -> dict:
     """Operation counts (SymPy's ``count_ops``) of M (lower triangle), Cqd and G, and their sum.
 
     A canonical model counts from its polynomials' terms (:meth:`TrigRing.operation_count`, the
-    same numbers without building the SymPy expressions).
+    same numbers without building the SymPy expressions). The paper's Table II reports such counts.
+
+    Parameters
+    ----------
+    model : DynamicsModel
+        A derived model, at any level.
+
+    Returns
+    -------
+    dict
+        ``{"M": int, "Cqd": int, "G": int, "total": int}``.
+
+    Examples
+    --------
+    >>> from irb140.derivation import derive
+    >>> from irb140.arms import planar_2link
+    >>> counts = operation_counts(derive(planar_2link()))
+    >>> counts["total"] == counts["M"] + counts["Cqd"] + counts["G"]
+    True
     """
     n = model.dof
     if model.polynomials is not None:

@@ -39,8 +39,27 @@ from .trajectory import Trajectory
 
 @dataclass(frozen=True)
 class FourierExcitation:
-    """q_i(t) = q0_i + sum_l a_il / (w l) sin(w l t) - b_il / (w l) cos(w l t): periodic with
-    period 2 pi / w, so that start and end states match and the data can be averaged per period."""
+    """A periodic excitation: q_i(t) = q0_i + sum_l a_il / (w l) sin(w l t) - b_il / (w l) cos(w l t).
+
+    Periodic with period 2 pi / w, so that start and end states match and the data can be
+    averaged per period (Swevers' finite Fourier series).
+
+    Parameters
+    ----------
+    q0 : numpy.ndarray
+        Offsets (rad), shape (n,).
+    a, b : numpy.ndarray
+        Coefficients (rad/s), shape (n, harmonics).
+    base_frequency : float
+        w (rad/s).
+
+    Examples
+    --------
+    >>> excitation = random_excitation(2, seed=0, limits=[(-1, 1), (-1, 1)], speed_limits=[2, 2])
+    >>> q, qd, qdd = excitation.evaluate([0.0, excitation.period])
+    >>> bool(np.allclose(q[:, 0], q[:, 1]))
+    True
+    """
 
     q0: np.ndarray  # (n,)
     a: np.ndarray  # (n, harmonics)
@@ -69,10 +88,38 @@ class FourierExcitation:
 
 def random_excitation(n: int, seed: int, harmonics: int = 5, period_s: float = 10.0, limits=IRB140_LIMITS,
                       speed_limits=IRB140_SPEED_LIMITS, margin: float = 0.8) -> FourierExcitation:
-    """A random Fourier excitation inside ``margin`` (0 < margin <= 1) of the joint ranges (about
-    their middles) and of the speed limits: random coefficients, then scaled down until both hold.
-    ``limits`` and ``speed_limits`` need a row per joint (the IRB 140's by default: give your own
-    for another arm)."""
+    """A random Fourier excitation inside ``margin`` of the joint ranges and of the speed limits.
+
+    Random coefficients, then scaled down about the ranges' middles until both hold.
+
+    Parameters
+    ----------
+    n : int
+        The number of joints.
+    seed : int
+        The random seed.
+    harmonics : int
+        Harmonics per joint.
+    period_s : float
+        The period (s).
+    limits : sequence of (low, high)
+        One range per joint (rad); the IRB 140's by default: give your own for another arm.
+    speed_limits : sequence
+        One speed limit per joint (rad/s).
+    margin : float
+        The fraction (0 < margin <= 1) of the ranges and speeds used.
+
+    Returns
+    -------
+    FourierExcitation
+
+    Examples
+    --------
+    >>> excitation = random_excitation(2, seed=0, limits=[(-1, 1), (-1, 1)], speed_limits=[2, 2])
+    >>> q, qd, _ = excitation.evaluate(np.linspace(0, excitation.period, 200))
+    >>> bool(np.abs(q).max() <= 0.8 + 1e-5 and np.abs(qd).max() <= 1.6)
+    True
+    """
     whole_number(n, "n", of=" of joints")
     whole_number(harmonics, "harmonics")
     period_s = _positive(period_s, "period_s", "seconds")
@@ -156,7 +203,29 @@ def _measured(torques, Y: np.ndarray) -> np.ndarray:
 
 
 def stacked_regressor(robot: Robot, trajectory: Trajectory, drives: DriveTrain | None = None) -> np.ndarray:
-    """Y of every sample stacked, sample by sample: shape (n N, p) (p = 10 n, plus 3 n with drives)."""
+    """The regressor Y of every sample, stacked sample by sample: tau = Y pi.
+
+    Parameters
+    ----------
+    robot : Robot
+        The arm.
+    trajectory : Trajectory
+        Joint positions, velocities and accelerations (n, N) each.
+    drives : DriveTrain, optional
+        Add the drives' 3 columns per joint.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (n N, p), p = 10 n (plus 3 n with drives).
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> data = random_excitation(2, seed=0, limits=[(-1, 1), (-1, 1)], speed_limits=[2, 2]).sample(50)
+    >>> stacked_regressor(planar_2link(), data).shape
+    (100, 20)
+    """
     Y = numeric_regressor(robot, trajectory.q, trajectory.qd, trajectory.qdd, drives=drives)  # (n, p, N)
     return np.moveaxis(Y, 2, 0).reshape(-1, Y.shape[1])
 
@@ -164,7 +233,25 @@ def stacked_regressor(robot: Robot, trajectory: Trajectory, drives: DriveTrain |
 @dataclass(frozen=True)
 class BaseParameters:
     """The independent columns of a stacked regressor and the map from all parameters to the base
-    parameters: beta = mapping @ pi (module text)."""
+    parameters: beta = mapping @ pi (module text).
+
+    Parameters
+    ----------
+    columns : numpy.ndarray
+        Indices of the independent columns of Y.
+    mapping : numpy.ndarray
+        (base parameters, all parameters).
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> robot = planar_2link()
+    >>> data = random_excitation(2, seed=0, limits=[(-1, 1), (-1, 1)], speed_limits=[2, 2]).sample(50)
+    >>> Y = stacked_regressor(robot, data)
+    >>> base = base_parameters(Y)
+    >>> len(base.columns), base.mapping.shape
+    (6, (6, 20))
+    """
 
     columns: np.ndarray  # indices into the p parameters, the pi_b
     mapping: np.ndarray  # (r, p)
@@ -175,8 +262,31 @@ class BaseParameters:
 
 
 def base_parameters(Y: np.ndarray, tolerance: float = 1e-8) -> BaseParameters:
-    """Gautier's numerical base parameters of a stacked regressor ``Y`` (QR with column pivoting;
-    columns whose pivot is below ``tolerance`` times the largest are dependent)."""
+    """Gautier's numerical base parameters of a stacked regressor.
+
+    QR with column pivoting; columns whose pivot is below ``tolerance`` times the largest are
+    dependent on the others.
+
+    Parameters
+    ----------
+    Y : numpy.ndarray
+        The stacked regressor (n N, p), from :func:`stacked_regressor`.
+    tolerance : float
+        The relative pivot size below which a column is dependent.
+
+    Returns
+    -------
+    BaseParameters
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> robot = planar_2link()
+    >>> data = random_excitation(2, seed=0, limits=[(-1, 1), (-1, 1)], speed_limits=[2, 2]).sample(50)
+    >>> Y = stacked_regressor(robot, data)
+    >>> sorted(base_parameters(Y).columns.tolist())
+    [1, 2, 9, 10, 11, 12]
+    """
     from scipy.linalg import qr  # SciPy's linear algebra: imported where used, as in simulate
 
     Y = _regressor_matrix(Y)
@@ -195,8 +305,29 @@ def base_parameters(Y: np.ndarray, tolerance: float = 1e-8) -> BaseParameters:
 
 @dataclass(frozen=True)
 class Estimate:
-    """A least-squares estimate of the base parameters: values, standard errors, the residual's
-    standard deviation (N m) and the condition number of the regressor used."""
+    """A least-squares estimate of the base parameters.
+
+    Parameters
+    ----------
+    values : numpy.ndarray
+        The base parameters' values.
+    standard_errors : numpy.ndarray
+        Their standard errors.
+    residual_sigma : float
+        The residual's standard deviation (N m).
+    condition_number : float
+        The condition number of the base regressor used.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> robot = planar_2link()
+    >>> data = random_excitation(2, seed=0, limits=[(-1, 1), (-1, 1)], speed_limits=[2, 2]).sample(50)
+    >>> Y = stacked_regressor(robot, data)
+    >>> torques = (Y @ true_parameters(robot)).reshape(-1, 2).T
+    >>> estimate(Y, base_parameters(Y), torques).residual_sigma < 1e-9
+    True
+    """
 
     values: np.ndarray
     standard_errors: np.ndarray
@@ -209,7 +340,38 @@ class Estimate:
 
 
 def estimate(Y: np.ndarray, base: BaseParameters, torques: np.ndarray) -> Estimate:
-    """Least squares of ``torques`` (n, N) on the base columns of ``Y`` (n N, p) stacked the same way."""
+    """Least squares of torques on the base columns of a stacked regressor.
+
+    Parameters
+    ----------
+    Y : numpy.ndarray
+        The stacked regressor (n N, p).
+    base : BaseParameters
+        Its base parameters (:func:`base_parameters`).
+    torques : numpy.ndarray
+        Measured torques (n, N), stacked the same way as Y.
+
+    Returns
+    -------
+    Estimate
+
+    Raises
+    ------
+    ValueError
+        When ``base`` is not this regressor's, or there are no more rows than base parameters.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> robot = planar_2link()
+    >>> data = random_excitation(2, seed=0, limits=[(-1, 1), (-1, 1)], speed_limits=[2, 2]).sample(50)
+    >>> Y = stacked_regressor(robot, data)
+    >>> base = base_parameters(Y)
+    >>> torques = (Y @ true_parameters(robot)).reshape(-1, 2).T
+    >>> fit = estimate(Y, base, torques)
+    >>> bool(np.allclose(fit.values, base.mapping @ true_parameters(robot)))
+    True
+    """
     Y = _regressor_matrix(Y)
     if not isinstance(base, BaseParameters) or base.mapping.shape[1] != Y.shape[1]:
         raise ValueError("base: expected the BaseParameters of this regressor (base_parameters(Y))")
@@ -227,15 +389,27 @@ def estimate(Y: np.ndarray, base: BaseParameters, torques: np.ndarray) -> Estima
 
 
 def pseudo_inertia(link_parameters) -> np.ndarray:
-    """The 4 x 4 pseudo-inertia J of one link's ten barycentric parameters (m, mx, my, mz, XX,
-    XY, XZ, YY, YZ, ZZ; inertia about the link frame's origin): J = [[tr(I)/2 E - I, h], [h^T, m]].
-    J is positive definite exactly when a real, positive density can have these parameters.
+    """The 4 x 4 pseudo-inertia of one link's ten barycentric parameters.
 
-    Example:
-        >>> cube = [1.0, 0, 0, 0, 1 / 600, 0, 0, 1 / 600, 0, 1 / 600]  # 1 kg, 0.1 m sides, centred
-        >>> impossible = [1.0, 0, 0, 0, 0.001, 0, 0, 0.001, 0, 0.003]  # Izz > Ixx + Iyy
-        >>> [bool(np.linalg.eigvalsh(pseudo_inertia(p)).min() > 0) for p in (cube, impossible)]
-        [True, False]
+    J = [[tr(I)/2 E - I, h], [h^T, m]] with the inertia I about the link frame's origin. J is
+    positive definite exactly when a real, positive density can have these parameters.
+
+    Parameters
+    ----------
+    link_parameters : sequence of 10 numbers
+        (m, mx, my, mz, XX, XY, XZ, YY, YZ, ZZ).
+
+    Returns
+    -------
+    numpy.ndarray
+        J, shape (4, 4).
+
+    Examples
+    --------
+    >>> cube = [1.0, 0, 0, 0, 1 / 600, 0, 0, 1 / 600, 0, 1 / 600]  # 1 kg, 0.1 m sides, centred
+    >>> impossible = [1.0, 0, 0, 0, 0.001, 0, 0, 0.001, 0, 0.003]  # Izz > Ixx + Iyy
+    >>> [bool(np.linalg.eigvalsh(pseudo_inertia(p)).min() > 0) for p in (cube, impossible)]
+    [True, False]
     """
     m, mx, my, mz, xx, xy, xz, yy, yz, zz = (float(x) for x in link_parameters)
     inertia = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
@@ -247,7 +421,26 @@ def pseudo_inertia(link_parameters) -> np.ndarray:
 
 
 def consistency_margins(parameters: np.ndarray, links: int) -> np.ndarray:
-    """The smallest eigenvalue of every link's pseudo-inertia (> 0: physically consistent)."""
+    """The smallest eigenvalue of every link's pseudo-inertia (> 0: physically consistent).
+
+    Parameters
+    ----------
+    parameters : numpy.ndarray
+        10 barycentric parameters per link (drive parameters after them are ignored).
+    links : int
+        The number of links.
+
+    Returns
+    -------
+    numpy.ndarray
+        One margin per link (kg m^2).
+
+    Examples
+    --------
+    >>> cube = [1.0, 0, 0, 0, 1 / 600, 0, 0, 1 / 600, 0, 1 / 600]  # 1 kg, 0.1 m sides, centred
+    >>> consistency_margins(np.array(cube), 1).round(5).tolist()
+    [0.00083]
+    """
     return np.array([np.linalg.eigvalsh(pseudo_inertia(parameters[10 * i:10 * i + 10])).min() for i in range(links)])
 
 
@@ -302,8 +495,22 @@ def _to_cholesky(parameters: np.ndarray, links: int, drives: int, floor: float =
 
 @dataclass(frozen=True)
 class ConsistentEstimate:
-    """A physically consistent estimate of all parameters (module text): the values, the smallest
-    pseudo-inertia eigenvalue of each link (all > 0), and the torque residual's rms (N m)."""
+    """A physically consistent estimate of all parameters (module text).
+
+    Parameters
+    ----------
+    values : numpy.ndarray
+        The parameters, in the regressor's column order.
+    margins : numpy.ndarray
+        The smallest pseudo-inertia eigenvalue of each link (all > 0).
+    residual_rms : float
+        The torque residual's rms (N m).
+
+    Examples
+    --------
+    >>> ConsistentEstimate(np.ones(10), np.array([0.1]), 0.0).residual_rms
+    0.0
+    """
 
     values: np.ndarray
     margins: np.ndarray
@@ -312,17 +519,47 @@ class ConsistentEstimate:
 
 def consistent_estimate(Y: np.ndarray, torques: np.ndarray, prior: np.ndarray, links: int, drives: int = 0,
                         prior_weight: float = 1e-6, max_steps: int = 400) -> ConsistentEstimate:
-    """The physically consistent least-squares estimate of the 10 ``links`` + 3 ``drives``
-    parameters behind ``Y`` (n N, p) and ``torques`` (n, N): minimises |Y pi - tau|^2 +
-    prior_weight |pi - prior|^2 over pi whose links have positive definite pseudo-inertias and
-    whose drive parameters are >= 0 (module text). ``prior`` is a nominal model's parameters in
-    the same order (:func:`true_parameters` of, say, a CAD model).
+    """The physically consistent least-squares estimate of the parameters behind a regressor.
 
-    |Y pi - tau|^2 is |R (beta(pi) - beta_hat)|^2 plus a constant, with Y_b = Q R and beta_hat
-    the least-squares base parameters, so the fit runs on r residuals instead of n N (SciPy's
-    Levenberg-Marquardt least squares, analytic Jacobian, started at the prior made consistent,
-    at most ``max_steps`` evaluations). Links that the data and the prior push to the boundary
-    come out as nearly degenerate bodies (a margin near 0: a rod or a plate), still real ones.
+    Minimises |Y pi - tau|^2 + prior_weight |pi - prior|^2 over pi whose links have positive
+    definite pseudo-inertias and whose drive parameters are >= 0 (module text).
+    |Y pi - tau|^2 is |R (beta(pi) - beta_hat)|^2 plus a constant, with Y_b = Q R and beta_hat the
+    least-squares base parameters, so the fit runs on r residuals instead of n N (SciPy's
+    Levenberg-Marquardt least squares, analytic Jacobian, started at the prior made consistent).
+    Links that the data and the prior push to the boundary come out as nearly degenerate bodies
+    (a margin near 0: a rod or a plate), still real ones.
+
+    Parameters
+    ----------
+    Y : numpy.ndarray
+        The stacked regressor (n N, p).
+    torques : numpy.ndarray
+        Measured torques (n, N).
+    prior : numpy.ndarray
+        A nominal model's parameters in the same order (:func:`true_parameters` of, say, a CAD model).
+    links : int
+        The number of links (10 parameters each).
+    drives : int
+        The number of joints with drive parameters (3 each).
+    prior_weight : float
+        The weight of the prior.
+    max_steps : int
+        At most this many evaluations.
+
+    Returns
+    -------
+    ConsistentEstimate
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> robot = planar_2link()
+    >>> data = random_excitation(2, seed=0, limits=[(-1, 1), (-1, 1)], speed_limits=[2, 2]).sample(50)
+    >>> Y = stacked_regressor(robot, data)
+    >>> torques = (Y @ true_parameters(robot)).reshape(-1, 2).T
+    >>> fit = consistent_estimate(Y, torques, true_parameters(robot) * 1.1, links=2)
+    >>> fit.residual_rms < 1e-6, bool(fit.margins.min() > -1e-12)  # rods: on the boundary
+    (True, True)
     """
     from scipy.optimize import least_squares  # SciPy: imported where used, as in simulate
 
@@ -358,16 +595,53 @@ def consistent_estimate(Y: np.ndarray, torques: np.ndarray, prior: np.ndarray, l
 
 
 def true_parameters(robot: Robot, drives: DriveTrain | None = None) -> np.ndarray:
-    """The robot's own parameters in the regressor's column order (the barycentric 10 per link,
-    then the drives' 3 per joint)."""
+    """A robot's own parameters in the regressor's column order.
+
+    Parameters
+    ----------
+    robot : Robot
+        The arm.
+    drives : DriveTrain, optional
+        Append the drives' 3 parameters per joint.
+
+    Returns
+    -------
+    numpy.ndarray
+        The barycentric 10 per link, then the drives' 3 per joint.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> true_parameters(planar_2link())[:2].tolist()
+    [1.0, -0.5]
+    """
     values = parameter_values(robot)
     pi = [float(values[p]) for p in regressor(robot).parameters]
     return np.concatenate([pi, drive_parameters(drives)]) if drives is not None else np.array(pi)
 
 
 def parameter_names(robot: Robot, drives: DriveTrain | None = None) -> list[str]:
-    """Names of the regressor's columns: m1, mx1, ..., ZZ6, then Ia1, Fv1, Fc1, ... for the drives
-    (reflected rotor inertia, viscous and Coulomb friction, SYMORO's names)."""
+    """Names of the regressor's columns, SYMORO's names.
+
+    Parameters
+    ----------
+    robot : Robot
+        The arm.
+    drives : DriveTrain, optional
+        Add the drives' columns.
+
+    Returns
+    -------
+    list of str
+        m1, mx1, ..., ZZn, then Ia1, Fv1, Fc1, ... for the drives (reflected rotor inertia,
+        viscous and Coulomb friction).
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> parameter_names(planar_2link())[:5]
+    ['m1', 'mx1', 'my1', 'mz1', 'XX1']
+    """
     names = [str(p) for p in regressor(robot).parameters]
     if drives is not None:
         names += [str(symbol) for joint in range(1, drives.dof + 1) for symbol in drive_symbols(joint)]
@@ -377,9 +651,33 @@ def parameter_names(robot: Robot, drives: DriveTrain | None = None) -> list[str]
 def best_excitation(robot: Robot, candidates: int = 5, samples: int = 200, drives: DriveTrain | None = None,
                     **options) -> tuple[FourierExcitation, float]:
     """The random excitation (seeds 0 .. candidates-1) whose base regressor has the smallest
-    condition number, and that number. Options go to :func:`random_excitation`; ``limits`` and
-    ``speed_limits`` default to the robot's own (``robot.joint_limits``, ``robot.speed_limits``)
-    where it has them, else to the IRB 140's."""
+    condition number, and that number.
+
+    Parameters
+    ----------
+    robot : Robot
+        The arm to identify.
+    candidates : int
+        How many seeds to try.
+    samples : int
+        Samples per period for the condition number.
+    drives : DriveTrain, optional
+        Include the drive parameters' columns.
+    **options
+        Go to :func:`random_excitation`; ``limits`` and ``speed_limits`` default to the robot's
+        own (``robot.joint_limits``, ``robot.speed_limits``) where it has them, else to the IRB 140's.
+
+    Returns
+    -------
+    (FourierExcitation, float)
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> excitation, condition = best_excitation(planar_2link(), candidates=2, samples=50)
+    >>> condition > 1
+    True
+    """
     whole_number(candidates, "candidates")
     whole_number(samples, "samples", minimum=2)
     if robot.joint_limits is not None:

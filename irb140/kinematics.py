@@ -24,10 +24,32 @@ Matrix3 = list  # three rows of three scalars
 class LinkConstants:
     """A link's constants in the arithmetic in use (float, SymPy number, ring element...).
 
-    ``cos_alpha``/``sin_alpha`` are those of the twist; ``cos_offset``/``sin_offset`` those of the
-    joint-angle offset; ``has_offset`` is False when the offset is exactly zero. ``first_moment``
-    (h = m r) and ``origin_inertia`` (the inertia about the frame origin) are set only for the
-    barycentric form of the RNEA (see :func:`link_constants`).
+    Parameters
+    ----------
+    a, d : scalar
+        The DH lengths.
+    cos_alpha, sin_alpha : scalar
+        Those of the twist.
+    cos_offset, sin_offset : scalar
+        Those of the joint-angle offset.
+    has_offset : bool
+        False when the offset is exactly zero.
+    mass : scalar
+        The link's mass.
+    com : list of 3 scalars
+        Its centre of mass in the link frame.
+    inertia : 3x3 nested list
+        Its inertia about the centre of mass.
+    first_moment : list of 3 scalars, optional
+        h = m r (only for the barycentric RNEA; see :func:`link_constants`).
+    origin_inertia : 3x3 nested list, optional
+        The inertia about the frame origin (likewise).
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> numeric_constants(planar_2link())[1].mass
+    1
     """
 
     a: Scalar
@@ -46,13 +68,31 @@ class LinkConstants:
 
 def link_constants(robot: Robot, convert: Callable[[sp.Expr], Scalar],
                    barycentric: bool = False) -> list[LinkConstants]:
-    """Every link's constants, each exact value passed through ``convert`` (exact zeros stay int 0,
-    so that no arithmetic is spent on them).
+    """Every link's constants, each exact value passed through ``convert``.
 
-    With ``barycentric=True`` the constants also carry the barycentric inertial parameters
-    h = m r and I_o (:func:`irb140.robot.barycentric_parameters`), expanded so that a robot
-    written in symbols m_i, mx_i, ..., XX_i (:func:`irb140.robot.symbolic_robot`) gives
-    polynomials in them.
+    Exact zeros stay int 0, so that no arithmetic is spent on them. With ``barycentric=True``
+    the constants also carry h = m r and I_o (:func:`irb140.robot.barycentric_parameters`),
+    expanded so that a robot written in symbols m_i, mx_i, ..., XX_i
+    (:func:`irb140.robot.symbolic_robot`) gives polynomials in them.
+
+    Parameters
+    ----------
+    robot : Robot
+        The arm.
+    convert : callable
+        Exact value -> the arithmetic in use (``float``, a ring's constant, ...).
+    barycentric : bool
+        Also fill ``first_moment`` and ``origin_inertia``.
+
+    Returns
+    -------
+    list of LinkConstants
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> link_constants(planar_2link(), float)[0].sin_alpha
+    0
     """
 
     def conv(value: sp.Expr) -> Scalar:
@@ -81,7 +121,26 @@ def link_constants(robot: Robot, convert: Callable[[sp.Expr], Scalar],
 
 
 def joint_trig(constants: Sequence[LinkConstants], cos_q: Sequence[Scalar], sin_q: Sequence[Scalar]):
-    """cos and sin of each DH angle theta_i = q_i + offset_i, from cos q_i and sin q_i."""
+    """cos and sin of each DH angle theta_i = q_i + offset_i, from cos q_i and sin q_i.
+
+    Parameters
+    ----------
+    constants : sequence of LinkConstants
+        The links' constants (their offsets).
+    cos_q, sin_q : sequences of scalars
+        cos q_i and sin q_i.
+
+    Returns
+    -------
+    (list, list)
+        cos theta_i and sin theta_i.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> joint_trig(numeric_constants(planar_2link()), [1.0, 0.0], [0.0, 1.0])
+    ([1.0, 0.0], [0.0, 1.0])
+    """
     cos_theta, sin_theta = [], []
     for link, c, s in zip(constants, cos_q, sin_q):
         if link.has_offset:
@@ -92,9 +151,29 @@ def joint_trig(constants: Sequence[LinkConstants], cos_q: Sequence[Scalar], sin_
 
 
 def link_rotation(link: LinkConstants, c: Scalar, s: Scalar, convention: str) -> Matrix3:
-    """Rotation of frame i in frame i-1, for DH angle with cosine ``c`` and sine ``s``.
+    """The rotation of frame i in frame i-1, for a DH angle with cosine ``c`` and sine ``s``.
 
-    classic:  Rz(theta) Rx(alpha);  modified: Rx(alpha_{i-1}) Rz(theta).
+    Classic: Rz(theta) Rx(alpha); modified: Rx(alpha_{i-1}) Rz(theta).
+
+    Parameters
+    ----------
+    link : LinkConstants
+        The link (its twist).
+    c, s : scalar
+        cos theta_i and sin theta_i.
+    convention : {"classic", "modified"}
+        Which DH.
+
+    Returns
+    -------
+    list of 3 lists
+        The rotation matrix, row by row.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> link_rotation(numeric_constants(planar_2link())[0], 0.0, 1.0, "classic")
+    [[0.0, -1.0, 0.0], [1.0, 0.0, -0.0], [0, 0, 1]]
     """
     ca, sa = link.cos_alpha, link.sin_alpha
     if convention == "classic":
@@ -103,9 +182,28 @@ def link_rotation(link: LinkConstants, c: Scalar, s: Scalar, convention: str) ->
 
 
 def link_translation(link: LinkConstants, c: Scalar, s: Scalar, convention: str) -> Vector:
-    """Origin of frame i in frame i-1.
+    """The origin of frame i in frame i-1.
 
-    classic: [a c, a s, d];  modified: [a_{i-1}, -sin(alpha_{i-1}) d, cos(alpha_{i-1}) d].
+    Classic: [a c, a s, d]; modified: [a_{i-1}, -sin(alpha_{i-1}) d, cos(alpha_{i-1}) d].
+
+    Parameters
+    ----------
+    link : LinkConstants
+        The link (its a, d and twist).
+    c, s : scalar
+        cos theta_i and sin theta_i.
+    convention : {"classic", "modified"}
+        Which DH.
+
+    Returns
+    -------
+    list of 3 scalars
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> link_translation(numeric_constants(planar_2link())[0], 0.0, 1.0, "classic")
+    [0.0, 1.0, 0]
     """
     if convention == "classic":
         return [link.a * c, link.a * s, link.d]
@@ -113,32 +211,136 @@ def link_translation(link: LinkConstants, c: Scalar, s: Scalar, convention: str)
 
 
 def matvec(R: Matrix3, v: Vector) -> Vector:
-    """R v."""
+    """R v for a 3x3 matrix and a 3-vector given as lists (any arithmetic).
+
+    Parameters
+    ----------
+    R : 3x3 nested list
+        The matrix.
+    v : list of 3 scalars
+        The vector.
+
+    Returns
+    -------
+    list
+
+    Examples
+    --------
+    >>> matvec([[0, 1, 0], [0, 0, 0], [0, 0, 0]], [1, 2, 3])
+    [2, 0, 0]
+    """
     return [R[r][0] * v[0] + R[r][1] * v[1] + R[r][2] * v[2] for r in range(3)]
 
 
 def matTvec(R: Matrix3, v: Vector) -> Vector:
-    """R^T v."""
+    """R^T v for a 3x3 matrix and a 3-vector given as lists (any arithmetic).
+
+    Parameters
+    ----------
+    R : 3x3 nested list
+        The matrix.
+    v : list of 3 scalars
+        The vector.
+
+    Returns
+    -------
+    list
+
+    Examples
+    --------
+    >>> matTvec([[0, 1, 0], [0, 0, 0], [0, 0, 0]], [1, 0, 0])
+    [0, 1, 0]
+    """
     return [R[0][r] * v[0] + R[1][r] * v[1] + R[2][r] * v[2] for r in range(3)]
 
 
 def matmul(A: Matrix3, B: Matrix3) -> Matrix3:
-    """A B."""
+    """The product A B of 3x3 matrices given as nested lists (any arithmetic).
+
+    Parameters
+    ----------
+    A, B : 3x3 nested lists
+        The matrices.
+
+    Returns
+    -------
+    list of 3 lists
+
+    Examples
+    --------
+    >>> matmul([[1, 0, 0], [0, 1, 0], [0, 0, 1]], [[0, 1, 0], [1, 0, 0], [0, 0, 1]])
+    [[0, 1, 0], [1, 0, 0], [0, 0, 1]]
+    """
     return [[sum(A[r][k] * B[k][c] for k in range(3)) for c in range(3)] for r in range(3)]
 
 
 def cross(u: Vector, v: Vector) -> Vector:
-    """u x v."""
+    """The cross product u x v of 3-vectors given as lists of scalars (any arithmetic).
+
+    Parameters
+    ----------
+    u, v : lists of 3 scalars
+        The vectors.
+
+    Returns
+    -------
+    list
+
+    Examples
+    --------
+    >>> cross([1, 0, 0], [0, 1, 0])
+    [0, 0, 1]
+    """
     return [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]]
 
 
 def add(*vectors: Vector) -> Vector:
-    """Sum of vectors."""
+    """The sum of 3-vectors given as lists of scalars (any arithmetic: float, SymPy, ring element).
+
+    Parameters
+    ----------
+    *vectors : lists of 3 scalars
+        The vectors.
+
+    Returns
+    -------
+    list
+
+    Examples
+    --------
+    >>> add([1, 2, 3], [1, 1, 1], [0, 0, 1])
+    [2, 3, 5]
+    """
     return [sum(components) for components in zip(*vectors)]
 
 
 def frame_chain(robot: Robot, constants: Sequence[LinkConstants], cos_q, sin_q):
-    """Rotations and origins of frames 0..n in the base frame, as nested lists of scalars."""
+    """Rotations and origins of frames 0..n in the base frame, as nested lists of scalars.
+
+    The loop the numeric, symbolic and ring routes share (eq. 1, composed link by link).
+
+    Parameters
+    ----------
+    robot : Robot
+        The arm (for its convention).
+    constants : sequence of LinkConstants
+        The links' constants in the arithmetic in use.
+    cos_q, sin_q : sequences of scalars
+        cos q_i and sin q_i.
+
+    Returns
+    -------
+    (list, list)
+        The rotations R_0i and the origins o_i, i = 0..n.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> robot = planar_2link()
+    >>> rotations, origins = frame_chain(robot, numeric_constants(robot), [1.0, 1.0], [0.0, 0.0])
+    >>> origins[-1]
+    [2.0, 0.0, 0.0]
+    """
     cos_theta, sin_theta = joint_trig(constants, cos_q, sin_q)
     rotations = [[[1, 0, 0], [0, 1, 0], [0, 0, 1]]]
     origins = [[0, 0, 0]]
@@ -150,11 +352,25 @@ def frame_chain(robot: Robot, constants: Sequence[LinkConstants], cos_q, sin_q):
 
 
 def dh_transform(a, d, alpha, theta, convention: str = "classic") -> sp.Matrix:
-    """The 4x4 homogeneous DH transform T_{i-1,i} (SymPy), for one row.
+    """The 4x4 homogeneous DH transform T_{i-1,i} (SymPy) of one row.
 
-    Example:
-        >>> dh_transform(1, 0, 0, sp.Symbol("q"))[:2, 3].T
-        Matrix([[cos(q), sin(q)]])
+    Classic: Rz(theta) Tz(d) Tx(a) Rx(alpha); modified: Rx(alpha) Tx(a) Rz(theta) Tz(d).
+
+    Parameters
+    ----------
+    a, d, alpha, theta : number or sympy.Expr
+        The row's link length, offset, twist and joint angle.
+    convention : {"classic", "modified"}
+        Which DH.
+
+    Returns
+    -------
+    sympy.Matrix
+
+    Examples
+    --------
+    >>> dh_transform(1, 0, 0, sp.Symbol("q"))[:2, 3].T
+    Matrix([[cos(q), sin(q)]])
     """
     a, d, alpha, theta = (sp.sympify(x) for x in (a, d, alpha, theta))
     link = LinkConstants(a, d, sp.cos(alpha), sp.sin(alpha), 1, 0, False, 0, [0, 0, 0], [[0] * 3] * 3)
@@ -164,7 +380,27 @@ def dh_transform(a, d, alpha, theta, convention: str = "classic") -> sp.Matrix:
 
 
 def forward_kinematics_symbolic(robot: Robot, q: Sequence[sp.Symbol]) -> list[sp.Matrix]:
-    """T_0i for i = 0..n as SymPy 4x4 matrices in the joint symbols ``q``."""
+    """The frames T_0i, i = 0..n, as SymPy 4x4 matrices in the joint symbols.
+
+    Parameters
+    ----------
+    robot : Robot
+        The arm.
+    q : sequence of sympy.Symbol
+        One symbol per joint.
+
+    Returns
+    -------
+    list of sympy.Matrix
+        n + 1 transforms, the base frame first.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> frames = forward_kinematics_symbolic(planar_2link(), sp.symbols("q1 q2"))
+    >>> sp.simplify(frames[2][0, 3])
+    cos(q1) + cos(q1 + q2)
+    """
     constants = link_constants(robot, lambda x: x)
     rotations, origins = frame_chain(robot, constants, [sp.cos(x) for x in q], [sp.sin(x) for x in q])
     return [
@@ -174,7 +410,23 @@ def forward_kinematics_symbolic(robot: Robot, q: Sequence[sp.Symbol]) -> list[sp
 
 
 def numeric_constants(robot: Robot) -> list[LinkConstants]:
-    """The link constants as floats (exact zeros of cos(pi/2) and the like stay exactly zero)."""
+    """The link constants as floats (exact zeros of cos(pi/2) and the like stay exactly zero).
+
+    Parameters
+    ----------
+    robot : Robot
+        The arm.
+
+    Returns
+    -------
+    list of LinkConstants
+
+    Examples
+    --------
+    >>> from irb140.arms import datasheet
+    >>> numeric_constants(datasheet())[0].cos_alpha
+    0
+    """
     return link_constants(robot, float)
 
 
@@ -214,12 +466,23 @@ def forward_kinematics(robot: Robot, q: Any) -> np.ndarray:
 def centres_of_mass(robot: Robot, q: Any) -> np.ndarray:
     """Every link's centre of mass in the base frame, p_ci = o_i + R_i r_ci (r_ci in frame i).
 
-    ``q`` has shape (n,) or (n, N); the result has shape (n, 3) or (n, 3, N).
+    Parameters
+    ----------
+    robot : Robot
+        The arm.
+    q : array_like
+        Joint angles (rad), shape (n,) or (n, N).
 
-    Example:
-        >>> from irb140.arms import planar_2link
-        >>> centres_of_mass(planar_2link(), [0, 0]).round(3).tolist()
-        [[0.5, 0.0, 0.0], [1.5, 0.0, 0.0]]
+    Returns
+    -------
+    numpy.ndarray
+        Shape (n, 3) or (n, 3, N) (m).
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> centres_of_mass(planar_2link(), [0, 0]).round(3).tolist()
+    [[0.5, 0.0, 0.0], [1.5, 0.0, 0.0]]
     """
     links, _ = robot.numeric()
     frames = forward_kinematics(robot, q)
@@ -228,15 +491,29 @@ def centres_of_mass(robot: Robot, q: Any) -> np.ndarray:
 
 
 def geometric_jacobian(robot: Robot, q: Any) -> np.ndarray:
-    """The geometric Jacobian J(q) (6 x n) of the last frame's origin (the flange, classic DH):
-    rows 0-2 its linear velocity, rows 3-5 the angular velocity, both in the base frame, for one
-    pose ``q`` (n,). Column j is (z_j x (p - o_j), z_j) for joint j's axis z_j through o_j.
+    """The geometric Jacobian J(q) (6 x n) of the last frame's origin (the flange, classic DH).
 
-    Example:
-        >>> from irb140.arms import planar_2link
-        >>> geometric_jacobian(planar_2link(), [0, 0])[:2]
-        array([[0., 0.],
-               [2., 1.]])
+    Rows 0-2 are its linear velocity, rows 3-5 the angular velocity, both in the base frame.
+    Column j is (z_j x (p - o_j), z_j) for joint j's axis z_j through o_j.
+
+    Parameters
+    ----------
+    robot : Robot
+        The arm.
+    q : array_like
+        One pose (rad), shape (n,).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (6, n).
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> geometric_jacobian(planar_2link(), [0, 0])[:2]
+    array([[0., 0.],
+           [2., 1.]])
     """
     q = check_joint_array(q, robot.dof, "q")
     if q.ndim != 1:
@@ -253,18 +530,64 @@ def geometric_jacobian(robot: Robot, q: Any) -> np.ndarray:
 
 
 def wrench_torques(robot: Robot, q: Any, force: Any, moment: Any = (0.0, 0.0, 0.0)) -> np.ndarray:
-    """The joint torques (n,) with which the arm exerts ``force`` (N) and ``moment`` (N m) at the
-    flange on what it holds or pushes, both in the base frame: tau = Jᵀ [force; moment] (statics,
-    by virtual work). To hold a load of mass m still, the arm exerts F = -m g (up, against gravity
-    g): ``wrench_torques(robot, q, -m * g)``, which is exactly what the load adds to G(q).
+    """The joint torques with which the arm exerts a force and a moment at the flange.
+
+    Both in the base frame, on what the arm holds or pushes: tau = J^T [force; moment] (statics,
+    by virtual work). To hold a load of mass m still, the arm exerts F = -m g (up, against
+    gravity g): ``wrench_torques(robot, q, -m * g)``, which is exactly what the load adds to G(q).
+
+    Parameters
+    ----------
+    robot : Robot
+        The arm.
+    q : array_like
+        One pose (rad), shape (n,).
+    force : 3-vector
+        The force (N).
+    moment : 3-vector
+        The moment (N m).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (n,) (N m).
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> wrench_torques(planar_2link(), [0, 0], [0, -10, 0]).tolist()
+    [-20.0, -10.0]
     """
     force, moment = check_vector(force, 3, "force"), check_vector(moment, 3, "moment")
     return geometric_jacobian(robot, q).T @ np.concatenate([force, moment])
 
 
 def check_vector(values: Any, length: int, name: str) -> np.ndarray:
-    """``values`` as ``length`` real, finite floats; a clear error naming ``name`` otherwise
-    (text, booleans, complex numbers, NaN, infinity, another shape)."""
+    """A vector checked: ``length`` real, finite floats.
+
+    Parameters
+    ----------
+    values : array_like
+        The vector.
+    length : int
+        How many entries it must have.
+    name : str
+        The argument named in the error.
+
+    Returns
+    -------
+    numpy.ndarray
+
+    Raises
+    ------
+    ValueError
+        Naming ``name``, for text, booleans, complex numbers, NaN, infinity or another shape.
+
+    Examples
+    --------
+    >>> check_vector([0, 0, -9.81], 3, "gravity").tolist()
+    [0.0, 0.0, -9.81]
+    """
     raw = np.asarray(values, dtype=object) if not isinstance(values, np.ndarray) else values
     if raw.shape != (length,):
         raise ValueError(f"{name}: expected {length} numbers, got shape {raw.shape}; e.g. {name}=[0, 0, -50]")
@@ -279,7 +602,35 @@ def check_vector(values: Any, length: int, name: str) -> np.ndarray:
 
 
 def check_joint_array(values: Any, dof: int, name: str) -> np.ndarray:
-    """``values`` as a float array of shape (dof,) or (dof, N); a clear error otherwise."""
+    """Joint values checked: a float array of shape (dof,) or (dof, N).
+
+    Parameters
+    ----------
+    values : array_like
+        One value per joint, or one row per joint of N samples.
+    dof : int
+        The number of joints.
+    name : str
+        The argument named in the error (``"q"``, ``"qd"``, ...).
+
+    Returns
+    -------
+    numpy.ndarray
+
+    Raises
+    ------
+    ValueError
+        Naming ``name``, for another shape, text, complex numbers, NaN or infinity.
+
+    Examples
+    --------
+    >>> check_joint_array([1, 2], 2, "q").tolist()
+    [1.0, 2.0]
+    >>> check_joint_array([1, 2, 3], 2, "q")
+    Traceback (most recent call last):
+    ...
+    ValueError: q: expected shape (2,) or (2, samples), got (3,); one row per joint, samples along the last axis
+    """
     try:
         raw = np.asarray(values)
         complex_values = np.iscomplexobj(raw)
@@ -299,7 +650,29 @@ def check_joint_array(values: Any, dof: int, name: str) -> np.ndarray:
 
 
 def check_joint_state(dof: int, q: Any, qd: Any, qdd: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``q``, ``qd``, ``qdd`` checked by :func:`check_joint_array` and required to share one shape."""
+    """A joint state checked by :func:`check_joint_array`, its three parts sharing one shape.
+
+    Parameters
+    ----------
+    dof : int
+        The number of joints.
+    q, qd, qdd : array_like
+        Positions (rad), velocities (rad/s), accelerations (rad/s^2).
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray, numpy.ndarray)
+
+    Raises
+    ------
+    ValueError
+        Naming the argument that is wrong, or the shapes that differ.
+
+    Examples
+    --------
+    >>> [part.shape for part in check_joint_state(2, [0, 0], [0, 0], [0, 0])]
+    [(2,), (2,), (2,)]
+    """
     q, qd, qdd = (check_joint_array(a, dof, name) for a, name in ((q, "q"), (qd, "qd"), (qdd, "qdd")))
     if not (q.shape == qd.shape == qdd.shape):
         raise ValueError(f"q, qd, qdd: shapes differ ({q.shape}, {qd.shape}, {qdd.shape}); give equal shapes")

@@ -37,16 +37,27 @@ def _frames(trig: TrigRing, robot: Robot, constants):
 
 
 def lagrange_model(robot: Robot) -> DynamicsModel:
-    """M(q), C(q, q̇) q̇ and G(q) by the Lagrange route (module text), as a canonical
-    :class:`irb140.dynamics_model.DynamicsModel` (``method="lagrange"``) comparable entry by entry with
-    ``derive(robot)``. Numeric robots with twists and offsets that are multiples of pi/2.
+    """M(q), C(q, q̇) q̇ and G(q) by the Lagrange route (module text), an independent check of the RNEA's.
 
-    Example:
-        >>> from irb140.derivation import derive
-        >>> from irb140.arms import planar_2link
-        >>> from irb140.verify import differing_entries
-        >>> differing_entries(lagrange_model(planar_2link()), derive(planar_2link()))
-        []
+    A canonical :class:`irb140.dynamics_model.DynamicsModel` (``method="lagrange"``) comparable
+    entry by entry with ``derive(robot)``.
+
+    Parameters
+    ----------
+    robot : Robot
+        A numeric robot with twists and offsets that are multiples of pi/2.
+
+    Returns
+    -------
+    DynamicsModel
+
+    Examples
+    --------
+    >>> from irb140.derivation import derive
+    >>> from irb140.arms import planar_2link
+    >>> from irb140.verify import differing_entries
+    >>> differing_entries(lagrange_model(planar_2link()), derive(planar_2link()))
+    []
     """
     if robot.is_symbolic:
         raise ValueError(f"robot {robot.name!r}: the Lagrange route here needs numeric parameters (centres of mass "

@@ -24,6 +24,20 @@ def serve(host: str = LOOPBACK):
     """Run meshcat's ZMQ/websocket bridge with *both* its listeners on ``host`` (blocks).
 
     Prints ``zmq_url=...`` and ``web_url=...`` like meshcat's own server, for the parent to read.
+
+    Parameters
+    ----------
+    host : str
+        The address both listeners bind (loopback unless asked).
+
+    Returns
+    -------
+    None
+        It runs until stopped.
+
+    Examples
+    --------
+    Not run here (it blocks); :func:`start_server` runs it in a child process.
     """
     from meshcat.servers.zmqserver import ZMQWebSocketBridge
 
@@ -51,16 +65,48 @@ def serve(host: str = LOOPBACK):
 
 
 class ViewerError(RuntimeError):
-    """The meshcat server could not be started."""
+    """The meshcat server could not be started (the message says why and what to do).
+
+    Examples
+    --------
+    >>> issubclass(ViewerError, RuntimeError)
+    True
+    """
 
 
 def start_server(host: str = LOOPBACK, timeout: float = 30.0, command=None):
-    """Start :func:`serve` in a child process; returns (process, zmq_url, web_url).
+    """Start :func:`serve` in a child process.
 
     The wait for the server's two URLs is bounded by ``timeout`` seconds even when the server
     prints nothing at all (the reads wait on ``select``, never in a blocking read); a server that
-    exits or stays silent is stopped and reported as a :class:`ViewerError`. ``command`` replaces
-    the server's command line (the tests use it to stand in a server that hangs)."""
+    exits or stays silent is stopped and reported as a :class:`ViewerError`.
+
+    Parameters
+    ----------
+    host : str
+        The address both listeners bind.
+    timeout : float
+        Seconds to wait for the URLs.
+    command : list of str, optional
+        Replaces the server's command line (the tests use it to stand in a server that hangs).
+
+    Returns
+    -------
+    (subprocess.Popen, str, str)
+        The process, its zmq URL and its web URL.
+
+    Raises
+    ------
+    ViewerError
+        When the server exits, or stays silent past ``timeout``.
+
+    Examples
+    --------
+    >>> process, zmq_url, web_url = start_server()
+    >>> web_url.startswith("http://127.0.0.1:")
+    True
+    >>> stop_server(process)
+    """
     code = f"from irb140.meshcat_server import serve; serve({host!r})"
     # the trailing word only names the process, for whoever lists processes (ps, the tests)
     process = subprocess.Popen(list(command or [sys.executable, "-c", code, "meshcat-server"]),
@@ -89,7 +135,25 @@ def start_server(host: str = LOOPBACK, timeout: float = 30.0, command=None):
 
 
 def stop_server(process: subprocess.Popen, keep_stderr: bool = False):
-    """Stop a server process (and wait for it)."""
+    """Stop a server process (SIGTERM, then SIGKILL after 5 s) and wait for it.
+
+    Parameters
+    ----------
+    process : subprocess.Popen
+        From :func:`start_server`.
+    keep_stderr : bool
+        Leave its stderr open (to read what it said).
+
+    Returns
+    -------
+    None
+
+    Examples
+    --------
+    >>> process, _, _ = start_server()
+    >>> stop_server(process); process.poll() is not None
+    True
+    """
     if process.poll() is None:
         process.terminate()
         try:

@@ -47,11 +47,34 @@ NO_ENGINES_GRACE_S = 3.0  # how long a run waits for an engine to come back befo
 
 
 class ClusterError(RuntimeError):
-    """A cluster that could not start, with what is missing and how to fix it."""
+    """A cluster that could not start, with what is missing and how to fix it.
+
+    A ``RuntimeError``; by the time it is raised every process of the attempt has been stopped.
+
+    Examples
+    --------
+    >>> issubclass(ClusterError, RuntimeError)
+    True
+    """
 
 
 class IncompleteDerivation(RuntimeError):
-    """Some tasks did not finish (an engine died and none was left to re-run them)."""
+    """Some tasks did not finish (an engine died and none was left to re-run them).
+
+    Parameters
+    ----------
+    unfinished : sequence of Task
+        The tasks with no result.
+    reason : str
+        What happened.
+
+    Examples
+    --------
+    >>> from irb140.tasks import task_list
+    >>> error = IncompleteDerivation(task_list(2)[:1], "the last engine died")
+    >>> len(error.unfinished)
+    1
+    """
 
     def __init__(self, unfinished: Sequence[Task], reason: str):
         self.unfinished = list(unfinished)
@@ -64,8 +87,21 @@ class IncompleteDerivation(RuntimeError):
 def mpiexec_path(launcher: str = "gforker") -> Path:
     """The ``mpiexec`` next to the running interpreter (the MPICH wheel puts it there), not PATH's.
 
-    ``gforker`` starts every rank on this machine with all listeners on 127.0.0.1; ``hydra`` is
-    MPICH's default launcher, which can span nodes but listens on every interface.
+    Parameters
+    ----------
+    launcher : {"gforker", "hydra"}
+        ``gforker`` starts every rank on this machine with all listeners on 127.0.0.1; ``hydra``
+        is MPICH's default launcher, which can span nodes but listens on every interface.
+
+    Returns
+    -------
+    pathlib.Path
+        Where it is (the cluster checks that it exists before it starts one).
+
+    Examples
+    --------
+    >>> mpiexec_path().name
+    'mpiexec.gforker'
     """
     name = {"gforker": "mpiexec.gforker", "hydra": "mpiexec.hydra"}[launcher]
     return Path(sys.prefix) / "bin" / name
@@ -82,14 +118,53 @@ def _check_mpi(launcher: str) -> Path:
 
 
 def engine_cap() -> int:
-    """The most engines this package starts on this machine: 4 per core (more only slow it down:
-    100 engines on 2 cores took 11 GB and a load of 67 for half a second of work)."""
+    """The most engines this package starts on this machine: 4 per core.
+
+    More only slow it down: 100 engines on 2 cores took 11 GB and a load of 67 for half a
+    second of work.
+
+    Returns
+    -------
+    int
+
+    Examples
+    --------
+    >>> engine_cap() == 4 * (os.cpu_count() or 1)
+    True
+    """
     return 4 * (os.cpu_count() or 1)
 
 
 def check_engine_count(engines, what: str = "engines", busy: int | None = None):
-    """A clear error for a count that cannot be started here, a warning when more than one per
-    core would compute at once (``busy``, default all; MPI's master rank mostly waits)."""
+    """A clear error for an engine count that cannot be started here.
+
+    Warns when more than one engine per core would compute at once.
+
+    Parameters
+    ----------
+    engines : int
+        The count asked for.
+    what : str
+        The argument named in messages.
+    busy : int, optional
+        How many of them compute at once (default all; MPI's master rank mostly waits).
+
+    Returns
+    -------
+    None
+
+    Raises
+    ------
+    ValueError
+        For a count below 1, not a whole number, or above :func:`engine_cap`.
+
+    Examples
+    --------
+    >>> check_engine_count(0)
+    Traceback (most recent call last):
+    ...
+    ValueError: engines: need at least 1, got 0
+    """
     if isinstance(engines, bool) or not isinstance(engines, int):
         raise ValueError(f"{what}: expected a whole number, got {engines!r}")
     if engines < 1:
@@ -107,20 +182,48 @@ def check_engine_count(engines, what: str = "engines", busy: int | None = None):
 @contextlib.contextmanager
 def cluster(engines: int = 2, mpi: bool = False, ip: str = LOOPBACK, timeout: float = 60.0,
             launcher: str = "gforker", engine_prefix: Sequence[str] = ()) -> Iterator:
-    """Start an ipyparallel controller and ``engines`` engines; yield a connected ``Client``.
+    """Start an ipyparallel controller and engines; yield a connected ``Client`` (Algorithms 2 and 3's workers).
 
     With ``mpi=True`` the engines are MPI ranks started by the MPICH ``mpiexec`` of this
-    environment (``launcher``: ``"gforker"`` keeps everything on 127.0.0.1, ``"hydra"`` does
-    not). The controller binds ``ip`` (loopback unless asked). ``engine_prefix`` runs each local
-    engine under a command, e.g. ``["ip", "netns", "exec", "hostB"]`` for engines in another network
-    namespace (they find the controller through the connection files, so they need this file
-    system). Engines not up within ``timeout`` seconds raise a :class:`ClusterError` that shows
-    their output.
+    environment. The controller binds ``ip`` (loopback unless asked). The cluster is stopped on
+    leaving the block, whatever happened inside it, and it dies with its owner: SIGTERM and
+    SIGHUP stop it like an exception, and a watchdog process stops every process it started and
+    removes its folder when the owner is killed outright (SIGKILL). Counts above
+    :func:`engine_cap` are refused; start such clusters yourself and pass ``view=``.
 
-    The cluster is stopped on leaving the block, whatever happened inside it, and it dies with
-    its owner: SIGTERM and SIGHUP stop it like an exception, and a watchdog process stops every
-    process it started and removes its folder when the owner is killed outright (SIGKILL).
-    Counts above :func:`engine_cap` are refused; start such clusters yourself and pass ``view=``.
+    Parameters
+    ----------
+    engines : int
+        How many engines (MPI ranks with ``mpi=True``).
+    mpi : bool
+        Start the engines as one MPI job.
+    ip : str
+        The address the controller listens on.
+    timeout : float
+        Seconds to wait for the engines; then a :class:`ClusterError` shows their output.
+    launcher : {"gforker", "hydra"}
+        MPICH's launcher: ``"gforker"`` keeps everything on 127.0.0.1, ``"hydra"`` does not.
+    engine_prefix : sequence of str
+        A command to run each local engine under, e.g. ``["ip", "netns", "exec", "hostB"]`` for
+        engines in another network namespace (they find the controller through the connection
+        files, so they need this file system).
+
+    Returns
+    -------
+    context manager
+        Yields the ``ipyparallel.Client``.
+
+    Raises
+    ------
+    ClusterError
+        When the cluster cannot start (what is missing and how to fix it).
+
+    Examples
+    --------
+    Not run here (it starts processes)::
+
+        with cluster(2, mpi=True) as client:
+            model = derive(datasheet(), method="mpi", view=client[:])
     """
     import ipyparallel as ipp
     from traitlets.config import Config
@@ -288,6 +391,23 @@ def paper_partition(count: int, processes: int) -> list[list[int]]:
     columns 1-3). Dividing by the number of *workers*, numProcs - 1, assigns every item exactly
     once; that is what is used here. With more workers than items some get none. With a single
     process there are no workers, and rank 0 does all the work itself (one list).
+
+    Parameters
+    ----------
+    count : int
+        The number of items (6 columns of M).
+    processes : int
+        numProcs, rank 0 included.
+
+    Returns
+    -------
+    list of lists of int
+        The items of each worker.
+
+    Examples
+    --------
+    >>> paper_partition(6, 3)
+    [[0, 1, 2], [3, 4, 5]]
     """
     if processes < 1:
         raise ValueError(f"processes: need at least 1, got {processes}")
@@ -301,6 +421,28 @@ def estimated_costs(robot: Robot, tasks: Sequence[Task], simplify: str) -> list[
     For ``"trigsimp"`` it is the number of terms of the task's canonical result (``trigsimp``
     time grows with it), read off one quick canonical derivation by columns. Otherwise a fixed
     ranking: C qd, then M by column (column 1 is the largest), then G.
+
+    Parameters
+    ----------
+    robot : Robot
+        The arm.
+    tasks : sequence of Task
+        The shared task list (:func:`irb140.tasks.task_list`).
+    simplify : str
+        The level the tasks run at.
+
+    Returns
+    -------
+    list of float
+        One cost per task, in the tasks' order.
+
+    Examples
+    --------
+    >>> from irb140.arms import datasheet
+    >>> from irb140.tasks import task_list
+    >>> costs = estimated_costs(datasheet(), task_list(6), "canonical")
+    >>> costs[0] > costs[1]
+    True
     """
     if simplify != "trigsimp":
         rank = {"Cqd": 3.0, "M": 2.0, "G": 1.0}
@@ -336,19 +478,66 @@ def _largest_first(robot, tasks, simplify):
 
 @dataclass(frozen=True)
 class RunLog:
-    """Who ran what (task label -> MPI rank) and the messages exchanged, for the lessons."""
+    """Who ran what and the messages exchanged, for the lessons.
+
+    Parameters
+    ----------
+    assignments : dict
+        Task label -> MPI rank.
+    messages : list
+        The messages, in order.
+
+    Examples
+    --------
+    >>> RunLog({"M col 1": 1}, []).assignments["M col 1"]
+    1
+    """
 
     assignments: dict
     messages: list
 
 
 def client_of(view):
-    """The ``ipyparallel.Client`` behind a client or a view."""
+    """The ``ipyparallel.Client`` behind a client or a view.
+
+    Parameters
+    ----------
+    view : ipyparallel.Client or View
+        What the caller passed as ``view=``.
+
+    Returns
+    -------
+    ipyparallel.Client
+
+    Examples
+    --------
+    Not run here (it starts processes)::
+
+        with cluster(2) as client:
+            assert client_of(client.load_balanced_view()) is client
+    """
     return getattr(view, "client", view)
 
 
 def load_balanced(view):
-    """A load-balanced view over the engines of a client or view."""
+    """A load-balanced view over the engines of a client or view.
+
+    Parameters
+    ----------
+    view : ipyparallel.Client or View
+        What the caller passed as ``view=``.
+
+    Returns
+    -------
+    ipyparallel.LoadBalancedView
+
+    Examples
+    --------
+    Not run here (it starts processes)::
+
+        with cluster(2) as client:
+            results = run_parfor(robot, tasks, "canonical", load_balanced(client))
+    """
     import ipyparallel as ipp
 
     if isinstance(view, ipp.LoadBalancedView):
@@ -362,8 +551,38 @@ def run_parfor(robot: Robot, tasks: Sequence[Task], simplify: str, view, retries
                progress: bool = True) -> list[TaskResult]:
     """Algorithm 3: map the tasks over a load-balanced view, largest first.
 
-    A task whose engine dies is re-run on the remaining engines (up to ``retries`` times);
-    if it cannot be, :class:`IncompleteDerivation` names the unfinished tasks.
+    A task whose engine dies is re-run on the remaining engines (up to ``retries`` times).
+
+    Parameters
+    ----------
+    robot : Robot
+        The arm.
+    tasks : sequence of Task
+        The shared task list.
+    simplify : str
+        The level.
+    view : ipyparallel.Client or View
+        The engines.
+    retries : int
+        How many times a task whose engine died is tried again.
+    progress : bool
+        Show a progress bar (after 2 s).
+
+    Returns
+    -------
+    list of TaskResult
+
+    Raises
+    ------
+    IncompleteDerivation
+        Naming the tasks that could not be run.
+
+    Examples
+    --------
+    Not run here (it starts processes)::
+
+        with cluster(2) as client:
+            results = run_parfor(datasheet(), task_list(6), "canonical", client)
     """
     from ipyparallel import error as ipp_error
 
@@ -410,14 +629,36 @@ def run_parfor(robot: Robot, tasks: Sequence[Task], simplify: str, view, retries
 
 
 def mpi_master_worker(robot: Robot, tasks: Sequence[Task], simplify: str, schedule: str = "paper"):
-    """Algorithm 2, run on *every* MPI rank (through a DirectView): rank 0 returns
-    ``(results, log)``, the workers return ``None``.
+    """Algorithm 2, run on *every* MPI rank (through a DirectView).
 
     ``schedule="paper"``: rank 0 partitions each quantity's tasks by J_p (:func:`paper_partition`),
     ``MPI_Send`` s each worker its indices, then receives each worker's results.
     ``schedule="dynamic"``: rank 0 sends one task at a time to whichever worker reports back.
     While it waits, rank 0 polls and sleeps instead of spinning, so that it takes no core from
     the workers.
+
+    Parameters
+    ----------
+    robot : Robot
+        The arm.
+    tasks : sequence of Task
+        The shared task list.
+    simplify : str
+        The level.
+    schedule : {"paper", "dynamic"}
+        How rank 0 hands out the work.
+
+    Returns
+    -------
+    (list of TaskResult, RunLog) or None
+        On rank 0 the results and the log; on the workers None.
+
+    Examples
+    --------
+    Not run here (it starts processes)::
+
+        with cluster(3, mpi=True) as client:
+            results, log = run_mpi(robot, tasks, "canonical", client[:])  # calls it on every rank
     """
     from mpi4py import MPI
 
@@ -488,7 +729,39 @@ def mpi_master_worker(robot: Robot, tasks: Sequence[Task], simplify: str, schedu
 
 def run_mpi(robot: Robot, tasks: Sequence[Task], simplify: str, view, schedule: str = "paper",
             progress: bool = True) -> tuple[list[TaskResult], RunLog]:
-    """Run :func:`mpi_master_worker` on every engine of ``view`` (all must be MPI ranks of one job)."""
+    """Run :func:`mpi_master_worker` on every engine of a view (all must be MPI ranks of one job).
+
+    Parameters
+    ----------
+    robot : Robot
+        The arm.
+    tasks : sequence of Task
+        The shared task list.
+    simplify : str
+        The level.
+    view : ipyparallel.Client or DirectView
+        The MPI engines.
+    schedule : {"paper", "dynamic"}
+        As for :func:`mpi_master_worker`.
+    progress : bool
+        Show a progress bar (after 2 s).
+
+    Returns
+    -------
+    (list of TaskResult, RunLog)
+
+    Raises
+    ------
+    ValueError
+        For a schedule that is not ``"paper"`` or ``"dynamic"``.
+
+    Examples
+    --------
+    Not run here (it starts processes)::
+
+        with cluster(3, mpi=True) as client:
+            results, log = run_mpi(datasheet(), task_list(6), "canonical", client)
+    """
     from ipyparallel import error as ipp_error
 
     if schedule not in ("paper", "dynamic"):

@@ -9,8 +9,40 @@ from .robot import Robot
 
 
 def plot_robot(robot: Robot, q, ax=None, color="tab:blue", label=None, triads: bool = True, triad_length=0.05):
-    """A stick figure of ``robot`` at pose ``q`` on a 3-D axis: frame origins joined by links,
-    with each frame's x (red), y (green), z (blue) axes. Returns the axis."""
+    """A stick figure of a robot at a pose on a 3-D axis.
+
+    Frame origins are joined by links (:func:`link_path`), with each frame's x (red), y (green),
+    z (blue) axes.
+
+    Parameters
+    ----------
+    robot : Robot
+        The arm.
+    q : array_like
+        The pose (rad), shape (n,).
+    ax : matplotlib 3-D axis, optional
+        Where to draw (default a new figure).
+    color : str
+        The links' colour.
+    label : str, optional
+        The legend entry.
+    triads : bool
+        Draw each frame's axes.
+    triad_length : float
+        Their length (m).
+
+    Returns
+    -------
+    matplotlib 3-D axis
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> from irb140.arms import planar_2link
+    >>> type(plot_robot(planar_2link(), [0, 0])).__name__
+    'Axes3D'
+    >>> plt.close("all")
+    """
     import matplotlib.pyplot as plt
 
     if ax is None:
@@ -38,7 +70,27 @@ def link_path(robot: Robot, frames: np.ndarray) -> np.ndarray:
 
     Classic DH: from origin i-1 by d_i along z_{i-1}, then by a_i along x_i (so link 1 of the IRB
     140 is the 352 mm column, then its 70 mm offset); modified DH: by a_i along x_{i-1}, then by
-    d_i along z_i. ``frames`` are T_0i from :func:`irb140.kinematics.forward_kinematics` (one pose).
+    d_i along z_i.
+
+    Parameters
+    ----------
+    robot : Robot
+        The arm (its DH rows and convention).
+    frames : numpy.ndarray
+        T_0i from :func:`irb140.kinematics.forward_kinematics`, one pose, shape (n + 1, 4, 4).
+
+    Returns
+    -------
+    numpy.ndarray
+        The points (2 n + 1, 3) (m).
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> from irb140.kinematics import forward_kinematics
+    >>> robot = planar_2link()
+    >>> link_path(robot, forward_kinematics(robot, [0, 0]))[-1].tolist()
+    [2.0, 0.0, 0.0]
     """
     links, _ = robot.numeric()
     points = [frames[0][:3, 3]]
@@ -86,14 +138,70 @@ def _per_joint(ax, t, values, joints):
 
 
 def plot_torques(result, joints=(0, 1, 2), ax=None, title=None):
-    """Fig. 5: joint torques (N m) against time (s) for the chosen joints (0-based)."""
+    """Fig. 5: joint torques (N m) against time (s) for the chosen joints.
+
+    Parameters
+    ----------
+    result : InverseDynamics
+        Torques, powers and energies of a trajectory.
+    joints : sequence of int
+        The joints drawn (0-based).
+    ax : matplotlib axis, optional
+        Where to draw (default a new figure).
+    title : str, optional
+        The axis title.
+
+    Returns
+    -------
+    matplotlib axis
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> from irb140.arms import planar_2link
+    >>> from irb140.simulate import inverse_dynamics, RneaTorques
+    >>> from irb140.trajectory import joint_path
+    >>> path = joint_path([[0, 0], [1, 1]], [1.0], check=False)
+    >>> result = inverse_dynamics(RneaTorques(planar_2link()), path.sample(50.0))
+    >>> plot_torques(result, joints=(0, 1)).get_xlabel()
+    'time (s)'
+    >>> plt.close("all")
+    """
     ax = _axes(ax)
     _per_joint(ax, result.t, result.tau, joints)
     return _label(ax, "torque (N m)", title or "Joint torques (Fig. 5)")
 
 
 def plot_power(result, joints=(0, 1, 2), ax=None, title=None):
-    """Fig. 6: joint powers P_i = tau_i qd_i and their sum, the total power (W), against time."""
+    """Fig. 6: joint powers P_i = tau_i qd_i and their sum, the total power (W), against time.
+
+    Parameters
+    ----------
+    result : InverseDynamics
+        Torques, powers and energies of a trajectory.
+    joints : sequence of int
+        The joints drawn (0-based).
+    ax : matplotlib axis, optional
+        Where to draw (default a new figure).
+    title : str, optional
+        The axis title.
+
+    Returns
+    -------
+    matplotlib axis
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> from irb140.arms import planar_2link
+    >>> from irb140.simulate import inverse_dynamics, RneaTorques
+    >>> from irb140.trajectory import joint_path
+    >>> path = joint_path([[0, 0], [1, 1]], [1.0], check=False)
+    >>> result = inverse_dynamics(RneaTorques(planar_2link()), path.sample(50.0))
+    >>> plot_power(result, joints=(0, 1)).get_ylabel()
+    'power (W)'
+    >>> plt.close("all")
+    """
     ax = _axes(ax)
     _per_joint(ax, result.t, result.power, joints)
     ax.plot(result.t, result.total_power, color="c", ls="-.", lw=2, label="total (sum of all joints)")
@@ -101,7 +209,33 @@ def plot_power(result, joints=(0, 1, 2), ax=None, title=None):
 
 
 def plot_energy(result, ax=None, title=None):
-    """Fig. 7: cumulative energy (J): drawn (no regeneration) and net mechanical work."""
+    """Fig. 7: cumulative energy (J) against time: drawn (no regeneration) and net mechanical work.
+
+    Parameters
+    ----------
+    result : InverseDynamics
+        Torques, powers and energies of a trajectory.
+    ax : matplotlib axis, optional
+        Where to draw (default a new figure).
+    title : str, optional
+        The axis title.
+
+    Returns
+    -------
+    matplotlib axis
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> from irb140.arms import planar_2link
+    >>> from irb140.simulate import inverse_dynamics, RneaTorques
+    >>> from irb140.trajectory import joint_path
+    >>> path = joint_path([[0, 0], [1, 1]], [1.0], check=False)
+    >>> result = inverse_dynamics(RneaTorques(planar_2link()), path.sample(50.0))
+    >>> plot_energy(result).get_ylabel()
+    'energy (J)'
+    >>> plt.close("all")
+    """
     ax = _axes(ax)
     ax.plot(result.t, result.drawn_energy, lw=2, label="drawn: integral of sum max(P_i, 0)")
     ax.plot(result.t, result.net_energy, ls="--", label="net work: integral of P")
@@ -109,8 +243,30 @@ def plot_energy(result, ax=None, title=None):
 
 
 def paper_figures(results: dict):
-    """Figs. 5-7 with one column per model: ``results`` maps a model name to its
-    :class:`irb140.simulate.InverseDynamics`. Returns the three figures."""
+    """Figs. 5-7 (torques, powers, energies), with one column per model.
+
+    Parameters
+    ----------
+    results : dict
+        Model name -> its :class:`irb140.simulate.InverseDynamics`.
+
+    Returns
+    -------
+    list of matplotlib.figure.Figure
+        The three figures, titled, axes labelled with units.
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> from irb140.arms import datasheet
+    >>> from irb140.simulate import inverse_dynamics, RneaTorques
+    >>> from irb140.trajectory import demo_trajectory
+    >>> result = inverse_dynamics(RneaTorques(datasheet()), demo_trajectory(rate=10.0))
+    >>> figures = paper_figures({"datasheet": result})
+    >>> [figure.texts[0].get_text() for figure in figures]
+    ['Joint torques (Fig. 5)', 'Joint and total power (Fig. 6)', 'Cumulative energy (Fig. 7)']
+    >>> plt.close("all")
+    """
     import matplotlib.pyplot as plt
 
     figures = []
@@ -126,7 +282,31 @@ def paper_figures(results: dict):
 
 
 def plot_energy_drift(t, energy, ax=None, title="Free swing: total energy"):
-    """Relative change of the total energy (kinetic + potential) against time."""
+    """The relative change of the total energy (kinetic + potential) against time.
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Times (s).
+    energy : numpy.ndarray
+        Total energy at those times (J).
+    ax : matplotlib axis, optional
+        Where to draw (default a new figure).
+    title : str
+        The axis title.
+
+    Returns
+    -------
+    matplotlib axis
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> ax = plot_energy_drift(np.linspace(0, 1, 5), np.array([10.0, 10.0, 10.0, 10.0, 10.0]))
+    >>> ax.get_title()
+    'Free swing: total energy'
+    >>> plt.close("all")
+    """
     ax = _axes(ax)
     ax.plot(t, (energy - energy[0]) / abs(energy[0]))
     ax.set_xlabel("time (s)")

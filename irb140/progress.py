@@ -18,7 +18,30 @@ SHOW_AFTER_S = 2.0  # quick work prints nothing
 
 
 class LazyBar:
-    """A tqdm bar that comes into being only after ``delay`` seconds of work (see :func:`progress_bar`)."""
+    """A tqdm bar that comes into being only after ``delay`` seconds of work (see :func:`progress_bar`).
+
+    So quick work, and the lessons' stored outputs, show no bar at all.
+
+    Parameters
+    ----------
+    total : int or None
+        Steps in all (None: unknown).
+    label : str
+        What the bar says.
+    enabled : bool
+        False never shows a bar.
+    delay : float
+        Seconds of work before it appears.
+    unit : str
+        What a step is.
+
+    Examples
+    --------
+    >>> bar = LazyBar(10, "tasks", enabled=True, delay=60.0, unit="task")
+    >>> bar.update(4); bar.n
+    4
+    >>> bar.close()
+    """
 
     def __init__(self, total: int | None, label: str, enabled: bool, delay: float, unit: str):
         self.total, self.label, self.enabled, self.delay, self.unit = total, label, enabled, delay, unit
@@ -100,7 +123,26 @@ def progress_bar(total: int | None, label: str, enabled: bool = True, delay: flo
 
 
 def advance_to(bar, done: int):
-    """Set ``bar`` to ``done`` steps (runners know how many are done, not how many more)."""
+    """Set a bar to ``done`` steps (runners know how many are done, not how many more).
+
+    Parameters
+    ----------
+    bar : LazyBar
+        From :func:`progress_bar`.
+    done : int
+        Steps done so far.
+
+    Returns
+    -------
+    None
+
+    Examples
+    --------
+    >>> with progress_bar(3, "demo") as bar:
+    ...     advance_to(bar, 2)
+    >>> bar.n
+    2
+    """
     if done > bar.n:
         bar.update(done - bar.n)
 

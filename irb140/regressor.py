@@ -35,6 +35,26 @@ class Regressor:
     times the derivation itself. :meth:`depends_on` answers structural questions without it.
     With drives (``coulomb_scale`` set), the parameters end with each joint's Ia, Fv, Fc
     (:func:`irb140.drives.drive_symbols`) and Y with their columns qdd_i, qd_i, tanh(qd_i / v_s).
+    Build one with :func:`regressor`.
+
+    Parameters
+    ----------
+    robot : Robot
+        The symbolic robot it was derived from.
+    parameters : tuple of sympy.Symbol
+        pi, in column order.
+    q, qd, qdd : tuple of sympy.Symbol
+        The joint symbols.
+    polynomials : tuple of tuples of lists
+        The canonical terms of each entry Y[i][j].
+    coulomb_scale : float, optional
+        v_s of the drives' Coulomb columns; None without drives.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> regressor(planar_2link()).parameters[:3]
+    (m1, mx1, my1)
     """
 
     robot: Robot
@@ -74,23 +94,38 @@ def regressor(robot: Robot, drives: DriveTrain | None = None) -> Regressor:
 
     ``robot`` is either numeric (its geometry is kept and its inertial parameters become the
     symbols of :func:`irb140.robot.inertial_symbols`) or already symbolic
-    (:func:`irb140.robot.symbolic_robot`, lengths may be symbols too). Raises ``ValueError`` if
-    the torques are not linear in the inertial symbols, e.g. for a robot written with symbols for
-    the mass and the centre of mass separately (use :func:`symbolic_robot` instead). With
-    ``drives`` (beyond the paper; only its Coulomb velocity scale is used) the drive parameters
-    follow as 3 n more columns, as in :func:`numeric_regressor`: their values are
-    :func:`drive_parameters` and are what identification estimates.
+    (:func:`irb140.robot.symbolic_robot`, lengths may be symbols too).
 
-    Example:
-        >>> from irb140.arms import planar_2link
-        >>> Y = regressor(planar_2link())
-        >>> Y.shape
-        (2, 20)
-        >>> [str(p) for p in Y.depends_on(1)]
-        ['m2', 'mx2', 'my2', 'ZZ2']
-        >>> from irb140.drives import drive_train
-        >>> [str(p) for p in regressor(planar_2link(), drives=drive_train(2)).depends_on(1)]
-        ['m2', 'mx2', 'my2', 'ZZ2', 'Ia2', 'Fv2', 'Fc2']
+    Parameters
+    ----------
+    robot : Robot
+        The arm, numeric or symbolic.
+    drives : DriveTrain, optional
+        Beyond the paper; only its Coulomb velocity scale is used. The drive parameters follow
+        as 3 n more columns, as in :func:`numeric_regressor`: their values are
+        :func:`drive_parameters` and are what identification estimates.
+
+    Returns
+    -------
+    Regressor
+
+    Raises
+    ------
+    ValueError
+        If the torques are not linear in the inertial symbols, e.g. for a robot written with
+        symbols for the mass and the centre of mass separately (use :func:`symbolic_robot`).
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> Y = regressor(planar_2link())
+    >>> Y.shape
+    (2, 20)
+    >>> [str(p) for p in Y.depends_on(1)]
+    ['m2', 'mx2', 'my2', 'ZZ2']
+    >>> from irb140.drives import drive_train
+    >>> [str(p) for p in regressor(planar_2link(), drives=drive_train(2)).depends_on(1)]
+    ['m2', 'mx2', 'my2', 'ZZ2', 'Ia2', 'Fv2', 'Fc2']
     """
     if not robot.is_symbolic:
         robot = symbolic_robot(robot)
@@ -123,13 +158,36 @@ def numeric_regressor(robot: Robot, q, qd, qdd, drives: DriveTrain | None = None
     """Y(q, qd, qdd) as numbers, without any symbolic work: column j is the RNEA's tau with pi = e_j.
 
     Since tau is linear in pi, running the barycentric RNEA with one parameter set to 1 and the
-    other 10 n - 1 to 0 gives one column of Y (an independent route to :func:`regressor`).
-    ``robot`` supplies the geometry; ``q``, ``qd``, ``qdd`` have shape (n,) or (n, N); the result
-    has shape (n, 10 n) or (n, 10 n, N), columns in the order of ``regressor(robot).parameters``
-    for a numeric robot. With ``drives`` (beyond the paper) three columns per joint follow — its
-    reflected rotor inertia N^2 I_m, viscous F_v and Coulomb F_c friction (qdd_i, qd_i,
-    tanh(qd_i / v_s) in row i; :func:`drive_parameters` gives their values) — so that Y pi equals
+    other 10 n - 1 to 0 gives one column of Y (an independent route to :func:`regressor`). With
+    ``drives`` (beyond the paper) three columns per joint follow: its reflected rotor inertia
+    N^2 I_m, viscous F_v and Coulomb F_c friction (qdd_i, qd_i, tanh(qd_i / v_s) in row i;
+    :func:`drive_parameters` gives their values), so that Y pi equals
     ``rnea(robot, q, qd, qdd, drives=drives)``.
+
+    Parameters
+    ----------
+    robot : Robot
+        Supplies the geometry.
+    q, qd, qdd : array_like
+        Joint state, each (n,) or (n, N).
+    drives : DriveTrain, optional
+        Add the drive columns.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (n, 10 n) or (n, 10 n, N) (plus 3 n columns with drives), columns in the order of
+        ``regressor(robot).parameters``.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> from irb140.identification import true_parameters
+    >>> from irb140.rnea import rnea
+    >>> robot, q = planar_2link(), [0.3, -0.5]
+    >>> Y = numeric_regressor(robot, q, [1.0, 2.0], [0.5, 0.0])
+    >>> bool(np.allclose(Y @ true_parameters(robot), rnea(robot, q, [1.0, 2.0], [0.5, 0.0])))
+    True
     """
     n = robot.dof
     q, qd, qdd = check_joint_state(n, q, qd, qdd)
@@ -155,8 +213,24 @@ def numeric_regressor(robot: Robot, q, qd, qdd, drives: DriveTrain | None = None
 
 
 def drive_parameters(drives: DriveTrain) -> np.ndarray:
-    """The drive parameters in the order of :func:`numeric_regressor`'s drive columns:
-    (N^2 I_m, F_v, F_c) for joint 1, then joint 2, ..."""
+    """The drive parameters in the order of :func:`numeric_regressor`'s drive columns.
+
+    Parameters
+    ----------
+    drives : DriveTrain
+        One drive per joint.
+
+    Returns
+    -------
+    numpy.ndarray
+        (N^2 I_m, F_v, F_c) for joint 1, then joint 2, ...
+
+    Examples
+    --------
+    >>> from irb140.drives import drive_train
+    >>> drive_parameters(drive_train(2, viscous=0.5)).tolist()
+    [0.0, 0.5, 0.0, 0.0, 0.5, 0.0]
+    """
     return np.array([value for d in drives.drives for value in (d.reflected_inertia, d.viscous, d.coulomb)])
 
 
@@ -170,9 +244,30 @@ def _with_parameters(constants: LinkConstants, pi) -> LinkConstants:
 def base_parameter_count(robot: Robot, samples: int = 100, seed: int = 0) -> dict:
     """How many parameter combinations the torques reveal: the rank of Y stacked over random states.
 
-    Returns the number of parameters (10 n), the rank (the number of *base parameters*) and the
-    parameters whose column of Y is zero at every state (they never affect tau). Joint angles,
-    rates and accelerations are drawn uniformly from [-pi, pi], [-2, 2] rad/s and [-5, 5] rad/s^2.
+    Joint angles, rates and accelerations are drawn uniformly from [-pi, pi], [-2, 2] rad/s and
+    [-5, 5] rad/s^2.
+
+    Parameters
+    ----------
+    robot : Robot
+        The arm.
+    samples : int
+        How many random states are stacked.
+    seed : int
+        The random seed.
+
+    Returns
+    -------
+    dict
+        ``parameters`` (10 n), ``rank`` (the number of *base parameters*) and ``zero_columns``,
+        the parameters whose column of Y is zero at every state (they never affect tau).
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> counts = base_parameter_count(planar_2link(), samples=20)
+    >>> counts["parameters"], counts["rank"], len(counts["zero_columns"])
+    (20, 6, 12)
     """
     n = robot.dof
     rng = np.random.default_rng(seed)

@@ -30,17 +30,25 @@ Poly = flint.fmpq_mpoly
 class TrigRing:
     """The ring Q[c_1..c_n, s_1..s_n, qd_1..qd_n, qdd_1..qdd_n (, parameters)] with s_i^2 = 1 - c_i^2.
 
-    Elements are ``flint.fmpq_mpoly``; :meth:`reduce` brings one to the canonical form. Elements
-    travel (between processes, into files) as plain terms, :meth:`to_terms`: (exponents, numerator,
-    denominator) in FLINT's (lex, deterministic) order, the exponents in the order of the
-    generators s_1..s_n, c_1..c_n, qd_1..qd_n, qdd_1..qdd_n, parameters.
+    Elements are ``flint.fmpq_mpoly``; :meth:`reduce` brings one to the canonical form (no s_i
+    squared), unique for each function, which is why canonical models compare exactly. Elements
+    travel (between processes, into files) as plain terms, :meth:`to_terms`: (exponents,
+    numerator, denominator) in FLINT's (lex, deterministic) order, the exponents in the order of
+    the generators s_1..s_n, c_1..c_n, qd_1..qd_n, qdd_1..qdd_n, parameters.
 
-    Example:
-        >>> import sympy as sp
-        >>> ring = TrigRing(1)
-        >>> q, qd, qdd = sp.symbols("q1 qd1 qdd1", real=True)
-        >>> ring.to_expr(ring.reduce(ring.s[0] ** 2 + ring.c[0] ** 2), (q,), (qd,), (qdd,))
-        1
+    Parameters
+    ----------
+    n : int
+        The number of joints.
+    parameters : sequence of sympy.Symbol
+        Symbolic robot parameters, as extra generators (none for a numeric robot).
+
+    Examples
+    --------
+    >>> ring = TrigRing(1)
+    >>> q, qd, qdd = sp.symbols("q1 qd1 qdd1", real=True)
+    >>> ring.to_expr(ring.reduce(ring.s[0] ** 2 + ring.c[0] ** 2), (q,), (qd,), (qdd,))
+    1
     """
 
     def __init__(self, n: int, parameters: Sequence[sp.Symbol] = ()):
@@ -173,16 +181,29 @@ class TrigRing:
 # --- the sum-of-angles normal form -----------------------------------------------------------------
 
 def angle_expansion(cosines: Sequence[int], sines: Sequence[int]) -> dict[tuple[int, ...], tuple[Fraction, Fraction]]:
-    """prod cos(q_i)^a_i sin(q_i)^b_i as sum_k A_k cos(k.q) + B_k sin(k.q), returned as
-    {k: (A_k, B_k)} with the first non-zero entry of every k positive (k = 0: the constant).
+    """A product of powers of cosines and sines as a sum of cosines and sines of sums of angles.
 
-    Product to sum through the exponential form, cos x = (e^ix + e^-ix)/2 and
-    sin x = (e^ix - e^-ix)/(2i): the product is a sum of C_k e^(i k.q) with C_-k the conjugate of
-    C_k, so each pair is 2 Re C_k cos(k.q) - 2 Im C_k sin(k.q).
+    prod cos(q_i)^a_i sin(q_i)^b_i = sum_k A_k cos(k.q) + B_k sin(k.q). Product to sum through the
+    exponential form, cos x = (e^ix + e^-ix)/2 and sin x = (e^ix - e^-ix)/(2i): the product is a
+    sum of C_k e^(i k.q) with C_-k the conjugate of C_k, so each pair is
+    2 Re C_k cos(k.q) - 2 Im C_k sin(k.q).
 
-    Example:
-        >>> angle_expansion((1, 1), (0, 0))  # cos q1 cos q2 = cos(q1 - q2)/2 + cos(q1 + q2)/2
-        {(1, -1): (Fraction(1, 2), Fraction(0, 1)), (1, 1): (Fraction(1, 2), Fraction(0, 1))}
+    Parameters
+    ----------
+    cosines : sequence of int
+        The powers a_i.
+    sines : sequence of int
+        The powers b_i.
+
+    Returns
+    -------
+    dict
+        {k: (A_k, B_k)} with the first non-zero entry of every k positive (k = 0: the constant).
+
+    Examples
+    --------
+    >>> angle_expansion((1, 1), (0, 0))  # cos q1 cos q2 = cos(q1 - q2)/2 + cos(q1 + q2)/2
+    {(1, -1): (Fraction(1, 2), Fraction(0, 1)), (1, 1): (Fraction(1, 2), Fraction(0, 1))}
     """
     n = len(cosines)
     waves = {(0,) * n: (Fraction(1), Fraction(0))}  # k -> (Re, Im) of the coefficient of e^(i k.q)
@@ -217,14 +238,27 @@ def sum_of_angles(trig: TrigRing, poly: Poly, q, qd, qdd) -> sp.Expr:
 
     Grouped by the monomials of the rates and parameters, each factor is a sum of
     A cos(k.q) + B sin(k.q) with rational A, B and integer vectors k whose first non-zero entry is
-    positive: unique, so equal models give identical expressions.
+    positive: unique, so equal models give identical expressions (the "readable" level).
 
-    Example:
-        >>> import sympy as sp
-        >>> ring = TrigRing(2)
-        >>> q, qd, qdd = sp.symbols("q1:3", real=True), sp.symbols("qd1:3", real=True), sp.symbols("qdd1:3", real=True)
-        >>> sum_of_angles(ring, ring.c[0] * ring.c[1] - ring.s[0] * ring.s[1], q, qd, qdd)
-        cos(q1 + q2)
+    Parameters
+    ----------
+    trig : TrigRing
+        The ring.
+    poly : flint.fmpq_mpoly
+        A reduced element of it.
+    q, qd, qdd : sequences of sympy.Symbol
+        The joint symbols to write it in.
+
+    Returns
+    -------
+    sympy.Expr
+
+    Examples
+    --------
+    >>> ring = TrigRing(2)
+    >>> q, qd, qdd = sp.symbols("q1:3", real=True), sp.symbols("qd1:3", real=True), sp.symbols("qdd1:3", real=True)
+    >>> sum_of_angles(ring, ring.c[0] * ring.c[1] - ring.s[0] * ring.s[1], q, qd, qdd)
+    cos(q1 + q2)
     """
     n = trig.n
     expansions: dict = {}

@@ -136,11 +136,37 @@ def rnea_generic(
 ) -> list:
     """Joint torques tau = M(q) qdd + C(q, qd) qd + G(q) in whatever arithmetic the inputs use.
 
-    ``constants`` come from :func:`irb140.kinematics.link_constants`; ``cos_q``, ``sin_q`` are the
-    cosines and sines of the joint variables; ``qd``, ``qdd`` the joint rates; ``gravity`` three
-    scalars in the base frame. ``keep`` is applied to every vector the recursions compute
-    (velocities, accelerations, forces, moments): the polynomial ring uses it to stay reduced, the
-    code generator to name intermediate results.
+    The recursions of eqs. 14-22 written once: floats for :func:`rnea`, SymPy for
+    :func:`rnea_symbolic`, ring elements for :func:`rnea_in_ring`, symbols for code generation.
+
+    Parameters
+    ----------
+    robot : Robot
+        The arm (its convention).
+    constants : sequence of LinkConstants
+        From :func:`irb140.kinematics.link_constants`.
+    cos_q, sin_q : sequences of scalars
+        The cosines and sines of the joint variables.
+    qd, qdd : sequences of scalars
+        The joint rates.
+    gravity : sequence of 3 scalars
+        In the base frame.
+    keep : callable
+        Applied to every vector the recursions compute (velocities, accelerations, forces,
+        moments): the ring uses it to stay reduced, the code generator to name intermediate results.
+
+    Returns
+    -------
+    list
+        The n torques.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> from irb140.kinematics import numeric_constants
+    >>> robot = planar_2link()
+    >>> rnea_generic(robot, numeric_constants(robot), [1.0, 1.0], [0.0, 0.0], [0, 0], [0, 0], [0, -9.81, 0])
+    [19.62, 4.905]
     """
     cos_t, sin_t = joint_trig(constants, cos_q, sin_q)
     recursion = _rnea_classic if robot.convention == "classic" else _rnea_modified
@@ -148,16 +174,30 @@ def rnea_generic(
 
 
 def rnea(robot: Robot, q: Any, qd: Any, qdd: Any, gravity: Any = None, drives: DriveTrain | None = None) -> np.ndarray:
-    """Numeric inverse dynamics by the RNEA (eqs. 14-22).
+    """Numeric inverse dynamics by the RNEA (eqs. 14-22): the torques of a motion.
 
-    ``q``, ``qd``, ``qdd`` have shape (n,) or (n, N) for a batch of N samples; the torques have the
-    same shape. ``gravity`` defaults to the robot's. ``drives`` (beyond the paper,
-    :mod:`irb140.drives`) adds each joint's friction and reflected rotor inertia.
+    Parameters
+    ----------
+    robot : Robot
+        The arm.
+    q, qd, qdd : array_like
+        Joint positions (rad), velocities (rad/s), accelerations (rad/s^2), each (n,) or (n, N)
+        for a batch of N samples.
+    gravity : 3-vector, optional
+        In the base frame (m/s^2); default the robot's.
+    drives : DriveTrain, optional
+        Beyond the paper (:mod:`irb140.drives`): adds each joint's friction and reflected rotor inertia.
 
-    Example:
-        >>> from irb140.arms import planar_2link
-        >>> rnea(planar_2link(), [0, 0], [0, 0], [0, 0]).round(4)   # arm straight out, held still
-        array([19.62 ,  4.905])
+    Returns
+    -------
+    numpy.ndarray
+        The torques (N m), of the same shape as ``q``.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> rnea(planar_2link(), [0, 0], [0, 0], [0, 0]).round(4)   # arm straight out, held still
+    array([19.62 ,  4.905])
     """
     n = robot.dof
     q, qd, qdd = check_joint_state(n, q, qd, qdd)
@@ -177,8 +217,24 @@ def rnea(robot: Robot, q: Any, qd: Any, qdd: Any, gravity: Any = None, drives: D
 def rnea_symbolic(robot: Robot, q, qd, qdd, gravity=None) -> list[sp.Expr]:
     """The RNEA on SymPy symbols: unexpanded expression trees, as the paper's MATLAB code builds.
 
-    ``q``, ``qd``, ``qdd`` are sequences of SymPy expressions (symbols or numbers); ``gravity``
-    defaults to the robot's.
+    Parameters
+    ----------
+    robot : Robot
+        The arm.
+    q, qd, qdd : sequences of sympy.Expr
+        Symbols or numbers, one per joint.
+    gravity : 3-vector, optional
+        Default the robot's.
+
+    Returns
+    -------
+    list of sympy.Expr
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> rnea_symbolic(planar_2link(), [0, 0], [0, 0], [0, 0])
+    [981/50, 981/200]
     """
     constants = link_constants(robot, lambda x: x)
     g = list(robot.gravity if gravity is None else gravity)
@@ -188,9 +244,36 @@ def rnea_symbolic(robot: Robot, q, qd, qdd, gravity=None) -> list[sp.Expr]:
 
 
 def rnea_in_ring(ring, robot: Robot, qd, qdd, gravity) -> list:
-    """The RNEA (eqs. 14-22) in the trigonometric polynomial ring ``ring`` (an
-    :class:`irb140.ring.TrigRing`), in barycentric form, every intermediate vector reduced to the
-    canonical form as it is made (so that nothing grows past what the result needs)."""
+    """The RNEA (eqs. 14-22) in the trigonometric polynomial ring, in barycentric form.
+
+    Every intermediate vector is reduced to the canonical form as it is made, so that nothing
+    grows past what the result needs (the canonical derivation, Algorithm 1's inner step).
+
+    Parameters
+    ----------
+    ring : TrigRing
+        The ring, from ``robot.ring()``.
+    robot : Robot
+        The arm (numeric or symbolic).
+    qd, qdd : sequences
+        The rates as ring elements (or 0).
+    gravity : sequence of 3
+        In the base frame, exact numbers (the robot's own: ``robot.gravity``).
+
+    Returns
+    -------
+    list of flint.fmpq_mpoly
+        The n torques.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> robot = planar_2link()
+    >>> ring = robot.ring()
+    >>> torques = rnea_in_ring(ring, robot, [0, 0], [0, 0], robot.gravity)
+    >>> ring.to_expr(torques[1], *ring.symbols)
+    -981*sin(q1)*sin(q2)/200 + 981*cos(q1)*cos(q2)/200
+    """
     constants = link_constants(robot, ring.constant, barycentric=True)
     g = [0 if x == 0 else ring.constant(x) for x in gravity]
     keep = lambda vector: [ring.reduce(x) for x in vector]  # noqa: E731

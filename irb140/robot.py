@@ -44,12 +44,31 @@ _MAX_DIGITS = 64  # a parameter needs no more; longer text is a mistake (or an a
 
 
 def parse_number(text: str, where: str) -> sp.Expr:
-    """The exact number a parameter's text stands for: integers, decimals, ``p/q`` and
-    multiples or fractions of ``pi``; anything else raises ``ValueError`` naming ``where``.
+    """The exact number a parameter's text stands for.
 
-    Example:
-        >>> parse_number("-3*pi/4", "alpha"), parse_number("0.352", "d"), parse_number("1/3", "m")
-        (-3*pi/4, 44/125, 1/3)
+    Integers, decimals, ``p/q`` and multiples or fractions of ``pi`` are read; nothing else is
+    (the text never reaches ``sympify``).
+
+    Parameters
+    ----------
+    text : str
+        The number as typed.
+    where : str
+        The field named in the error.
+
+    Returns
+    -------
+    sympy.Expr
+
+    Raises
+    ------
+    ValueError
+        Naming ``where`` for anything that is not such a number.
+
+    Examples
+    --------
+    >>> parse_number("-3*pi/4", "alpha"), parse_number("0.352", "d"), parse_number("1/3", "m")
+    (-3*pi/4, 44/125, 1/3)
     """
     stripped = text.strip()
     if len(stripped) > _MAX_DIGITS:
@@ -74,32 +93,105 @@ def parse_number(text: str, where: str) -> sp.Expr:
 
 
 def check_real(value: Any, where: str):
-    """``value`` itself when it is a plain real number (an int or float, NumPy's too); a
-    ``ValueError`` naming ``where`` for anything else (booleans, text, complex numbers, None)."""
+    """A plain real number, or an error naming where it came from.
+
+    Parameters
+    ----------
+    value : any
+        The value to check: an int or a float (NumPy's too) passes.
+    where : str
+        The field named in the error.
+
+    Returns
+    -------
+    int or float
+        ``value`` itself.
+
+    Raises
+    ------
+    ValueError
+        For booleans, text, complex numbers, None and anything else that is not a real number.
+
+    Examples
+    --------
+    >>> check_real(2.5, "friction")
+    2.5
+    >>> check_real("2.5", "friction")
+    Traceback (most recent call last):
+    ...
+    ValueError: friction: expected a number, got '2.5'
+    """
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise ValueError(f"{where}: expected a number, got {value!r}")
     return value
 
 
 def whole_number(value: Any, where: str, minimum: int = 1, of: str = "") -> int:
-    """``value`` as an int of at least ``minimum`` (counts: joints, harmonics, candidates); a
-    ``ValueError`` naming ``where`` for floats, text, booleans and smaller numbers. ``of`` names
-    what is counted in the message (" of joints")."""
+    """A count checked: an int of at least ``minimum``.
+
+    Parameters
+    ----------
+    value : any
+        The count (joints, harmonics, candidates, samples).
+    where : str
+        The field named in the error.
+    minimum : int
+        The smallest allowed value.
+    of : str
+        What is counted, for the message (``" of joints"``).
+
+    Returns
+    -------
+    int
+
+    Raises
+    ------
+    ValueError
+        Naming ``where``, for floats, text, booleans and numbers below ``minimum``.
+
+    Examples
+    --------
+    >>> whole_number(3, "harmonics")
+    3
+    """
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < minimum:
         raise ValueError(f"{where}: expected a whole number{of} >= {minimum}, got {value!r}")
     return int(value)
 
 
 def exact(value: Any, where: str, angle: bool = False) -> sp.Expr:
-    """Return ``value`` as an exact SymPy number (floats by their decimal text: 0.352 -> 44/125).
+    """A value as an exact SymPy number (floats by their decimal text: 0.352 -> 44/125).
 
     Text is read by :func:`parse_number` (numbers and multiples of pi only). For an ``angle``
     (a twist or a joint offset), a float within a relative 1e-12 of a multiple of pi/12 becomes
     that multiple (``math.pi/2`` -> ``pi/2``), and one within 1e-3 but not 1e-12 of it is refused
     with a hint (``1.5708`` typed for ``pi/2`` would make a slightly twisted, non-canonical arm);
-    other values, and every non-angle, keep their decimal value exactly (a 5e-13 inertia stays 5e-13). SymPy symbols and expressions pass
-    through (symbolic parameters). ``where`` names the field in the error raised for NaN,
-    infinity or a value that is not a number.
+    other values, and every non-angle, keep their decimal value exactly (a 5e-13 inertia stays
+    5e-13). SymPy symbols and expressions pass through (symbolic parameters).
+
+    Parameters
+    ----------
+    value : int, float, str or sympy.Expr
+        The number.
+    where : str
+        The field named in the error.
+    angle : bool
+        Whether the value is an angle (twist or joint offset), whose multiples of pi are recognised.
+
+    Returns
+    -------
+    sympy.Expr
+
+    Raises
+    ------
+    ValueError
+        Naming ``where``, for NaN, infinity, text that is not a number, or an angle typed close to,
+        but not at, a multiple of pi/12.
+
+    Examples
+    --------
+    >>> exact(0.352, "d1"), exact(math.pi / 2, "alpha1", angle=True)
+    (44/125, pi/2)
     """
     if isinstance(value, sp.Basic):
         if value.has(sp.nan, sp.oo, -sp.oo, sp.zoo) or (value.is_number and not value.is_real):
@@ -125,6 +217,33 @@ def exact(value: Any, where: str, angle: bool = False) -> sp.Expr:
 
 
 def exact_vector(values: Any, length: int, where: str, angles: Sequence[bool] = ()) -> tuple[sp.Expr, ...]:
+    """A fixed-length list of values, each read by :func:`exact`.
+
+    Parameters
+    ----------
+    values : sequence
+        The numbers (text is refused as a whole: ``"1000"`` is not four numbers).
+    length : int
+        How many there must be.
+    where : str
+        The field named in errors; each entry is named ``where[k]``.
+    angles : sequence of bool
+        Which entries are angles (default: none).
+
+    Returns
+    -------
+    tuple of sympy.Expr
+
+    Raises
+    ------
+    ValueError
+        For a wrong length, text in place of a list, or an entry :func:`exact` refuses.
+
+    Examples
+    --------
+    >>> exact_vector([0, "0.5", 1], 3, "com")
+    (0, 1/2, 1)
+    """
     if isinstance(values, (str, bytes)):  # list("1000") would read as 1, 0, 0, 0
         raise ValueError(f"{where}: expected {length} numbers, got the text {values!r}; give a list")
     try:
@@ -163,7 +282,24 @@ def inertia_problems(inertia: Sequence[Sequence[Any]]) -> list[str]:
     """What is physically impossible about a numeric inertia tensor about the centre of mass.
 
     A real body has principal moments that are non-negative (positive semi-definite) and obey the
-    triangle inequality I_a + I_b >= I_c. Returns an empty list when the tensor is physical.
+    triangle inequality I_a + I_b >= I_c.
+
+    Parameters
+    ----------
+    inertia : 3x3 nested sequence
+        The tensor (kg m^2).
+
+    Returns
+    -------
+    list of str
+        One sentence per problem; empty when the tensor is physical.
+
+    Examples
+    --------
+    >>> inertia_problems([[1, 0, 0], [0, 1, 0], [0, 0, 1]])
+    []
+    >>> len(inertia_problems([[1, 0, 0], [0, 1, 0], [0, 0, 3]]))
+    1
     """
     moments = np.linalg.eigvalsh(np.asarray(inertia, dtype=float))
     tolerance = 1e-12 * max(1.0, float(np.max(np.abs(moments))))
@@ -182,9 +318,26 @@ def inertia_problems(inertia: Sequence[Sequence[Any]]) -> list[str]:
 class Link:
     """One revolute link: its DH row and its mass properties, all exact SymPy numbers.
 
-    ``a, d, alpha, theta_offset`` are the DH row (see the module text for what they mean in each
-    convention); ``com`` is the centre of mass in the link frame (m); ``inertia`` the 3x3 inertia
-    tensor about the centre of mass, in the link frame (kg m^2).
+    Build links with :func:`robot_from_rows`, which validates them; see the module text for what
+    the DH entries mean in each convention.
+
+    Parameters
+    ----------
+    a, d, alpha, theta_offset : sympy.Expr
+        The DH row (m, m, rad, rad).
+    mass : sympy.Expr
+        The link's mass (kg).
+    com : 3-tuple of sympy.Expr
+        Its centre of mass in the link frame (m).
+    inertia : 3x3 tuple of sympy.Expr
+        Its inertia tensor about the centre of mass, in the link frame's axes (kg m^2).
+
+    Examples
+    --------
+    >>> from irb140.arms import datasheet
+    >>> link = datasheet().links[1]
+    >>> link.a, link.mass
+    (9/25, 17/2)
     """
 
     a: sp.Expr
@@ -198,7 +351,26 @@ class Link:
 
 @dataclass(frozen=True)
 class NumericLink:
-    """A link's parameters as floats (numpy arrays for the vectors)."""
+    """A link's parameters as floats (NumPy arrays for the vectors), for the numeric RNEA.
+
+    Parameters
+    ----------
+    a, d, alpha, theta_offset : float
+        The DH row (m, m, rad, rad).
+    mass : float
+        The link's mass (kg).
+    com : numpy.ndarray
+        Centre of mass in the link frame (m), shape (3,).
+    inertia : numpy.ndarray
+        Inertia about the centre of mass (kg m^2), shape (3, 3).
+
+    Examples
+    --------
+    >>> from irb140.arms import datasheet
+    >>> links, gravity = datasheet().numeric()
+    >>> links[1].a, gravity.tolist()
+    (0.36, [0.0, 0.0, -9.81])
+    """
 
     a: float
     d: float
@@ -373,8 +545,29 @@ class Robot:
 
 
 def joint_ranges(limits: Any, count: int) -> tuple[tuple[float, float], ...]:
-    """``limits`` as ``count`` (low, high) ranges in rad, finite with low < high; a ``ValueError``
-    naming the joint otherwise."""
+    """Joint ranges checked: ``count`` (low, high) pairs in rad, finite, with low < high.
+
+    Parameters
+    ----------
+    limits : sequence of pairs
+        One (low, high) per joint (rad).
+    count : int
+        The number of joints.
+
+    Returns
+    -------
+    tuple of (float, float)
+
+    Raises
+    ------
+    ValueError
+        Naming the joint whose range is missing, not finite or empty.
+
+    Examples
+    --------
+    >>> joint_ranges([(-1, 1), (0, 2)], 2)
+    ((-1.0, 1.0), (0.0, 2.0))
+    """
     if isinstance(limits, (str, bytes)) or not hasattr(limits, "__len__") or len(limits) != count:
         raise ValueError(f"joint_limits: expected {count} (low, high) ranges in rad, one per joint, got {limits!r}")
     ranges = []
@@ -389,7 +582,29 @@ def joint_ranges(limits: Any, count: int) -> tuple[tuple[float, float], ...]:
 
 
 def joint_speeds(speeds: Any, count: int) -> tuple[float, ...]:
-    """``speeds`` as ``count`` positive, finite speeds in rad/s; a ``ValueError`` naming the joint otherwise."""
+    """Joint speed limits checked: ``count`` positive, finite speeds in rad/s.
+
+    Parameters
+    ----------
+    speeds : sequence
+        One speed per joint (rad/s).
+    count : int
+        The number of joints.
+
+    Returns
+    -------
+    tuple of float
+
+    Raises
+    ------
+    ValueError
+        Naming the joint whose speed is missing, not positive or not finite.
+
+    Examples
+    --------
+    >>> joint_speeds([2, 3.5], 2)
+    (2.0, 3.5)
+    """
     if isinstance(speeds, (str, bytes)) or not hasattr(speeds, "__len__") or len(speeds) != count:
         raise ValueError(f"speed_limits: expected {count} speeds in rad/s, one per joint, got {speeds!r}")
     values = tuple(float(check_real(x, f"speed_limits: joint {joint}")) for joint, x in enumerate(speeds, start=1))
@@ -400,17 +615,32 @@ def joint_speeds(speeds: Any, count: int) -> tuple[float, ...]:
 
 
 def substitution(values: dict, symbols: Sequence[sp.Symbol], where: str = "values") -> dict[sp.Symbol, sp.Expr]:
-    """``values`` as exact substitutions for ``symbols`` (a robot's parameter symbols).
+    """Values as exact substitutions for a robot's parameter symbols.
 
-    Keys are those symbols or their names (``"m1"``); a key that names none of them is an error,
-    never silently ignored. Values go through :func:`exact`: text is read by :func:`parse_number`
-    (numbers and multiples of pi only: text never reaches ``sympify``), floats by their decimal
-    text, SymPy numbers stay exact (SymPy floats become rationals).
+    Values go through :func:`exact`: text is read by :func:`parse_number` (numbers and multiples
+    of pi only: text never reaches ``sympify``), floats by their decimal text, SymPy numbers stay
+    exact (SymPy floats become rationals).
 
-    Example:
-        >>> m1 = sp.Symbol("m1", real=True)
-        >>> substitution({"m1": "2.5"}, [m1])
-        {m1: 5/2}
+    Parameters
+    ----------
+    values : dict
+        Keys are the symbols or their names (``"m1"``); a key that names none of them is an
+        error, never silently ignored.
+    symbols : sequence of sympy.Symbol
+        The symbols that may be substituted.
+    where : str
+        What to call ``values`` in errors.
+
+    Returns
+    -------
+    dict
+        Symbol -> exact value.
+
+    Examples
+    --------
+    >>> m1 = sp.Symbol("m1", real=True)
+    >>> substitution({"m1": "2.5"}, [m1])
+    {m1: 5/2}
     """
     if not isinstance(values, dict):
         raise ValueError(f"{where}: expected a dict of parameter -> number, got {type(values).__name__}")
@@ -529,9 +759,24 @@ def robot_from_rows(
 
 @dataclass(frozen=True)
 class Payload:
-    """A rigid load fixed to the last link: its mass (kg), centre of mass (m) in the last link's
-    frame (the flange frame for classic DH) and inertia about that centre of mass (kg m², the
-    frame's axes). The IRB 140 is rated for 6 kg."""
+    """A rigid load fixed to the last link (build one with :func:`payload`, which validates it).
+
+    The IRB 140 is rated for 6 kg.
+
+    Parameters
+    ----------
+    mass : sympy.Expr
+        Its mass (kg).
+    com : 3-tuple of sympy.Expr
+        Its centre of mass in the last link's frame (the flange frame for classic DH) (m).
+    inertia : 3x3 tuple of sympy.Expr
+        Its inertia about that centre of mass, in the frame's axes (kg m^2).
+
+    Examples
+    --------
+    >>> payload(6).mass
+    6
+    """
 
     mass: sp.Expr
     com: tuple[sp.Expr, sp.Expr, sp.Expr]
@@ -618,15 +863,48 @@ INERTIAL_NAMES = ("m", "mx", "my", "mz", "XX", "XY", "XZ", "YY", "YZ", "ZZ")
 
 
 def inertial_symbols(link_number: int) -> tuple[sp.Symbol, ...]:
-    """The ten symbols m_i, mx_i, my_i, mz_i, XX_i, XY_i, XZ_i, YY_i, YZ_i, ZZ_i of link ``i`` (1-based)."""
+    """The ten barycentric symbols of one link (see :func:`barycentric_parameters`).
+
+    Parameters
+    ----------
+    link_number : int
+        The link, counted from 1.
+
+    Returns
+    -------
+    tuple of sympy.Symbol
+        m_i, mx_i, my_i, mz_i, XX_i, XY_i, XZ_i, YY_i, YZ_i, ZZ_i.
+
+    Examples
+    --------
+    >>> inertial_symbols(2)[:4]
+    (m2, mx2, my2, mz2)
+    """
     return tuple(sp.Symbol(f"{name}{link_number}", real=True) for name in INERTIAL_NAMES)
 
 
 def barycentric_parameters(link: Link) -> tuple[sp.Expr, ...]:
-    """(m, m r_x, m r_y, m r_z, XX, XY, XZ, YY, YZ, ZZ) of a link, in the order of ``INERTIAL_NAMES``.
+    """The ten barycentric parameters of a link, in the order of ``INERTIAL_NAMES``.
 
     The inertia entries are about the link frame's origin, by the parallel-axis theorem
-    I_o = I_c + m (r.r E - r r^T); the dynamics is linear in these ten numbers.
+    I_o = I_c + m (r.r E - r r^T); the dynamics is linear in these ten numbers (the regressor
+    form the identification lesson uses).
+
+    Parameters
+    ----------
+    link : Link
+        The link, with exact mass, centre of mass and inertia.
+
+    Returns
+    -------
+    tuple of sympy.Expr
+        (m, m r_x, m r_y, m r_z, XX, XY, XZ, YY, YZ, ZZ).
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> barycentric_parameters(planar_2link().links[0])[:4]
+    (1, -1/2, 0, 0)
     """
     r = sp.Matrix(link.com)
     origin = sp.Matrix(link.inertia) + link.mass * ((r.T * r)[0] * sp.eye(3) - r * r.T)
@@ -643,19 +921,30 @@ def _length_symbols(robot: Robot) -> list[tuple[sp.Expr, sp.Expr]]:
 
 
 def symbolic_robot(robot: Robot, lengths: bool = False) -> Robot:
-    """``robot`` with symbols for its inertial parameters (and, with ``lengths=True``, its lengths).
+    """A robot with symbols for its inertial parameters (and, optionally, its lengths).
 
     Each link gets the ten barycentric symbols of :func:`inertial_symbols`; its centre of mass
     and inertia become r = h/m and I_c = I_o - (h.h E - h h^T)/m, so that the RNEA in barycentric
-    form sees exactly m, h and I_o. With ``lengths=True`` every non-zero a_i, d_i becomes a symbol
-    (zeros stay zero: they are the arm's structure). Twists, joint offsets and gravity stay
-    numeric (the canonical form needs twists that are multiples of pi/2). ``symbolic.subs(
-    parameter_values(robot, lengths))`` gives back ``robot``'s numbers exactly.
+    form sees exactly m, h and I_o. Twists, joint offsets and gravity stay numeric (the canonical
+    form needs twists that are multiples of pi/2).
 
-    Example:
-        >>> from irb140.arms import planar_2link
-        >>> symbolic_robot(planar_2link()).parameter_symbols()[:3]
-        (XX1, XX2, XY1)
+    Parameters
+    ----------
+    robot : Robot
+        The numeric robot whose structure is kept.
+    lengths : bool
+        Also make every non-zero a_i, d_i a symbol (zeros stay zero: they are the arm's structure).
+
+    Returns
+    -------
+    Robot
+        ``symbolic.subs(parameter_values(robot, lengths))`` gives back ``robot``'s numbers exactly.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> symbolic_robot(planar_2link()).parameter_symbols()[:3]
+    (XX1, XX2, XY1)
     """
     length_symbols = _length_symbols(robot) if lengths else [(link.a, link.d) for link in robot.links]
     links = []
@@ -672,7 +961,27 @@ def symbolic_robot(robot: Robot, lengths: bool = False) -> Robot:
 
 
 def parameter_values(robot: Robot, lengths: bool = False) -> dict[sp.Symbol, sp.Expr]:
-    """The exact values of :func:`symbolic_robot`'s symbols for ``robot`` (a numeric robot)."""
+    """The exact values of :func:`symbolic_robot`'s symbols for a numeric robot.
+
+    Parameters
+    ----------
+    robot : Robot
+        A robot with numbers for its parameters.
+    lengths : bool
+        Include the non-zero a_i, d_i (as :func:`symbolic_robot` with ``lengths=True`` names them).
+
+    Returns
+    -------
+    dict
+        Symbol -> exact value; ``symbolic_robot(robot).subs(...)`` with it gives ``robot`` back.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> values = parameter_values(planar_2link())
+    >>> values[sp.Symbol("m1", real=True)]
+    1
+    """
     if robot.is_symbolic:
         raise ValueError(f"robot {robot.name!r} is already symbolic; give the numeric robot")
     values = {}
@@ -690,10 +999,25 @@ def to_modified(robot: Robot) -> Robot:
     The classic chain ``prod Rz(theta_i) Tz(d_i) Tx(a_i) Rx(alpha_i)`` regroups as
     ``prod Rx(alpha_{i-1}) Tx(a_{i-1}) Rz(theta_i) Tz(d_i)`` (Tx and Rx commute), so modified row i
     takes a_{i-1}, alpha_{i-1} from classic row i-1. Modified frame i is classic frame i moved back
-    by X_i = Tx(a_i) Rx(alpha_i) (classic frame i = modified frame i * X_i), so each centre of mass
-    becomes ``Rx(alpha_i) r + [a_i, 0, 0]`` and each inertia ``Rx(alpha_i) I Rx(alpha_i)^T``.
-    The last classic transform Tx(a_n) Rx(alpha_n) becomes a fixed tool offset, which carries no
-    mass and so changes no torque.
+    by X_i = Tx(a_i) Rx(alpha_i), so each centre of mass becomes ``Rx(alpha_i) r + [a_i, 0, 0]``
+    and each inertia ``Rx(alpha_i) I Rx(alpha_i)^T``. The last classic transform becomes a fixed
+    tool offset, which carries no mass and so changes no torque.
+
+    Parameters
+    ----------
+    robot : Robot
+        A robot in classic DH.
+
+    Returns
+    -------
+    Robot
+        The same arm in modified DH: the same M, C q̇ and G.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> to_modified(planar_2link()).convention
+    'modified'
     """
     if robot.convention != "classic":
         raise ValueError(f"convention: {robot.name!r} is already {robot.convention!r}; give a classic-DH robot")
@@ -714,7 +1038,24 @@ def to_modified(robot: Robot) -> Robot:
 
 
 def dh_table(robot: Robot) -> str:
-    """The DH rows and mass properties of ``robot`` as a Markdown table (angles as multiples of pi)."""
+    """The DH rows and mass properties of a robot as a Markdown table (angles as multiples of pi).
+
+    Parameters
+    ----------
+    robot : Robot
+        Any robot of the catalogue, or one built with :func:`robot_from_rows`.
+
+    Returns
+    -------
+    str
+        A Markdown table, one row per link (the README and lesson 01 show the paper's).
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> dh_table(planar_2link()).splitlines()[0].startswith("|")
+    True
+    """
 
     def text(value):
         return str(value) if value.has(sp.pi) or value.free_symbols else f"{float(value):g}"

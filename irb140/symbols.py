@@ -11,30 +11,67 @@ import sympy as sp
 
 
 def joint_symbols(n: int) -> tuple[tuple[sp.Symbol, ...], tuple[sp.Symbol, ...], tuple[sp.Symbol, ...]]:
-    """The symbols q1..qn, qd1..qdn, qdd1..qddn (real).
+    """The real symbols q1..qn, qd1..qdn, qdd1..qddn.
 
-    Example:
-        >>> joint_symbols(2)
-        ((q1, q2), (qd1, qd2), (qdd1, qdd2))
+    Parameters
+    ----------
+    n : int
+        The number of joints.
+
+    Returns
+    -------
+    (tuple, tuple, tuple)
+        Positions, velocities, accelerations.
+
+    Examples
+    --------
+    >>> joint_symbols(2)
+    ((q1, q2), (qd1, qd2), (qdd1, qdd2))
     """
     make = lambda prefix: tuple(sp.symbols(f"{prefix}1:{n + 1}", real=True))  # noqa: E731
     return make("q"), make("qd"), make("qdd")
 
 def model_entries(n: int) -> list[tuple]:
-    """The keys of a derived model's entries, 0-based, in order: ``("M", i, j)`` for the lower
-    triangle (i >= j, column by column), ``("Cqd", i)``, ``("G", i)``. One statement of the keys
-    every derivation, model file and count uses.
+    """The keys of a derived model's entries, 0-based, in order.
 
-    Example:
-        >>> model_entries(2)
-        [('M', 0, 0), ('M', 1, 0), ('M', 1, 1), ('Cqd', 0), ('Cqd', 1), ('G', 0), ('G', 1)]
+    ``("M", i, j)`` for the lower triangle (i >= j, column by column), ``("Cqd", i)``,
+    ``("G", i)``: one statement of the keys every derivation, model file and count uses.
+
+    Parameters
+    ----------
+    n : int
+        The number of joints.
+
+    Returns
+    -------
+    list of tuple
+
+    Examples
+    --------
+    >>> model_entries(2)
+    [('M', 0, 0), ('M', 1, 0), ('M', 1, 1), ('Cqd', 0), ('Cqd', 1), ('G', 0), ('G', 1)]
     """
     return ([("M", i, j) for j in range(n) for i in range(j, n)] + [("Cqd", i) for i in range(n)]
             + [("G", i) for i in range(n)])
 
 
 def entry_label(key: tuple) -> str:
-    """``("M", 1, 0)`` -> ``"M[2,1]"`` (1-based, as the lessons print entries)."""
+    """The label the lessons print for a model entry (1-based).
+
+    Parameters
+    ----------
+    key : tuple
+        ``("M", i, j)``, ``("Cqd", i)`` or ``("G", i)``, 0-based.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> entry_label(("M", 1, 0)), entry_label(("G", 0))
+    ('M[2,1]', 'G[1]')
+    """
     return f"{key[0]}[{','.join(str(k + 1) for k in key[1:])}]"
 
 

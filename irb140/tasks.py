@@ -32,10 +32,23 @@ GRANULARITIES = ("columns", "entries")
 class Task:
     """One independent piece of Algorithm 1 (indices are 0-based).
 
-    ``quantity`` is ``"M"``, ``"G"`` or ``"Cqd"``; ``rows`` the entries it produces; ``column``
-    the unit-acceleration column j for M; ``velocity_pair`` (j, k), j <= k, for one coefficient
-    of qd_j qd_k in C qd (a Christoffel-type term). Results are keyed ``("M", i, j)``,
-    ``("G", i)``, ``("Cqd", i)`` or ``("Cqd", i, j, k)``.
+    Results are keyed ``("M", i, j)``, ``("G", i)``, ``("Cqd", i)`` or ``("Cqd", i, j, k)``.
+
+    Parameters
+    ----------
+    quantity : {"M", "G", "Cqd"}
+        What it computes.
+    rows : tuple of int
+        The entries it produces.
+    column : int, optional
+        The unit-acceleration column j, for M.
+    velocity_pair : (int, int), optional
+        (j, k), j <= k, for one coefficient of qd_j qd_k in C qd (a Christoffel-type term).
+
+    Examples
+    --------
+    >>> task_list(2)[1]
+    Task(quantity='M', rows=(1,), column=1, velocity_pair=None)
     """
 
     quantity: str
@@ -55,11 +68,25 @@ class Task:
 
 
 def task_list(n: int, granularity: str = "columns") -> list[Task]:
-    """The tasks of Algorithm 1 for an n-joint robot.
+    """The tasks of Algorithm 1 for an n-joint robot, shared by all three runners.
 
-    ``"columns"``: the paper's unit, one task per column of M (lower triangle, since M is
-    symmetric), one for G and one for C qd. ``"entries"``: one task per entry of M's lower
-    triangle, per entry of G, and per coefficient of qd_j qd_k in each entry of C qd.
+    Parameters
+    ----------
+    n : int
+        The number of joints.
+    granularity : {"columns", "entries"}
+        ``"columns"``: the paper's unit, one task per column of M (lower triangle, since M is
+        symmetric), one for G and one for C qd. ``"entries"``: one task per entry of M's lower
+        triangle, per entry of G, and per coefficient of qd_j qd_k in each entry of C qd.
+
+    Returns
+    -------
+    list of Task
+
+    Examples
+    --------
+    >>> len(task_list(6)), len(task_list(6, "entries"))
+    (8, 153)
     """
     if granularity not in GRANULARITIES:
         raise ValueError(f"granularity: {granularity!r} is not one of {GRANULARITIES}")
@@ -77,9 +104,26 @@ def task_list(n: int, granularity: str = "columns") -> list[Task]:
 class TaskResult:
     """What a task returns: its entries (canonical ring elements, or SymPy expressions).
 
-    ``simplify``, ``dof`` and ``parameters`` say how to read them: :meth:`expressions` gives SymPy
-    expressions whatever the level. A canonical result travels between processes as plain terms
-    (FLINT's polynomials cannot be pickled), converted back on arrival.
+    A canonical result travels between processes as plain terms (FLINT's polynomials cannot be
+    pickled), converted back on arrival.
+
+    Parameters
+    ----------
+    task : Task
+        The task.
+    entries : dict
+        Key -> value.
+    seconds : float
+        How long it took.
+    simplify, dof, parameters
+        How to read the entries: :meth:`expressions` gives SymPy expressions whatever the level.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> result = run_task(planar_2link(), task_list(2)[2], "readable")
+    >>> result.expressions()[("G", 1)]
+    981*cos(q1 + q2)/200
     """
 
     task: Task
@@ -147,7 +191,32 @@ def _key(task: Task, row: int):
 
 
 def run_task(robot: Robot, task: Task, simplify: str = "canonical") -> TaskResult:
-    """Compute one task: a pure function of its arguments (it runs the same anywhere)."""
+    """Compute one task: a pure function of its arguments (it runs the same on any engine or rank).
+
+    Parameters
+    ----------
+    robot : Robot
+        The arm.
+    task : Task
+        The piece of work.
+    simplify : str
+        The level.
+
+    Returns
+    -------
+    TaskResult
+
+    Raises
+    ------
+    ValueError
+        For a level that is not one of ``LEVELS``.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> sorted(run_task(planar_2link(), task_list(2)[0]).entries)
+    [('M', 0, 0), ('M', 1, 0)]
+    """
     if simplify not in LEVELS:
         raise ValueError(f"simplify: {simplify!r} is not one of {LEVELS}")
     start = time.perf_counter()
@@ -182,6 +251,27 @@ def trigsimp_by_rates(trig: TrigRing, poly, q, qd, qdd) -> sp.Expr:
 
     The grouping makes the result independent of how the work was split into tasks, and keeps
     each ``trigsimp`` call small.
+
+    Parameters
+    ----------
+    trig : TrigRing
+        The ring.
+    poly : flint.fmpq_mpoly
+        A canonical element.
+    q, qd, qdd : sequences of sympy.Symbol
+        The joint symbols.
+
+    Returns
+    -------
+    sympy.Expr
+
+    Examples
+    --------
+    >>> from irb140.ring import TrigRing
+    >>> ring = TrigRing(2)
+    >>> q, qd, qdd = ring.symbols
+    >>> trigsimp_by_rates(ring, ring.c[0] * ring.c[1] - ring.s[0] * ring.s[1], q, qd, qdd)
+    cos(q1 + q2)
     """
     n = trig.n
     groups: dict[tuple, list] = {}  # rates-and-parameters exponents -> [(trig-only exponents, coefficient)]
@@ -203,7 +293,35 @@ def assemble(robot: Robot, results: Sequence[TaskResult], simplify: str, method:
              timings: dict | None = None) -> DynamicsModel:
     """Put task results together into a :class:`DynamicsModel` (any runner's last step).
 
-    Refuses, naming them, to build a model with entries missing.
+    Parameters
+    ----------
+    robot : Robot
+        The arm.
+    results : sequence of TaskResult
+        Every task's result, in any order.
+    simplify : str
+        The level they were computed at.
+    method : str
+        The route, kept on the model (``"sequential"``, ``"parfor"``, ``"mpi"``).
+    timings : dict, optional
+        Phase -> seconds, kept on the model.
+
+    Returns
+    -------
+    DynamicsModel
+
+    Raises
+    ------
+    ValueError
+        Naming the entries that no result provides.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> robot = planar_2link()
+    >>> model = assemble(robot, run_sequential(robot, task_list(2), "canonical"), "canonical", "sequential")
+    >>> model.method, model.dof
+    ('sequential', 2)
     """
     start = time.perf_counter()
     n = robot.dof
@@ -254,8 +372,29 @@ def assemble(robot: Robot, results: Sequence[TaskResult], simplify: str, method:
 
 
 def run_sequential(robot: Robot, tasks: Sequence[Task], simplify: str, progress: bool = False) -> list[TaskResult]:
-    """Algorithm 1's runner: every task in turn, in this process (``progress``: a bar once the
-    work takes more than a couple of seconds, as the trigsimp level does for minutes)."""
+    """Algorithm 1's runner: every task in turn, in this process.
+
+    Parameters
+    ----------
+    robot : Robot
+        The arm.
+    tasks : sequence of Task
+        The task list.
+    simplify : str
+        The level.
+    progress : bool
+        A bar once the work takes more than a couple of seconds (the trigsimp level takes minutes).
+
+    Returns
+    -------
+    list of TaskResult
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> [result.task.quantity for result in run_sequential(planar_2link(), task_list(2), "canonical")]
+    ['M', 'M', 'G', 'Cqd']
+    """
     results = []
     with progress_bar(len(tasks), f"sequential ({simplify})", enabled=progress) as bar:
         for task in tasks:

@@ -20,7 +20,22 @@ from .rnea import rnea
 
 @dataclass(frozen=True)
 class Check:
-    """One check: its name, whether it passed, and what was measured."""
+    """One check of :func:`irb140.verify.check_model`: its name, whether it passed, and what was measured.
+
+    Parameters
+    ----------
+    name : str
+        What was checked ("M symmetric", "G1 = 0", ...).
+    passed : bool
+        Whether it held.
+    detail : str
+        The magnitude measured, in words.
+
+    Examples
+    --------
+    >>> Check("M symmetric", True, "largest |M - M^T| = 0").passed
+    True
+    """
 
     name: str
     passed: bool
@@ -28,7 +43,24 @@ class Check:
 
 
 def joint1_parallel_to_gravity(model: DynamicsModel) -> bool:
-    """Whether joint 1's axis is parallel to gravity (then gravity can exert no torque about it)."""
+    """Whether joint 1's axis is parallel to gravity (then gravity can exert no torque about it: G_1 = 0).
+
+    Parameters
+    ----------
+    model : DynamicsModel
+        A derived model (its robot's first axis and gravity are read).
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> from irb140.derivation import derive
+    >>> from irb140.arms import datasheet, planar_2link
+    >>> joint1_parallel_to_gravity(derive(datasheet())), joint1_parallel_to_gravity(derive(planar_2link()))
+    (True, False)
+    """
     robot = model.robot
     frames = forward_kinematics(robot, np.zeros(robot.dof))
     axis = frames[robot.axis_frame(1)][:3, 2]
@@ -91,16 +123,28 @@ def check_model(model: DynamicsModel, samples: int = 20, seed: int = 0, backend:
 
 
 def differing_entries(model: DynamicsModel, other: DynamicsModel) -> list[str]:
-    """The entries (``"M[2,1]"``, ``"Cqd[3]"``, ``"G[1]"``; lower triangle of M) in which two models
-    of the same robot differ as expressions; empty when they are identical.
+    """The entries in which two models of the same robot differ as expressions.
 
-    Canonical models compare exactly (their form is unique), so an empty list means equal as functions.
+    Canonical models compare exactly (their form is unique), so an empty list means equal as
+    functions.
 
-    Example:
-        >>> from irb140.derivation import derive
-        >>> from irb140.arms import planar_2link
-        >>> differing_entries(derive(planar_2link()), derive(planar_2link(m2=2)))
-        ['M[1,1]', 'M[2,1]', 'M[2,2]', 'Cqd[1]', 'Cqd[2]', 'G[1]', 'G[2]']
+    Parameters
+    ----------
+    model, other : DynamicsModel
+        Two models of robots with the same number of joints.
+
+    Returns
+    -------
+    list of str
+        Labels such as ``"M[2,1]"``, ``"Cqd[3]"``, ``"G[1]"`` (lower triangle of M); empty when
+        they are identical.
+
+    Examples
+    --------
+    >>> from irb140.derivation import derive
+    >>> from irb140.arms import planar_2link
+    >>> differing_entries(derive(planar_2link()), derive(planar_2link(m2=2)))
+    ['M[1,1]', 'M[2,1]', 'M[2,2]', 'Cqd[1]', 'Cqd[2]', 'G[1]', 'G[2]']
     """
     n = model.dof
     if other.dof != n:

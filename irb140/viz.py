@@ -58,11 +58,31 @@ def _y_to(direction: np.ndarray) -> np.ndarray:
 
 
 def visual_parts(robot: Robot, link_radius: float = 0.035, joint_radius: float = 0.05, triads: bool = True):
-    """The scene parts, as plain values: a list of (node, name, kind, size, local transform).
+    """The scene parts of a stick-figure robot, as plain values.
 
-    ``node`` is the frame the part hangs on (0 = base); ``kind`` is "base", "link", "joint",
-    "tool" or "triad"; ``size`` is (height, radius) for cylinders, the radius for spheres, the
-    scale for triads.
+    Parameters
+    ----------
+    robot : Robot
+        The arm.
+    link_radius : float
+        The links' cylinders (m).
+    joint_radius : float
+        The joints' spheres (m).
+    triads : bool
+        Add each frame's axes.
+
+    Returns
+    -------
+    list of (node, name, kind, size, transform)
+        ``node`` is the frame the part hangs on (0 = base); ``kind`` is "base", "link", "joint",
+        "tool" or "triad"; ``size`` is (height, radius) for cylinders, the radius for spheres, the
+        scale for triads; ``transform`` the 4x4 pose in that frame.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> sorted({part[2] for part in visual_parts(planar_2link())})
+    ['base', 'joint', 'link', 'tool', 'triad']
     """
     frames = forward_kinematics(robot, np.zeros(robot.dof))
     parts = [(0, "base", "base", (0.04, 0.12), _transform(_y_to(np.array([0.0, 0, 1])), (0, 0, -0.02)))]
@@ -80,8 +100,26 @@ def visual_parts(robot: Robot, link_radius: float = 0.035, joint_radius: float =
 
 
 def has_datasheet_geometry(robot: Robot) -> bool:
-    """Whether ``robot`` has the datasheet's DH rows (classic), whatever its mass properties:
-    :func:`irb140.arms.datasheet`, :func:`irb140.arms.gazebo_irb140`, either with a payload."""
+    """Whether a robot has the datasheet's DH rows (classic), whatever its mass properties.
+
+    True for :func:`irb140.arms.datasheet`, :func:`irb140.arms.gazebo_irb140`, either with a
+    payload: those the IRB 140 silhouette fits.
+
+    Parameters
+    ----------
+    robot : Robot
+        The arm.
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> from irb140.arms import gazebo_irb140, paper
+    >>> has_datasheet_geometry(gazebo_irb140()), has_datasheet_geometry(paper())
+    (True, False)
+    """
     if robot.convention != "classic" or robot.dof != len(DATASHEET_DH):
         return False
     return all((mine.a, mine.d, mine.alpha, mine.theta_offset) == (theirs.a, theirs.d, theirs.alpha, theirs.theta_offset)
@@ -92,14 +130,34 @@ AXES = {"x": np.array([1.0, 0, 0]), "y": np.array([0.0, 1, 0]), "z": np.array([0
 
 
 def silhouette_parts(robot: Robot, load: Payload | None = None, joint_radius: float = 0.012, triads: bool = False):
-    """The IRB 140 silhouette as scene parts, in the form of :func:`visual_parts`: the boxes and
-    cylinders of ``IRB140_SILHOUETTE`` hung on the frames of the links that carry them, thin
-    joint axes (blue), the tool marker, and ``load`` (a :class:`irb140.robot.Payload`) as a cube
-    of aluminium of its mass at its centre of mass in the flange frame.
+    """The IRB 140 silhouette as scene parts, in the form of :func:`visual_parts`.
 
-    Each part is placed in the home pose and carried by its link: its transform in frame i is
-    T_0i(0)^-1 P. Only for the datasheet geometry (:func:`has_datasheet_geometry`); other robots
-    get :func:`visual_parts`.
+    The boxes and cylinders of ``IRB140_SILHOUETTE`` hung on the frames of the links that carry
+    them, thin joint axes (blue), the tool marker, and ``load`` as a cube of aluminium of its mass
+    at its centre of mass in the flange frame. Each part is placed in the home pose and carried by
+    its link: its transform in frame i is T_0i(0)^-1 P. Only for the datasheet geometry
+    (:func:`has_datasheet_geometry`); other robots get :func:`visual_parts`.
+
+    Parameters
+    ----------
+    robot : Robot
+        An arm with the datasheet geometry.
+    load : Payload, optional
+        A payload to show.
+    joint_radius : float
+        The joint axes' radius (m).
+    triads : bool
+        Add each frame's axes.
+
+    Returns
+    -------
+    list of (node, name, kind, size, transform)
+
+    Examples
+    --------
+    >>> from irb140.arms import datasheet
+    >>> silhouette_parts(datasheet())[0][:3]
+    (0, 'foot', 'base')
     """
     if not has_datasheet_geometry(robot):
         raise ValueError(f"robot {robot.name!r}: the IRB 140 silhouette is built for the datasheet geometry "
@@ -339,12 +397,22 @@ HOSTED_JUPYTER = {  # environment variables that say the browser is not on this 
 
 
 def viewer_mode(environ=None) -> str:
-    """``"inline"`` when asked (``IRB140_VIEWER=inline``) or when the notebook runs on hosted
-    Jupyter, whose browser cannot reach this machine's 127.0.0.1; else ``"live"``.
+    """How a viewer shows itself: ``"inline"`` when asked (``IRB140_VIEWER=inline``) or when the
+    notebook runs on hosted Jupyter, whose browser cannot reach this machine's 127.0.0.1; else ``"live"``.
 
-    Example:
-        >>> viewer_mode({}), viewer_mode({"JUPYTERHUB_SERVICE_PREFIX": "/user/ann/"})
-        ('live', 'inline')
+    Parameters
+    ----------
+    environ : mapping, optional
+        The environment to read (default ``os.environ``).
+
+    Returns
+    -------
+    {"inline", "live"}
+
+    Examples
+    --------
+    >>> viewer_mode({}), viewer_mode({"JUPYTERHUB_SERVICE_PREFIX": "/user/ann/"})
+    ('live', 'inline')
     """
     environ = os.environ if environ is None else environ
     asked = environ.get("IRB140_VIEWER", "").strip().lower()
@@ -354,7 +422,28 @@ def viewer_mode(environ=None) -> str:
 
 
 def inline_cell(page: str, height: int = 400):
-    """A self-contained page shown in a notebook cell as an ``iframe srcdoc`` (no server needed)."""
+    """A self-contained page shown in a notebook cell as an ``iframe srcdoc`` (no server needed).
+
+    Parameters
+    ----------
+    page : str
+        The whole HTML page (:meth:`Viewer.static_page`).
+    height : int
+        The frame's height (px).
+
+    Returns
+    -------
+    IPython.display.HTML
+
+    Examples
+    --------
+    >>> import warnings
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore")  # IPython suggests IFrame, which needs a server
+    ...     cell = inline_cell("<p>arm</p>", height=300)
+    >>> "srcdoc=" in cell.data and "height: 300px" in cell.data
+    True
+    """
     from IPython.display import HTML
     import html
 
@@ -363,9 +452,30 @@ def inline_cell(page: str, height: int = 400):
 
 
 def pose_sliders(viewer: Viewer, numeric=None, limits=None):
-    """ipywidgets sliders, one per joint (degrees), that pose ``viewer``'s robot and print the
-    gravity torques G(q) of that pose (from ``numeric``, the model's numeric functions).
-    ``limits`` are (low, high) per joint in rad (default +-180 degrees)."""
+    """ipywidgets sliders, one per joint (degrees), that pose a viewer's robot and print the gravity
+    torques G(q) of that pose.
+
+    Parameters
+    ----------
+    viewer : Viewer
+        The live viewer whose robot they move.
+    numeric : NumericDynamics, optional
+        The model's numeric functions, for G(q).
+    limits : sequence of (low, high), optional
+        Per joint in rad (default +-180 degrees).
+
+    Returns
+    -------
+    ipywidgets.VBox
+        The sliders and the torque read-out.
+
+    Examples
+    --------
+    Not run here (it starts a meshcat server)::
+
+        with Viewer(datasheet()) as viewer:
+            display(pose_sliders(viewer, model.numeric()))
+    """
     import ipywidgets as widgets
     from IPython.display import display
 

@@ -391,6 +391,9 @@ def test_text_booleans_complex_numbers_and_float_indices_are_not_numbers():
         assert_feedback(exercises.check_speedup(speedup, efficiency, run["sequential_s"], run["wall_s"], 2),
                         "not yet right", word)
     assert_feedback(exercises.check_critical_path_bound("2", [3.0, 1.0, 1.0, 1.0]), "not yet right", "text")
+    # a boolean among numbers: NumPy alone would read [True, 2.0] as [1.0, 2.0]
+    assert_feedback(exercises.check_power(lambda tau, qd: ([list(row) for row in tau * qd], [True] + list(
+        (tau * qd).sum(axis=0)[1:]))), "not yet right", "bool")
     seven = [[k] for k in range(6)]
     for five, word in (([[0.0], [1, 2], [3], [4.0, 5]], "not float"), ([["0"], [1, 2], [3], [4, 5]], "not str"),
                        ([[4, 5], [3], [1, 2], [0]], "in order"), ("[[0], [1, 2], [3], [4, 5]]", "one list")):

@@ -37,8 +37,26 @@ NOT_DONE, CORRECT, WRONG = "not done", "correct", "not yet right"
 
 @dataclass(frozen=True)
 class Feedback:
-    """What a checker found: ``status`` (``"not done"``, ``"correct"``, ``"not yet right"``), the
-    message for the student, and the largest difference measured with its tolerance."""
+    """What a checker found, shown to the student (plain text, and a coloured badge in JupyterLab).
+
+    Parameters
+    ----------
+    exercise : str
+        The exercise's name.
+    status : {"not done", "correct", "not yet right"}
+        The verdict; ``passed`` is True only for ``"correct"``.
+    message : str
+        What the student reads: the hint, the largest difference and its tolerance, or what is off.
+    measured : float, optional
+        The largest difference measured.
+    tolerance : float, optional
+        The tolerance it was held to.
+
+    Examples
+    --------
+    >>> print(Feedback("power", CORRECT, "largest difference 0.0e+00 W", 0.0, 1e-9))
+    [correct] power: largest difference 0.0e+00 W
+    """
 
     exercise: str
     status: str
@@ -80,23 +98,64 @@ _CHECKERS = Path(__file__).resolve().parent
 
 
 class NotDone(Exception):
-    """The student's answer is still the stub."""
+    """The student's answer is still the stub (None, ``...``, or ``raise NotImplementedError``).
+
+    Examples
+    --------
+    >>> run_check("power", "Multiply tau by qd.", lambda: call_student(None)).status
+    'not done'
+    """
 
 
 class Wrong(Exception):
-    """An answer of the wrong kind (shape, type), with the message to show."""
+    """An answer of the wrong kind (shape, type), with the message to show.
+
+    Examples
+    --------
+    >>> print(run_check("power", "", lambda: checked_array([1, 2], (3,), "P")))
+    [not yet right] power: P should have shape (3,), got (2,)
+    """
 
 
 class TimeUp(BaseException):
-    """Raised inside the student's code when it runs past the time limit (BaseException, so that a
-    bare ``except Exception`` in their code does not swallow it)."""
+    """Raised inside the student's code when it runs past the time limit.
+
+    A ``BaseException``, so that a bare ``except Exception`` in their code does not swallow it.
+
+    Examples
+    --------
+    >>> issubclass(TimeUp, Exception)
+    False
+    """
 
 
 def own(*modules: str) -> frozenset:
-    """The source files of these ``irb140`` modules: code the student's function may not call where
-    writing that code is the exercise (the checkers' own modules are always among them). Names are
-    paths in the package without ``.py`` (``"rnea"``, ``"study/performance"``); one that names no
-    module is an error, so that a moved module cannot silently leave a check unguarded."""
+    """The source files of some ``irb140`` modules: code the student's function may not call where
+    writing that code is the exercise (the checkers' own modules are always among them).
+
+    Parameters
+    ----------
+    *modules : str
+        Paths in the package without ``.py`` (``"rnea"``, ``"study/performance"``).
+
+    Returns
+    -------
+    frozenset of str
+
+    Raises
+    ------
+    ValueError
+        For a name that names no module, so that a moved module cannot silently leave a check unguarded.
+
+    Examples
+    --------
+    >>> any(path.endswith("/rnea.py") for path in own("rnea"))
+    True
+    >>> own("no_such_module")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: own: no such module in the package: [...]
+    """
     files = [_PACKAGE / f"{name}.py" for name in modules]
     missing = [str(path) for path in files if not path.is_file()]
     if missing:
@@ -105,8 +164,27 @@ def own(*modules: str) -> frozenset:
 
 
 def own_function(module: str, *names: str) -> frozenset:
-    """Single functions of an ``irb140`` module, for :func:`own` (the module's other functions stay
-    allowed: a student may use ``geometric_jacobian`` but not ``wrench_torques``)."""
+    """Single functions of an ``irb140`` module, for :func:`call_student`'s ``forbidden``.
+
+    The module's other functions stay allowed: a student may use ``geometric_jacobian`` but not
+    ``wrench_torques``.
+
+    Parameters
+    ----------
+    module : str
+        The module's path in the package without ``.py``.
+    *names : str
+        The functions.
+
+    Returns
+    -------
+    frozenset of str
+
+    Examples
+    --------
+    >>> any(entry.endswith("kinematics.py:wrench_torques") for entry in own_function("kinematics", "wrench_torques"))
+    True
+    """
     files = [path for path in own(module) if path.endswith(f"/{module}.py")]
     return frozenset(f"{path}:{name}" for path in files for name in names) | own()
 
@@ -121,8 +199,25 @@ USE_RNEA = own("lagrange", "regressor", "identification", "simulate", "dynamics_
 
 
 def student_copy(value):
-    """What the student's function receives: a copy, arrays read-only, so that nothing it does
-    reaches the checker's reference data."""
+    """What the student's function receives: a copy, arrays read-only.
+
+    So that nothing it does reaches the checker's reference data.
+
+    Parameters
+    ----------
+    value : object
+        An argument.
+
+    Returns
+    -------
+    object
+        Arrays copied and made read-only, containers deep-copied; frozen values as they are.
+
+    Examples
+    --------
+    >>> student_copy(np.zeros(3)).flags.writeable
+    False
+    """
     if isinstance(value, np.ndarray):
         copy = value.copy()
         copy.setflags(write=False)
@@ -134,8 +229,29 @@ def student_copy(value):
 
 @contextlib.contextmanager
 def time_limit(seconds: float):
-    """Interrupt the student's code after ``seconds`` (SIGALRM: the main thread only, as in a
-    notebook kernel; elsewhere no limit is set)."""
+    """Interrupt the student's code after some seconds (raising :class:`TimeUp` inside it).
+
+    SIGALRM: the main thread only, as in a notebook kernel; elsewhere no limit is set.
+
+    Parameters
+    ----------
+    seconds : float
+        The limit.
+
+    Returns
+    -------
+    context manager
+
+    Examples
+    --------
+    >>> with time_limit(0.05):
+    ...     try:
+    ...         while True:
+    ...             pass
+    ...     except TimeUp:
+    ...         print("stopped")
+    stopped
+    """
     if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "setitimer"):
         yield
         return
@@ -153,8 +269,30 @@ def time_limit(seconds: float):
 
 
 def watched_call(function: Callable, args: list, forbidden: frozenset) -> tuple:
-    """``function(*args)`` and the first code in ``forbidden`` files (or functions, or the package's
-    generated code) that ran inside it, if any (a profile hook, for this call only)."""
+    """Call a function with a profile hook, noting the first forbidden code that ran inside it.
+
+    Parameters
+    ----------
+    function : callable
+        The student's function.
+    args : list
+        Its arguments.
+    forbidden : frozenset
+        Package files, ``file:function`` entries, or the generated-code marker.
+
+    Returns
+    -------
+    (object, list of str)
+        What it returned, and the forbidden code seen (empty when none ran).
+
+    Examples
+    --------
+    >>> from irb140.rnea import rnea
+    >>> from irb140.arms import planar_2link
+    >>> value, seen = watched_call(rnea, [planar_2link(), [0, 0], [0, 0], [0, 0]], own("rnea"))
+    >>> seen
+    ['rnea.rnea']
+    """
     seen: list[str] = []
 
     def profile(frame, event, arg):
@@ -176,9 +314,42 @@ def watched_call(function: Callable, args: list, forbidden: frozenset) -> tuple:
 
 
 def call_student(function: Callable | None, *args, forbidden: frozenset = frozenset()):
-    """Call the student's function on copies of ``args``, within :data:`TIME_LIMIT_S`; an unfilled
-    stub (None, or returning None/Ellipsis, or raising NotImplementedError) is "not done". Where
-    ``forbidden`` names package code, a function that lets that code do the work is refused."""
+    """Call the student's function on copies of the arguments, within :data:`TIME_LIMIT_S`.
+
+    An unfilled stub (None, or returning None/Ellipsis, or raising NotImplementedError) is "not
+    done". Where ``forbidden`` names package code, a function that lets that code do the work is refused.
+
+    Parameters
+    ----------
+    function : callable or None
+        The student's function.
+    *args
+        Its arguments (each passed as :func:`student_copy`).
+    forbidden : frozenset
+        Package files or functions it may not run (:func:`own`, :func:`own_function`).
+
+    Returns
+    -------
+    object
+        What the function returned.
+
+    Raises
+    ------
+    NotDone
+        For an unfilled stub.
+    Wrong
+        When it is not a function, runs past the limit, or lets forbidden code do the work.
+
+    Examples
+    --------
+    >>> call_student(lambda x: 2 * x, 21)
+    42
+    >>> from irb140.arms import planar_2link
+    >>> from irb140.rnea import rnea
+    >>> run_check("rnea", "", lambda: call_student(rnea, planar_2link(), [0, 0], [0, 0], [0, 0],
+    ...                                             forbidden=own("rnea"))).message  # doctest: +ELLIPSIS
+    "your function let the package's own rnea.rnea do the work; ..."
+    """
     if function is None or function is Ellipsis:
         raise NotDone
     if not callable(function):
@@ -201,6 +372,28 @@ def call_student(function: Callable | None, *args, forbidden: frozenset = frozen
 
 
 def run_check(exercise: str, hint: str, body: Callable[[], Feedback]) -> Feedback:
+    """Run a checker's body and turn what it raises into feedback.
+
+    Parameters
+    ----------
+    exercise : str
+        The exercise's name.
+    hint : str
+        What "not done yet" says to do.
+    body : callable
+        The check itself, returning a Feedback.
+
+    Returns
+    -------
+    Feedback
+        ``body``'s; "not done" on :class:`NotDone`, "not yet right" on :class:`Wrong` or any
+        error the student's code raised (named, without a traceback wall).
+
+    Examples
+    --------
+    >>> print(run_check("power", "", lambda: 1 / 0))
+    [not yet right] power: your code raised ZeroDivisionError: division by zero
+    """
     try:
         return body()
     except NotDone:
@@ -212,15 +405,42 @@ def run_check(exercise: str, hint: str, body: Callable[[], Feedback]) -> Feedbac
 
 
 def real_array(value, what: str) -> np.ndarray:
-    """``value`` as float64 numbers: text, booleans and complex numbers are refused (they are not
-    the real numbers asked for, even where NumPy would convert them)."""
+    """A value as float64 numbers; text, booleans and complex numbers are refused.
+
+    They are not the real numbers asked for, even where NumPy would convert them.
+
+    Parameters
+    ----------
+    value : array_like
+        The answer.
+    what : str
+        What the answer is, for the message.
+
+    Returns
+    -------
+    numpy.ndarray
+
+    Raises
+    ------
+    Wrong
+        Naming what is not a real number.
+
+    Examples
+    --------
+    >>> real_array([1, 2], "q").dtype
+    dtype('float64')
+    >>> print(run_check("q", "", lambda: real_array([True, 2], "q")))
+    [not yet right] q: q should be real numbers, got bool True
+    """
     try:
         raw = np.asarray(value)
     except ValueError:  # ragged nesting
         raise Wrong(f"{what} should be numbers in a regular array, got {type(value).__name__}") from None
     kind = raw.dtype.kind
+    if kind in "iuf" and isinstance(value, (list, tuple)):  # NumPy reads [True, 2] as [1, 2]
+        kind = "O" if any(isinstance(x, (bool, np.bool_)) for x in np.asarray(value, dtype=object).ravel()) else kind
     if kind == "O":
-        items = raw.ravel().tolist()
+        items = np.asarray(value, dtype=object).ravel().tolist()
         odd = next((x for x in items if isinstance(x, (bool, np.bool_)) or not isinstance(x, numbers.Real)), None)
         if odd is not None:
             raise Wrong(f"{what} should be real numbers, got {type(odd).__name__} {odd!r}")
@@ -237,6 +457,31 @@ def real_array(value, what: str) -> np.ndarray:
 
 
 def checked_array(value, shape: tuple, what: str) -> np.ndarray:
+    """An answer as real numbers of the asked shape, finite.
+
+    Parameters
+    ----------
+    value : array_like
+        The answer.
+    shape : tuple of int
+        The shape asked for.
+    what : str
+        What the answer is, for the message.
+
+    Returns
+    -------
+    numpy.ndarray
+
+    Raises
+    ------
+    Wrong
+        For another shape, NaN or infinity, or values that are not real numbers.
+
+    Examples
+    --------
+    >>> checked_array([1, 2, 3], (3,), "tau").tolist()
+    [1.0, 2.0, 3.0]
+    """
     array = real_array(value, what)
     if array.shape != shape:
         raise Wrong(f"{what} should have shape {shape}, got {array.shape}")
@@ -246,8 +491,24 @@ def checked_array(value, shape: tuple, what: str) -> np.ndarray:
 
 
 def distinguishing_digits(answer: float, expected: float) -> tuple[str, str]:
-    """Both numbers with as many significant digits as it takes to tell them apart (6 at least):
-    a float32 answer off in the 8th digit must not read as the expected value."""
+    """Both numbers with as many significant digits as it takes to tell them apart (6 at least).
+
+    A float32 answer off in the 8th digit must not read as the expected value.
+
+    Parameters
+    ----------
+    answer, expected : float
+        The two numbers.
+
+    Returns
+    -------
+    (str, str)
+
+    Examples
+    --------
+    >>> distinguishing_digits(1.0000001, 1.0)
+    ('1.0000001', '1')
+    """
     for digits in range(6, 18):
         shown = f"{answer:.{digits}g}", f"{expected:.{digits}g}"
         if shown[0] != shown[1]:
@@ -256,11 +517,49 @@ def distinguishing_digits(answer: float, expected: float) -> tuple[str, str]:
 
 
 def matches(answer: np.ndarray, expected: np.ndarray, tolerance: float) -> bool:
+    """Whether an answer has the expected shape and is within the tolerance everywhere.
+
+    Parameters
+    ----------
+    answer, expected : numpy.ndarray
+        The two arrays.
+    tolerance : float
+        The largest difference accepted.
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> matches(np.array([1.0, 2.0]), np.array([1.0, 2.0 + 1e-12]), 1e-9)
+    True
+    """
     return answer.shape == expected.shape and float(np.max(np.abs(answer - expected), initial=0.0)) <= tolerance
 
 
 def diagnose(answer: np.ndarray, mistakes: dict[str, np.ndarray], tolerance: float) -> str:
-    """The typical mistake that reproduces ``answer``, as a sentence (empty if none does)."""
+    """The typical mistake that reproduces an answer, as a sentence.
+
+    Parameters
+    ----------
+    answer : numpy.ndarray
+        The student's values.
+    mistakes : dict
+        Sentence naming the mistake -> the values it gives.
+    tolerance : float
+        How close counts as the same.
+
+    Returns
+    -------
+    str
+        Empty if no mistake reproduces the answer.
+
+    Examples
+    --------
+    >>> diagnose(np.array([-1.0]), {"a flipped sign of g": np.array([-1.0])}, 1e-9)
+    ' This is exactly what a flipped sign of g gives.'
+    """
     for mistake, wrong in mistakes.items():
         if matches(answer, np.asarray(wrong, dtype=float), tolerance):
             return f" This is exactly what {mistake} gives."
@@ -269,7 +568,35 @@ def diagnose(answer: np.ndarray, mistakes: dict[str, np.ndarray], tolerance: flo
 
 def compare(exercise: str, answer: np.ndarray, expected: np.ndarray, tolerance: float, where: Callable[[tuple], str],
              unit: str, mistakes: dict[str, np.ndarray] | None = None, what_right: str = "") -> Feedback:
-    """Correct, or the worst entry named by ``where(index)``, its error and the mistake if recognised."""
+    """Correct, or the worst entry named by ``where(index)``, its error and the mistake if recognised.
+
+    Parameters
+    ----------
+    exercise : str
+        The exercise's name.
+    answer, expected : numpy.ndarray
+        The student's values and the reference, of one shape.
+    tolerance : float
+        The largest difference accepted.
+    where : callable
+        Index -> the words naming that entry (``"joint 2"``).
+    unit : str
+        The unit, with its leading space (``" N m"``).
+    mistakes : dict, optional
+        Sentence -> the values that mistake gives (:func:`diagnose`).
+    what_right : str
+        Words said before the difference when it is correct.
+
+    Returns
+    -------
+    Feedback
+
+    Examples
+    --------
+    >>> print(compare("torques", np.array([1.0, 2.0]), np.array([1.0, 2.5]), 1e-9,
+    ...               lambda index: f"joint {index[0] + 1}", " N m"))
+    [not yet right] torques: joint 2 is 2 N m, expected 2.5 N m (off by 0.5 N m; 1 of 2 values off).
+    """
     error = np.abs(answer - expected)
     worst = float(np.max(error, initial=0.0))
     if worst <= tolerance:
@@ -284,6 +611,25 @@ def compare(exercise: str, answer: np.ndarray, expected: np.ndarray, tolerance: 
 
 
 def dh_matrix(a, d, alpha, theta, convention="classic") -> np.ndarray:
+    """The classic or modified DH transform as a 4x4 float array (the checkers' reference).
+
+    Parameters
+    ----------
+    a, d, alpha, theta : float
+        The DH row and the joint angle (m, m, rad, rad).
+    convention : {"classic", "modified"}
+        Which DH.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (4, 4).
+
+    Examples
+    --------
+    >>> dh_matrix(1.0, 0.0, 0.0, np.pi / 2)[:3, 3].round(12).tolist()
+    [0.0, 1.0, 0.0]
+    """
     link = LinkConstants(a, d, np.cos(alpha), np.sin(alpha), 1.0, 0.0, False, 0.0, [0.0] * 3, [[0.0] * 3] * 3)
     R = link_rotation(link, np.cos(theta), np.sin(theta), convention)
     p = link_translation(link, np.cos(theta), np.sin(theta), convention)
@@ -291,30 +637,82 @@ def dh_matrix(a, d, alpha, theta, convention="classic") -> np.ndarray:
 
 
 def transposed_rotation(T: np.ndarray) -> np.ndarray:
+    """A transform with its rotation transposed: what a student's R^T in place of R gives (a known mistake).
+
+    Parameters
+    ----------
+    T : numpy.ndarray
+        A 4x4 transform.
+
+    Returns
+    -------
+    numpy.ndarray
+
+    Examples
+    --------
+    >>> float(transposed_rotation(dh_matrix(0.0, 0.0, 0.0, np.pi / 2))[0, 1].round(12))
+    1.0
+    """
     out = T.copy()
     out[:3, :3] = T[:3, :3].T
     return out
 
 
 def random_states(n: int, count: int = 3, seed: int = 2):
-    """``count`` random joint states (q, qd, qdd) of ``n`` joints in [-1.5, 1.5] (a fixed seed: the
-    same states for every student)."""
+    """Random joint states in [-1.5, 1.5], with a fixed seed: the same states for every student.
+
+    Parameters
+    ----------
+    n : int
+        The number of joints.
+    count : int
+        How many states.
+    seed : int
+        The seed.
+
+    Returns
+    -------
+    list of (numpy.ndarray, numpy.ndarray, numpy.ndarray)
+        (q, qd, qdd) each.
+
+    Examples
+    --------
+    >>> len(random_states(6, count=2)), random_states(6)[0][0].shape
+    (2, (6,))
+    """
     rng = np.random.default_rng(seed)
     return [tuple(rng.uniform(-1.5, 1.5, n) for _ in range(3)) for _ in range(count)]
 
 
 def grade(check: Callable, *arguments, points: float = 1.0, **options) -> float:
-    """The points an answer earns, for an autograded cell of the graded course (nbgrader,
-    ``tools/course.py``): runs ``check(*arguments, **options)``, shows its feedback, and returns
-    ``points`` when the answer is correct, else 0.0. That value ends the cell, and nbgrader reads it
-    as the cell's (partial) credit. Warnings raised by the student's code are kept out of the
-    cell's stderr, which nbgrader would count as a failed test.
+    """The points an answer earns, for an autograded cell of the graded course (nbgrader, ``tools/course.py``).
 
-    Example:
-        >>> from irb140.exercises import check_critical_path_bound
-        >>> grade(check_critical_path_bound, 2.0, [3.0, 1.0, 1.0, 1.0], points=2)  # doctest: +ELLIPSIS
-        [correct] critical-path bound: ...
-        2.0
+    Runs ``check(*arguments, **options)``, shows its feedback, and returns ``points`` when the
+    answer is correct, else 0.0. That value ends the cell, and nbgrader reads it as the cell's
+    (partial) credit. Warnings raised by the student's code are kept out of the cell's stderr,
+    which nbgrader would count as a failed test.
+
+    Parameters
+    ----------
+    check : callable
+        A lesson's checker.
+    *arguments
+        What the checker takes (the student's answer first).
+    points : float
+        The cell's points.
+    **options
+        Passed to the checker.
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> from irb140.exercises import check_critical_path_bound
+    >>> grade(check_critical_path_bound, 2.0, [3.0, 1.0, 1.0, 1.0], points=2)  # doctest: +ELLIPSIS
+    [correct] critical-path bound: ...
+    2.0
     """
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

@@ -22,7 +22,24 @@ DH_SAMPLES = [(0.07, 0.352, -np.pi / 2, 0.4), (0.36, 0.0, 0.0, -1.1), (0.0, 0.38
 
 def check_dh_transform(dh_transform: Callable | None) -> Feedback:
     """Lesson 01: ``dh_transform(a, d, alpha, theta)`` -> the 4x4 classic-DH transform
-    Rot_z(theta) Trans_z(d) Trans_x(a) Rot_x(alpha) (the convention of Table I), as numbers."""
+    Rot_z(theta) Trans_z(d) Trans_x(a) Rot_x(alpha) (the convention of Table I), as numbers.
+
+    Parameters
+    ----------
+    dh_transform : callable or None
+        The student's function (None: the stub is not filled in yet).
+
+    Returns
+    -------
+    Feedback
+        ``status`` ``"not done"`` while the stub is unfilled, ``"correct"`` with the largest
+        difference measured and the tolerance, or ``"not yet right"`` naming what is off.
+
+    Examples
+    --------
+    >>> check_dh_transform(None).status
+    'not done'
+    """
     exercise = "classic DH transform"
 
     def body():
@@ -72,7 +89,26 @@ def _chain(rows, q, convention="classic", order="forward", offsets=True) -> np.n
 def check_forward_kinematics(forward_kinematics_function: Callable | None, rows=THREE_LINK_ROWS) -> Feedback:
     """Lesson 01: ``forward_kinematics_function(rows, q)`` -> the 4x4 pose of the last frame,
     T_03 = T_01 T_12 T_23, for DH ``rows`` (a, d, alpha, theta_offset) and joint angles ``q``
-    (theta_i = q_i + theta_offset_i). Compared with :func:`irb140.kinematics.forward_kinematics`."""
+    (theta_i = q_i + theta_offset_i). Compared with :func:`irb140.kinematics.forward_kinematics`.
+
+    Parameters
+    ----------
+    forward_kinematics_function : callable or None
+        The student's function.
+    rows : sequence of rows
+        The DH rows it is checked on (the IRB 140's first three by default).
+
+    Returns
+    -------
+    Feedback
+        ``status`` ``"not done"`` while the stub is unfilled, ``"correct"`` with the largest
+        difference measured and the tolerance, or ``"not yet right"`` naming what is off.
+
+    Examples
+    --------
+    >>> check_forward_kinematics(None).status
+    'not done'
+    """
     exercise = "forward kinematics of a 3-link arm"
     robot = _three_link_robot(rows)
 

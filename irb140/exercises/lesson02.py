@@ -26,8 +26,25 @@ def _without_parallel_axis(robot: Robot) -> Callable:
 
 
 def origin_inertia_robot(robot: Robot) -> Robot:
-    """``robot`` with each link's inertia about the centre of mass replaced by the inertia minus
-    the parallel-axis term: the robot a missing parallel-axis term computes (a deliberately wrong one)."""
+    """A robot with each link's inertia about the centre of mass replaced by the inertia minus the
+    parallel-axis term: the robot a missing parallel-axis term computes (a deliberately wrong
+    one, so that the checker can name that mistake).
+
+    Parameters
+    ----------
+    robot : Robot
+        The arm.
+
+    Returns
+    -------
+    Robot
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> origin_inertia_robot(planar_2link()).dof
+    2
+    """
     links, _ = robot.numeric()
     rows = [[lk.a, lk.d, lk.alpha, lk.theta_offset] for lk in links]
     inertias = [lk.inertia - lk.mass * (np.dot(lk.com, lk.com) * np.eye(3) - np.outer(lk.com, lk.com))
@@ -53,7 +70,27 @@ def check_rnea(rnea_function: Callable | None, robot: Robot | None = None) -> Fe
     RNEA (outward: velocities and accelerations; inward: forces and moments), for one state.
 
     Checked part by part at random states: gravity alone (qd = qdd = 0), then accelerations,
-    then velocities, so that the feedback says which recursion term is off."""
+    then velocities, so that the feedback says which recursion term is off. The package's own
+    ``rnea`` may not do the work.
+
+    Parameters
+    ----------
+    rnea_function : callable or None
+        The student's function.
+    robot : Robot, optional
+        The arm it is checked on (default the datasheet IRB 140).
+
+    Returns
+    -------
+    Feedback
+        ``status`` ``"not done"`` while the stub is unfilled, ``"correct"`` with the largest
+        difference measured and the tolerance, or ``"not yet right"`` naming what is off.
+
+    Examples
+    --------
+    >>> check_rnea(None).status
+    'not done'
+    """
     exercise = "classic-DH RNEA"
     robot = robot or _three_link_robot_with_masses()
     n = robot.dof
@@ -96,7 +133,28 @@ def _three_link_robot_with_masses() -> Robot:
 def check_pendulum_torque(pendulum_torque: Callable | None, mass: float = 2.0, length: float = 0.5) -> Feedback:
     """Lesson 02: ``pendulum_torque(m, l, q, qdd, g)`` -> the torque of a point mass m at distance
     l on a horizontal-axis joint (q = 0 horizontal), by hand: m l^2 qdd + m g l cos q.
-    Compared with the RNEA on a one-link robot (the closed form the recursion must reproduce)."""
+    Compared with the RNEA on a one-link robot (the closed form the recursion must reproduce).
+
+    Parameters
+    ----------
+    pendulum_torque : callable or None
+        The student's function.
+    mass : float
+        m (kg).
+    length : float
+        l (m).
+
+    Returns
+    -------
+    Feedback
+        ``status`` ``"not done"`` while the stub is unfilled, ``"correct"`` with the largest
+        difference measured and the tolerance, or ``"not yet right"`` naming what is off.
+
+    Examples
+    --------
+    >>> print(check_pendulum_torque(lambda m, l, q, qdd, g: m * l**2 * qdd + m * g * l * np.cos(q)))
+    [correct] single pendulum by hand: equals the RNEA; largest difference 0.0e+00 N m (tolerance 1e-09 N m)
+    """
     exercise = "single pendulum by hand"
     g = 9.81
     robot = robot_from_rows("pendulum", [[length, 0, 0, 0]], [mass], [[0, 0, 0]], [[0, 0, 0]],

@@ -19,7 +19,26 @@ from .feedback import call_student, checked_array, compare, Feedback, random_sta
 def check_mass_matrix(mass_matrix: Callable | None, robot: Robot | None = None) -> Feedback:
     """Lesson 03: ``mass_matrix(robot, q, qd)`` -> M(q) (n x n) from n RNEA calls, column j with
     qdd = e_j, qd = 0 and gravity 0 (Algorithm 1, lines 3-9, with the slips fixed). The state's
-    ``qd`` is passed on purpose: the paper's loop leaves it in, and M must not depend on it."""
+    ``qd`` is passed on purpose: the paper's loop leaves it in, and M must not depend on it.
+
+    Parameters
+    ----------
+    mass_matrix : callable or None
+        The student's function.
+    robot : Robot, optional
+        The arm it is checked on (default the datasheet IRB 140).
+
+    Returns
+    -------
+    Feedback
+        ``status`` ``"not done"`` while the stub is unfilled, ``"correct"`` with the largest
+        difference measured and the tolerance, or ``"not yet right"`` naming what is off.
+
+    Examples
+    --------
+    >>> check_mass_matrix(None).status
+    'not done'
+    """
     exercise = "M(q) by Algorithm 1"
     robot = robot or datasheet()
     n = robot.dof
@@ -52,7 +71,26 @@ def check_mass_matrix(mass_matrix: Callable | None, robot: Robot | None = None) 
 def check_gravity_and_coriolis(gravity_and_coriolis: Callable | None, robot: Robot | None = None) -> Feedback:
     """Lesson 03: ``gravity_and_coriolis(robot, q, qd)`` -> (G(q), C(q, qd) qd), two vectors (n,):
     G with qd = qdd = 0 and the robot's gravity; C qd with qdd = 0 and gravity 0 (Algorithm 1,
-    lines 11-18, with the paper's third slip fixed: its gravity loop keeps qd symbolic)."""
+    lines 11-18, with the paper's third slip fixed: its gravity loop keeps qd symbolic).
+
+    Parameters
+    ----------
+    gravity_and_coriolis : callable or None
+        The student's function.
+    robot : Robot, optional
+        The arm it is checked on (default the datasheet IRB 140).
+
+    Returns
+    -------
+    Feedback
+        ``status`` ``"not done"`` while the stub is unfilled, ``"correct"`` with the largest
+        difference measured and the tolerance, or ``"not yet right"`` naming what is off.
+
+    Examples
+    --------
+    >>> check_gravity_and_coriolis(None).status
+    'not done'
+    """
     exercise = "G and C qd by Algorithm 1"
     robot = robot or datasheet()
     n = robot.dof

@@ -18,7 +18,33 @@ from .feedback import checked_array, compare, CORRECT, Feedback, NotDone, run_ch
 def check_parfor_results(results: Sequence | None, robot: Robot, reference) -> Feedback:
     """Lesson 04: ``results`` is what mapping :func:`irb140.tasks.run_task` over
     ``task_list(robot.dof)`` on the engines returned; they must assemble into ``reference`` (the
-    sequentially derived model of the same level)."""
+    sequentially derived model of the same level).
+
+    Parameters
+    ----------
+    results : sequence of TaskResult or None
+        What the student's parallel map returned.
+    robot : Robot
+        The arm.
+    reference : DynamicsModel
+        The sequential derivation of the same level.
+
+    Returns
+    -------
+    Feedback
+        ``status`` ``"not done"`` while the stub is unfilled, ``"correct"`` with the largest
+        difference measured and the tolerance, or ``"not yet right"`` naming what is off.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> from irb140.derivation import derive
+    >>> from irb140.tasks import run_task, task_list
+    >>> robot = planar_2link()
+    >>> results = [run_task(robot, task) for task in task_list(2)]  # in class: on the engines
+    >>> check_parfor_results(results, robot, derive(robot)).passed
+    True
+    """
     exercise = "Algorithm 1's tasks on engines"
     n = robot.dof
 
@@ -56,7 +82,30 @@ def check_speedup(speedup: float | None, efficiency: float | None, sequential_s:
                   engines: int, printed_s: float = 0.1) -> Feedback:
     """Lesson 04: speedup S = T_sequential / T_parallel and efficiency E = S / P from measured times.
     The lesson prints the times to ``printed_s`` seconds, so a speedup computed from the printed
-    numbers is right: the tolerance is what that rounding can move S by."""
+    numbers is right: the tolerance is what that rounding can move S by.
+
+    Parameters
+    ----------
+    speedup, efficiency : float or None
+        The student's S and E.
+    sequential_s, parallel_s : float
+        The measured times (s).
+    engines : int
+        P.
+    printed_s : float
+        The precision the times were printed to (s).
+
+    Returns
+    -------
+    Feedback
+        ``status`` ``"not done"`` while the stub is unfilled, ``"correct"`` with the largest
+        difference measured and the tolerance, or ``"not yet right"`` naming what is off.
+
+    Examples
+    --------
+    >>> print(check_speedup(2.0, 1.0, 10.0, 5.0, 2))
+    [correct] speedup and efficiency: S = 2.00, E = 1.00; largest difference 0.0e+00 (tolerance 3e-02)
+    """
     exercise = "speedup and efficiency"
     rounding = (sequential_s / parallel_s) * (printed_s / 2 / sequential_s + printed_s / 2 / parallel_s)
 

@@ -62,7 +62,24 @@ def _partition_problem(answer: list[list[int]], count: int, processes: int, wher
 def check_partition(partition: Callable | None) -> Feedback:
     """Lesson 05: ``partition(count, processes)`` -> one list of 0-based column indices per worker
     p = 1 .. processes - 1: the corrected J_p, worker p taking the columns (p - 1) count // W ..
-    p count // W - 1 (W = processes - 1 workers: divide by the workers, not numProcs)."""
+    p count // W - 1 (W = processes - 1 workers: divide by the workers, not numProcs).
+
+    Parameters
+    ----------
+    partition : callable or None
+        The student's function.
+
+    Returns
+    -------
+    Feedback
+        ``status`` ``"not done"`` while the stub is unfilled, ``"correct"`` with the largest
+        difference measured and the tolerance, or ``"not yet right"`` naming what is off.
+
+    Examples
+    --------
+    >>> check_partition(None).status
+    'not done'
+    """
     exercise = "corrected J_p partition"
     cases = [(6, 2), (6, 3), (6, 4), (6, 5), (8, 3), (6, 7)]
 
@@ -84,7 +101,24 @@ def check_partition(partition: Callable | None) -> Feedback:
 def check_partition_by_hand(five: Sequence | None, seven: Sequence | None) -> Feedback:
     """Lesson 05: the corrected J_p of the 6 columns (0-based) written out by hand for numProcs = 5
     (four workers) and numProcs = 7 (six workers: one column each); the same split, and the same
-    messages, as :func:`check_partition`."""
+    messages, as :func:`check_partition`.
+
+    Parameters
+    ----------
+    five, seven : list of lists of int, or None
+        The student's split for numProcs = 5 and for numProcs = 7.
+
+    Returns
+    -------
+    Feedback
+        ``status`` ``"not done"`` while the stub is unfilled, ``"correct"`` with the largest
+        difference measured and the tolerance, or ``"not yet right"`` naming what is off.
+
+    Examples
+    --------
+    >>> check_partition_by_hand([[0], [1, 2], [3], [4, 5]], [[0], [1], [2], [3], [4], [5]]).passed
+    True
+    """
     exercise = "J_p by hand"
 
     def body():

@@ -24,7 +24,24 @@ def _sample_motion(samples: int = 201):
 
 
 def check_power(joint_power: Callable | None) -> Feedback:
-    """Lesson 06: ``joint_power(tau, qd)`` -> (P per joint (n, N), total P (N,)), P_i = tau_i qd_i, W."""
+    """Lesson 06: ``joint_power(tau, qd)`` -> (P per joint (n, N), total P (N,)), P_i = tau_i qd_i, W.
+
+    Parameters
+    ----------
+    joint_power : callable or None
+        The student's function.
+
+    Returns
+    -------
+    Feedback
+        ``status`` ``"not done"`` while the stub is unfilled, ``"correct"`` with the largest
+        difference measured and the tolerance, or ``"not yet right"`` naming what is off.
+
+    Examples
+    --------
+    >>> print(check_power(lambda tau, qd: (tau * qd, (tau * qd).sum(axis=0))))
+    [correct] joint and total power: per joint and total agree; largest difference 0.0e+00 W (tolerance 1e-09 W)
+    """
     exercise = "joint and total power"
     t, tau, qd = _sample_motion()
 
@@ -49,7 +66,24 @@ def check_power(joint_power: Callable | None) -> Feedback:
 def check_energy(energies: Callable | None) -> Feedback:
     """Lesson 06: ``energies(t, power)`` -> (net energy (N,), drawn energy (N,)), both cumulative
     from 0 J by the trapezoidal rule: net = integral of the total power; drawn = integral of the sum
-    of each joint's positive power (a drive cannot recover energy)."""
+    of each joint's positive power (a drive cannot recover energy).
+
+    Parameters
+    ----------
+    energies : callable or None
+        The student's function.
+
+    Returns
+    -------
+    Feedback
+        ``status`` ``"not done"`` while the stub is unfilled, ``"correct"`` with the largest
+        difference measured and the tolerance, or ``"not yet right"`` naming what is off.
+
+    Examples
+    --------
+    >>> check_energy(None).status
+    'not done'
+    """
     exercise = "net and drawn energy"
     t, tau, qd = _sample_motion()
     power = tau * qd

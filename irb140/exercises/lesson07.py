@@ -23,7 +23,30 @@ TOOL_TARGET = (0.45, 0.25, 0.60)
 def check_pose_at_target(q: Sequence[float] | None, target=TOOL_TARGET, robot: Robot | None = None,
                          tolerance_m: float = 1e-3) -> Feedback:
     """Lesson 07: joint angles ``q`` (rad, 6) that put the flange of the datasheet IRB 140 at
-    ``target`` (m); the distance is measured by forward kinematics, to ``tolerance_m``."""
+    ``target`` (m); the distance is measured by forward kinematics, to ``tolerance_m``.
+
+    Parameters
+    ----------
+    q : sequence of 6 floats, or None
+        The student's pose (rad).
+    target : 3-vector
+        Where the flange must be (m, base frame).
+    robot : Robot, optional
+        The arm (default the datasheet IRB 140).
+    tolerance_m : float
+        How close is close enough (m).
+
+    Returns
+    -------
+    Feedback
+        ``status`` ``"not done"`` while the stub is unfilled, ``"correct"`` with the largest
+        difference measured and the tolerance, or ``"not yet right"`` naming what is off.
+
+    Examples
+    --------
+    >>> check_pose_at_target([0, 0, 0, 0, 0, 0]).passed
+    False
+    """
     exercise = "flange at the target"
     robot = robot or datasheet()
 
@@ -58,7 +81,28 @@ def check_pose_at_target(q: Sequence[float] | None, target=TOOL_TARGET, robot: R
 
 def check_tool_tip(tool_tip: Callable | None, length: float = 0.1, robot: Robot | None = None) -> Feedback:
     """Lesson 07: ``tool_tip(q)`` -> the tip (3,) of a tool of ``length`` m along the flange's z axis,
-    in the base frame: p_6 + length * z_6 from the flange pose T_06."""
+    in the base frame: p_6 + length * z_6 from the flange pose T_06.
+
+    Parameters
+    ----------
+    tool_tip : callable or None
+        The student's function.
+    length : float
+        The tool's length (m).
+    robot : Robot, optional
+        The arm (default the datasheet IRB 140).
+
+    Returns
+    -------
+    Feedback
+        ``status`` ``"not done"`` while the stub is unfilled, ``"correct"`` with the largest
+        difference measured and the tolerance, or ``"not yet right"`` naming what is off.
+
+    Examples
+    --------
+    >>> check_tool_tip(None).status
+    'not done'
+    """
     exercise = "tool tip position"
     robot = robot or datasheet()
 

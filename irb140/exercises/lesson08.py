@@ -11,23 +11,45 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from ..study.performance import fit_growth
 from .feedback import call_student, checked_array, compare, Feedback, NotDone, own, run_check, Wrong
 
 def check_growth_fit(fit_exponential: Callable | None, n: Sequence[float], seconds: Sequence[float]) -> Feedback:
     """Lesson 08: ``fit_exponential(n, seconds)`` -> (A, b) of the least-squares fit
     seconds = A b^n, a straight line through (n, log seconds); compared with
-    :func:`irb140.study.performance.fit_growth` on the same points."""
+    :func:`irb140.study.performance.fit_growth`'s line through the same points.
+
+    Parameters
+    ----------
+    fit_exponential : callable or None
+        The student's function.
+    n : sequence of float
+        The joint counts measured.
+    seconds : sequence of float
+        The times measured (s).
+
+    Returns
+    -------
+    Feedback
+        ``status`` ``"not done"`` while the stub is unfilled, ``"correct"`` with the largest
+        difference measured and the tolerance, or ``"not yet right"`` naming what is off.
+
+    Examples
+    --------
+    >>> check_growth_fit(None, [2, 3, 4], [0.1, 0.3, 0.9]).status
+    'not done'
+    """
     exercise = "exponential growth fit"
     n, seconds = np.asarray(n, dtype=float), np.asarray(seconds, dtype=float)
-    fit = fit_growth(n, seconds)["exponential"]
+    # the line fit_growth fits, drawn by np.polyfit: the worked solution's difference is then 0 on every
+    # processor (two least-squares routes can differ by an ulp, depending on the BLAS kernel)
+    log_slope, log_intercept = np.polyfit(n, np.log(seconds), 1)
 
     def body():
         answer = call_student(fit_exponential, n, seconds, forbidden=own("study/performance"))
         if not isinstance(answer, (tuple, list)) or len(answer) != 2:
             raise Wrong("return two numbers: (A, b) of seconds = A b^n")
         answer = checked_array(answer, (2,), "(A, b)")
-        expected = np.array([fit["factor"], fit["base"]])
+        expected = np.array([np.exp(log_intercept), np.exp(log_slope)])
         slope, intercept = np.polyfit(n, np.log10(seconds), 1)
         linear_slope, linear_intercept = np.polyfit(n, seconds, 1)
         mistakes = {"taking the log10 slope as the base itself (b = 10**slope)": [10 ** intercept, slope],
@@ -41,7 +63,26 @@ def check_growth_fit(fit_exponential: Callable | None, n: Sequence[float], secon
 
 def check_critical_path_bound(bound: float | None, task_seconds: Sequence[float]) -> Feedback:
     """Lesson 08 (and 04): the critical-path bound on any speedup, total work divided by the
-    largest task, W / t_max: no schedule finishes before its largest task does."""
+    largest task, W / t_max: no schedule finishes before its largest task does.
+
+    Parameters
+    ----------
+    bound : float or None
+        The student's bound.
+    task_seconds : sequence of float
+        Each task's time (s).
+
+    Returns
+    -------
+    Feedback
+        ``status`` ``"not done"`` while the stub is unfilled, ``"correct"`` with the largest
+        difference measured and the tolerance, or ``"not yet right"`` naming what is off.
+
+    Examples
+    --------
+    >>> print(check_critical_path_bound(2.0, [3.0, 1.0, 1.0, 1.0]))
+    [correct] critical-path bound: 2 (exact: 2, tolerance 1e-09)
+    """
     exercise = "critical-path bound"
 
     def body():

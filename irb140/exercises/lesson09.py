@@ -25,7 +25,24 @@ def _identification_data(seed: int = 9):
 def check_stacked_regressor(stack: Callable | None) -> Feedback:
     """Lesson 09: ``stack(Y)`` turns the regressor of N samples, shape (n, p, N), into one matrix
     (n N, p) whose rows go sample by sample (all n joints of sample 1, then of sample 2, ...), the
-    order in which ``tau.T.reshape(-1)`` stacks the torques."""
+    order in which ``tau.T.reshape(-1)`` stacks the torques.
+
+    Parameters
+    ----------
+    stack : callable or None
+        The student's function.
+
+    Returns
+    -------
+    Feedback
+        ``status`` ``"not done"`` while the stub is unfilled, ``"correct"`` with the largest
+        difference measured and the tolerance, or ``"not yet right"`` naming what is off.
+
+    Examples
+    --------
+    >>> print(check_stacked_regressor(lambda Y: Y.transpose(2, 0, 1).reshape(-1, Y.shape[1])))
+    [correct] stacked regressor: rows sample by sample; largest difference 0.0e+00 (tolerance 1e-12)
+    """
     exercise = "stacked regressor"
     Y3, _, _ = _identification_data()
     n, p, samples = Y3.shape
@@ -47,7 +64,29 @@ def check_stacked_regressor(stack: Callable | None) -> Feedback:
 
 def check_least_squares(beta: np.ndarray | None, Yb: np.ndarray, tau: np.ndarray) -> Feedback:
     """Lesson 09: ``beta``, the least-squares estimate of the base parameters from the stacked base
-    regressor ``Yb`` (n N, r) and the measured torques ``tau`` (n, N)."""
+    regressor ``Yb`` (n N, r) and the measured torques ``tau`` (n, N).
+
+    Parameters
+    ----------
+    beta : numpy.ndarray or None
+        The student's estimate (r,).
+    Yb : numpy.ndarray
+        The stacked base regressor (n N, r).
+    tau : numpy.ndarray
+        The measured torques (n, N).
+
+    Returns
+    -------
+    Feedback
+        ``status`` ``"not done"`` while the stub is unfilled, ``"correct"`` with the largest
+        difference measured and the tolerance, or ``"not yet right"`` naming what is off.
+
+    Examples
+    --------
+    >>> Yb, tau = np.eye(4)[:, :2], np.array([[1.0, 0.0], [2.0, 0.0]])
+    >>> check_least_squares(np.array([1.0, 2.0]), Yb, tau).passed
+    True
+    """
     exercise = "least-squares estimate"
 
     def body():
@@ -68,7 +107,31 @@ def check_least_squares(beta: np.ndarray | None, Yb: np.ndarray, tau: np.ndarray
 
 def check_prediction(predicted: np.ndarray | None, Yb_validation: np.ndarray, beta: np.ndarray, n: int) -> Feedback:
     """Lesson 09: the torques (n, N) the estimate predicts along the validation trajectory, from
-    its stacked base regressor ``Yb_validation`` (n N, r) and the estimate ``beta``."""
+    its stacked base regressor ``Yb_validation`` (n N, r) and the estimate ``beta``.
+
+    Parameters
+    ----------
+    predicted : numpy.ndarray or None
+        The student's prediction (n, N).
+    Yb_validation : numpy.ndarray
+        The validation trajectory's stacked base regressor (n N, r).
+    beta : numpy.ndarray
+        The estimate (r,).
+    n : int
+        The number of joints.
+
+    Returns
+    -------
+    Feedback
+        ``status`` ``"not done"`` while the stub is unfilled, ``"correct"`` with the largest
+        difference measured and the tolerance, or ``"not yet right"`` naming what is off.
+
+    Examples
+    --------
+    >>> Yb, beta = np.eye(4)[:, :2], np.array([1.0, 2.0])
+    >>> check_prediction(np.array([[1.0, 0.0], [2.0, 0.0]]), Yb, beta, 2).passed
+    True
+    """
     exercise = "validation torques"
 
     def body():

@@ -21,7 +21,28 @@ HOLDING_POSES = [(0.0, 0.0, 0.0, 0.0, 0.0, 0.0), (0.3, -0.8, 0.4, 0.2, 0.9, 0.0)
 
 def check_holding_torque(holding_torque: Callable | None, mass: float = 6.0, robot: Robot | None = None) -> Feedback:
     """Lesson 10: ``holding_torque(q)`` -> the joint torques (n,) that hold a point load of ``mass``
-    kg at the flange still, tau = Jᵀ F with F = -m g the force the arm exerts on the load (up)."""
+    kg at the flange still, tau = J^T F with F = -m g the force the arm exerts on the load (up).
+
+    Parameters
+    ----------
+    holding_torque : callable or None
+        The student's function.
+    mass : float
+        The load (kg).
+    robot : Robot, optional
+        The arm (default the datasheet IRB 140).
+
+    Returns
+    -------
+    Feedback
+        ``status`` ``"not done"`` while the stub is unfilled, ``"correct"`` with the largest
+        difference measured and the tolerance, or ``"not yet right"`` naming what is off.
+
+    Examples
+    --------
+    >>> check_holding_torque(None).status
+    'not done'
+    """
     exercise = "holding torque of a load"
     robot = robot or datasheet()
     _, gravity = robot.numeric()
@@ -49,7 +70,26 @@ def check_holding_torque(holding_torque: Callable | None, mass: float = 6.0, rob
 
 def check_friction_power(friction_power: Callable | None, drives=None) -> Feedback:
     """Lesson 10: ``friction_power(qd)`` -> the power friction takes from the joints, summed, at each
-    sample (N,): sum_i F_i(qd_i) qd_i >= 0, with F from ``drives.friction``."""
+    sample (N,): sum_i F_i(qd_i) qd_i >= 0, with F from ``drives.friction``.
+
+    Parameters
+    ----------
+    friction_power : callable or None
+        The student's function.
+    drives : DriveTrain, optional
+        The drives (default the lesson's).
+
+    Returns
+    -------
+    Feedback
+        ``status`` ``"not done"`` while the stub is unfilled, ``"correct"`` with the largest
+        difference measured and the tolerance, or ``"not yet right"`` naming what is off.
+
+    Examples
+    --------
+    >>> check_friction_power(None).status
+    'not done'
+    """
     exercise = "power lost to friction"
     drives = drives or drive_train(3, viscous=[4.0, 2.0, 1.0], coulomb=[2.0, 1.0, 0.5])
     rng = np.random.default_rng(10)

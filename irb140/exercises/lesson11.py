@@ -34,7 +34,24 @@ def _model_functions():
 def check_pd_gravity(pd_gravity: Callable | None) -> Feedback:
     """Lesson 11: ``pd_gravity(q, qd, q_goal, kp, kd, gravity)`` -> tau = Kp (q_goal - q) - Kd qd + G(q),
     the PD law with gravity compensation for holding ``q_goal`` (``kp``, ``kd``: one gain per joint;
-    ``gravity(q)``: the model's G)."""
+    ``gravity(q)``: the model's G).
+
+    Parameters
+    ----------
+    pd_gravity : callable or None
+        The student's function.
+
+    Returns
+    -------
+    Feedback
+        ``status`` ``"not done"`` while the stub is unfilled, ``"correct"`` with the largest
+        difference measured and the tolerance, or ``"not yet right"`` naming what is off.
+
+    Examples
+    --------
+    >>> print(check_pd_gravity(lambda q, qd, q_goal, kp, kd, gravity: kp * (q_goal - q) - kd * qd + gravity(q)).status)
+    correct
+    """
     exercise = "PD with gravity compensation"
     robot, gravity, _, _ = _model_functions()
     kp, kd = GAINS
@@ -62,7 +79,24 @@ def check_pd_gravity(pd_gravity: Callable | None) -> Feedback:
 def check_computed_torque(computed_torque_law: Callable | None) -> Feedback:
     """Lesson 11: ``computed_torque_law(q, qd, q_d, qd_d, qdd_d, kp, kd, M, Cqd, G)`` -> tau =
     M(q) (qdd_d + Kd (qd_d - qd) + Kp (q_d - q)) + Cqd(q, qd) + G(q), the computed-torque law
-    (``M``, ``Cqd``, ``G``: the model's functions)."""
+    (``M``, ``Cqd``, ``G``: the model's functions).
+
+    Parameters
+    ----------
+    computed_torque_law : callable or None
+        The student's function.
+
+    Returns
+    -------
+    Feedback
+        ``status`` ``"not done"`` while the stub is unfilled, ``"correct"`` with the largest
+        difference measured and the tolerance, or ``"not yet right"`` naming what is off.
+
+    Examples
+    --------
+    >>> check_computed_torque(None).status
+    'not done'
+    """
     exercise = "computed-torque law"
     robot, gravity, mass_matrix, coriolis = _model_functions()
     kp, kd = GAINS
@@ -94,7 +128,24 @@ def check_computed_torque(computed_torque_law: Callable | None) -> Feedback:
 
 def check_rms_error(rms_error: Callable | None) -> Feedback:
     """Lesson 11: ``rms_error(q, q_desired)`` -> the rms tracking error (rad), sqrt of the mean over
-    the samples of |q - q_desired|^2 (the squared error summed over the joints), for q of shape (n, N)."""
+    the samples of |q - q_desired|^2 (the squared error summed over the joints), for q of shape (n, N).
+
+    Parameters
+    ----------
+    rms_error : callable or None
+        The student's function.
+
+    Returns
+    -------
+    Feedback
+        ``status`` ``"not done"`` while the stub is unfilled, ``"correct"`` with the largest
+        difference measured and the tolerance, or ``"not yet right"`` naming what is off.
+
+    Examples
+    --------
+    >>> check_rms_error(lambda q, q_d: float(np.sqrt(np.mean(np.sum((q - q_d) ** 2, axis=0))))).passed
+    True
+    """
     exercise = "rms tracking error"
     rng = np.random.default_rng(14)
     q_desired = rng.uniform(-1.0, 1.0, (6, 400))

@@ -19,9 +19,34 @@ from ..trajectory import demo_path, joint_path, JointPath
 
 @dataclass(frozen=True)
 class FigureMatch:
-    """One point of :func:`paper_figure_search`: the arm, payload (kg) and speed factor, the three
-    figures it gives (N m, W, J), its fastest joint (rad/s) and the rms relative difference to the
-    paper's figures."""
+    """One point of :func:`paper_figure_search`.
+
+    Parameters
+    ----------
+    robot : str
+        The arm's name.
+    payload_kg : float
+        The point payload at the flange (kg).
+    speed : float
+        The speed factor of the path.
+    peak_tau2 : float
+        The peak joint-2 torque (N m, Fig. 5).
+    peak_power : float
+        The peak total power (W, Fig. 6).
+    drawn_energy : float
+        The energy drawn (J, Fig. 7).
+    peak_joint_speed : float
+        Its fastest joint (rad/s).
+    error : float
+        The rms relative difference to the paper's figures.
+
+    Examples
+    --------
+    >>> from irb140.arms import datasheet
+    >>> match = paper_figure_search([datasheet()], payload_masses=(0.0,), speeds=(1.0,), rate=20.0)[0]
+    >>> match.payload_kg, match.speed
+    (0.0, 1.0)
+    """
 
     robot: str
     payload_kg: float
@@ -36,14 +61,40 @@ class FigureMatch:
 def paper_figure_search(robots, payload_masses=(0.0, 2.0, 4.0, 6.0), speeds=(0.5, 1.0, 1.5, 2.0),
                         path: JointPath | None = None, rate: float = 100.0,
                         targets: dict | None = None) -> list[FigureMatch]:
-    """Figs. 5-7's three numbers (peak joint-2 torque, peak total power, drawn energy) for every
-    robot x point payload at the flange x speed factor (the path's segments ``speed`` times
-    faster), best match to ``targets`` (default :data:`PAPER_FIGURES`) first.
+    """Figs. 5-7's three numbers for every robot, point payload and speed factor, best match first.
 
-    The path defaults to the demo path; its waypoints are kept, so every robot moves through the
-    same joint angles (which for parameter sets with other DH frames are other poses). A speed
-    factor s scales qd by s and qdd by s^2; ``peak_joint_speed`` says whether the real arm could
-    move that fast (its axes reach 200-450 deg/s).
+    The numbers are the peak joint-2 torque, the peak total power and the drawn energy. The path
+    defaults to the demo path; its waypoints are kept, so every robot moves through the same joint
+    angles (which for parameter sets with other DH frames are other poses). A speed factor s scales
+    qd by s and qdd by s^2; ``peak_joint_speed`` says whether the real arm could move that fast
+    (its axes reach 200-450 deg/s).
+
+    Parameters
+    ----------
+    robots : sequence of Robot
+        The parameter sets to try.
+    payload_masses : sequence of float
+        Point payloads at the flange (kg).
+    speeds : sequence of float
+        Speed factors (the path's segments ``speed`` times faster).
+    path : JointPath, optional
+        Default the demo path.
+    rate : float
+        Samples per second.
+    targets : dict, optional
+        Default :data:`irb140.arms.PAPER_FIGURES`.
+
+    Returns
+    -------
+    list of FigureMatch
+        Sorted by ``error``.
+
+    Examples
+    --------
+    >>> from irb140.arms import datasheet
+    >>> matches = paper_figure_search([datasheet()], payload_masses=(0.0, 6.0), speeds=(1.0,), rate=20.0)
+    >>> matches[0].error <= matches[1].error
+    True
     """
     targets = dict(PAPER_FIGURES if targets is None else targets)
     base = path or demo_path()

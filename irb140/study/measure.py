@@ -22,14 +22,44 @@ from .. import __version__
 
 
 def machine() -> dict:
-    """What the numbers were measured on."""
+    """What the numbers were measured on, stored with every benchmark.
+
+    Returns
+    -------
+    dict
+        ``python``, ``machine``, ``processor``, ``cpus``, ``sympy`` and ``irb140`` versions.
+
+    Examples
+    --------
+    >>> sorted(machine())
+    ['cpus', 'irb140', 'machine', 'processor', 'python', 'sympy']
+    """
     return {"python": platform.python_version(), "machine": platform.machine(),
             "processor": platform.processor() or platform.machine(), "cpus": os.cpu_count(),
             "sympy": sp.__version__, "irb140": __version__}
 
 
 def best_of(repeats: int, action):
-    """The shortest of ``repeats`` timings of ``action()``, in seconds, and its last result."""
+    """The shortest of several timings of an action, and its last result.
+
+    Parameters
+    ----------
+    repeats : int
+        How many times to run it.
+    action : callable
+        Called with no arguments.
+
+    Returns
+    -------
+    (float, object)
+        Seconds, and what the last call returned.
+
+    Examples
+    --------
+    >>> seconds, value = best_of(3, lambda: sum(range(1000)))
+    >>> value, seconds < 1
+    (499500, True)
+    """
     times, result = [], None
     for _ in range(repeats):
         start = time.perf_counter()
@@ -39,7 +69,23 @@ def best_of(repeats: int, action):
 
 
 def spin(seconds: float) -> float:
-    """Busy work for ``seconds`` of wall time (a synthetic task of known size, run on engines)."""
+    """Busy work for a given wall time (a synthetic task of known size, run on engines).
+
+    Parameters
+    ----------
+    seconds : float
+        How long to keep a core busy (s).
+
+    Returns
+    -------
+    float
+        ``seconds``.
+
+    Examples
+    --------
+    >>> spin(0.001)
+    0.001
+    """
     end = time.perf_counter() + seconds
     count = 0
     while time.perf_counter() < end:
@@ -52,7 +98,25 @@ def spin(seconds: float) -> float:
 
 @dataclass
 class Budget:
-    """Wall-clock seconds allowed for a benchmark run, and a record of what it skipped."""
+    """Wall-clock seconds allowed for a benchmark run, and a record of what it skipped.
+
+    Parameters
+    ----------
+    seconds : float
+        The whole budget (s).
+    started : float
+        When the run began (``time.perf_counter``; default now).
+    skipped : list
+        What was not measured, and why.
+
+    Examples
+    --------
+    >>> budget = Budget(60.0)
+    >>> budget.allows("growth", 10.0), budget.allows("trigsimp", 100.0, log=lambda line: None)
+    (True, False)
+    >>> budget.skipped[0]["what"]
+    'trigsimp'
+    """
 
     seconds: float
     started: float = field(default_factory=time.perf_counter)
@@ -116,13 +180,34 @@ def _child(measure: Callable[..., Iterator[dict]], args: tuple, connection) -> N
 
 
 def measured(measure: Callable[..., Iterator[dict]], args: tuple, timeout_s: float) -> dict:
-    """Run the generator ``measure(*args)`` in a forked child process, stopped after ``timeout_s``.
+    """Run a generator of measurements in a forked child process, stopped after ``timeout_s``.
 
     The child runs alone (its own memory, no state left behind) and sends each dict it yields as
     it goes, so a measurement cut short keeps what it had (say, the derivation time but not the
-    operation count). The result merges the parts and adds ``finished`` (every part arrived),
-    ``peak_memory_mb`` (resident memory above the child's start) and, when stopped,
-    ``timed_out_after_s``.
+    operation count).
+
+    Parameters
+    ----------
+    measure : callable
+        A generator function yielding dicts.
+    args : tuple
+        Its arguments.
+    timeout_s : float
+        The most it may take (s).
+
+    Returns
+    -------
+    dict
+        The parts merged, with ``finished`` (every part arrived), ``peak_memory_mb`` (resident
+        memory above the child's start) and, when stopped, ``timed_out_after_s``.
+
+    Examples
+    --------
+    >>> def count(x):
+    ...     yield {"x": x}
+    >>> result = measured(count, (1,), timeout_s=10)
+    >>> result["x"], result["finished"]
+    (1, True)
     """
     context = multiprocessing.get_context("fork")
     receiver, sender = context.Pipe(duplex=False)

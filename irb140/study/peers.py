@@ -17,7 +17,17 @@ from ..robot import Robot
 
 
 def pinocchio_available() -> bool:
-    """Whether ``import pinocchio`` would work here."""
+    """Whether ``import pinocchio`` would work here (Pinocchio is an optional peer, never required).
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> isinstance(pinocchio_available(), bool)
+    True
+    """
     return importlib.util.find_spec("pinocchio") is not None
 
 

@@ -9,8 +9,11 @@ the measured task times).
 
 from __future__ import annotations
 
+import ast
 import heapq
+import inspect
 import math
+import textwrap
 from typing import Sequence
 
 import numpy as np
@@ -20,14 +23,27 @@ def fit_growth(n: Sequence[float], values: Sequence[float]) -> dict:
     """Least-squares fits of a cost against the number of joints n, in log space.
 
     Exponential: value = A b^n (a line in log(value) against n); polynomial: value = A n^k (a
-    line in log(value) against log n). Returns both fits with their rms residual of
-    log10(value) and ``"better"``, the one with the smaller residual (None with fewer than three
-    positive points, when a two-parameter fit says nothing).
+    line in log(value) against log n).
 
-    Example:
-        >>> fit = fit_growth([2, 3, 4, 5], [4, 8, 16, 32])
-        >>> fit["better"], round(fit["exponential"]["base"], 6)
-        ('exponential', 2.0)
+    Parameters
+    ----------
+    n : sequence of float
+        The joint counts.
+    values : sequence of float
+        The costs (s, or operations).
+
+    Returns
+    -------
+    dict
+        Both fits with their rms residual of log10(value), and ``"better"``, the one with the
+        smaller residual (None with fewer than three positive points, when a two-parameter fit
+        says nothing).
+
+    Examples
+    --------
+    >>> fit = fit_growth([2, 3, 4, 5], [4, 8, 16, 32])
+    >>> fit["better"], round(fit["exponential"]["base"], 6)
+    ('exponential', 2.0)
     """
     points = [(float(x), float(y)) for x, y in zip(n, values) if y is not None and y > 0]
     if len(points) < 3:
@@ -50,12 +66,26 @@ def list_schedule(task_seconds: Sequence[float], engines: int, overhead_s: float
     """Wall time of independent tasks on ``engines`` engines, largest first to the least-loaded engine.
 
     This is the longest-processing-time rule, what a load-balanced view (parfor) or a dynamic MPI
-    master does with tasks sent largest first; ``overhead_s`` is added to each task (its
-    dispatch and transfer).
+    master does with tasks sent largest first.
 
-    Example:
-        >>> list_schedule([3, 2, 2, 1], engines=2)
-        4.0
+    Parameters
+    ----------
+    task_seconds : sequence of float
+        The task times (s).
+    engines : int
+        P.
+    overhead_s : float
+        Added to each task (its dispatch and transfer) (s).
+
+    Returns
+    -------
+    float
+        The wall time (s).
+
+    Examples
+    --------
+    >>> list_schedule([3, 2, 2, 1], engines=2)
+    4.0
     """
     if engines < 1:
         raise ValueError(f"engines: {engines} must be at least 1")
@@ -69,7 +99,25 @@ def list_schedule(task_seconds: Sequence[float], engines: int, overhead_s: float
 def amdahl_speedup(serial_s: float, parallel_s: float, engines: int, fixed_s: float = 0.0) -> float:
     """Amdahl's law: (serial + parallel) / (fixed + serial + parallel / engines).
 
-    ``fixed_s`` is a cost only the parallel run pays (a cluster's start and stop).
+    Parameters
+    ----------
+    serial_s : float
+        The part no engine can share (s).
+    parallel_s : float
+        The part that splits evenly (s).
+    engines : int
+        P.
+    fixed_s : float
+        A cost only the parallel run pays, such as a cluster's start and stop (s).
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> amdahl_speedup(serial_s=1.0, parallel_s=9.0, engines=3)
+    2.5
     """
     return (serial_s + parallel_s) / (fixed_s + serial_s + parallel_s / engines)
 
@@ -79,12 +127,28 @@ def break_even_work(fixed_s: float, tasks: int, overhead_per_task_s: float, engi
 
     With evenly shared work the parallel wall time is fixed + (W + tasks * overhead) / engines,
     against W in one process; parallel pays when W (1 - 1/engines) > fixed + tasks * overhead /
-    engines. ``fixed_s`` is the cluster's start and stop (0 for a cluster already running).
-    Returns infinity for one engine.
+    engines.
 
-    Example:
-        >>> break_even_work(fixed_s=10, tasks=100, overhead_per_task_s=0.01, engines=2)
-        21.0
+    Parameters
+    ----------
+    fixed_s : float
+        The cluster's start and stop (0 for a cluster already running) (s).
+    tasks : int
+        How many tasks the work is split into.
+    overhead_per_task_s : float
+        Dispatch and transfer per task (s).
+    engines : int
+        P.
+
+    Returns
+    -------
+    float
+        W (s); infinity for one engine.
+
+    Examples
+    --------
+    >>> break_even_work(fixed_s=10, tasks=100, overhead_per_task_s=0.01, engines=2)
+    21.0
     """
     if engines <= 1:
         return math.inf
@@ -98,9 +162,31 @@ def extrapolate(task_seconds: Sequence[float], engine_counts: Sequence[int], ser
     wall(P) = fixed + serial + list_schedule(tasks, P, overhead); the speedup is against
     serial + sum(tasks) in one process. Each row also gives Amdahl's bound (the tasks split
     perfectly, the serial and fixed parts not at all) and, as ``critical_path_bound``, the
-    largest-task limit (serial + W) / (fixed + serial + t_max): the largest task alone after the
-    serial and fixed parts, which no number of engines can beat. With no fixed or serial part it is
-    the critical-path bound W / t_max of lessons 04 and 08.
+    largest-task limit (serial + W) / (fixed + serial + t_max), which no number of engines can
+    beat. With no fixed or serial part it is the critical-path bound W / t_max of lessons 04 and 08.
+
+    Parameters
+    ----------
+    task_seconds : sequence of float
+        The measured task times (s).
+    engine_counts : sequence of int
+        The P to predict for.
+    serial_s, fixed_s : float
+        The serial part and the cluster's fixed cost (s).
+    overhead_per_task_s : float
+        Dispatch and transfer per task (s).
+
+    Returns
+    -------
+    list of dict
+        One row per engine count: ``engines``, ``wall_s``, ``speedup``, ``amdahl_bound``,
+        ``critical_path_bound``.
+
+    Examples
+    --------
+    >>> row = extrapolate([3, 2, 2, 1], [2])[0]
+    >>> row["wall_s"], row["speedup"], round(row["critical_path_bound"], 3)
+    (4.0, 2.0, 2.667)
     """
     work = float(sum(task_seconds))
     sequential = serial_s + work
@@ -114,4 +200,35 @@ def extrapolate(task_seconds: Sequence[float], engine_counts: Sequence[int], ser
     return rows
 
 
-__all__ = ["amdahl_speedup", "break_even_work", "extrapolate", "fit_growth", "list_schedule"]
+def code_lines(function) -> int:
+    """Lines of code of a function: its source without the docstring, comments and blank lines.
+
+    Parameters
+    ----------
+    function : callable
+        A function defined in a source file.
+
+    Returns
+    -------
+    int
+
+    Examples
+    --------
+    >>> def double(x):
+    ...     '''Twice x.'''
+    ...     # a comment
+    ...     return 2 * x
+    >>> code_lines(double)
+    2
+    """
+    source = textwrap.dedent(inspect.getsource(function))
+    node = ast.parse(source).body[0]
+    skip = set()
+    if node.body and isinstance(node.body[0], ast.Expr) and isinstance(node.body[0].value, ast.Constant) \
+            and isinstance(node.body[0].value.value, str):
+        skip = set(range(node.body[0].lineno, node.body[0].end_lineno + 1))
+    return sum(1 for number, line in enumerate(source.splitlines(), start=1)
+               if number not in skip and line.strip() and not line.strip().startswith("#"))
+
+
+__all__ = ["amdahl_speedup", "break_even_work", "code_lines", "extrapolate", "fit_growth", "list_schedule"]
