@@ -31,7 +31,7 @@ from sympy.printing.c import C99CodePrinter
 from sympy.printing.numpy import NumPyPrinter
 
 from .kinematics import check_joint_array, link_constants
-from .native import compile_library, CompilerMissing, load_compiled, load_single
+from .native import compile_library, CompilerMissing, load_compiled, load_single, single_call
 from .ring import TrigRing
 from .robot import Robot
 from .rnea import rnea_generic
@@ -42,8 +42,22 @@ from .symbols import joint_symbols, model_entries
 class Program:
     """Straight-line code: ``definitions`` (symbol, expression) in order, then ``outputs``.
 
-    ``inputs`` are the argument names, each a vector of joint values; ``trig`` maps the symbols
-    c_i, s_i to the joint index whose cosine/sine they stand for.
+    Parameters
+    ----------
+    inputs : tuple of str
+        The argument names, each a vector of joint values.
+    definitions : tuple of (sympy.Symbol, sympy.Expr)
+        The common subexpressions, each defined once.
+    outputs : tuple of sympy.Expr
+        The results, in terms of the inputs and the definitions.
+    trig : tuple of (sympy.Symbol, sympy.Symbol)
+        The symbols (c_i, s_i) standing for joint i's cosine and sine.
+
+    Examples
+    --------
+    >>> q = sp.symbols("q1 q2")
+    >>> expression_program([sp.cos(q[0]) * sp.sin(q[1])], q).trig
+    ((c1, s1), (c2, s2))
     """
 
     inputs: tuple[str, ...]
@@ -130,7 +144,25 @@ def _in_dependency_order(steps):
 def rnea_program(robot: Robot, accelerations: bool = True, gravity: bool = True) -> Program:
     """The RNEA (eqs. 14-22) on symbols as straight-line code for tau(q, qd, qdd).
 
-    With ``accelerations=False, gravity=False`` it computes C(q, qd) qd, with inputs (q, qd).
+    Parameters
+    ----------
+    robot : Robot
+        A numeric robot.
+    accelerations : bool
+        Include qdd (False drops the inertial term).
+    gravity : bool
+        Include gravity. With ``accelerations=False, gravity=False`` the program computes
+        C(q, qd) qd, with inputs (q, qd).
+
+    Returns
+    -------
+    Program
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> rnea_program(planar_2link()).inputs
+    ('q', 'qd', 'qdd')
     """
     n = robot.dof
     _, qd, qdd = joint_symbols(n)
@@ -157,7 +189,27 @@ def rnea_program(robot: Robot, accelerations: bool = True, gravity: bool = True)
 
 
 def expression_program(expressions: Sequence[sp.Expr], q: Sequence[sp.Symbol], inputs=("q",)) -> Program:
-    """Straight-line code for expressions in cos q_i, sin q_i (and the rate symbols)."""
+    """Straight-line code (common subexpressions eliminated) for expressions in cos q_i, sin q_i and the rate symbols.
+
+    Parameters
+    ----------
+    expressions : sequence of sympy.Expr
+        The outputs, in order.
+    q : sequence of sympy.Symbol
+        The joint angles q1..qn.
+    inputs : tuple of str
+        The argument names (``("q",)``, ``("q", "qd")``, ...), each a vector of joint values.
+
+    Returns
+    -------
+    Program
+
+    Examples
+    --------
+    >>> q = sp.symbols("q1 q2")
+    >>> expression_program([sp.cos(q[0]) * sp.sin(q[1])], q).outputs
+    (c1*s2,)
+    """
     n = len(q)
     allowed = {f"{argument}{i + 1}" for argument in inputs for i in range(n)}
     for k, expression in enumerate(expressions):
@@ -175,9 +227,33 @@ def expression_program(expressions: Sequence[sp.Expr], q: Sequence[sp.Symbol], i
 
 
 def polynomial_program(trig: TrigRing, polynomials: Sequence, inputs=("q",)) -> Program:
-    """Straight-line code from canonical ring elements directly: the ring's generators s_i, c_i are
-    the program's trigonometric symbols, so no cos/sin expressions are built only to be rewritten
-    back (the program equals :func:`expression_program`'s of the same entries)."""
+    """Straight-line code from canonical ring elements directly.
+
+    The ring's generators s_i, c_i are the program's trigonometric symbols, so no cos/sin
+    expressions are built only to be rewritten back; the program equals
+    :func:`expression_program`'s of the same entries.
+
+    Parameters
+    ----------
+    trig : TrigRing
+        The ring the polynomials live in.
+    polynomials : sequence
+        Canonical elements (a model's M, Cqd or G entries).
+    inputs : tuple of str
+        The argument names.
+
+    Returns
+    -------
+    Program
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> from irb140.derivation import derive
+    >>> trig, _, _, gravity = derive(planar_2link()).canonical_ring()
+    >>> polynomial_program(trig, gravity).inputs
+    ('q',)
+    """
     if trig.parameters:
         raise ValueError(f"code generation: parameters {[str(p) for p in trig.parameters][:5]} are symbols; "
                          "substitute numbers first (DynamicsModel.subs)")
@@ -188,9 +264,38 @@ def polynomial_program(trig: TrigRing, polynomials: Sequence, inputs=("q",)) -> 
 
 
 def check_symbols(program: Program, n: int):
-    """Refuse a program whose free symbols are not exactly its own: the inputs' entries (q1..qn,
-    ...), c_i/s_i and the names it defines. A symbol's name is printed into the generated code
-    as it is, so a name from elsewhere must never get that far."""
+    """Refuse a program whose free symbols are not exactly its own.
+
+    Allowed are the inputs' entries (q1..qn, qd1..qdn, ...), c_i/s_i and the names the program
+    defines. A symbol's name is printed into the generated code as it is, so a name from
+    elsewhere must never get that far.
+
+    Parameters
+    ----------
+    program : Program
+        The program to check.
+    n : int
+        The number of joints.
+
+    Returns
+    -------
+    None
+
+    Raises
+    ------
+    ValueError
+        Naming up to five symbols that are not the program's own.
+
+    Examples
+    --------
+    >>> q = sp.symbols("q1 q2")
+    >>> program = expression_program([sp.cos(q[0])], q)
+    >>> check_symbols(program, 2)
+    >>> check_symbols(Program(("q",), (), (sp.Symbol("os"),), program.trig), 2)
+    Traceback (most recent call last):
+    ...
+    ValueError: code generation: symbols ['os'] are not inputs of q for 2 joints; refusing to generate code from them
+    """
     allowed = {f"{argument}{i + 1}" for argument in program.inputs for i in range(n)}
     allowed |= {str(symbol) for pair in program.trig for symbol in pair}
     defined = [str(symbol) for symbol, _ in program.definitions]
@@ -203,7 +308,36 @@ def check_symbols(program: Program, n: int):
 
 
 def numpy_source(name: str, program: Program, n: int, shape: tuple[int, ...]) -> str:
-    """Python source of a function ``name(*inputs)`` returning an array of ``shape + batch``."""
+    """Python source of a function ``name(*inputs)`` returning an array of ``shape + batch``.
+
+    Parameters
+    ----------
+    name : str
+        The function's name.
+    program : Program
+        The straight-line code (checked by :func:`check_symbols` first).
+    n : int
+        The number of joints.
+    shape : tuple of int
+        The shape of one sample's output.
+
+    Returns
+    -------
+    str
+        Source for :func:`compile_source`.
+
+    Examples
+    --------
+    >>> q = sp.symbols("q1 q2")
+    >>> print(numpy_source("f", expression_program([sp.cos(q[0])], q), 2, (1,)))
+    def f(q):
+        q1, q2, = q
+        c1 = numpy.cos(q1)
+        out = numpy.empty((1,) + numpy.shape(q1))
+        out[0] = c1
+        return out
+    <BLANKLINE>
+    """
     check_symbols(program, n)
     printer = NumPyPrinter({"fully_qualified_modules": True})
     lines = [f"def {name}({', '.join(program.inputs)}):"]
@@ -226,7 +360,26 @@ def numpy_source(name: str, program: Program, n: int, shape: tuple[int, ...]) ->
 
 
 def compile_source(source: str, name: str) -> Callable:
-    """Turn generated source into a function (our own generated code, never user input)."""
+    """Turn generated Python source into a function (the package's own generated code, never user input).
+
+    Parameters
+    ----------
+    source : str
+        Source from :func:`numpy_source`.
+    name : str
+        The function it defines.
+
+    Returns
+    -------
+    callable
+
+    Examples
+    --------
+    >>> q = sp.symbols("q1 q2")
+    >>> f = compile_source(numpy_source("f", expression_program([sp.cos(q[0])], q), 2, (1,)), "f")
+    >>> f(np.array([0.0, 1.0])).tolist()
+    [1.0]
+    """
     namespace = {"numpy": np}
     exec(compile(source, f"<irb140 generated {name}>", "exec"), namespace)  # noqa: S102
     return namespace[name]
@@ -252,16 +405,38 @@ static inline int finite_bits(double x) {
 
 
 def c_source(name: str, program: Program, n: int, shape: tuple[int, ...]) -> str:
-    """C source of ``long name(const double *q, ..., double *out, long count)``.
+    """C source of ``long name(const double *q, ..., double *out, long count)`` for a program.
 
     Arrays are (joint, sample) in C order: element (j, k) of a batch of ``count`` samples is at
     ``j * count + k``; the outputs likewise, with their ``shape`` flattened in front. Samples go
     in blocks: one loop checks the inputs, one SIMD loop per cosine or sine (with -ffast-math,
     glibc's vector math library evaluates 4 or 8 at once), then one SIMD loop (no calls, no
     branches) does the arithmetic. Blocks are shared out over threads by OpenMP when the compiler
-    has it. It returns the number of samples with a NaN or infinite input, so that the caller
-    can refuse them without a separate pass over the data. ``name_single(in, out)`` does one
-    sample whose inputs lie one after the other in ``in``.
+    has it. The function returns the number of samples with a NaN or infinite input, so that the
+    caller can refuse them without a separate pass over the data. ``name_single(in, out)`` does
+    one sample whose inputs lie one after the other in ``in``.
+
+    Parameters
+    ----------
+    name : str
+        The C function's name.
+    program : Program
+        The straight-line code (checked by :func:`check_symbols` first).
+    n : int
+        The number of joints.
+    shape : tuple of int
+        The shape of one sample's output ((n, n) for M, (n,) for a vector).
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> q = sp.symbols("q1 q2")
+    >>> source = c_source("f", expression_program([sp.cos(q[0])], q), 2, (1,))
+    >>> source.splitlines()[0]
+    'long f(const double *restrict q, double *restrict out, long count) {'
     """
     check_symbols(program, n)
     printer = C99CodePrinter()
@@ -302,18 +477,52 @@ def c_source(name: str, program: Program, n: int, shape: tuple[int, ...]) -> str
 
 FLOAT64 = np.dtype(np.float64)
 def accel_source(n: int) -> str:
-    """C source of ``long accel_single(in, out)``: forward dynamics of one state in one call,
-    qdd = M(q)^-1 (tau - C(q, qd) qd - G(q)) with ``in`` = (q, qd, tau) one after the other. It
-    uses the library's ``M_single``, ``Cqd_single`` and ``G_single`` and solves by a Cholesky
-    factorisation M = L L^T (M is symmetric positive definite for a physical arm); it returns the
-    number of bad inputs, or -1 when M(q) is not positive definite. ``rk4_single(in, h, out)`` is
-    one Runge-Kutta step of ``h`` seconds with the torque held, from four such calls."""
+    """C source of the compiled forward dynamics and RK4 step of an n-joint model, without and with drives.
+
+    ``long accel_single(in, out)`` computes qdd = M(q)^-1 (tau - C(q, qd) qd - G(q)) for one
+    state, with ``in`` = (q, qd, tau) one after the other. It uses the library's ``M_single``
+    and, for C qd + G, ``tau_single`` with qdd = 0 (the RNEA's straight-line program, a ninth of
+    the model's C qd polynomial for the IRB 140), and solves by a Cholesky factorisation M = L L^T (M is
+    symmetric positive definite for a physical arm); it returns the number of bad inputs, or -1
+    when M(q) is not positive definite. ``rk4_single(in, h, out)`` is one Runge-Kutta step of
+    ``h`` seconds with the torque held, from four such calls. ``accel_driven_single`` and
+    ``rk4_driven_single`` do the same for the model with drives (:mod:`irb140.drives`):
+    ``in`` continues with the drive parameters (N^2 I_m, F_v, F_c per joint, then v_s), and
+    qdd = (M + diag(N^2 I_m))^-1 (tau - C qd - G - F_v qd - F_c tanh(qd / v_s)).
+
+    Parameters
+    ----------
+    n : int
+        The number of joints.
+
+    Returns
+    -------
+    str
+        C source, appended to the model's library before it is compiled.
+
+    Examples
+    --------
+    >>> "long accel_single(const double *restrict in, double *restrict out)" in accel_source(2)
+    True
+    """
     return f"""
-long accel_single(const double *restrict in, double *restrict out) {{
-    double M[{n * n}], cqd[{n}], g[{n}], b[{n}];
-    long bad = M_single(in, M) + Cqd_single(in, cqd) + G_single(in, g);
+/* drive = NULL, or (N^2 I_m [n], F_v [n], F_c [n], v_s) */
+static long accel_core(const double *restrict in, const double *restrict drive, double *restrict out) {{
+    /* C qd + G by the RNEA program with qdd = 0: 9 times fewer operations than the model's C qd for the IRB 140 */
+    double M[{n * n}], state[{3 * n}], bias[{n}], b[{n}];
+    for (int i = 0; i < {2 * n}; ++i) state[i] = in[i];
+    for (int i = {2 * n}; i < {3 * n}; ++i) state[i] = 0.0;
+    long bad = M_single(in, M) + tau_single(state, bias);
     if (bad) return bad;
-    for (int i = 0; i < {n}; ++i) b[i] = in[{2 * n} + i] - cqd[i] - g[i];
+    for (int i = 0; i < {n}; ++i) b[i] = in[{2 * n} + i] - bias[i];
+    if (drive) {{
+        if (!(finite_bits(drive[{3 * n}]) && drive[{3 * n}] > 0.0)) return 1;
+        for (int i = 0; i < {n}; ++i) {{
+            const double qd = in[{n} + i];
+            M[i * {n} + i] += drive[i];
+            b[i] -= drive[{n} + i] * qd + drive[{2 * n} + i] * tanh(qd / drive[{3 * n}]);
+        }}
+    }}
     for (int j = 0; j < {n}; ++j) {{  /* L overwrites M's lower triangle */
         double d = M[j * {n} + j];
         for (int k = 0; k < j; ++k) d -= M[j * {n} + k] * M[j * {n} + k];
@@ -341,20 +550,20 @@ long accel_single(const double *restrict in, double *restrict out) {{
 
 /* one classical Runge-Kutta step of h seconds with the torque held (a zero-order hold):
    in = (q, qd, tau), out = (q, qd) after the step */
-long rk4_single(const double *restrict in, double h, double *restrict out) {{
+static long rk4_core(const double *restrict in, const double *restrict drive, double h, double *restrict out) {{
     double s[{3 * n}], a1[{n}], a2[{n}], a3[{n}], a4[{n}];
     const double *q = in, *qd = in + {n};
-    long bad = accel_single(in, a1);
+    long bad = accel_core(in, drive, a1);
     for (int i = 0; i < {n}; ++i) {{ s[i] = q[i] + 0.5 * h * qd[i]; s[{n} + i] = qd[i] + 0.5 * h * a1[i]; s[{2 * n} + i] = in[{2 * n} + i]; }}
-    if (!bad) bad = accel_single(s, a2);
+    if (!bad) bad = accel_core(s, drive, a2);
     double qd2[{n}];
     for (int i = 0; i < {n}; ++i) qd2[i] = s[{n} + i];
     for (int i = 0; i < {n}; ++i) {{ s[i] = q[i] + 0.5 * h * qd2[i]; s[{n} + i] = qd[i] + 0.5 * h * a2[i]; }}
-    if (!bad) bad = accel_single(s, a3);
+    if (!bad) bad = accel_core(s, drive, a3);
     double qd3[{n}];
     for (int i = 0; i < {n}; ++i) qd3[i] = s[{n} + i];
     for (int i = 0; i < {n}; ++i) {{ s[i] = q[i] + h * qd3[i]; s[{n} + i] = qd[i] + h * a3[i]; }}
-    if (!bad) bad = accel_single(s, a4);
+    if (!bad) bad = accel_core(s, drive, a4);
     if (bad) return bad;
     for (int i = 0; i < {n}; ++i) {{
         out[i] = q[i] + h / 6.0 * (qd[i] + 2.0 * qd2[i] + 2.0 * qd3[i] + s[{n} + i]);
@@ -362,7 +571,16 @@ long rk4_single(const double *restrict in, double h, double *restrict out) {{
     }}
     return 0;
 }}
+
+long accel_single(const double *restrict in, double *restrict out) {{ return accel_core(in, 0, out); }}
+long rk4_single(const double *restrict in, double h, double *restrict out) {{ return rk4_core(in, 0, h, out); }}
+long accel_driven_single(const double *restrict in, double *restrict out) {{ return accel_core(in, in + {3 * n}, out); }}
+long rk4_driven_single(const double *restrict in, double h, double *restrict out) {{
+    return rk4_core(in, in + {3 * n}, h, out);
+}}
 """
+
+
 
 
 ARGUMENTS = {"M": ("q",), "G": ("q",), "Cqd": ("q", "qd"), "tau": ("q", "qd", "qdd")}
@@ -371,13 +589,35 @@ CHUNK = 2048  # samples per NumPy evaluation of a large batch
 
 @dataclass(frozen=True)
 class NumericDynamics:
-    """Numeric callables of a derived model. Each takes arrays of shape (n,) or (n, N).
+    """Numeric callables of a derived model; each takes arrays of shape (n,) or (n, N).
 
     ``M(q)`` -> (n, n[, N]); ``Cqd(q, qd)``, ``G(q)`` -> (n[, N]), evaluating the model's own
     expressions; ``tau(q, qd, qdd)`` -> (n[, N]), the RNEA's straight-line program (fast; checked
-    against M qdd + Cqd + G by :func:`irb140.verify.check_model`).
-    ``sources`` holds the code generated in this process (none when a cached library was found)
-    and ``operation_counts`` its size after CSE.
+    against M qdd + Cqd + G by :func:`irb140.verify.check_model`); ``accel(q, qd, tau)`` the
+    forward dynamics and ``C(q, qd)`` the Coriolis matrix.
+
+    Parameters
+    ----------
+    dof : int
+        The number of joints.
+    functions : dict
+        Name -> callable, as generated.
+    sources : dict
+        The code generated in this process (none when a cached library was found).
+    operation_counts : dict
+        The programs' sizes after CSE.
+    backend : {"numpy", "c"}
+        Which backend the functions use.
+    model : DynamicsModel, optional
+        The model they came from.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> from irb140.derivation import derive
+    >>> numeric = derive(planar_2link()).numeric()
+    >>> numeric.backend, numeric.G(np.zeros(2)).round(3).tolist()
+    ('numpy', [19.62, 4.905])
     """
 
     dof: int
@@ -386,6 +626,7 @@ class NumericDynamics:
     operation_counts: dict
     backend: str = "numpy"
     model: Any = field(default=None, repr=False, compare=False)  # for what is generated on first use (C)
+    single: dict = field(default_factory=dict, repr=False, compare=False)  # name -> fast one-state caller
 
     def _call(self, name: str, *arrays):
         if self.backend == "c":  # float64 arrays of one shape go straight in (the C code checks NaN and inf)
@@ -413,23 +654,38 @@ class NumericDynamics:
 
     def M(self, q):
         """The mass matrix M(q)."""
+        single = self.single.get("M")  # one state, C backend: no Python between here and C
+        if single is not None and (out := single(q)) is not None:
+            return out
         return self._call("M", q)
 
     def Cqd(self, q, qd):
         """The Coriolis and centrifugal torques C(q, qd) qd."""
+        single = self.single.get("Cqd")  # one state, C backend: no Python between here and C
+        if single is not None and (out := single(q, qd)) is not None:
+            return out
         return self._call("Cqd", q, qd)
 
     def G(self, q):
         """The gravity torques G(q)."""
+        single = self.single.get("G")  # one state, C backend: no Python between here and C
+        if single is not None and (out := single(q)) is not None:
+            return out
         return self._call("G", q)
 
     def tau(self, q, qd, qdd):
         """Inverse dynamics tau = M qdd + C qd + G, by the RNEA's straight-line program."""
+        single = self.single.get("tau")  # one state, C backend: no Python between here and C
+        if single is not None and (out := single(q, qd, qdd)) is not None:
+            return out
         return self._call("tau", q, qd, qdd)
 
     def accel(self, q, qd, tau):
         """Forward dynamics of one state, qdd = M(q)^-1 (tau - C(q, qd) qd - G(q)), (n,): with the
         C backend one compiled call (M, C qd, G and a Cholesky solve); else NumPy's solve."""
+        single = self.single.get("accel")
+        if single is not None and (out := single(q, qd, tau)) is not None:
+            return out
         function = self.functions.get("accel")
         if function is not None:
             args = [q, qd, tau]
@@ -451,6 +707,10 @@ class NumericDynamics:
         the new (q, qd). One compiled call with the C backend (four forward dynamics); None where
         the backend has none, or the state or M(q) is bad (the caller then takes the NumPy route,
         which says what is wrong)."""
+        single = self.single.get("rk4")
+        out = single(q, qd, tau, step) if single is not None else None
+        if out is not None:
+            return out[:self.dof], out[self.dof:]
         function = self.functions.get("rk4")
         if function is None:
             return None
@@ -498,7 +758,10 @@ def model_programs(model) -> dict:
     return programs
 
 
-_GENERATOR_FILES = (Path(__file__), Path(__file__).with_name("native.py"))
+# the generator's code as this process loaded it: a file edited on disk while a kernel runs must not
+# give the old code's library the new code's name (read once, at import)
+_GENERATOR_DIGEST = hashlib.sha256(b"".join(path.read_bytes() for path in (
+    Path(__file__), Path(__file__).with_name("native.py")))).hexdigest()
 
 
 def model_fingerprint(model) -> str:
@@ -506,8 +769,7 @@ def model_fingerprint(model) -> str:
     code (this module and :mod:`irb140.native`), the robot (every parameter), the level and the
     model's terms (or expressions). Two models with one fingerprint give the same C source."""
     digest = hashlib.sha256()
-    for path in _GENERATOR_FILES:
-        digest.update(path.read_bytes())
+    digest.update(_GENERATOR_DIGEST.encode())
     digest.update(model.robot.key().encode())
     digest.update(model.simplify.encode())
     if model.polynomials is not None:
@@ -533,13 +795,32 @@ def _library_counts(library) -> dict:
 
 
 def numeric_dynamics(model, backend: str = "numpy") -> NumericDynamics:
-    """Generate the numeric functions of a :class:`irb140.dynamics_model.DynamicsModel`: M, Cqd and G
-    from the model's own expressions, tau from the RNEA's straight-line program.
+    """The numeric functions of a derived model: M, Cqd and G from the model's own expressions, tau
+    from the RNEA's straight-line program (the numerical phase of Algorithm 1).
 
     ``backend="numpy"`` (always available) evaluates the generated expressions on arrays;
     ``backend="c"`` compiles the same expressions as C (cached after the first build, OpenMP when
     the compiler has it). Without a working C compiler it says so once (a warning) and falls back
-    to NumPy; ``NumericDynamics.backend`` tells which one is in use.
+    to NumPy. Most callers use :meth:`DynamicsModel.numeric`, which keeps the result.
+
+    Parameters
+    ----------
+    model : DynamicsModel
+        A derived model.
+    backend : {"numpy", "c"}
+        How to evaluate.
+
+    Returns
+    -------
+    NumericDynamics
+        Its ``backend`` tells which one is in use.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> from irb140.derivation import derive
+    >>> numeric_dynamics(derive(planar_2link())).M(np.zeros(2)).round(3).tolist()
+    [[2.7, 0.85], [0.85, 0.35]]
     """
     if backend not in BACKENDS:
         raise ValueError(f"backend: {backend!r} is not available; use one of {BACKENDS}")
@@ -568,7 +849,16 @@ def numeric_dynamics(model, backend: str = "numpy") -> NumericDynamics:
                          for name, shape in shapes.items()}
             functions["accel"] = load_single(library, "accel", 3, n, (n,))
             functions["rk4"] = load_single(library, "rk4", 3, n, (2 * n,), scalars=1)
-            return NumericDynamics(n, functions, generated, counts or _library_counts(library), "c", model)
+            functions["accel_driven"] = load_single(library, "accel_driven", 3, n, (n,), extra=3 * n + 1)
+            functions["rk4_driven"] = load_single(library, "rk4_driven", 3, n, (2 * n,), scalars=1, extra=3 * n + 1)
+            drive = (n, n, n, 3 * n + 1)
+            single = {name: single_call(library, name, (n,) * len(ARGUMENTS[name]), shape) for name, shape in shapes.items()}
+            single.update(accel=single_call(library, "accel", (n, n, n), (n,)),
+                          rk4=single_call(library, "rk4", (n, n, n), (2 * n,), step=True),
+                          accel_driven=single_call(library, "accel_driven", drive, (n,)),
+                          rk4_driven=single_call(library, "rk4_driven", drive, (2 * n,), step=True))
+            return NumericDynamics(n, functions, generated, counts or _library_counts(library), "c", model,
+                                   {name: call for name, call in single.items() if call is not None})
     programs = model_programs(model)
     counts = {name: program.operation_count for name, (program, _) in programs.items()}
     sources = {name: numpy_source(name, program, n, shape) for name, (program, shape) in programs.items()}

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any, Sequence
 
 import numpy as np
@@ -29,8 +30,31 @@ from .robot import check_real, whole_number
 
 
 def drive_number(value: Any, where: str, positive: bool) -> float:
-    """``value`` as a drive parameter: a real, finite number, >= 0 (``positive``) or non-zero (a
-    gear ratio); a ``ValueError`` naming ``where`` otherwise (text, None, booleans included)."""
+    """A drive parameter checked: a real, finite number, >= 0 or non-zero.
+
+    Parameters
+    ----------
+    value : any
+        The parameter.
+    where : str
+        The field named in the error.
+    positive : bool
+        True for friction and inertia (>= 0), False for a gear ratio (non-zero).
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ValueError
+        Naming ``where``, for text, None, booleans, NaN, infinity or a value out of range.
+
+    Examples
+    --------
+    >>> drive_number(2, "viscous", positive=True)
+    2.0
+    """
     number = float(check_real(value, where))
     if not math.isfinite(number) or (number < 0 if positive else number == 0):
         need = "a finite value >= 0" if positive else "a finite non-zero ratio"
@@ -40,8 +64,24 @@ def drive_number(value: Any, where: str, positive: bool) -> float:
 
 @dataclass(frozen=True)
 class Drive:
-    """One joint's drive: viscous (N m s/rad) and Coulomb (N m) friction, gear ratio, and the
-    rotor's inertia on the motor side (kg m^2). Validated on construction."""
+    """One joint's drive, validated on construction (beyond the paper).
+
+    Parameters
+    ----------
+    viscous : float
+        Viscous friction F_v (N m s/rad, >= 0).
+    coulomb : float
+        Coulomb friction F_c (N m, >= 0).
+    gear_ratio : float
+        Gear ratio N (non-zero).
+    rotor_inertia : float
+        The rotor's inertia I_m on the motor side (kg m^2, >= 0); the joint sees N^2 I_m.
+
+    Examples
+    --------
+    >>> Drive(viscous=1.0, gear_ratio=100).gear_ratio
+    100.0
+    """
 
     viscous: float = 0.0
     coulomb: float = 0.0
@@ -63,7 +103,21 @@ class Drive:
 
 @dataclass(frozen=True)
 class DriveTrain:
-    """The drives of every joint, and the velocity scale v_s (rad/s) of the smooth Coulomb term."""
+    """The drives of every joint, and the velocity scale of the smooth Coulomb term.
+
+    Parameters
+    ----------
+    drives : tuple of Drive
+        One per joint.
+    coulomb_scale : float
+        v_s in F_c tanh(qd / v_s) (rad/s, > 0).
+
+    Examples
+    --------
+    >>> train = DriveTrain((Drive(viscous=0.5), Drive()))
+    >>> train.friction([2.0, 1.0]).tolist()
+    [1.0, 0.0]
+    """
 
     drives: tuple[Drive, ...]
     coulomb_scale: float = 0.01
@@ -102,7 +156,32 @@ class DriveTrain:
 
 
 def check_drive_train(drives: Any, dof: int, what: str = "model") -> "DriveTrain":
-    """``drives`` if it is a :class:`DriveTrain` with one drive per joint; a clear error otherwise."""
+    """A drive train checked against a model's joint count.
+
+    Parameters
+    ----------
+    drives : any
+        What the caller gave.
+    dof : int
+        The model's number of joints.
+    what : str
+        What the drives are for, named in the error.
+
+    Returns
+    -------
+    DriveTrain
+        ``drives`` itself.
+
+    Raises
+    ------
+    ValueError
+        When ``drives`` is not a :class:`DriveTrain` or has another number of drives.
+
+    Examples
+    --------
+    >>> check_drive_train(drive_train(2), 2).coulomb_scale
+    0.01
+    """
     if not isinstance(drives, DriveTrain):
         raise ValueError(f"drives: expected a DriveTrain (irb140.drives.drive_train(dof, ...)), got "
                          f"{type(drives).__name__}")
@@ -113,13 +192,37 @@ def check_drive_train(drives: Any, dof: int, what: str = "model") -> "DriveTrain
 
 def drive_train(dof: int, viscous: Any = 0.0, coulomb: Any = 0.0, gear_ratio: Any = 1.0, rotor_inertia: Any = 0.0,
                 coulomb_scale: float = 0.01) -> DriveTrain:
-    """A validated :class:`DriveTrain` for ``dof`` joints; each parameter is one number for every
-    joint or one per joint. Friction and inertia must be >= 0, gear ratios non-zero.
+    """A validated :class:`DriveTrain` for ``dof`` joints.
 
-    Example:
-        >>> drives = drive_train(2, viscous=[0.5, 0.2], gear_ratio=100, rotor_inertia=1e-4)
-        >>> drives.reflected_inertia().tolist(), drives.friction([1.0, 0.0]).round(3).tolist()
-        ([1.0, 1.0], [0.5, 0.0])
+    Each parameter is one number for every joint or one per joint.
+
+    Parameters
+    ----------
+    dof : int
+        The number of joints.
+    viscous, coulomb : number or sequence
+        Friction F_v (N m s/rad) and F_c (N m), >= 0.
+    gear_ratio : number or sequence
+        N, non-zero.
+    rotor_inertia : number or sequence
+        I_m on the motor side (kg m^2), >= 0.
+    coulomb_scale : float
+        v_s of the smooth Coulomb term (rad/s).
+
+    Returns
+    -------
+    DriveTrain
+
+    Raises
+    ------
+    ValueError
+        Naming the joint and the field of a bad value, or a list of the wrong length.
+
+    Examples
+    --------
+    >>> drives = drive_train(2, viscous=[0.5, 0.2], gear_ratio=100, rotor_inertia=1e-4)
+    >>> drives.reflected_inertia().tolist(), drives.friction([1.0, 0.0]).round(3).tolist()
+    ([1.0, 1.0], [0.5, 0.0])
     """
     whole_number(dof, "dof", of=" of joints")
 
@@ -145,9 +248,27 @@ def drive_train(dof: int, viscous: Any = 0.0, coulomb: Any = 0.0, gear_ratio: An
 
 @dataclass(frozen=True)
 class DrivenDynamics:
-    """A model's numeric functions with a drive train: M(q) + diag(N^2 I_m), the same C qd and
-    G, the friction F(qd), and tau(q, qd, qdd) with the drive torques added. Accepted wherever the
-    model's own numeric functions are (simulation, energies)."""
+    """A model's numeric functions with a drive train.
+
+    M(q) + diag(N^2 I_m), the same C qd and G, the friction F(qd), and tau(q, qd, qdd) with the
+    drive torques added. Accepted wherever the model's own numeric functions are (simulation,
+    energies). Build it with :func:`with_drives`.
+
+    Parameters
+    ----------
+    arm : NumericDynamics
+        The rigid-body functions.
+    drives : DriveTrain
+        One drive per joint.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> from irb140.derivation import derive
+    >>> driven = with_drives(derive(planar_2link()).numeric(), drive_train(2, viscous=0.5))
+    >>> driven.F(np.array([1.0, 0.0])).tolist()
+    [0.5, 0.0]
+    """
 
     arm: Any
     drives: DriveTrain
@@ -173,9 +294,64 @@ class DrivenDynamics:
     def tau(self, q, qd, qdd):
         return self.arm.tau(q, qd, qdd) + self.drives.torques(qd, qdd)
 
+    @cached_property
+    def packed_drives(self) -> np.ndarray:
+        """(N^2 I_m, F_v, F_c per joint, then v_s): what the compiled driven forward dynamics reads."""
+        columns = [self.drives.reflected_inertia()] + [np.array([getattr(d, name) for d in self.drives.drives])
+                                                        for name in ("viscous", "coulomb")]
+        return np.concatenate(columns + [[self.drives.coulomb_scale]])
+
+    def _compiled(self, name: str, *arrays):
+        """The arm's compiled driven ``name`` on one state, or None (no C backend, or a bad input)."""
+        single = getattr(self.arm, "single", {}).get(name)
+        if single is not None:
+            return single(*arrays[:3], self.packed_drives, *arrays[3:])
+        function = getattr(self.arm, "functions", {}).get(name)
+        if function is not None and all(type(a) is np.ndarray and a.shape == (self.dof,) and a.dtype == np.float64
+                                        for a in arrays[:3]):
+            return function(*arrays[:3], self.packed_drives, *(float(x) for x in arrays[3:]))
+        return None
+
+    def accel(self, q, qd, tau):
+        """Forward dynamics of one state with the drives, qdd = (M + diag(N^2 I_m))^-1 (tau - C qd - G - F(qd)):
+        one compiled call with the C backend, else NumPy's solve."""
+        out = self._compiled("accel_driven", q, qd, tau)
+        if out is not None:
+            return out
+        q, qd, tau = (check_joint_array(a, self.dof, label) for a, label in ((q, "q"), (qd, "qd"), (tau, "tau")))
+        if not (q.shape == qd.shape == tau.shape == (self.dof,)):
+            raise ValueError(f"q, qd, tau: one state each, shape ({self.dof},); got {q.shape}, {qd.shape}, {tau.shape}")
+        return np.linalg.solve(self.M(q), tau - self.Cqd(q, qd) - self.G(q) - self.F(qd))
+
+    def rk4_step(self, q, qd, tau, step: float):
+        """One Runge-Kutta step with the drives and the torque held, as
+        :meth:`irb140.codegen.NumericDynamics.rk4_step`: the new (q, qd), or None without a compiled one."""
+        out = self._compiled("rk4_driven", q, qd, tau, step)
+        return None if out is None else (out[:self.dof], out[self.dof:])
+
 
 def with_drives(numeric, drives: DriveTrain) -> DrivenDynamics:
-    """``numeric`` (a model's :meth:`~irb140.dynamics_model.DynamicsModel.numeric` functions) with ``drives``."""
+    """A model's numeric functions with a drive train added.
+
+    Parameters
+    ----------
+    numeric : NumericDynamics
+        A model's :meth:`~irb140.dynamics_model.DynamicsModel.numeric` functions.
+    drives : DriveTrain
+        One drive per joint.
+
+    Returns
+    -------
+    DrivenDynamics
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> from irb140.derivation import derive
+    >>> driven = with_drives(derive(planar_2link()).numeric(), drive_train(2, rotor_inertia=0.01))
+    >>> (driven.M(np.zeros(2)) - driven.arm.M(np.zeros(2))).round(3).tolist()
+    [[0.01, 0.0], [0.0, 0.01]]
+    """
     return DrivenDynamics(numeric, check_drive_train(drives, numeric.dof))
 
 
@@ -183,30 +359,103 @@ DRIVE_NAMES = ("Ia", "Fv", "Fc")
 
 
 def drive_symbols(joint: int) -> tuple[sp.Symbol, ...]:
-    """The symbols of joint ``joint``'s (1-based) drive parameters: Ia (N^2 I_m), Fv (F_v), Fc (F_c)."""
+    """The symbols of one joint's drive parameters, as the regressor's columns name them.
+
+    Parameters
+    ----------
+    joint : int
+        The joint, counted from 1.
+
+    Returns
+    -------
+    tuple of sympy.Symbol
+        Ia (N^2 I_m), Fv (F_v), Fc (F_c).
+
+    Examples
+    --------
+    >>> drive_symbols(2)
+    (Ia2, Fv2, Fc2)
+    """
     return tuple(sp.Symbol(f"{name}{joint}", real=True) for name in DRIVE_NAMES)
 
 
 def friction_features(qd, scale, tanh=np.tanh) -> tuple:
-    """What the friction law multiplies F_v and F_c by: (qd, tanh(qd / v_s)), the one statement of
-    the law in the package. ``tanh`` is ``np.tanh`` for numbers, ``sp.tanh`` for symbols."""
+    """What the friction law multiplies F_v and F_c by: (qd, tanh(qd / v_s)).
+
+    The one statement of the law in the package.
+
+    Parameters
+    ----------
+    qd : number, array or sympy.Expr
+        Joint velocity (rad/s).
+    scale : float
+        v_s (rad/s).
+    tanh : callable
+        ``np.tanh`` for numbers, ``sp.tanh`` for symbols.
+
+    Returns
+    -------
+    tuple
+
+    Examples
+    --------
+    >>> qd = sp.Symbol("qd1")
+    >>> friction_features(qd, sp.Rational(1, 100), sp.tanh)
+    (qd1, tanh(100*qd1))
+    """
     return qd, tanh(qd / scale)
 
 
 def friction_law(viscous, coulomb, qd, scale, tanh=np.tanh):
-    """F(qd) = F_v qd + F_c tanh(qd / v_s) (module text), on numbers or symbols (see
-    :func:`friction_features`).
+    """F(qd) = F_v qd + F_c tanh(qd / v_s) (module text), on numbers or symbols.
 
-    Example:
-        >>> float(friction_law(0.5, 2.0, 1.0, 0.01))
-        2.5
+    Parameters
+    ----------
+    viscous, coulomb : number or sympy.Expr
+        F_v (N m s/rad) and F_c (N m).
+    qd : number, array or sympy.Expr
+        Joint velocity (rad/s).
+    scale : float
+        v_s (rad/s).
+    tanh : callable
+        ``np.tanh`` for numbers, ``sp.tanh`` for symbols.
+
+    Returns
+    -------
+    number, array or sympy.Expr
+        The friction torque (N m).
+
+    Examples
+    --------
+    >>> float(friction_law(0.5, 2.0, 1.0, 0.01))
+    2.5
     """
     smooth, sign = friction_features(qd, scale, tanh)
     return viscous * smooth + coulomb * sign
 
 
 def friction_columns(drives_scale: float, qd, qdd, tanh=np.tanh) -> Sequence:
-    """The regressor columns of one joint's drive parameters (N^2 I_m, F_v, F_c): qdd, qd, tanh(qd / v_s)."""
+    """The regressor columns of one joint's drive parameters (N^2 I_m, F_v, F_c).
+
+    Parameters
+    ----------
+    drives_scale : float
+        v_s of the smooth Coulomb term (rad/s).
+    qd, qdd : number, array or sympy.Expr
+        The joint's velocity and acceleration.
+    tanh : callable
+        ``np.tanh`` for numbers, ``sp.tanh`` for symbols.
+
+    Returns
+    -------
+    tuple
+        (qdd, qd, tanh(qd / v_s)).
+
+    Examples
+    --------
+    >>> [float(x) for x in friction_columns(0.01, 1.0, 2.0)]
+    [2.0, 1.0, 1.0]
+    """
     return (qdd, *friction_features(qd, drives_scale, tanh))
 
 

@@ -12,15 +12,20 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import functools
 import hashlib
+import importlib.machinery
+import importlib.util
 import os
 import shutil
 import subprocess
+import sys
+import sysconfig
 import tempfile
 import threading
 import warnings
 from pathlib import Path
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 
@@ -45,7 +50,18 @@ def _processor() -> str:
 
 
 def find_compiler() -> str | None:
-    """The C compiler to use: ``$CC``, else ``cc``, ``gcc`` or ``clang`` from PATH."""
+    """The C compiler to use: ``$CC``, else ``cc``, ``gcc`` or ``clang`` from PATH.
+
+    Returns
+    -------
+    str or None
+        Its path; None when there is none.
+
+    Examples
+    --------
+    >>> find_compiler() is None or Path(find_compiler()).is_file()
+    True
+    """
     for candidate in (os.environ.get("CC"), "cc", "gcc", "clang"):
         if candidate and shutil.which(candidate):
             return shutil.which(candidate)
@@ -54,11 +70,34 @@ def find_compiler() -> str | None:
 
 class CompilerMissing(RuntimeError):
     """The compiled backend is not available: no working C compiler, or its library could not be
-    built or put in place (callers fall back to NumPy with a warning)."""
+    built or put in place (callers fall back to NumPy with a warning).
+
+    Examples
+    --------
+    >>> issubclass(CompilerMissing, RuntimeError)
+    True
+    """
 
 
 def library_identity(source: str, compiler: str) -> str:
-    """What a compiled library must say it is: a hash of its source, flags, compiler and processor."""
+    """What a compiled library must say it is: a hash of its source, flags, compiler and processor.
+
+    Parameters
+    ----------
+    source : str
+        The C source (or the key standing for it).
+    compiler : str
+        The compiler's path.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> library_identity("int f;", "/usr/bin/cc").startswith("irb140-compiled-dynamics:")
+    True
+    """
     key = hashlib.sha256((source + " ".join(C_FLAGS) + compiler + _processor()).encode()).hexdigest()[:24]
     return f"irb140-compiled-dynamics:{key}"
 
@@ -94,53 +133,103 @@ def _open_checked(library: Path, identity: str):
 
 
 def compile_library(source: str | Callable[[], str], directory: Path | None = None, key: str | None = None):
-    """Build ``source`` into a shared library once, cached by a hash of source, flags, compiler and
-    processor; returns the opened library (a ``ctypes.CDLL``).
+    """Build C source into a shared library once, cached, and open it after checking its identity.
 
-    ``key`` stands for the source in that hash when the caller has a cheaper statement of what the
-    source will be (a fingerprint of the model and of the generator); ``source`` may then be a
-    function that writes it, called only when the library must be built, so a cached library is
-    found without generating its code.
-
+    The cache key is a hash of source, flags, compiler and processor; ``key`` stands for the source
+    in that hash when the caller has a cheaper statement of what the source will be (a fingerprint
+    of the model and of the generator); ``source`` may then be a function that writes it, called
+    only when the library must be built, so a cached library is found without generating its code.
     The library carries that hash as its identity, checked before it is opened (a file without it
-    is never opened, so a foreign library's code never runs) and after (a library of another
-    model or a damaged one is rebuilt). The cache folder must be ours and writable only by us;
-    where it is not, or cannot be written, the library is built in a private temporary folder for
-    this process only, with a warning. Tries with OpenMP first, then without. A library is
-    written under a temporary name and renamed, so a half-built file is never loaded.
+    is never opened, so a foreign library's code never runs) and after (a library of another model
+    or a damaged one is rebuilt). The cache folder must be ours and writable only by us; where it
+    is not, or cannot be written, the library is built in a private temporary folder for this
+    process only, with a warning. Tries with OpenMP first, then without. A library is written under
+    a temporary name and renamed, so a half-built file is never loaded.
+
+    Parameters
+    ----------
+    source : str or callable
+        The C source, or a function returning it.
+    directory : pathlib.Path, optional
+        The cache folder (default the model cache's ``native`` folder).
+    key : str, optional
+        Stands for the source in the cache key.
+
+    Returns
+    -------
+    ctypes.CDLL
+
+    Raises
+    ------
+    CompilerMissing
+        When no compiler works or the library cannot be built or put in place.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> library = compile_library("double twice(double x) { return 2 * x; }", Path(tempfile.mkdtemp()))
+    >>> library.twice.restype, library.twice.argtypes = ctypes.c_double, [ctypes.c_double]
+    >>> library.twice(21.0)
+    42.0
     """
+    return _cached_build(source, Path(directory or cache_dir() / "compiled"), key, (), _open_checked, "irb140")
+
+
+def _cached_build(source: str | Callable[[], str], directory: Path, key: str | None, flags: tuple[str, ...],
+                  opener: Callable, stem: str) -> Any:
+    """What :func:`compile_library` does, for any kind of library: ``opener(path, identity)``
+    opens a built file after checking it (None when it is not the one expected)."""
     compiler = find_compiler()
     if compiler is None:
         raise CompilerMissing("no C compiler found (set CC, or install gcc)")
     if key is None and callable(source):
         source = source()
-    identity = library_identity(source if key is None else key, compiler)
+    identity = library_identity((source if key is None else key) + " ".join(flags), compiler)
 
     def full_source() -> str:
         return (source() if callable(source) else source) + "\n" + _identity_source(identity)
 
-    directory = Path(directory or cache_dir() / "compiled")
     problem = private_folder_problem(directory)
     if problem is not None:
-        warnings.warn(f"not caching the compiled library: {problem}; building it privately", stacklevel=3)
+        warnings.warn(f"not caching the compiled library: {problem}; building it privately", stacklevel=4)
         with tempfile.TemporaryDirectory(prefix="irb140-compiled-") as private:
-            return _build(full_source(), compiler, Path(private) / "library.so", identity)  # stays mapped once opened
-    library = directory / f"irb140_{identity.rsplit(':', 1)[1]}.so"
+            # stays mapped once opened
+            return _build(full_source(), compiler, Path(private) / "library.so", identity, flags, opener)
+    library = directory / f"{stem}_{identity.rsplit(':', 1)[1]}.so"
     if os.path.lexists(library):
-        handle = _open_checked(library, identity)
+        handle = opener(library, identity)
         if handle is not None:
             return handle
         with contextlib.suppress(OSError):
             library.unlink()  # not ours, another model's, or damaged: build it again
-    return _build(full_source(), compiler, library, identity)
+    return _build(full_source(), compiler, library, identity, flags, opener)
 
 
 BUILD_PREFIX = ".build."  # work folders: .build.<pid>.<random>, removed by the next build once <pid> is gone
 
 
 def remove_stale_builds(directory: Path):
-    """Delete the work folders of builds whose process no longer runs (killed by SIGKILL,
-    SIGTERM or SIGHUP mid-build, none of which runs Python's clean-up)."""
+    """Delete the work folders of builds whose process no longer runs.
+
+    A build killed by SIGKILL, SIGTERM or SIGHUP mid-way runs none of Python's clean-up.
+
+    Parameters
+    ----------
+    directory : pathlib.Path
+        The cache folder.
+
+    Returns
+    -------
+    None
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> folder = Path(tempfile.mkdtemp())
+    >>> (folder / f"{BUILD_PREFIX}999999999.x").mkdir()
+    >>> remove_stale_builds(folder); list(folder.iterdir())
+    []
+    """
     with contextlib.suppress(OSError):
         for entry in directory.iterdir():
             parts = entry.name[len(BUILD_PREFIX):].split(".")
@@ -149,7 +238,7 @@ def remove_stale_builds(directory: Path):
                 shutil.rmtree(entry, ignore_errors=True)
 
 
-def _build(source: str, compiler: str, library: Path, identity: str):
+def _build(source: str, compiler: str, library: Path, identity: str, flags: tuple[str, ...], opener: Callable):
     """Compile ``source`` into ``library``. Everything the build writes, the compiler's own
     temporaries too (TMPDIR), stays in one work folder beside the library, named after this
     process, so that a build killed at any point leaves nothing the next one does not remove."""
@@ -161,7 +250,7 @@ def _build(source: str, compiler: str, library: Path, identity: str):
         environment = {**os.environ, "TMPDIR": work}
         errors = []
         for extra in (["-fopenmp"], []):
-            result = subprocess.run([compiler, *C_FLAGS, *extra, "-o", str(built), str(source_file), "-lm"],
+            result = subprocess.run([compiler, *C_FLAGS, *flags, *extra, "-o", str(built), str(source_file), "-lm"],
                                     capture_output=True, text=True, env=environment)
             if result.returncode != 0:
                 errors.append(result.stderr.strip()[-500:])
@@ -174,7 +263,7 @@ def _build(source: str, compiler: str, library: Path, identity: str):
             except OSError as error:  # a folder or another file nobody may replace at the library's path
                 raise CompilerMissing(f"cannot put the built library at {library} ({error.strerror or error}); "
                                       "remove what is there") from None
-            handle = _open_checked(library, identity)  # only a library that loads is kept
+            handle = opener(library, identity)  # only a library that loads is kept
             if handle is not None:
                 return handle
             errors.append(f"the built library did not load or did not carry its identity {identity}")
@@ -182,15 +271,45 @@ def _build(source: str, compiler: str, library: Path, identity: str):
     raise CompilerMissing(f"{compiler} could not build the generated code: {errors[-1]}")
 
 
-def load_single(handle, name: str, inputs: int, n: int, shape: tuple[int, ...], scalars: int = 0) -> Callable:
-    """A Python function calling ``name_single(in, [scalars,] out)`` from the opened library
-    ``handle`` for one sample: ``inputs`` float64 arrays of shape (n,) packed one after the other
-    in ``in``, then ``scalars`` doubles, the result of ``shape`` read from ``out``. It returns None
-    when the C code reports a bad input (non-zero), else a new array.
+def load_single(handle, name: str, inputs: int, n: int, shape: tuple[int, ...], scalars: int = 0,
+                extra: int = 0) -> Callable:
+    """A Python function calling ``name_single(in, [scalars,] out)`` of an opened library for one sample.
 
-    The inputs are copied into a buffer made once, whose address is known, and the result out of
-    another: each ``ndarray.ctypes.data`` costs about 1.5 us here, a bare ctypes call 0.5 us.
-    The buffers are per thread, so that threads calling the same function never share one.
+    ``inputs`` float64 arrays of shape (n,) are packed one after the other in ``in``, then
+    ``scalars`` doubles; the result of ``shape`` is read from ``out``. The inputs are copied into a
+    buffer made once, whose address is known, and the result out of another: each
+    ``ndarray.ctypes.data`` costs about 1.5 us here, a bare ctypes call 0.5 us. The buffers are per
+    thread, so that threads calling the same function never share one.
+
+    Parameters
+    ----------
+    handle : ctypes.CDLL
+        From :func:`compile_library`.
+    name : str
+        The C function, without ``_single``.
+    inputs : int
+        How many (n,) arrays.
+    n : int
+        The number of joints.
+    shape : tuple of int
+        The output's shape.
+    scalars : int
+        Doubles passed after the arrays (RK4's step).
+    extra : int
+        The length of one more array after the ``inputs`` (the drive parameters), 0 for none.
+
+    Returns
+    -------
+    callable
+        It returns None when the C code reports a bad input (non-zero), else a new array.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> source = "long twice_single(const double *in, double *out) { out[0] = 2 * in[0]; out[1] = 2 * in[1]; return 0; }"
+    >>> twice = load_single(compile_library(source, Path(tempfile.mkdtemp())), "twice", 1, 2, (2,))
+    >>> twice(np.array([1.0, 2.0])).tolist()
+    [2.0, 4.0]
     """
     function = getattr(handle, f"{name}_single")
     function.argtypes = [ctypes.c_void_p] + [ctypes.c_double] * scalars + [ctypes.c_void_p]
@@ -199,21 +318,47 @@ def load_single(handle, name: str, inputs: int, n: int, shape: tuple[int, ...], 
 
     def call(*arrays):
         if not hasattr(buffers, "packed"):
-            buffers.packed, buffers.out = np.empty(inputs * n), np.empty(shape)
+            buffers.packed, buffers.out = np.empty(inputs * n + extra), np.empty(shape)
             buffers.addresses = (ctypes.c_void_p(buffers.packed.ctypes.data), ctypes.c_void_p(buffers.out.ctypes.data))
             buffers.views = [buffers.packed[k * n:(k + 1) * n] for k in range(inputs)]
+            if extra:
+                buffers.views.append(buffers.packed[inputs * n:])
         for view, array in zip(buffers.views, arrays):
             view[:] = array
         packed, out = buffers.addresses
-        return None if function(packed, *arrays[inputs:], out) else buffers.out.copy()
+        return None if function(packed, *arrays[inputs + bool(extra):], out) else buffers.out.copy()
 
     return call
 
 
 def load_compiled(handle, name: str, inputs: int, n: int, shape: tuple[int, ...]) -> Callable:
-    """A Python function calling ``name`` from the opened library ``handle`` on float64 arrays of
-    shape (n,) (through :func:`load_single`) or (n, N); it returns None when an input holds NaN or
-    infinity (the caller then says which)."""
+    """A Python function calling a batch function of an opened library on float64 arrays.
+
+    Inputs of shape (n,) go through :func:`load_single`; (n, N) batches through the batch entry.
+
+    Parameters
+    ----------
+    handle : ctypes.CDLL
+        From :func:`compile_library`.
+    name : str
+        The C function (``name`` and ``name_single`` must exist).
+    inputs : int
+        How many (n,) or (n, N) arrays it takes.
+    n : int
+        The number of joints.
+    shape : tuple of int
+        One sample's output shape.
+
+    Returns
+    -------
+    callable
+        It returns None when an input holds NaN or infinity (the caller then says which).
+
+    Examples
+    --------
+    Not run here (it needs a generated library); :meth:`DynamicsModel.numeric` with
+    ``backend="c"`` builds them.
+    """
     batch_function = getattr(handle, name)
     batch_function.argtypes = [ctypes.c_void_p] * (inputs + 1) + [ctypes.c_long]
     batch_function.restype = ctypes.c_long
@@ -230,5 +375,101 @@ def load_compiled(handle, name: str, inputs: int, n: int, shape: tuple[int, ...]
     return call
 
 
+SINGLE_CALL_SOURCE = Path(__file__).with_name("single_call.c")
+
+
+def _extension_flags() -> tuple[str, ...] | None:
+    """The include flags for CPython's and NumPy's headers, or None when either is missing."""
+    python = sysconfig.get_paths().get("include") or ""
+    numpy_include = np.get_include()
+    if not (Path(python, "Python.h").is_file() and Path(numpy_include, "numpy", "arrayobject.h").is_file()):
+        return None
+    return (f"-I{python}", f"-I{numpy_include}")
+
+
+def _import_checked(library: Path, identity: str):
+    """The extension module in ``library`` if it is the one expected (checked before and after
+    loading, as :func:`compile_library` checks a library), else None."""
+    if not _trusted_file(library, identity):
+        return None
+    name = "irb140_single_call"
+    loader = importlib.machinery.ExtensionFileLoader(name, str(library))
+    try:
+        module = importlib.util.module_from_spec(importlib.util.spec_from_file_location(name, library, loader=loader))
+        loader.exec_module(module)
+    except ImportError:
+        return None
+    return module if getattr(module, "identity", None) == identity else None
+
+
+@functools.lru_cache(maxsize=1)  # an extension, once loaded, stays for the process
+def single_call_module():
+    """The small CPython extension that calls a compiled ``name_single`` function with no ctypes
+    costs, built once per Python, NumPy and processor and kept in the cache like a model's library.
+
+    Returns
+    -------
+    module or None
+        None where Python's or NumPy's C headers, or a compiler, are missing, or the build fails:
+        one-state calls then go through ctypes (:func:`load_single`), about 3 us slower.
+
+    Examples
+    --------
+    >>> module = single_call_module()
+    >>> module is None or module.identity.startswith("irb140-compiled-dynamics:")
+    True
+    """
+    flags = _extension_flags()
+    if flags is None:
+        return None
+    source = SINGLE_CALL_SOURCE.read_text()
+    try:
+        return _cached_build(source, cache_dir() / "compiled", source + sys.version + np.__version__, flags,
+                             _import_checked, "irb140-single-call")
+    except CompilerMissing:
+        return None
+
+
+def single_call(handle, name: str, lengths: tuple[int, ...], shape: tuple[int, ...], step: bool = False):
+    """A fast caller of ``name_single`` in an opened library, or None without the extension.
+
+    The caller takes float64, 1-D, C-contiguous arrays of the given lengths (and, with ``step``,
+    a float after them) and returns a new array of ``shape``; for anything else, or an input the
+    C code reports as bad, it returns None, so that the checked route can answer.
+
+    Parameters
+    ----------
+    handle : ctypes.CDLL
+        From :func:`compile_library` (kept loaded by the caller).
+    name : str
+        The C function, without ``_single``.
+    lengths : tuple of int
+        The length of each input array.
+    shape : tuple of int
+        The output's shape.
+    step : bool
+        A double (RK4's step) follows the arrays.
+
+    Returns
+    -------
+    callable or None
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> source = "long twice_single(const double *in, double *out) { out[0] = 2 * in[0]; out[1] = 2 * in[1]; return 0; }"
+    >>> twice = single_call(compile_library(source, Path(tempfile.mkdtemp())), "twice", (2,), (2,))
+    >>> if twice is not None:  # None where the extension cannot be built
+    ...     assert twice(np.array([1.0, 2.0])).tolist() == [2.0, 4.0]
+    ...     assert twice([1.0, 2.0]) is None  # not an array: the checked route answers
+    """
+    module = single_call_module()
+    if module is None:
+        return None
+    address = ctypes.cast(getattr(handle, f"{name}_single"), ctypes.c_void_p).value
+    return module.make(handle, address, tuple(lengths), step, tuple(shape))
+
+
 __all__ = ["BUILD_PREFIX", "C_FLAGS", "CompilerMissing", "compile_library", "find_compiler", "library_identity",
-           "load_compiled", "load_single", "remove_stale_builds"]
+           "load_compiled", "load_single", "remove_stale_builds", "single_call", "single_call_module",
+           "SINGLE_CALL_SOURCE"]

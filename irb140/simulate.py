@@ -32,8 +32,36 @@ UNITS = {"t": "s", "q": "rad", "qd": "rad/s", "qdd": "rad/s^2", "tau": "N m", "p
 
 @dataclass(frozen=True)
 class InverseDynamics:
-    """Torque, power and energy along a trajectory. Arrays are (n, N) per joint or (N,) totals;
-    ``units`` names the unit of each field."""
+    """Torque, power and energy along a trajectory (Figs. 5-7); build it with :func:`inverse_dynamics`.
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Times (s), (N,).
+    q, qd, qdd : numpy.ndarray
+        The trajectory (rad, rad/s, rad/s^2), (n, N).
+    tau : numpy.ndarray
+        Joint torques (N m), (n, N).
+    power : numpy.ndarray
+        Joint powers tau_i qd_i (W), (n, N).
+    total_power : numpy.ndarray
+        Their sum (W), (N,).
+    net_energy : numpy.ndarray
+        The cumulative net mechanical work (J), (N,).
+    drawn_energy : numpy.ndarray
+        The cumulative energy drawn with no regeneration (J), (N,).
+    units : dict
+        Field -> unit.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> from irb140.trajectory import joint_path
+    >>> path = joint_path([[0, 0], [1, 1]], [1.0], check=False)
+    >>> result = inverse_dynamics(RneaTorques(planar_2link()), path.sample(50.0))
+    >>> result.units["drawn_energy"], bool(result.drawn_energy[-1] >= result.net_energy[-1])
+    ('J', True)
+    """
 
     t: np.ndarray
     q: np.ndarray
@@ -110,20 +138,79 @@ def inverse_dynamics(numeric, trajectory: Trajectory) -> InverseDynamics:
 
 
 def potential_energy(robot: Robot, q) -> np.ndarray:
-    """V(q) = -sum_i m_i g . p_ci(q): the gravitational potential energy (J), with G = dV/dq."""
+    """The gravitational potential energy V(q) = -sum_i m_i g . p_ci(q) (J), with G = dV/dq.
+
+    Parameters
+    ----------
+    robot : Robot
+        The arm.
+    q : array_like
+        Positions (rad), (n,) or (n, N).
+
+    Returns
+    -------
+    numpy.ndarray
+        () or (N,) (J).
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> float(potential_energy(planar_2link(), [np.pi / 2, 0]))  # straight up: 1 kg at 0.5 m, 1 kg at 1.5 m
+    19.62
+    """
     links, gravity = robot.numeric()
     masses = np.array([link.mass for link in links])
     return np.asarray(-np.einsum("i,ij...,j->...", masses, centres_of_mass(robot, q), gravity))
 
 
 def kinetic_energy(numeric, q, qd) -> np.ndarray:
-    """T = 1/2 qd^T M(q) qd (J)."""
+    """The kinetic energy T = 1/2 qd^T M(q) qd (J).
+
+    Parameters
+    ----------
+    numeric : NumericDynamics or DrivenDynamics
+        The model (its M).
+    q, qd : array_like
+        Positions (rad) and velocities (rad/s), (n,) or (n, N).
+
+    Returns
+    -------
+    numpy.ndarray
+        () or (N,) (J).
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> from irb140.derivation import derive
+    >>> float(kinetic_energy(derive(planar_2link()).numeric(), [0, 0], [1, 0]))  # 1/2 M11 at 1 rad/s
+    1.35
+    """
     return 0.5 * np.einsum("i...,ij...,j...->...", qd, numeric.M(q), qd)
 
 
 @dataclass(frozen=True)
 class Simulation:
-    """A forward-dynamics run: times (N,) and states q, qd (n, N), and the applied torques (n, N)."""
+    """A forward-dynamics run (:func:`forward_dynamics` or :func:`fixed_step`).
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Times (s), (N,).
+    q, qd : numpy.ndarray
+        States (rad, rad/s), (n, N).
+    tau : numpy.ndarray
+        The applied torques (N m), (n, N).
+    message : str
+        What the integrator reported.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> from irb140.derivation import derive
+    >>> run = fixed_step(derive(planar_2link()).numeric(), [0, 0], [0, 0], 0.1, 0.01)
+    >>> run.q.shape, run.message
+    ((2, 11), '10 fixed steps of 0.01 s (rk4)')
+    """
 
     t: np.ndarray
     q: np.ndarray
@@ -157,8 +244,8 @@ def accelerations(numeric, q, qd, tau) -> np.ndarray:
     >>> accelerations(numeric, [0.0, 0.0], [0.0, 0.0], numeric.G([0.0, 0.0])).round(12).tolist()  # held
     [0.0, 0.0]
     """
-    if not hasattr(numeric, "F") and hasattr(numeric, "accel"):
-        return numeric.accel(q, qd, tau)  # the C backend: one compiled call
+    if hasattr(numeric, "accel"):
+        return numeric.accel(q, qd, tau)  # with the C backend one compiled call, drives included
     q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
     friction = numeric.F(qd) if hasattr(numeric, "F") else 0.0
     return np.linalg.solve(numeric.M(q), np.asarray(tau, dtype=float) - numeric.Cqd(q, qd) - numeric.G(q) - friction)
@@ -221,8 +308,8 @@ def fixed_step(numeric, q0, qd0, duration: float, step: float, torque: Callable 
     if steps > 10_000_000:
         raise ValueError(f"step: {steps} steps of {step} s; give a longer step or a shorter duration")
     applied = torque or (lambda t, q, qd: np.zeros(n))
-    # the C backend does a whole RK4 step in one call (no drives: their friction is not compiled)
-    compiled_rk4 = getattr(numeric, "rk4_step", None) if method == "rk4" and not hasattr(numeric, "F") else None
+    # the C backend does a whole RK4 step in one call (drives included)
+    compiled_rk4 = getattr(numeric, "rk4_step", None) if method == "rk4" else None
     t = np.arange(steps + 1) * step
     qs, qds, taus = np.empty((n, steps + 1)), np.empty((n, steps + 1)), np.empty((n, steps + 1))
     for k in range(steps + 1):
@@ -250,7 +337,7 @@ def fixed_step(numeric, q0, qd0, duration: float, step: float, torque: Callable 
         else:
             qd = qd + step * accelerations(numeric, q, qd, tau)
             q = q + step * qd
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
+        if not (np.isfinite(q).all() and np.isfinite(qd).all()):
             raise RuntimeError(f"fixed-step {method}: the state left the finite numbers at t = {t[k + 1]:.4f} s; "
                                "take a smaller step")
     return Simulation(t, qs, qds, taus, f"{steps} fixed steps of {step} s ({method})")
@@ -311,10 +398,36 @@ def forward_dynamics(numeric, q0, qd0, duration: float, torque: Callable | None 
 
 
 def computed_torque(numeric, path: JointPath, kp: float = 400.0, kd: float = 40.0):
-    """The computed-torque law tau = M(q) (qdd_d + kd (qd_d - qd) + kp (q_d - q)) + C qd + G
-    (+ F(qd) when ``numeric`` has drives), tracking ``path``; returns ``torque(t, q, qd)`` for
-    :func:`forward_dynamics` or :func:`fixed_step`. ``kp``, ``kd`` (1/s^2, 1/s): one number, or
-    one per joint."""
+    """The computed-torque law tau = M(q) (qdd_d + kd (qd_d - qd) + kp (q_d - q)) + C qd + G.
+
+    F(qd) is added when ``numeric`` has drives. With a perfect model the error obeys
+    e'' + kd e' + kp e = 0 for every joint (lesson 11).
+
+    Parameters
+    ----------
+    numeric : NumericDynamics or DrivenDynamics
+        The controller's model.
+    path : JointPath
+        The desired motion.
+    kp, kd : float or sequence
+        Gains (1/s^2, 1/s): one number, or one per joint.
+
+    Returns
+    -------
+    callable
+        ``torque(t, q, qd)`` for :func:`forward_dynamics` or :func:`fixed_step`.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> from irb140.derivation import derive
+    >>> from irb140.trajectory import joint_path
+    >>> numeric = derive(planar_2link()).numeric()
+    >>> path = joint_path([[0.0, 0.0], [1.0, 1.0]], [1.0], check=False)
+    >>> law = computed_torque(numeric, path)
+    >>> law(0.0, np.zeros(2), np.zeros(2)).round(3).tolist()  # at rest on the path: the weight
+    [19.62, 4.905]
+    """
 
     def torque(t, q, qd):
         q_d, qd_d, qdd_d = path.evaluate(t)
@@ -326,10 +439,26 @@ def computed_torque(numeric, path: JointPath, kp: float = 400.0, kd: float = 40.
 
 
 def pd_control(numeric, path: JointPath, kp, kd, gravity: bool = True):
-    """The PD law tau = Kp (q_d - q) + Kd (qd_d - qd), with the model's G(q) added when ``gravity``
-    (PD with gravity compensation: with M, C from the model it needs nothing but G; holding a fixed
-    goal it is stable for any positive gains, since dM/dt - 2C is skew-symmetric). ``kp``, ``kd``:
-    one number, or one per joint. Returns ``torque(t, q, qd)`` for :func:`fixed_step`.
+    """The PD law tau = Kp (q_d - q) + Kd (qd_d - qd), with the model's G(q) added when ``gravity``.
+
+    PD with gravity compensation needs nothing of the model but G; holding a fixed goal it is
+    stable for any positive gains, since dM/dt - 2C is skew-symmetric (lesson 11).
+
+    Parameters
+    ----------
+    numeric : NumericDynamics or DrivenDynamics
+        The controller's model (its G).
+    path : JointPath
+        The desired motion.
+    kp, kd : float or sequence
+        Gains (N m/rad, N m s/rad): one number, or one per joint.
+    gravity : bool
+        Add G(q) (False: plain PD).
+
+    Returns
+    -------
+    callable
+        ``torque(t, q, qd)`` for :func:`fixed_step` or :func:`forward_dynamics`.
 
     Examples
     --------
@@ -351,8 +480,20 @@ def pd_control(numeric, path: JointPath, kp, kd, gravity: bool = True):
 
 
 def tracking_error(q, q_desired) -> float:
-    """The rms tracking error (rad): the square root of the mean over the samples of
-    |q - q_desired|^2, the squared error summed over the joints; ``q`` and ``q_desired`` (n, N).
+    """The rms tracking error (rad).
+
+    The square root of the mean over the samples of |q - q_desired|^2, the squared error summed
+    over the joints.
+
+    Parameters
+    ----------
+    q, q_desired : array_like
+        Actual and desired positions (rad), (n, N).
+
+    Returns
+    -------
+    float
+        The rms error (rad).
 
     Examples
     --------
@@ -364,7 +505,30 @@ def tracking_error(q, q_desired) -> float:
 
 
 def feedforward(numeric, path: JointPath):
-    """Open-loop inverse-dynamics torques of ``path`` at any time: tau(t) = tau(q_d, qd_d, qdd_d)."""
+    """Open-loop inverse-dynamics torques of a path: tau(t) = tau(q_d(t), qd_d(t), qdd_d(t)).
+
+    Parameters
+    ----------
+    numeric : NumericDynamics or DrivenDynamics
+        The model.
+    path : JointPath
+        The desired motion.
+
+    Returns
+    -------
+    callable
+        ``torque(t, q, qd)`` (the state is ignored), for :func:`forward_dynamics` or :func:`fixed_step`.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> from irb140.derivation import derive
+    >>> from irb140.trajectory import joint_path
+    >>> numeric = derive(planar_2link()).numeric()
+    >>> path = joint_path([[0.0, 0.0], [1.0, 1.0]], [1.0], check=False)
+    >>> feedforward(numeric, path)(0.0, None, None).round(3).tolist()
+    [19.62, 4.905]
+    """
 
     def torque(t, q, qd):
         return numeric.tau(*path.evaluate(t))
@@ -374,8 +538,21 @@ def feedforward(numeric, path: JointPath):
 
 @dataclass(frozen=True)
 class RneaTorques:
-    """The numeric RNEA in the shape :func:`inverse_dynamics` takes, for a
-    robot with no derived model (no derivation, no code generation: slower per sample, but none needed)."""
+    """The numeric RNEA in the shape :func:`inverse_dynamics` takes, for a robot with no derived model.
+
+    No derivation, no code generation: slower per sample, but none needed.
+
+    Parameters
+    ----------
+    robot : Robot
+        The arm.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> RneaTorques(planar_2link()).tau(np.zeros(2), np.zeros(2), np.zeros(2)).round(3).tolist()
+    [19.62, 4.905]
+    """
 
     robot: Robot
 

@@ -27,8 +27,20 @@ PROFILES = ("quintic", "trapezoidal")
 
 @dataclass(frozen=True)
 class Trajectory:
-    """Samples of a path: times ``t`` (N,) in s; ``q`` (rad), ``qd`` (rad/s), ``qdd`` (rad/s^2),
-    each of shape (n, N)."""
+    """Samples of a path (:meth:`JointPath.sample`).
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Times (s), (N,).
+    q, qd, qdd : numpy.ndarray
+        Positions (rad), velocities (rad/s), accelerations (rad/s^2), each (n, N).
+
+    Examples
+    --------
+    >>> demo_path().sample(10.0).q.shape
+    (6, 63)
+    """
 
     t: np.ndarray
     q: np.ndarray
@@ -45,25 +57,56 @@ class Trajectory:
         return float(self.t[-1] - self.t[0])
 
 
-def _scaling(u: np.ndarray, profile: str, blend: float):
-    """s, ds/du, d2s/du2 of the normalised profile on u in [0, 1]."""
+def _scaling(u, profile: str, blend: float):
+    """s, ds/du, d2s/du2 of the normalised profile on u in [0, 1] (a float, or an array).
+
+    The same multiplications in the same order for both, so that one time and a batch of times
+    give identical numbers; a float takes no array machinery (a controller asks for one time per step)."""
     if profile == "quintic":
-        return (10 * u**3 - 15 * u**4 + 6 * u**5, 30 * u**2 - 60 * u**3 + 30 * u**4,
-                60 * u - 180 * u**2 + 120 * u**3)
+        u2 = u * u
+        return u2 * u * (10 - 15 * u + 6 * u2), 30 * u2 * (1 - 2 * u + u2), 60 * u * (1 - 3 * u + 2 * u2)
     # trapezoid with acceleration phases of length b at each end: peak speed 1 / (1 - b)
     b = blend
     v = 1.0 / (1.0 - b)
     a = v / b
-    s = np.where(u < b, 0.5 * a * u**2,
-                 np.where(u <= 1 - b, 0.5 * a * b**2 + v * (u - b), 1 - 0.5 * a * (1 - u) ** 2))
-    ds = np.where(u < b, a * u, np.where(u <= 1 - b, v, a * (1 - u)))
-    dds = np.where(u < b, a, np.where(u <= 1 - b, 0.0, -a))
+    w = 1 - u
+    if isinstance(u, float):
+        if u < b:
+            return 0.5 * a * (u * u), a * u, a
+        if u <= 1 - b:
+            return 0.5 * a * (b * b) + v * (u - b), v, 0.0
+        return 1 - 0.5 * a * (w * w), a * w, -a
+    rising, cruising = u < b, u <= 1 - b
+    s = np.where(rising, 0.5 * a * (u * u), np.where(cruising, 0.5 * a * (b * b) + v * (u - b), 1 - 0.5 * a * (w * w)))
+    ds = np.where(rising, a * u, np.where(cruising, v, a * w))
+    dds = np.where(rising, a, np.where(cruising, 0.0, -a))
     return s, ds, dds
 
 
 @dataclass(frozen=True)
 class JointPath:
-    """A path through ``waypoints`` (k, n) in rad, segment ``durations`` (k-1,) in s."""
+    """A path through waypoints, one time-scaled straight segment in joint space between each pair.
+
+    Build one with :func:`joint_path`, which checks it.
+
+    Parameters
+    ----------
+    waypoints : numpy.ndarray
+        (k, n) joint positions (rad).
+    durations : numpy.ndarray
+        (k-1,) segment durations (s).
+    profile : {"quintic", "trapezoidal"}
+        Rest-to-rest quintic, or a trapezoidal velocity profile.
+    blend : float
+        The trapezoid's acceleration fraction of a segment.
+
+    Examples
+    --------
+    >>> path = joint_path([[0.0, 0.0], [1.0, 0.5]], [2.0], check=False)
+    >>> q, qd, qdd = path.evaluate(1.0)  # half-way, at top speed
+    >>> q.tolist(), qd.round(4).tolist()
+    ([0.5, 0.25], [0.9375, 0.4688])
+    """
 
     waypoints: np.ndarray
     durations: np.ndarray
@@ -95,8 +138,7 @@ class JointPath:
             start += self.durations[segment]  # the running sum np.cumsum makes, in the same order
             segment += 1
         T = float(self.durations[segment])
-        # the scaling on a one-sample array: NumPy's array power rounds as the batch route does
-        s, ds, dds = (x[0] for x in _scaling(np.array([min(max((t - start) / T, 0.0), 1.0)]), self.profile, self.blend))
+        s, ds, dds = _scaling(min(max((t - start) / T, 0.0), 1.0), self.profile, self.blend)
         begin = self.waypoints[segment]
         step = self.waypoints[segment + 1] - begin
         return begin + step * s, step * ds / T, step * dds / T**2
@@ -111,7 +153,34 @@ class JointPath:
 
 
 def check_limits(q: np.ndarray, limits=IRB140_LIMITS, times=None):
-    """Raise ``ValueError`` naming the joint, the value and the time where ``q`` leaves ``limits``."""
+    """Check that joint positions stay inside their ranges.
+
+    Parameters
+    ----------
+    q : numpy.ndarray
+        Positions (rad), (n,) or (n, N).
+    limits : sequence of (low, high)
+        One range per joint (rad); the IRB 140's by default.
+    times : numpy.ndarray, optional
+        The samples' times (s), named in the error (else the sample is named as a waypoint).
+
+    Returns
+    -------
+    None
+
+    Raises
+    ------
+    ValueError
+        Naming the joint, the value and the time where ``q`` leaves ``limits``, or a count of
+        ranges that does not match the joints.
+
+    Examples
+    --------
+    >>> check_limits(np.array([[0.0, 4.0]]), [(-1, 1)])
+    Traceback (most recent call last):
+    ...
+    ValueError: joint 1: 229.2 deg at waypoint 2 is outside its range [-57, 57] deg; change the path, or pass check=False to allow it
+    """
     q = np.atleast_2d(np.asarray(q, dtype=float).T).T
     if len(limits) != q.shape[0]:
         raise ValueError(f"limits: {len(limits)} joint ranges for {q.shape[0]} joints")
@@ -193,7 +262,22 @@ DEMO_DURATIONS = [1.2, 0.6, 0.6, 1.4, 0.6, 0.6, 1.2]
 
 
 def demo_path(profile: str = "quintic") -> JointPath:
-    """The default pick-and-place path (6.2 s, within the IRB 140's joint ranges)."""
+    """The default pick-and-place path (6.2 s, within the IRB 140's joint ranges).
+
+    Parameters
+    ----------
+    profile : {"quintic", "trapezoidal"}
+        The time scaling of each segment.
+
+    Returns
+    -------
+    JointPath
+
+    Examples
+    --------
+    >>> round(demo_path().duration, 3)
+    6.2
+    """
     return joint_path(np.deg2rad(DEMO_WAYPOINTS_DEG), DEMO_DURATIONS, profile=profile)
 
 

@@ -98,3 +98,16 @@ def test_stored_results_are_complete():
     report = load_report(RESULTS, require=("derive", "numeric", "symbolic", "growth", "parallel"))
     assert report["budget_s"] >= 600
     assert report["parallel"]["analysis"]["extrapolation"]
+
+
+def test_the_model_use_benchmark_reports_every_call_and_a_loop_that_tracks(irb140_models):
+    from irb140.study.bench import bench_model_use
+    from irb140.study.report import _model_use_rows
+    entry = bench_model_use(irb140_models["datasheet"], log=lambda line: None)
+    assert set(entry["single_call_us"]) == {"tau", "M", "G", "Cqd", "accel"}
+    assert all(0 < us < 1e4 for us in entry["single_call_us"].values())
+    assert entry["control_loop_rms_error_rad"] < 1e-4  # the model is the plant: only the hold's lag is left
+    assert 0 < entry["new_process_numeric_ms"] < 60_000
+    call_row, numeric_row, loop_row = _model_use_rows(entry)
+    assert call_row[2].startswith("τ ") and numeric_row[2].endswith(" ms")
+    assert loop_row[2].split(" s")[0] == f"{entry['control_loop_s']:.2f}"

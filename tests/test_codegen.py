@@ -69,6 +69,36 @@ def test_compiled_backend_equals_numpy(irb140_models, name, rng):
     np.testing.assert_allclose(single, reference.tau(q[:, 0], qd[:, 0], qdd[:, 0]), rtol=1e-12, atol=1e-12)
 
 
+def test_one_state_calls_through_the_extension_equal_the_ctypes_route_and_fall_back_for_anything_else(
+        irb140_models, rng):
+    from irb140.native import single_call_module
+    model = irb140_models["datasheet"]
+    compiled, reference = model.numeric(backend="c"), model.numeric()
+    if single_call_module() is None:
+        pytest.skip("no Python or NumPy C headers here: one-state calls go through ctypes")
+    assert set(compiled.single) == {"M", "G", "Cqd", "tau", "accel", "rk4", "accel_driven", "rk4_driven"}
+    q, qd, qdd = rng.uniform(-2.0, 2.0, (3, 6))
+    for name, args in (("tau", (q, qd, qdd)), ("Cqd", (q, qd)), ("G", (q,)), ("M", (q,))):
+        fast = compiled.single[name](*args)
+        assert type(fast) is np.ndarray and fast.shape == compiled.functions[name](*args).shape
+        np.testing.assert_array_equal(fast, compiled.functions[name](*args))  # the same C function, via ctypes
+        np.testing.assert_allclose(getattr(compiled, name)(*args), getattr(reference, name)(*args), atol=1e-11)
+        assert compiled.single[name](*[list(a) for a in args]) is None  # not arrays: the checked route answers
+        # lists, float32, strided views and integers all reach the same answer through that route
+        for variant in ([list(a) for a in args], [a.astype(np.float32).astype(np.float64) for a in args],
+                        [np.repeat(a, 2)[::2] for a in args]):
+            np.testing.assert_allclose(getattr(compiled, name)(*variant), getattr(reference, name)(*variant),
+                                       atol=1e-11)
+    assert compiled.single["tau"](q, qd) is None and compiled.single["tau"](q[:5], qd[:5], qdd[:5]) is None
+    assert compiled.single["rk4"](q, qd, qdd, 1) is None  # the step must be a float
+    with pytest.raises(ValueError, match="qdd: expected shape \\(6,\\)"):
+        compiled.tau(q, qd, qdd[:5])
+    with pytest.raises(ValueError, match="qd: contains NaN"):
+        compiled.tau(q, np.full(6, np.nan), qdd)
+    batch = rng.uniform(-2.0, 2.0, (3, 6, 7))
+    np.testing.assert_allclose(compiled.tau(*batch), reference.tau(*batch), atol=1e-11)  # batches: unchanged
+
+
 def test_without_a_compiler_the_numpy_backend_is_used(irb140_models, monkeypatch, tmp_path):
     monkeypatch.delenv("CC", raising=False)
     monkeypatch.setenv("PATH", str(tmp_path))  # a PATH with no compiler on it

@@ -1,8 +1,10 @@
 """The package's front door: `import irb140` is quick and gives the names a user types first, each
-from the module it lives in, documented in NumPy style with an example (the version's single source: tests/test_setup.py)."""
+from the module it lives in; every public function and class of every module (its ``__all__``) is
+documented in NumPy style with an example (the version's single source: tests/test_setup.py)."""
 
 import importlib
 import inspect
+import pkgutil
 import re
 import subprocess
 import sys
@@ -47,20 +49,53 @@ def _documented(obj) -> str:
     return inspect.getdoc(obj) or ""
 
 
-@pytest.mark.parametrize("name", sorted(irb140._FRONT_DOOR))
-def test_front_door_names_have_numpy_style_docstrings(name):
-    obj = getattr(irb140, name)
+def _public_api() -> list[str]:
+    """module.name of every function and class a module lists in ``__all__`` and defines itself."""
+    names = []
+    for info in pkgutil.walk_packages(irb140.__path__, "irb140."):
+        if info.name.endswith("__main__"):
+            continue
+        module = importlib.import_module(info.name)
+        for name in getattr(module, "__all__", []):
+            obj = getattr(module, name)
+            if (inspect.isfunction(obj) or inspect.isclass(obj)) and obj.__module__ == module.__name__:
+                names.append(f"{info.name}.{name}")
+    return sorted(names)
+
+
+PUBLIC_API = _public_api()
+
+
+def test_the_public_api_is_found():
+    assert len(PUBLIC_API) > 300 and "irb140.rnea.rnea" in PUBLIC_API and "irb140.exercises.lesson11.check_rms_error" in PUBLIC_API
+
+
+def _check_numpy_style(label: str, obj):
     text = _documented(obj)
     sections = set(re.findall(r"^(\w[\w ]*)\n-{3,}$", text, re.M))
-    assert "Examples" in sections, f"{name}: no Examples section"
+    assert "Examples" in sections, f"{label}: no Examples section"
+    if inspect.isclass(obj) and issubclass(obj, BaseException):
+        return  # raised, not built by users: what it means and an example
     parameters = [p for p in inspect.signature(obj).parameters if p not in ("self", "args", "kwargs")]
     if inspect.isclass(obj):
-        assert sections & {"Parameters", "Attributes"}, f"{name}: no Parameters or Attributes section"
+        assert sections & {"Parameters", "Attributes"}, f"{label}: no Parameters or Attributes section"
     else:
-        assert "Returns" in sections, f"{name}: no Returns section"
+        assert "Returns" in sections, f"{label}: no Returns section"
         if parameters:
-            assert "Parameters" in sections, f"{name}: no Parameters section"
-            documented = set(re.findall(r"^\*{0,2}(\w+(?:, \w+)*)(?: :|$)", text.split("Parameters\n", 1)[1], re.M))
+            assert "Parameters" in sections, f"{label}: no Parameters section"
+            block = re.split(r"^\w[\w ]*\n-{3,}$", text.split("Parameters\n", 1)[1], flags=re.M)[0]
+            documented = set(re.findall(r"^\*{0,2}(\w+(?:, \w+)*)(?: :|$)", block, re.M))
             names = {part for entry in documented for part in entry.split(", ")}
             missing = [p for p in parameters if p not in names and p != "options"]
-            assert not missing, f"{name}: parameters without a description: {missing}"
+            assert not missing, f"{label}: parameters without a description: {missing}"
+
+
+@pytest.mark.parametrize("name", sorted(irb140._FRONT_DOOR))
+def test_front_door_names_have_numpy_style_docstrings(name):
+    _check_numpy_style(name, getattr(irb140, name))
+
+
+@pytest.mark.parametrize("qualified", PUBLIC_API)
+def test_every_public_function_and_class_has_a_numpy_style_docstring(qualified):
+    module, name = qualified.rsplit(".", 1)
+    _check_numpy_style(qualified, getattr(importlib.import_module(module), name))

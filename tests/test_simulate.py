@@ -194,14 +194,15 @@ def test_semi_implicit_euler_is_first_order_with_a_bounded_energy_error(irb140_m
     assert longer < 3 * coarse  # symplectic: three times as long, no secular drift
 
 
-def test_a_fixed_step_swing_with_drives_loses_what_friction_dissipates():
+@pytest.mark.parametrize("backend", ["numpy", "c"])
+def test_a_fixed_step_swing_with_drives_loses_what_friction_dissipates(backend):
     from irb140.arms import datasheet
     from irb140.cache import load_or_derive
     from irb140.drives import drive_train, with_drives
     from irb140.simulate import fixed_step
     robot = datasheet()
     drives = drive_train(6, viscous=[4.0, 5.0, 3.0, 0.5, 0.4, 0.2], coulomb=[2.0, 2.5, 1.5, 0.3, 0.3, 0.1])
-    driven = with_drives(load_or_derive(robot).numeric(), drives)
+    driven = with_drives(load_or_derive(robot).numeric(backend), drives)  # "c": the compiled driven RK4 step
     swing = fixed_step(driven, np.deg2rad([0, 30, -20, 10, 40, 0]), np.zeros(6), 1.0, 5e-4)
     energy = kinetic_energy(driven, swing.q, swing.qd) + potential_energy(robot, swing.q)
     power = (driven.F(swing.qd) * swing.qd).sum(axis=0)
@@ -258,6 +259,31 @@ def test_the_compiled_forward_dynamics_and_rk4_step_equal_the_numpy_route(irb140
     slow = fixed_step(plain, q0, qd0, 0.5, 1e-3, computed_torque(plain, path))
     np.testing.assert_allclose(fast.q, slow.q, atol=1e-12)
     np.testing.assert_allclose(fast.qd, slow.qd, atol=1e-10)
+
+
+def test_the_compiled_forward_dynamics_with_drives_equals_the_numpy_route(irb140_models, rng):
+    from irb140.drives import drive_train, with_drives
+    from irb140.simulate import accelerations
+    model = irb140_models["datasheet"]
+    drives = drive_train(6, viscous=[4.0, 5.0, 3.0, 0.5, 0.4, 0.2], coulomb=[2.0, 2.5, 1.5, 0.3, 0.3, 0.1],
+                         gear_ratio=[120, 120, 100, 80, 80, 50], rotor_inertia=2e-4, coulomb_scale=0.05)
+    compiled, plain = with_drives(model.numeric(backend="c"), drives), with_drives(model.numeric(), drives)
+    if compiled.arm.backend != "c":
+        pytest.skip("no C compiler here")
+    assert plain.rk4_step(np.zeros(6), np.zeros(6), np.zeros(6), 1e-3) is None  # NumPy: no compiled step
+    for _ in range(5):
+        q, qd, qdd = rng.uniform(-2.0, 2.0, (3, 6))
+        tau = plain.tau(q, qd, qdd)  # rigid body, rotor inertia and friction
+        np.testing.assert_allclose(compiled.accel(q, qd, tau), qdd, atol=1e-9)
+        np.testing.assert_allclose(accelerations(compiled, q, qd, tau), plain.accel(q, qd, tau), atol=1e-11)
+        q1, qd1 = compiled.rk4_step(q, qd, tau, 1e-3)
+        a = [plain.accel(q, qd, tau)]  # the same step by hand, from the NumPy route
+        a.append(plain.accel(q + 5e-4 * qd, qd + 5e-4 * a[0], tau))
+        a.append(plain.accel(q + 5e-4 * (qd + 5e-4 * a[0]), qd + 5e-4 * a[1], tau))
+        a.append(plain.accel(q + 1e-3 * (qd + 5e-4 * a[1]), qd + 1e-3 * a[2], tau))
+        np.testing.assert_allclose(qd1, qd + 1e-3 / 6 * (a[0] + 2 * a[1] + 2 * a[2] + a[3]), atol=1e-11)
+    with pytest.raises(ValueError, match="qd: contains NaN"):
+        compiled.accel(np.zeros(6), np.full(6, np.nan), np.zeros(6))
 
 
 def test_forward_dynamics_of_a_massless_wrist_says_why_it_cannot_be(irb140_models):

@@ -101,6 +101,27 @@ def test_a_foreign_library_at_the_cached_path_is_never_opened(tmp_path):
 
 
 @needs_cc
+def test_the_one_state_extension_loads_only_a_file_that_carries_its_identity(tmp_path, monkeypatch):
+    from irb140.native import _import_checked, single_call_module
+    monkeypatch.chdir(tmp_path)  # where the foreign constructor would leave its MARKER
+    module = single_call_module()
+    if module is None:
+        pytest.skip("no Python or NumPy C headers here")
+    source = tmp_path / "foreign.c"
+    source.write_text(FOREIGN)
+    foreign = tmp_path / "irb140_foreign.so"
+    subprocess.run(["cc", "-shared", "-fPIC", "-o", str(foreign), str(source)], check=True)
+    assert _import_checked(foreign, module.identity) is None
+    assert not (tmp_path / "MARKER").exists(), "the foreign library's constructor ran"
+    copy = tmp_path / "copy.so"
+    copy.write_bytes(Path(module.__file__).read_bytes())
+    copy.chmod(0o644)
+    assert _import_checked(copy, module.identity.replace(":", ":0", 1)) is None  # another identity: not loaded
+    copy.chmod(0o666)
+    assert _import_checked(copy, module.identity) is None  # writable by others: not trusted
+
+
+@needs_cc
 def test_another_models_or_a_truncated_library_is_rebuilt(tmp_path):
     compiled_tau(tmp_path, "one")
     [one] = libraries(tmp_path)

@@ -16,6 +16,9 @@ from __future__ import annotations
 import contextlib
 import json
 import multiprocessing
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 from typing import Iterator
@@ -23,7 +26,7 @@ from typing import Iterator
 import sympy as sp
 
 from .. import parallel
-from ..cache import load_or_derive
+from ..cache import load_or_derive, save_model
 from ..codegen import expression_program, rnea_program
 from ..tasks import assemble, run_sequential, run_task, task_list
 from ..derivation import derive
@@ -34,7 +37,7 @@ from ..arms import datasheet, panda, paper, random_chain
 from .performance import break_even_work, extrapolate, fit_growth, list_schedule
 from ..regressor import base_parameter_count, regressor
 from ..rnea import rnea
-from ..simulate import accelerations, computed_torque, fixed_step
+from ..simulate import computed_torque, fixed_step
 from ..trajectory import demo_path
 from .measure import best_of, Budget, machine, measured, spin
 from .peers import pinocchio_available, pinocchio_model
@@ -50,7 +53,26 @@ def _naive_entry(robot, queue):
 
 
 def naive_m11(robot, budget_s: float) -> dict:
-    """Time ``trigsimp`` of the raw M_11 tree in a child process, stopped after ``budget_s``."""
+    """Time ``trigsimp`` of the raw M_11 tree in a child process, stopped after ``budget_s``.
+
+    Parameters
+    ----------
+    robot : Robot
+        The arm.
+    budget_s : float
+        The most it may take (s).
+
+    Returns
+    -------
+    dict
+        ``finished``, and ``seconds`` and ``ops`` when it did.
+
+    Examples
+    --------
+    Not run here (it does not finish in a minute for the IRB 140)::
+
+        naive_m11(datasheet(), budget_s=60.0)
+    """
     context = multiprocessing.get_context("spawn")
     queue = context.Queue()
     worker = context.Process(target=_naive_entry, args=(robot, queue), daemon=True)
@@ -68,11 +90,34 @@ def naive_m11(robot, budget_s: float) -> dict:
 
 def bench_derive(out_dir: str | Path | None = None, trigsimp: bool = True, naive_budget_s: float = 60.0,
                  log=print) -> dict:
-    """Measure the derivation and write ``bench_derive.json`` (unless ``out_dir`` is None); returns the report.
+    """Measure the derivation of every IRB 140 model at every level (``bench derive``).
 
-    Per IRB 140 model: canonical (best of 3, no cache: the RNEA in the ring and the SymPy
-    matrices), raw trees, readable (sum-of-angles, best of 3), the generated code's size, and with
-    ``trigsimp`` the paper's slow route (minutes)."""
+    Per model: canonical (best of 3, no cache: the RNEA in the ring and the SymPy matrices), raw
+    trees, readable (sum-of-angles, best of 3), the generated code's size, and with ``trigsimp``
+    the paper's slow route (minutes).
+
+    Parameters
+    ----------
+    out_dir : path, optional
+        Where ``bench_derive.json`` is written (None: not written).
+    trigsimp : bool
+        Include the paper's trigsimp route.
+    naive_budget_s : float
+        The most the naive trigsimp of the raw M_11 tree may take (s).
+    log : callable
+        Where progress lines go (default ``print``).
+
+    Returns
+    -------
+    dict
+        The report.
+
+    Examples
+    --------
+    Not run here (minutes with trigsimp)::
+
+        report = bench_derive(None, trigsimp=False)
+    """
     report = {"machine": machine(), "models": {}, "targets": {
         "canonical_full_model_s": 0.2, "readable_full_model_s": 5.0, "tau_ops_after_cse": 600}}
     for robot in (paper(), datasheet()):
@@ -121,12 +166,35 @@ def bench_derive(out_dir: str | Path | None = None, trigsimp: bool = True, naive
 
 def bench_parallel(out_dir: str | Path, simplify: str = "trigsimp", engine_counts=(1, 2),
                    robot=None, log=print) -> dict:
-    """Sequential against parfor and MPI, per engine count and task granularity.
+    """Sequential against parfor and MPI, per engine count and task granularity (``bench parallel``).
 
     Writes ``bench_parallel.json`` and ``bench_parallel.png``: wall time without and with the
     cluster's start and stop, speedup and efficiency (against the sequential run of the same
     tasks, cluster start excluded; also against the faster of the two sequential runs), and the
     critical path (largest task) with the bound it sets on any speedup.
+
+    Parameters
+    ----------
+    out_dir : path
+        Where the files are written.
+    simplify : str
+        The level derived.
+    engine_counts : sequence of int
+        The cluster sizes.
+    robot : Robot, optional
+        Default the datasheet IRB 140.
+    log : callable
+        Where progress lines go (default ``print``).
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    Not run here (about half an hour at the trigsimp level)::
+
+        python -m irb140 bench parallel --max-engines 2
     """
 
     robot = robot or datasheet()
@@ -183,7 +251,27 @@ def bench_parallel(out_dir: str | Path, simplify: str = "trigsimp", engine_count
 
 def bench_numeric(out_dir: str | Path | None = None, samples: int = 1_000_000, log=print) -> dict:
     """Samples per second of tau along a batch, per backend, beside a Python loop over the numeric
-    RNEA; and the latency of one call. Writes ``bench_numeric.json`` (unless ``out_dir`` is None)."""
+    RNEA; the latency of one call; :func:`bench_model_use`, and Pinocchio beside them when installed.
+
+    Parameters
+    ----------
+    out_dir : path, optional
+        Where ``bench_numeric.json`` is written (None: not written).
+    samples : int
+        The batch size.
+    log : callable
+        Where progress lines go (default ``print``).
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    Not run here (it compiles and times for a minute); from the shell::
+
+        python -m irb140 bench numeric
+    """
     import timeit
 
     import numpy as np
@@ -223,9 +311,29 @@ def bench_numeric(out_dir: str | Path | None = None, samples: int = 1_000_000, l
 
 
 def bench_model_use(model, log=print) -> dict:
-    """What a simulation or a controller pays: a second ``model.numeric()`` (kept with the model),
-    one call of M, G, C qd and of the forward dynamics, and 10 s of the demo motion under
-    computed-torque control at 1 kHz (RK4, the control law in Python, the C backend)."""
+    """What a simulation or a controller pays for using a derived model.
+
+    A second ``model.numeric()`` (kept with the model), one call of M, G, C qd and of the forward
+    dynamics, and 10 s of the demo motion under computed-torque control at 1 kHz (RK4, the control
+    law in Python, the C backend).
+
+    Parameters
+    ----------
+    model : DynamicsModel
+        The derived model.
+    log : callable
+        Where progress lines go (default ``print``).
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    Not run here (it compiles the model's library); from the shell::
+
+        python -m irb140 bench numeric
+    """
     import timeit
 
     import numpy as np
@@ -236,31 +344,79 @@ def bench_model_use(model, log=print) -> dict:
     again_ms = (time.perf_counter() - start) * 1e3
     q, qd = np.full(model.dof, 0.3), np.full(model.dof, 0.2)
     tau = numeric.G(q)
-    calls = {"M": lambda: numeric.M(q), "G": lambda: numeric.G(q), "Cqd": lambda: numeric.Cqd(q, qd),
-             "accelerations": lambda: accelerations(numeric, q, qd, tau)}
+    qdd = numeric.accel(q, qd, tau)
+    calls = {"tau": lambda: numeric.tau(q, qd, qdd), "M": lambda: numeric.M(q), "G": lambda: numeric.G(q),
+             "Cqd": lambda: numeric.Cqd(q, qd), "accel": lambda: numeric.accel(q, qd, tau)}
     single_us = {name: min(timeit.repeat(call, number=2000, repeat=5)) / 2000 * 1e6 for name, call in calls.items()}
+    new_process_ms = _warm_new_process_ms(model)
     path = demo_path()
     control = computed_torque(numeric, path)
     q0, qd0, _ = path.evaluate(0.0)
     seconds, run = best_of(2, lambda: fixed_step(numeric, q0, qd0, 10.0, 1e-3, control, "rk4"))
     error = run.q - path.evaluate(run.t)[0]
-    entry = {"second_numeric_ms": again_ms, "single_call_us": single_us, "control_loop_s": seconds,
+    entry = {"second_numeric_ms": again_ms, "new_process_numeric_ms": new_process_ms, "single_call_us": single_us,
+             "one_state_route": "extension" if numeric.single else "ctypes", "control_loop_s": seconds,
              "control_loop_rms_error_rad": float(np.sqrt(np.mean(error ** 2))),
-             "targets": {"second_numeric_ms": 20.0, "control_loop_s": 0.5}}
-    log(f"model.numeric() again: {again_ms:.3f} ms; one call: "
-        + ", ".join(f"{name} {us:.1f} us" for name, us in single_us.items()))
+             "targets": {"second_numeric_ms": 20.0, "new_process_numeric_ms": 200.0, "control_loop_s": 0.5}}
+    log(f"model.numeric() again: {again_ms:.3f} ms; in a new process, cache warm: {new_process_ms:.0f} ms; "
+        f"one call ({entry['one_state_route']}): " + ", ".join(f"{name} {us:.2f} us" for name, us in single_us.items()))
     log(f"computed torque, 10 s at 1 kHz (RK4, law in Python): {seconds:.2f} s, rms tracking error "
         f"{entry['control_loop_rms_error_rad']:.1e} rad")
     if pinocchio_available():
-        entry["pinocchio"] = bench_pinocchio(model, path, q, qd, tau, log)
+        peer = entry["pinocchio"] = bench_pinocchio(model, path, q, qd, tau, log)
+        entry["ratios_to_pinocchio"] = {
+            f"{ours}/{theirs}": single_us[ours] / peer["single_call_us"][theirs] for ours, theirs in PEER_CALLS}
+        entry["ratios_to_pinocchio"]["control_loop"] = seconds / peer["control_loop_s"]
+        log("time against Pinocchio's, same run (below 1: faster): "
+            + ", ".join(f"{name} {ratio:.2f}" for name, ratio in entry["ratios_to_pinocchio"].items()))
     return entry
 
 
+# each one-state call beside Pinocchio's nearest: its C qd + G (nonLinearEffects) for C qd alone
+PEER_CALLS = (("tau", "rnea"), ("M", "crba"), ("accel", "aba"), ("G", "computeGeneralizedGravity"),
+              ("Cqd", "nonLinearEffects"))
+
+
+def _warm_new_process_ms(model) -> float:
+    """``model.numeric("c")`` in a fresh interpreter whose caches (model file, compiled library)
+    are warm: what a script that uses the model waits for, past its imports and model load."""
+    with tempfile.TemporaryDirectory(prefix="irb140-bench-") as folder:
+        path = save_model(model, Path(folder) / "model.json")
+        code = ("import time, sys; from irb140.cache import load_model; model = load_model(sys.argv[1]); "
+                "start = time.perf_counter(); model.numeric('c'); print((time.perf_counter() - start) * 1e3)")
+        run = subprocess.run([sys.executable, "-c", code, str(path)], capture_output=True, text=True, timeout=300)
+    if run.returncode != 0:
+        raise RuntimeError(f"the new-process timing failed: {run.stderr.strip()[-300:]}")
+    return float(run.stdout.split()[-1])
+
+
 def bench_pinocchio(model, path, q, qd, tau, log=print) -> dict:
-    """The same calls and the same control loop on Pinocchio (``pin``), in the same run: one call of
-    ``rnea``, ``crba`` and ``aba``, and 10 s at 1 kHz of computed torque (M by ``crba``, C qd + G by
-    ``nonLinearEffects``) integrated by RK4 over ``aba`` with the torque held, as
-    :func:`irb140.simulate.fixed_step` does."""
+    """The same calls and the same control loop on Pinocchio (``pin``), in the same run.
+
+    One call of ``rnea``, ``crba`` and ``aba``, and 10 s at 1 kHz of computed torque (M by
+    ``crba``, C qd + G by ``nonLinearEffects``) integrated by RK4 over ``aba`` with the torque
+    held, as :func:`irb140.simulate.fixed_step` does.
+
+    Parameters
+    ----------
+    model : DynamicsModel
+        The model whose robot Pinocchio is built from (:func:`irb140.study.peers.pinocchio_model`).
+    path : JointPath
+        The path the loop tracks.
+    q, qd, tau : numpy.ndarray
+        The state and torque of the one-call timings.
+    log : callable
+        Where progress lines go (default ``print``).
+
+    Returns
+    -------
+    dict
+        ``version``, ``single_call_us`` per call, ``control_loop_s``.
+
+    Examples
+    --------
+    Not run here (it needs ``pin``, an optional peer); ``bench numeric`` calls it when installed.
+    """
     import timeit
 
     import numpy as np
@@ -270,7 +426,9 @@ def bench_pinocchio(model, path, q, qd, tau, log=print) -> dict:
     data = peer.createData()
     qdd = np.zeros(model.dof)
     calls = {"rnea": lambda: pin.rnea(peer, data, q, qd, qdd), "crba": lambda: pin.crba(peer, data, q),
-             "aba": lambda: pin.aba(peer, data, q, qd, tau)}
+             "aba": lambda: pin.aba(peer, data, q, qd, tau),
+             "nonLinearEffects": lambda: pin.nonLinearEffects(peer, data, q, qd),
+             "computeGeneralizedGravity": lambda: pin.computeGeneralizedGravity(peer, data, q)}
     single_us = {name: min(timeit.repeat(call, number=2000, repeat=5)) / 2000 * 1e6 for name, call in calls.items()}
 
     def loop():
@@ -303,7 +461,24 @@ GROWTH_LEVELS = ("canonical", "none", "readable", "trigsimp", "naive")
 
 
 def growth_chain(n: int, seed: int = 2026) -> Robot:
-    """The first n links of one random 10-link chain (so that each n adds a link to the last)."""
+    """The first n links of one random 10-link chain (so that each n adds a link to the last).
+
+    Parameters
+    ----------
+    n : int
+        The number of joints (1..10).
+    seed : int
+        The chain's random seed.
+
+    Returns
+    -------
+    Robot
+
+    Examples
+    --------
+    >>> growth_chain(3).dof, growth_chain(3).links[0] == growth_chain(5).links[0]
+    (3, True)
+    """
     chain = random_chain(max(n, 10), seed=seed)
     return chain.first_links(n, name=f"random chain, first {n} links (seed {seed})")
 
@@ -341,14 +516,36 @@ def bench_growth(budget: Budget, max_n: int = 10, levels=GROWTH_LEVELS, cap_s: f
                  log=print) -> dict:
     """Cost of the derivation against the number of joints n = 2..max_n, per simplification level.
 
-    Chains are :func:`growth_chain` (dense: every length non-zero, full inertias) and the two
-    IRB 140 models (n = 6; canonical and none only, their slow levels are in ``bench_derive``).
-    Each measurement runs in a child process (:func:`measured`) for at most ``cap_s`` seconds and
-    at most its share of what is left of ``budget`` (split evenly among the levels still running);
-    a level that did not finish at some n, or whose last growth factor predicts more than 1.5 times
-    the time it could have, is not tried for larger n (recorded in the budget's ``skipped``).
-    Also records the operation count of the generated tau program (the straight-line RNEA after
-    CSE) for every n, and fits of the growth (:func:`irb140.study.performance.fit_growth`).
+    Chains are :func:`growth_chain` (dense: every length non-zero, full inertias) and the two IRB
+    140 models (n = 6). Each measurement runs in a child process
+    (:func:`irb140.study.measure.measured`) for at most ``cap_s`` seconds and at most its share of
+    what is left of ``budget``; a level that did not finish at some n, or whose last growth factor
+    predicts more than 1.5 times the time it could have, is not tried for larger n (recorded in the
+    budget's ``skipped``). Also records the size of the generated tau program for every n, and
+    fits of the growth (:func:`irb140.study.performance.fit_growth`).
+
+    Parameters
+    ----------
+    budget : Budget
+        What is left of the run's time.
+    max_n : int
+        The largest chain.
+    levels : sequence of str
+        The levels measured.
+    cap_s : float
+        The most one measurement may take (s).
+    log : callable
+        Where progress lines go (default ``print``).
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    Not run here (minutes)::
+
+        growth = bench_growth(Budget(120.0), max_n=6, levels=("canonical",))
     """
 
     report = {"chains": "growth_chain(n): first n links of random_chain(10, seed=2026)", "cap_s": cap_s,
@@ -438,8 +635,28 @@ def _measure_symbolic(robot, lengths: bool) -> Iterator[dict]:
 
 
 def bench_symbolic(budget: Budget, cap_s: float = 90.0, log=print) -> dict:
-    """The canonical model of the IRB 140 with symbolic inertial parameters (and lengths), its
-    check against the numeric model, and the regressor (target: under 10 s for the model)."""
+    """The canonical model of the IRB 140 with symbolic inertial parameters (and lengths), its check
+    against the numeric model, and the regressor (target: under 10 s for the model).
+
+    Parameters
+    ----------
+    budget : Budget
+        What is left of the run's time.
+    cap_s : float
+        The most one measurement may take (s).
+    log : callable
+        Where progress lines go (default ``print``).
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    Not run here (tens of seconds)::
+
+        symbolic = bench_symbolic(Budget(120.0))
+    """
     report = {"targets": {"symbolic_irb140_canonical_s": 10.0}, "models": {}}
     for name, make, lengths in (("paper", paper, False), ("datasheet", datasheet, False),
                                 ("datasheet", datasheet, True)):
@@ -466,10 +683,28 @@ def bench_crossover(budget: Budget, engines: int = 2, log=print) -> dict:
     For parfor (Algorithm 3) and MPI (Algorithm 2, dynamic schedule) on ``engines`` engines:
     the cluster's start and stop, the canonical IRB 140 derivation (153 tiny "entries" tasks and
     8 "columns" tasks) against the same tasks run sequentially, and, for parfor, synthetic tasks
-    of 1, 10 and 100 ms (:func:`spin`). From these: the overhead per task of real derivation tasks
-    (``overhead_per_task_s``, used by the analysis) and, for parfor, of bare messages
-    (``dispatch_overhead_per_task_s``, the median over the synthetic runs). The analysis
-    (break-even work, extrapolation) is :func:`crossover_analysis`.
+    of 1, 10 and 100 ms (:func:`irb140.study.measure.spin`).
+
+    Parameters
+    ----------
+    budget : Budget
+        What is left of the run's time.
+    engines : int
+        Engines per cluster.
+    log : callable
+        Where progress lines go (default ``print``).
+
+    Returns
+    -------
+    dict
+        Per method, the measured costs, ``overhead_per_task_s`` of real derivation tasks (used by
+        :func:`crossover_analysis`) and, for parfor, ``dispatch_overhead_per_task_s`` of bare messages.
+
+    Examples
+    --------
+    Not run here (it starts clusters)::
+
+        crossover = bench_crossover(Budget(300.0), engines=2)
     """
 
     robot = datasheet()
@@ -534,14 +769,37 @@ def crossover_analysis(crossover: dict, works: dict, task_seconds: list | None, 
     """Break-even work per method and engine count, verdicts for real derivations, and an
     extrapolation of a derivation's measured task times to more engines.
 
-    ``works`` names derivations, each ``{"work_s": ..., "task_seconds": [...]}`` (its sequential
-    seconds and the times of the tasks it splits into; optionally ``"measured_wall_s"``, per
-    method, of a run on a running cluster), e.g. the canonical and trigsimp IRB 140 models.
-    The break-even curves assume evenly shared work (:func:`irb140.study.performance.break_even_work`,
-    a lower bound); the verdicts schedule the actual task times (largest first, measured
-    overhead per task), so a single large task counts, and a measured run decides where there is
-    one. ``task_seconds`` (trigsimp, entries) feed
-    :func:`irb140.study.performance.extrapolate`.
+    The break-even curves assume evenly shared work
+    (:func:`irb140.study.performance.break_even_work`, a lower bound); the verdicts schedule the
+    actual task times (largest first, measured overhead per task), so a single large task counts,
+    and a measured run decides where there is one.
+
+    Parameters
+    ----------
+    crossover : dict
+        :func:`bench_crossover`'s measurements.
+    works : dict
+        Derivation name -> ``{"work_s": ..., "task_seconds": [...]}`` (its sequential seconds and
+        the times of its tasks; optionally ``"measured_wall_s"`` per method, of a run on a running cluster).
+    task_seconds : list of float, optional
+        Trigsimp task times, for :func:`irb140.study.performance.extrapolate`.
+    serial_s : float
+        The serial part of the derivation (s).
+    engine_counts : sequence of int
+        The engine counts analysed.
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    >>> from irb140.study.report import load_report, stored_results
+    >>> stored = load_report(stored_results("bench.json"))["parallel"]
+    >>> works = {"canonical": {"work_s": 1.2, "task_seconds": [0.2] * 6}}
+    >>> analysis = crossover_analysis(stored["crossover"], works, None)
+    >>> "canonical" in str(analysis)
+    True
     """
 
     analysis = {"break_even_work_s": [], "works": {name: {"work_s": w["work_s"], "tasks": len(w["task_seconds"])}
@@ -615,16 +873,44 @@ STAGES = ("derive", "numeric", "symbolic", "growth", "parallel")
 def bench_all(out_dir: str | Path, budget_s: float = 600.0, max_n: int = 10, engines: int = 2,
               filename: str = "bench.json", stages: tuple[str, ...] = STAGES, log=print,
               stored_dir: str | Path | None = None) -> dict:
-    """The performance study of lesson 08, within ``budget_s`` seconds of wall time.
+    """The performance study of lesson 08, within ``budget_s`` seconds of wall time (``bench all``).
 
     Stages, in order, each skipped (and recorded in ``skipped`` with the reason) when the budget
-    left is too small: the IRB 140 derivation levels (``bench_derive``; its trigsimp and naive
-    routes only in runs of an hour or more), the numeric backends, symbolic parameters,
-    growth with n = 2..``max_n``, and when parallel pays (``bench_crossover``, then
-    ``crossover_analysis``). Writes ``filename`` (checked by :func:`check_report`) and the plots
-    ``<stem>_growth.png`` and ``<stem>_crossover.png`` into ``out_dir``; returns the report.
-    ``stages`` picks some of ``STAGES`` (the others are recorded as skipped, "not asked for").
-    Task times this run has no time to measure are read from ``out_dir``, else ``stored_dir``.
+    left is too small: the IRB 140 derivation levels (:func:`bench_derive`; its trigsimp and naive
+    routes only in runs of an hour or more), the numeric backends, symbolic parameters, growth with
+    n = 2..``max_n``, and when parallel pays (:func:`bench_crossover`, then
+    :func:`crossover_analysis`).
+
+    Parameters
+    ----------
+    out_dir : path
+        Where ``filename`` (checked by :func:`irb140.study.report.check_report`) and the plots
+        ``<stem>_growth.png`` and ``<stem>_crossover.png`` are written.
+    budget_s : float
+        The wall time allowed (s).
+    max_n : int
+        The largest chain of the growth stage.
+    engines : int
+        Engines of the crossover stage.
+    filename : str
+        The report's name.
+    stages : tuple of str
+        Some of ``STAGES`` (the others are recorded as skipped, "not asked for").
+    log : callable
+        Where progress lines go (default ``print``).
+    stored_dir : path, optional
+        Where task times this run has no time to measure are read from, after ``out_dir``.
+
+    Returns
+    -------
+    dict
+        The report.
+
+    Examples
+    --------
+    Not run here (it takes minutes); from the shell::
+
+        python -m irb140 bench all --budget 600
     """
     unknown = [stage for stage in stages if stage not in STAGES]
     if unknown:

@@ -26,20 +26,68 @@ SECTIONS = {  # what each section of bench.json holds (checked by load_report)
 
 
 def stored_results(name: str = "") -> Path:
-    """The study stored with the lessons, ``results/`` beside the package in the repository (or
-    the file ``name`` in it): the same folder whichever folder a lesson runs in (the lessons, a
-    student's lab copy, a graded course's folders)."""
+    """The study stored with the lessons, ``results/`` beside the package in the repository.
+
+    The same folder whichever folder a lesson runs in (the lessons, a student's lab copy, a graded
+    course's folders).
+
+    Parameters
+    ----------
+    name : str
+        A file in it (default: the folder itself).
+
+    Returns
+    -------
+    pathlib.Path
+
+    Examples
+    --------
+    >>> stored_results("bench.json").name, stored_results().name
+    ('bench.json', 'results')
+    """
     return Path(__file__).resolve().parents[2] / "results" / name
 
 
 class ReportError(ValueError):
-    """A stored result file that is damaged or of another shape: the message names the file or
-    field and the command that writes it afresh."""
+    """A stored result file that is damaged or of another shape.
+
+    A ``ValueError`` whose message names the file or field and the command that writes it afresh.
+
+    Examples
+    --------
+    >>> check_report({})
+    Traceback (most recent call last):
+    ...
+    irb140.study.report.ReportError: bench report: schema is None, this version of irb140 reads 2; rerun `python -m irb140 bench all` to write it afresh
+    """
 
 
 def check_report(report: dict, require: tuple[str, ...] = ()) -> dict:
-    """Check that ``report`` has the shape ``bench_all`` writes; raise ``ValueError`` naming the
-    first field that is missing or wrong. ``require`` names sections that must be present."""
+    """Check that a report has the shape ``bench_all`` writes.
+
+    Parameters
+    ----------
+    report : dict
+        The report.
+    require : tuple of str
+        Sections that must be present.
+
+    Returns
+    -------
+    dict
+        ``report`` itself.
+
+    Raises
+    ------
+    ReportError
+        Naming the first field that is missing or wrong, and the command that rewrites it.
+
+    Examples
+    --------
+    >>> report = json.loads(stored_results("bench.json").read_text())
+    >>> check_report(report, require=("numeric",))["schema"]
+    2
+    """
     fix = "rerun `python -m irb140 bench all` to write it afresh"
 
     def need(condition, field_name, what):
@@ -73,7 +121,29 @@ def check_report(report: dict, require: tuple[str, ...] = ()) -> dict:
 
 
 def load_report(path: str | Path = "results/bench.json", require: tuple[str, ...] = ()) -> dict:
-    """Read and check a ``bench.json`` (:func:`check_report`); a clear error if it is absent or damaged."""
+    """Read and check a ``bench.json`` (:func:`check_report`).
+
+    Parameters
+    ----------
+    path : path
+        The file.
+    require : tuple of str
+        Sections that must be present.
+
+    Returns
+    -------
+    dict
+
+    Raises
+    ------
+    ReportError
+        If it is absent or damaged, naming the command that writes it.
+
+    Examples
+    --------
+    >>> load_report(stored_results("bench.json"))["schema"]
+    2
+    """
     path = Path(path)
     try:
         report = json.loads(path.read_text())
@@ -86,7 +156,24 @@ def load_report(path: str | Path = "results/bench.json", require: tuple[str, ...
 
 
 def summary_table(report: dict) -> str:
-    """The headline numbers of a ``bench_all`` report as a text table, each beside its target."""
+    """The headline numbers of a ``bench_all`` report as a text table, each beside its target.
+
+    Parameters
+    ----------
+    report : dict
+        A ``bench all`` report.
+
+    Returns
+    -------
+    str
+        A text table for the terminal and the lessons.
+
+    Examples
+    --------
+    >>> report = load_report(stored_results("bench.json"))
+    >>> summary_table(report).split("|")[0].strip()
+    'measurement'
+    """
     rows = [("measurement", "measured", "target / note")]
     for name, entry in report.get("derive", {}).get("models", {}).items():
         rows.append((f"{name}: canonical model", f"{entry['canonical']['seconds']:.2f} s", "<= 0.2 s"))
@@ -140,18 +227,61 @@ def summary_table(report: dict) -> str:
 
 
 def measured_markdown(results: str | Path = "results") -> str:
-    """The README's table of measured figures, printed from the stored results (``bench.json``,
-    ``bench_derive.json``, ``bench_parallel.json``) so that the two cannot drift apart:
-    ``python -m irb140 bench report``; a test compares it with the README."""
+    """The README's table of measured figures, printed from the stored results.
+
+    From ``bench.json``, ``bench_derive.json``, ``bench_parallel.json`` and, where it is stored,
+    ``bench_numeric.json`` (whose numeric figures then replace ``bench.json``'s), so that the two
+    cannot drift apart: ``python -m irb140 bench report`` prints it; a test compares it with the README.
+
+    Parameters
+    ----------
+    results : path
+        The folder of stored results.
+
+    Returns
+    -------
+    str
+        Markdown.
+
+    Examples
+    --------
+    >>> measured_markdown(stored_results()).splitlines()[0]
+    '| what | target | measured |'
+    """
     results = Path(results)
     report = load_report(results / "bench.json")
     slow = load_stored(results / "bench_derive.json", "bench derive")
     runs = load_stored(results / "bench_parallel.json", "bench parallel")
+    if (results / "bench_numeric.json").exists():  # the dedicated run, with the calls a controller makes
+        report = {**report, "numeric": load_stored(results / "bench_numeric.json", "bench numeric")}
     try:
         return _measured_rows(report, slow, runs)
     except (KeyError, TypeError, AttributeError, IndexError, ValueError) as error:
         raise ReportError(f"{results}: the stored results lack what the table needs ({type(error).__name__}: "
                           f"{str(error)[:120]}); rerun the benchmark that writes them") from None
+
+
+def _model_use_rows(use: dict | None) -> list[tuple[str, str, str]]:
+    """The rows of ``bench numeric``'s "use" section: one-state calls and the control loop, each
+    beside Pinocchio's where that ran in the same run."""
+    if not use:
+        return []
+    ours, peer = use["single_call_us"], use.get("pinocchio", {})
+    theirs = peer.get("single_call_us", {})
+    calls = [("τ", "tau", "rnea"), ("M", "M", "crba"), ("q̈ (`accel`)", "accel", "aba"),
+             ("G", "G", "computeGeneralizedGravity"), ("C q̇", "Cqd", "nonLinearEffects")]
+    measured = ", ".join(f"{label} {ours[name]:.2f} µs" + (f" ({other} {theirs[other]:.2f})" if other in theirs else "")
+                         for label, name, other in calls if name in ours)
+    rows = [(f"one state, C backend ({use.get('one_state_route', 'ctypes')}): τ, M, q̈, G, C q̇"
+             + ("; Pinocchio " + peer["version"] + " in the same run" if peer else ""),
+             "≤ Pinocchio's rnea, crba, aba", measured),
+            ("`model.numeric(\"c\")` again; in a new process, cache warm", "≤ 20 ms; ≤ 200 ms",
+             f"{use['second_numeric_ms']:.3f} ms; " + (f"{use['new_process_numeric_ms']:.0f} ms"
+                                                      if "new_process_numeric_ms" in use else "not measured"))]
+    loop = f"{use['control_loop_s']:.2f} s" + (f" (Pinocchio {peer['control_loop_s']:.2f} s)" if peer else "")
+    rows.append(("10 s of the demo under computed torque at 1 kHz (RK4, law in Python)", "≤ 0.5 s, ≤ Pinocchio's",
+                 loop))
+    return rows
 
 
 def _measured_rows(report: dict, slow: dict, runs: dict) -> str:
@@ -194,14 +324,15 @@ def _measured_rows(report: dict, slow: dict, runs: dict) -> str:
                          f"{base.get('rank', '?')} base parameters"
                          + (f" in {entry['base_parameters_s']:.2f} s" if "base_parameters_s" in entry else "")))
     backends = report.get("numeric", {}).get("backends", {})
-    for backend, target in (("numpy", "≥ 0.5 M samples/s"), ("c", "≥ 10 M samples/s")):
+    for backend, target in (("numpy", "≥ 0.5 M samples/s"), ("c", "≥ 30 M samples/s")):
         if backend in backends:
             entry = backends[backend]
-            rows.append((f"{backend} backend, τ over 10⁶ samples; one call", target,
+            rows.append((f"{backend} backend, τ over 10⁶ samples (both cores for C); one call", target,
                          f"{entry['samples_per_s'] / 1e6:.1f} M samples/s; {entry['single_call_us']:.1f} µs"))
     loop = report.get("numeric", {}).get("python_loop_rnea")
     if loop:
         rows.append(("Python loop over the numeric RNEA", "report", f"{loop['samples_per_s']:,.0f} samples/s"))
+    rows.extend(_model_use_rows(report.get("numeric", {}).get("use")))
     growth = report.get("growth", {})
     for level, fits in growth.get("fits", {}).items():
         fit = fits.get("seconds") if isinstance(fits, dict) and "seconds" in fits else None
@@ -229,8 +360,30 @@ def _measured_rows(report: dict, slow: dict, runs: dict) -> str:
 # --- stored results, as lessons show them ---------------------------------------------------------
 
 def load_stored(path: str | Path, command: str) -> dict:
-    """Read a stored result file (``bench_derive.json``, ``bench_parallel.json``); a clear error
-    naming ``command`` (the ``python -m irb140 bench ...`` that writes it) if absent or damaged."""
+    """Read a stored result file (``bench_derive.json``, ``bench_parallel.json``).
+
+    Parameters
+    ----------
+    path : path
+        The file.
+    command : str
+        The ``python -m irb140 bench ...`` that writes it, named in the error.
+
+    Returns
+    -------
+    dict
+
+    Raises
+    ------
+    ReportError
+        If it is absent or damaged.
+
+    Examples
+    --------
+    >>> runs = load_stored(stored_results("bench_parallel.json"), "python -m irb140 bench parallel")
+    >>> "runs" in runs
+    True
+    """
     path = Path(path)
     try:
         stored = json.loads(path.read_text())
@@ -244,7 +397,24 @@ def load_stored(path: str | Path, command: str) -> dict:
 
 
 def levels_table(derive_report: dict) -> str:
-    """Per IRB 140 model, the time and size of each simplification level (``bench_derive.json``)."""
+    """Per IRB 140 model, the time and size of each simplification level (``bench_derive.json``).
+
+    Parameters
+    ----------
+    derive_report : dict
+        ``bench_derive.json``.
+
+    Returns
+    -------
+    str
+        A text table for the terminal and the lessons.
+
+    Examples
+    --------
+    >>> levels = load_stored(stored_results("bench_derive.json"), "python -m irb140 bench derive")
+    >>> levels_table(levels).startswith("measured on")
+    True
+    """
     machine = derive_report["machine"]
     lines = [f"measured on {machine['processor']} with {machine['cpus']} CPUs"]
     for name, entry in derive_report["models"].items():
@@ -262,7 +432,26 @@ def levels_table(derive_report: dict) -> str:
 
 
 def parallel_runs_table(parallel_report: dict, method: str | None = None) -> str:
-    """The runs of ``bench parallel`` (all, or one ``method``) beside the sequential baselines."""
+    """The runs of ``bench parallel`` (all, or one method) beside the sequential baselines.
+
+    Parameters
+    ----------
+    parallel_report : dict
+        ``bench_parallel.json``.
+    method : str, optional
+        Only this method's runs.
+
+    Returns
+    -------
+    str
+        A text table for the terminal and the lessons.
+
+    Examples
+    --------
+    >>> runs = load_stored(stored_results("bench_parallel.json"), "python -m irb140 bench parallel")
+    >>> parallel_runs_table(runs, "mpi").splitlines()[0].startswith("trigsimp model")
+    True
+    """
     lines = [f"{parallel_report['simplify']} model of the {parallel_report['robot']}"]
     sequential = parallel_report["sequential"]
     for name, entry in sequential.items():
@@ -287,7 +476,26 @@ def parallel_runs_table(parallel_report: dict, method: str | None = None) -> str
 
 
 def best_speedups(parallel_report: dict, granularity: str = "entries") -> dict:
-    """The best measured speedup of each method in ``bench parallel`` (tasks of ``granularity``)."""
+    """The best measured speedup of each method in ``bench parallel``.
+
+    Parameters
+    ----------
+    parallel_report : dict
+        ``bench_parallel.json``.
+    granularity : {"entries", "columns"}
+        Which task split.
+
+    Returns
+    -------
+    dict
+        Method -> speedup.
+
+    Examples
+    --------
+    >>> runs = load_stored(stored_results("bench_parallel.json"), "python -m irb140 bench parallel")
+    >>> sorted(best_speedups(runs))
+    ['mpi', 'parfor']
+    """
     best: dict = {}
     for run in parallel_report["runs"]:
         if run["granularity"] == granularity:
@@ -296,8 +504,26 @@ def best_speedups(parallel_report: dict, granularity: str = "entries") -> dict:
 
 
 def derive_table(report: dict, derive_report: dict | None = None) -> str:
-    """The IRB 140 levels of ``bench.json`` in one table, and, from ``bench_derive.json``, the
-    paper's trigsimp route against the canonical time."""
+    """The IRB 140 levels of ``bench.json`` in one table, and the paper's trigsimp route against the canonical time.
+
+    Parameters
+    ----------
+    report : dict
+        A ``bench all`` report.
+    derive_report : dict, optional
+        ``bench_derive.json``, for the trigsimp route.
+
+    Returns
+    -------
+    str
+        A text table for the terminal and the lessons.
+
+    Examples
+    --------
+    >>> report = load_report(stored_results("bench.json"))
+    >>> derive_table(report).split()[:3]
+    ['model', 'canonical', 'terms']
+    """
     lines = [f"{'model':32s} {'canonical':>10s} {'terms':>6s} {'readable':>9s} {'none':>8s} {'tree ops':>9s} "
              f"{'tau ops':>8s}"]
     models = report["derive"]["models"]
@@ -319,7 +545,28 @@ def derive_table(report: dict, derive_report: dict | None = None) -> str:
 
 
 def crossover_table(report: dict, tasks: int = 153, engines=(2, 16)) -> str:
-    """What each method's cluster costs, its runs, and the work above which it pays."""
+    """What each method's cluster costs, its runs, and the work above which it pays.
+
+    Parameters
+    ----------
+    report : dict
+        A ``bench all`` report.
+    tasks : int
+        The task count the break-even work is given for.
+    engines : sequence of int
+        The engine counts shown.
+
+    Returns
+    -------
+    str
+        A text table for the terminal and the lessons.
+
+    Examples
+    --------
+    >>> report = load_report(stored_results("bench.json"))
+    >>> crossover_table(report).startswith("parfor: cluster start")
+    True
+    """
     crossover, analysis = report["parallel"]["crossover"], report["parallel"]["analysis"]
     lines = []
     for method, entry in crossover["methods"].items():
@@ -338,7 +585,26 @@ def crossover_table(report: dict, tasks: int = 153, engines=(2, 16)) -> str:
 
 def extrapolation_table(report: dict, method: str = "parfor") -> str:
     """Predicted wall time and speedup of the trigsimp derivation on more engines, with the bounds
-    (Amdahl's, and the critical path: the work divided by the largest task)."""
+    (Amdahl's, and the critical path: the work divided by the largest task).
+
+    Parameters
+    ----------
+    report : dict
+        A ``bench all`` report.
+    method : str
+        The method extrapolated.
+
+    Returns
+    -------
+    str
+        A text table for the terminal and the lessons.
+
+    Examples
+    --------
+    >>> report = load_report(stored_results("bench.json"))
+    >>> "critical-path bound" in extrapolation_table(report)
+    True
+    """
     tasks = report["parallel"]["trigsimp_tasks"]
     rows = report["parallel"]["analysis"]["extrapolation"][method]
     work, largest = float(sum(tasks["task_seconds"])), max(tasks["task_seconds"])
@@ -352,13 +618,51 @@ def extrapolation_table(report: dict, method: str = "parfor") -> str:
 
 
 def engines_for_speedup(report: dict, speedup: float, method: str = "parfor, running cluster") -> int | None:
-    """The fewest engines for which the extrapolation reaches ``speedup`` (None if none does)."""
+    """The fewest engines for which the extrapolation reaches a speedup.
+
+    Parameters
+    ----------
+    report : dict
+        A ``bench all`` report.
+    speedup : float
+        The speedup wanted.
+    method : str
+        The extrapolation's method.
+
+    Returns
+    -------
+    int or None
+        None if no engine count reaches it.
+
+    Examples
+    --------
+    >>> report = load_report(stored_results("bench.json"))
+    >>> engines_for_speedup(report, 1000.0) is None
+    True
+    """
     rows = report["parallel"]["analysis"]["extrapolation"][method]
     return next((row["engines"] for row in rows if row["speedup"] >= speedup), None)
 
 
 def numeric_table(report: dict) -> str:
-    """Samples per second of each numeric backend, and the Python loop beside them."""
+    """Samples per second of each numeric backend, and the Python loop beside them.
+
+    Parameters
+    ----------
+    report : dict
+        A ``bench all`` report.
+
+    Returns
+    -------
+    str
+        A text table for the terminal and the lessons.
+
+    Examples
+    --------
+    >>> report = load_report(stored_results("bench.json"))
+    >>> numeric_table(report).split(":")[0]
+    'numpy'
+    """
     numeric = report["numeric"]
     lines = [f"{backend:5s}: {entry['samples_per_s'] / 1e6:5.1f} M samples/s, one call {entry['single_call_us']:.1f} us"
              for backend, entry in numeric["backends"].items()]
@@ -369,7 +673,28 @@ def numeric_table(report: dict) -> str:
 # --- figures --------------------------------------------------------------------------------------
 
 def plot_parallel(report: dict, path: Path | None = None):
-    """Speedup against engines for each method, with the ideal line and the critical-path bound."""
+    """Speedup against engines for each method, with the ideal line and the critical-path bound.
+
+    Parameters
+    ----------
+    report : dict
+        ``bench_parallel.json``.
+    path : path, optional
+        Also write the figure there (PNG).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> runs = load_stored(stored_results("bench_parallel.json"), "python -m irb140 bench parallel")
+    >>> figure = plot_parallel(runs)
+    >>> figure.axes[0].get_ylabel()
+    'speedup over sequential (cluster start excluded)'
+    >>> plt.close(figure)
+    """
     import matplotlib
     if path is not None:
         matplotlib.use("Agg")
@@ -408,7 +733,28 @@ def plot_parallel(report: dict, path: Path | None = None):
 
 
 def plot_growth(growth: dict, path: Path | None = None):
-    """Derivation time and expression size against n on log axes, with the better growth fit drawn."""
+    """Derivation time and expression size against n on log axes, with the better growth fit drawn.
+
+    Parameters
+    ----------
+    growth : dict
+        The report's ``growth``.
+    path : path, optional
+        Also write the figure there (PNG).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> report = load_report(stored_results("bench.json"))
+    >>> figure = plot_growth(report["growth"])
+    >>> figure.axes[0].get_yscale()
+    'log'
+    >>> plt.close(figure)
+    """
     import matplotlib
     if path is not None:
         matplotlib.use("Agg")
@@ -473,7 +819,30 @@ def _draw_fit(ax, fit: dict, n_values, color) -> None:
 
 
 def plot_crossover(crossover: dict, analysis: dict, path: Path | None = None):
-    """Left: the total work above which parallel pays, against engines. Right: extrapolated speedup."""
+    """Left: the total work above which parallel pays, against engines. Right: extrapolated speedup.
+
+    Parameters
+    ----------
+    crossover : dict
+        The report's ``parallel["crossover"]``.
+    analysis : dict
+        The report's ``parallel["analysis"]``.
+    path : path, optional
+        Also write the figure there (PNG).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> report = load_report(stored_results("bench.json"))
+    >>> figure = plot_crossover(report["parallel"]["crossover"], report["parallel"]["analysis"])
+    >>> len(figure.axes)
+    2
+    >>> plt.close(figure)
+    """
     import matplotlib
     if path is not None:
         matplotlib.use("Agg")
