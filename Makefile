@@ -9,8 +9,9 @@ endif
 VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.irb140-installed
+ORACLES := $(VENV)/.irb140-oracles
 
-.PHONY: setup demo test unit lessons lab lab-reset solutions assignments autograde bench check-lock clean
+.PHONY: setup oracles demo test unit lessons lab lab-reset solutions assignments autograde bench check-lock clean
 
 setup: $(STAMP)
 
@@ -23,12 +24,19 @@ $(STAMP): requirements.txt pyproject.toml
 	$(PY) -m pip install --quiet --no-deps -e .
 	touch $(STAMP)
 
+# the test-only oracles (Pinocchio, example-robot-data; requirements-oracles.txt): `make test` only
+oracles: $(ORACLES)
+
+$(ORACLES): requirements-oracles.txt $(STAMP)
+	$(PY) -m pip install --quiet -r requirements.txt -r requirements-oracles.txt
+	touch $(ORACLES)
+
 demo: setup
 	$(PY) -m irb140 demo
 
 test: unit lessons
 
-unit: setup
+unit: setup oracles
 	$(PY) -m pytest -q tests
 	$(PY) -m pytest -q --doctest-modules irb140 -p no:cacheprovider
 

@@ -21,6 +21,7 @@ dependencies:
   - playwright=1.63.0
   - nbgrader=0.9.6
   - tqdm=4.70.1
+  - defusedxml=0.7.1
   - pip
   - pip:
       - meshcat==0.3.2

@@ -1,4 +1,5 @@
-"""Does the pinned lock (requirements.txt) install, from wheels only, on every Python line we support?
+"""Does the pinned lock (requirements.txt, with the test-only oracles of requirements-oracles.txt)
+install, from wheels only, on every Python line we support?
 
 For each target version pip resolves the whole lock as it would for that interpreter (``--dry-run
 --python-version V --only-binary=:all:``), and the resolution must be exactly the lock: every pin
@@ -22,20 +23,24 @@ def normal(name: str) -> str:
     return re.sub(r"[-_.]+", "-", name).lower()
 
 
+LOCKS = ("requirements.txt", "requirements-oracles.txt")  # the project's, and the test-only oracles'
+
+
 def lock() -> dict[str, str]:
     pins = {}
-    for line in (ROOT / "requirements.txt").read_text().splitlines():
-        line = line.split("#", 1)[0].strip()
-        if line:
-            name, version = line.split("==")
-            pins[normal(name)] = version
+    for lock_file in LOCKS:
+        for line in (ROOT / lock_file).read_text().splitlines():
+            line = line.split("#", 1)[0].strip()
+            if line:
+                name, version = line.split("==")
+                pins[normal(name)] = version
     return pins
 
 
 def resolve(version: str) -> tuple[dict[str, str] | None, str]:
     command = [sys.executable, "-m", "pip", "install", "--dry-run", "--ignore-installed", "--quiet",
                "--only-binary=:all:", "--python-version", version, "--report", "-",
-               "-r", str(ROOT / "requirements.txt")]
+               *(argument for lock_file in LOCKS for argument in ("-r", str(ROOT / lock_file)))]
     result = subprocess.run(command, capture_output=True, text=True)
     if result.returncode != 0:
         errors = [line for line in result.stderr.splitlines() if line.startswith("ERROR")]

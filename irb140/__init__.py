@@ -11,7 +11,7 @@ The modules, in the order the lessons use them:
 
 - the robot: ``robot`` (the validated value: DH rows, masses, inertias, limits; payloads; symbolic
   parameters), ``arms`` (the IRB 140 as the paper and the published sets give it, the Panda, the
-  planar arm, random chains);
+  planar arm, random chains), ``urdf`` (any revolute arm from a URDF file, every robot out as one);
 - kinematics and dynamics: ``kinematics`` (DH transforms, frames, Jacobians), ``rnea`` (the
   recursive Newton-Euler algorithm, eqs. 14-22), ``ring`` (the polynomial ring of the canonical
   form), ``drives`` (rotor inertia and friction), ``lagrange`` (an independent route: Euler-Lagrange);
@@ -37,6 +37,7 @@ _FRONT_DOOR = {
     "paper": "arms", "datasheet": "arms", "arte": "arms", "rtb_irb140": "arms", "gazebo_irb140": "arms",
     "panda": "arms", "planar_2link": "arms", "random_chain": "arms",
     "Robot": "robot", "robot_from_rows": "robot", "payload": "robot", "with_payload": "robot",
+    "robot_from_urdf": "urdf", "to_urdf": "urdf",
     "forward_kinematics": "kinematics",
     "derive": "derivation", "DynamicsModel": "dynamics_model",
     "load_or_derive": "cache", "load_model": "cache", "save_model": "cache",

@@ -23,6 +23,7 @@ from .study.bench import bench_all, bench_derive, bench_numeric, bench_parallel,
 from .study.report import measured_markdown, ReportError
 from .tasks import LEVELS
 from .trajectory import demo_trajectory
+from .urdf import robot_from_urdf, to_urdf, UrdfError
 from .verify import check_model
 from .meshcat_server import ViewerError
 from .viz import Viewer
@@ -129,10 +130,25 @@ class OneLineParser(argparse.ArgumentParser):
 def command_derive(args) -> int:
     if args.out is not None:
         output_file(args.out)
-    robot = SETS[args.model]()
+    if args.urdf is not None and args.model is not None:
+        raise UsageError("give --model or --urdf, not both")
+    if args.urdf is None and (args.base or args.tip):
+        raise UsageError("--base and --tip pick links of a URDF; give its file with --urdf")
+    robot = (robot_from_urdf(args.urdf, base=args.base, tip=args.tip) if args.urdf is not None
+             else SETS[args.model or "datasheet"]())
     model = derive(robot, simplify=args.simplify, granularity=args.granularity)
     path = save_model(model, args.out) if args.out is not None else None
     print(_summary(model, path))
+    return 0
+
+
+def command_export(args) -> int:
+    """Write a catalogue robot as URDF (atomically; an existing file is replaced only with --replace)."""
+    target = output_file(args.urdf, "--urdf")
+    if target.exists() and not args.replace:
+        raise UsageError(f"{target} exists; pass --replace to overwrite it")
+    to_urdf(SETS[args.model](), target)
+    print(f"wrote {target} ({SETS[args.model]().name}, {SETS[args.model]().dof} joints)")
     return 0
 
 
@@ -281,14 +297,23 @@ def main(argv=None) -> int:
     sub = {"formatter_class": HelpWithDefaults}
 
     p = commands.add_parser("derive", help="derive M, C qd, G of an IRB 140 model and print a summary", **sub)
-    p.add_argument("--model", choices=sorted(SETS), default="datasheet",
-                   help="the parameter set: the paper's Table I, the datasheet geometry, ARTE's, Robotics Toolbox's, "
-                        "the Gazebo package's, or the Panda")
+    p.add_argument("--model", choices=sorted(SETS), default=None,
+                   help="the parameter set (default: datasheet): the paper's Table I, the datasheet geometry, ARTE's, "
+                        "Robotics Toolbox's, the Gazebo package's, or the Panda; not with --urdf")
+    p.add_argument("--urdf", help="derive the arm of this URDF file instead (revolute joints, irb140.urdf)")
+    p.add_argument("--base", help="--urdf: the link the arm stands on (default: the tree's root)")
+    p.add_argument("--tip", help="--urdf: the arm's last link (default: after its last joint)")
     p.add_argument("--simplify", choices=LEVELS, default="canonical", help="the simplification level")
     p.add_argument("--granularity", choices=("columns", "entries"), default="columns",
                    help="the task list: the paper's columns of M, or one task per entry")
     p.add_argument("--out", help="write the model to this JSON file (default: print the summary only)")
     p.set_defaults(run=command_derive)
+
+    p = commands.add_parser("export", help="write a parameter set as URDF (for Pinocchio, Robotics Toolbox, ROS)", **sub)
+    p.add_argument("--model", choices=sorted(SETS), default="datasheet", help="the parameter set")
+    p.add_argument("--urdf", required=True, help="the .urdf file to write")
+    p.add_argument("--replace", action="store_true", help="overwrite the file if it exists")
+    p.set_defaults(run=command_export)
 
     p = commands.add_parser("demo", help="derive and verify both IRB 140 models, write results/", **sub)
     p.add_argument("--results", default="results", help="the folder for the figures, CSV files and summary")
@@ -322,7 +347,7 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
-    except (UsageError, DerivationTooLong, ReportError, OSError) as error:  # what the user can fix: one line
+    except (UsageError, DerivationTooLong, ReportError, UrdfError, OSError) as error:  # what the user can fix: one line
         print(f"{prog} {args.command}: error: {error}", file=sys.stderr)
         return 2
 

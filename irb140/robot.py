@@ -402,6 +402,8 @@ class Robot:
         Axis ranges (rad).
     speed_limits : tuple, optional
         Axis speeds (rad/s).
+    effort_limits : tuple, optional
+        Joint torques the drives can give (N m), where known (a URDF's ``limit effort``).
 
     Examples
     --------
@@ -417,6 +419,7 @@ class Robot:
     convention: str = "classic"
     joint_limits: tuple[tuple[float, float], ...] | None = None  # (low, high) per joint, rad
     speed_limits: tuple[float, ...] | None = None  # per joint, rad/s
+    effort_limits: tuple[float, ...] | None = None  # per joint, N m
 
     def __post_init__(self):
         if self.convention not in CONVENTIONS:
@@ -429,6 +432,9 @@ class Robot:
             object.__setattr__(self, "joint_limits", joint_ranges(self.joint_limits, len(self.links)))
         if self.speed_limits is not None:
             object.__setattr__(self, "speed_limits", joint_speeds(self.speed_limits, len(self.links)))
+        if self.effort_limits is not None:
+            object.__setattr__(self, "effort_limits", joint_speeds(self.effort_limits, len(self.links),
+                                                                   "effort_limits", "N m", "torque"))
 
     @property
     def dof(self) -> int:
@@ -459,7 +465,8 @@ class Robot:
             raise ValueError(f"count: {self.name!r} has {self.dof} links, not {count}")
         return replace(self, name=name or f"{self.name}, first {count} links", links=self.links[:count],
                        joint_limits=None if self.joint_limits is None else self.joint_limits[:count],
-                       speed_limits=None if self.speed_limits is None else self.speed_limits[:count])
+                       speed_limits=None if self.speed_limits is None else self.speed_limits[:count],
+                       effort_limits=None if self.effort_limits is None else self.effort_limits[:count])
 
     def ring(self) -> TrigRing:
         """The polynomial ring of this robot's dynamics: its joints and its parameter symbols."""
@@ -581,15 +588,22 @@ def joint_ranges(limits: Any, count: int) -> tuple[tuple[float, float], ...]:
     return tuple(ranges)
 
 
-def joint_speeds(speeds: Any, count: int) -> tuple[float, ...]:
-    """Joint speed limits checked: ``count`` positive, finite speeds in rad/s.
+def joint_speeds(speeds: Any, count: int, what: str = "speed_limits", unit: str = "rad/s",
+                 noun: str = "speed") -> tuple[float, ...]:
+    """Joint speed (or torque) limits checked: ``count`` positive, finite values.
 
     Parameters
     ----------
     speeds : sequence
-        One speed per joint (rad/s).
+        One value per joint (rad/s for speeds).
     count : int
         The number of joints.
+    what : str
+        The field named in errors (``"effort_limits"`` for torques).
+    unit : str
+        Its unit, for the messages (``"N m"`` for torques).
+    noun : str
+        What one value is, for the messages (``"torque"``).
 
     Returns
     -------
@@ -606,11 +620,11 @@ def joint_speeds(speeds: Any, count: int) -> tuple[float, ...]:
     (2.0, 3.5)
     """
     if isinstance(speeds, (str, bytes)) or not hasattr(speeds, "__len__") or len(speeds) != count:
-        raise ValueError(f"speed_limits: expected {count} speeds in rad/s, one per joint, got {speeds!r}")
-    values = tuple(float(check_real(x, f"speed_limits: joint {joint}")) for joint, x in enumerate(speeds, start=1))
+        raise ValueError(f"{what}: expected {count} {noun}s in {unit}, one per joint, got {speeds!r}")
+    values = tuple(float(check_real(x, f"{what}: joint {joint}")) for joint, x in enumerate(speeds, start=1))
     for joint, value in enumerate(values, start=1):
         if not (math.isfinite(value) and value > 0):
-            raise ValueError(f"speed_limits: joint {joint}'s speed {value} rad/s must be positive and finite")
+            raise ValueError(f"{what}: joint {joint}'s {noun} {value} {unit} must be positive and finite")
     return values
 
 
@@ -686,6 +700,7 @@ def robot_from_rows(
     physical: bool = True,
     joint_limits: Sequence[Sequence[Any]] | None = None,
     speed_limits: Sequence[Any] | None = None,
+    effort_limits: Sequence[Any] | None = None,
 ) -> Robot:
     """Build a validated :class:`Robot` from plain numbers.
 
@@ -713,6 +728,8 @@ def robot_from_rows(
         models, such as the classic Puma 560's link 1 with only I_zz, need that).
     joint_limits, speed_limits : optional
         (low, high) per joint in rad, and speeds in rad/s; paths and excitations use them.
+    effort_limits : optional
+        The torque each joint's drive can give (N m), where known.
 
     Returns
     -------
@@ -754,7 +771,7 @@ def robot_from_rows(
         inertia = _inertia(inertias[index], f"{where} inertia")
         links.append(_checked_link(Link(*row, mass=mass, com=com, inertia=inertia), where, physical, name))
     return Robot(name=name, links=tuple(links), gravity=gravity_exact, convention=convention,
-                 joint_limits=joint_limits, speed_limits=speed_limits)
+                 joint_limits=joint_limits, speed_limits=speed_limits, effort_limits=effort_limits)
 
 
 @dataclass(frozen=True)

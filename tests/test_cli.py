@@ -132,3 +132,30 @@ def test_every_option_says_its_default_and_the_console_script_runs(tmp_path):
     script = Path(sys.executable).parent / "irb140"  # installed by make setup (pyproject's [project.scripts])
     result = subprocess.run([str(script), "derive", "--model", "bogus"], capture_output=True, text=True, timeout=60)
     assert result.returncode == 2 and result.stderr.startswith("irb140 derive: error:"), result.stderr
+
+
+def test_derive_reads_a_urdf_and_export_writes_one_that_reads_back(tmp_path):
+    from irb140.arms import datasheet
+    from irb140.derivation import derive
+    from irb140.urdf import PENDULUM
+    from irb140.verify import differing_entries
+    (tmp_path / "pendulum.urdf").write_text(PENDULUM)
+    result = run("derive", "--urdf", "pendulum.urdf", "--tip", "rod", "--out", "pendulum.json", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert "pendulum: 1 joints" in result.stdout or "pendulum: 1 joint" in result.stdout, result.stdout
+    assert str(load_model(tmp_path / "pendulum.json").G[0]) == "981*cos(q1)/100"
+    result = run("export", "--model", "datasheet", "--urdf", "irb140.urdf", cwd=tmp_path)
+    assert result.returncode == 0 and "wrote irb140.urdf" in result.stdout, result.stderr
+    result = run("derive", "--urdf", "irb140.urdf", "--out", "back.json", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert differing_entries(load_model(tmp_path / "back.json"), derive(datasheet())) == []
+    before = (tmp_path / "irb140.urdf").read_text()
+    for args, message in ((("export", "--model", "paper", "--urdf", "irb140.urdf"), "exists; pass --replace"),
+                          (("derive", "--model", "paper", "--urdf", "irb140.urdf"), "give --model or --urdf, not both"),
+                          (("derive", "--tip", "rod"), "--base and --tip pick links of a URDF"),
+                          (("derive", "--urdf", "pendulum.urdf", "--tip", "nowhere"), "tip: no link 'nowhere'"),
+                          (("derive", "--urdf", "missing.urdf"), "no such file")):
+        result = run(*args, cwd=tmp_path)
+        assert result.returncode == 2 and message in result.stderr and len(result.stderr.splitlines()) == 1, \
+            (args, result.stderr)
+    assert (tmp_path / "irb140.urdf").read_text() == before  # nothing overwritten

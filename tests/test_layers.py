@@ -14,7 +14,7 @@ PACKAGE = Path(__file__).resolve().parent.parent / "irb140"
 # command line. A subpackage's modules are named "study.bench"; the package itself ("study") is its
 # __init__.
 LAYERS = ["__init__", "files", "symbols", "ring", "progress", "processes", "meshcat_server", "study.performance", "robot", "kinematics",
-          "arms", "drives", "trajectory", "rnea", "native", "codegen", "dynamics_model", "lagrange", "tasks", "parallel",
+          "arms", "drives", "urdf", "trajectory", "rnea", "native", "codegen", "dynamics_model", "lagrange", "tasks", "parallel",
           "derivation", "cache", "verify", "regressor", "identification", "simulate", "plots", "viz",
           "exercises.feedback", *(f"exercises.lesson{n:02d}" for n in range(1, 12)), "exercises",
           "study.measure", "study.report", "study.figures", "study.peers", "study.bench", "study", "__main__"]

@@ -281,6 +281,16 @@ def test_bad_limits_are_refused_naming_the_joint(limits, speeds, message):
         build(joint_limits=limits, speed_limits=speeds)
 
 
+def test_torque_limits_are_kept_per_joint_and_checked():
+    assert build(effort_limits=[150, 28.0]).effort_limits == (150.0, 28.0)
+    assert build(effort_limits=[150, 28]).first_links(1).effort_limits == (150.0,)
+    for efforts, message in (([150, -1], "effort_limits: joint 2's torque -1.0 N m must be positive"),
+                             ([150], "effort_limits: expected 2 torques in N m"), ([150, True], "joint 2"),
+                             ([150, "28"], "effort_limits: joint 2: expected a number")):
+        with pytest.raises(ValueError, match=message):
+            build(effort_limits=efforts)
+
+
 def test_the_joint_axis_frame_is_said_once_for_both_conventions():
     # classic DH turns joint i about z_{i-1}, modified about z_i: the axis of joint 1 of the same
     # physical arm is the same line whichever way its frames are written

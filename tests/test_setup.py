@@ -15,14 +15,20 @@ ROOT = Path(__file__).resolve().parent.parent
 CHECK = ROOT / "tools" / "check_python.py"
 
 
-def lock():
+def lock(files=("requirements.txt", "requirements-oracles.txt")):
     pins = {}
-    for line in (ROOT / "requirements.txt").read_text().splitlines():
-        line = line.split("#", 1)[0].strip()
-        if line:
-            name, version = line.split("==")
-            pins[re.sub(r"[-_.]+", "-", name).lower()] = version
+    for lock_file in files:
+        for line in (ROOT / lock_file).read_text().splitlines():
+            line = line.split("#", 1)[0].strip()
+            if line:
+                name, version = line.split("==")
+                pins[re.sub(r"[-_.]+", "-", name).lower()] = version
     return pins
+
+
+def test_the_oracles_lock_pins_nothing_the_project_lock_pins():
+    project, oracles = lock(("requirements.txt",)), lock(("requirements-oracles.txt",))
+    assert {"pin", "example-robot-data"} <= set(oracles) and not set(project) & set(oracles)
 
 
 def test_pyproject_dependencies_are_all_satisfied_by_the_lock():

@@ -1,0 +1,709 @@
+"""URDF robots in and out (beyond the paper): any serial arm of revolute joints read from a URDF
+file into an exact :class:`irb140.robot.Robot`, and every robot written out as URDF.
+
+**In.** :func:`robot_from_urdf` follows the chain of joints from a base link to a tip link. Fixed
+joints are merged into the link they hang on (their inertials summed about a common centre of
+mass); joints that branch off the chain are held at zero and their links merged likewise (as
+Pinocchio's ``buildReducedModel`` does). The joint frames are then rewritten as modified (Craig)
+DH rows, exactly: URDF decimals become rationals (``0.089159`` -> 89159/1000000) and an angle that
+is a multiple of pi/2 to the precision the file prints it (``1.57079632679``) is that multiple, so
+the canonical derivation, code generation, Lagrange, the regressor and the viewer work on the
+result as on the IRB 140. Each link's inertial is moved into its DH frame by the fixed transform
+between the two frames (both turn with the joint). Frame 0 is the URDF's base link where its
+axes allow a DH row to the first joint, else the first joint's frame at q = 0, with gravity
+rotated into it.
+
+This first version reads arms whose joint axes and frame rotations are along the coordinate
+axes (rpy multiples of pi/2; the UR arms, the Panda, most industrial arms): a joint axis or
+``rpy`` at another angle, a prismatic, floating or planar joint, a mimic joint or a closed loop
+is refused with an error that names the joint.
+
+**Untrusted input.** The XML is parsed by ``defusedxml`` (no entity expansion, no external
+entities or DTDs: a "billion laughs" file is refused, not expanded), the file must be under
+``MAX_BYTES`` and hold at most ``MAX_ELEMENTS`` links and joints, and every number goes through
+:func:`irb140.robot.exact` (text never reaches ``sympify``). No other file is read.
+
+**Out.** :func:`to_urdf` writes a robot as one URDF link per DH frame and one joint per DH row:
+the row's fixed part as the joint's ``origin``, the axis ``0 0 1``, the centre of mass and inertia
+as the link's ``inertial``, the robot's ranges and speeds as ``limit`` and a drive train's
+friction as ``dynamics``. Reading it back gives the same dynamics.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Sequence
+from xml.sax.saxutils import escape
+
+import numpy as np
+import sympy as sp
+from defusedxml import ElementTree
+from defusedxml.common import DefusedXmlException
+
+from . import __version__
+from .drives import check_drive_train
+from .files import atomic_open
+from .robot import exact, Robot, robot_from_rows, to_modified
+
+MAX_BYTES = 5_000_000  # a URDF of an arm is tens of kB; its meshes are separate files
+MAX_ELEMENTS = 1000  # links and joints, each
+MOVING = ("revolute", "continuous")
+REFUSED = {"prismatic": "a prismatic joint (not supported yet)", "floating": "a floating joint (a free base)",
+           "planar": "a planar joint", "mimic": "a mimic joint (it follows another joint)"}
+
+
+class UrdfError(ValueError):
+    """A URDF that cannot be read as a serial arm; the message names the file, joint or link and the fix.
+
+    A ``ValueError``; nothing is built when it is raised.
+
+    Examples
+    --------
+    >>> robot_from_urdf(PENDULUM.replace('type="revolute"', 'type="prismatic"'), tip="rod")
+    Traceback (most recent call last):
+    ...
+    irb140.urdf.UrdfError: joint 'swing': a prismatic joint (not supported yet) on the chain from 'base' to 'rod'; this version reads arms of revolute and continuous joints (joints off the chain are held at zero)
+    """
+
+
+@dataclass(frozen=True)
+class UrdfJoint:
+    """One ``<joint>`` of a URDF, checked and exact (:func:`read_urdf`).
+
+    Parameters
+    ----------
+    name, kind : str
+        Its name and type (``revolute``, ``continuous``, ``fixed``; ``prismatic``, ``floating``,
+        ``planar`` and ``mimic`` are read but refused on an arm's chain).
+    parent, child : str
+        The links it joins.
+    xyz : tuple of sympy.Expr
+        Its origin's translation (m), the file's decimals as rationals.
+    rpy : tuple of sympy.Expr
+        Its origin's roll, pitch, yaw (rad), multiples of pi/12.
+    axis : tuple of sympy.Expr
+        Its axis in its frame, a unit coordinate axis for moving joints.
+    lower, upper, velocity, effort : float or None
+        Its ``limit`` (rad, rad/s, N m); None where the file gives none.
+
+    Examples
+    --------
+    >>> read_urdf(PENDULUM)[2][0].rpy
+    (pi/2, 0, 0)
+    """
+
+    name: str
+    kind: str
+    parent: str
+    child: str
+    xyz: tuple
+    rpy: tuple
+    axis: tuple
+    lower: float | None
+    upper: float | None
+    velocity: float | None
+    effort: float | None
+
+
+@dataclass(frozen=True)
+class UrdfLink:
+    """One ``<link>``'s ``inertial``, in the link's frame (the inertial's own rotation applied), exact.
+
+    Parameters
+    ----------
+    name : str
+        The link's name.
+    mass : sympy.Expr
+        Its mass (kg).
+    com : tuple of sympy.Expr
+        Its centre of mass (m).
+    inertia : sympy.Matrix
+        Its inertia about the centre of mass (kg m^2).
+
+    Examples
+    --------
+    >>> read_urdf(PENDULUM)[1]["rod"].com
+    (1/2, 0, 0)
+    """
+
+    name: str
+    mass: sp.Expr
+    com: tuple
+    inertia: sp.Matrix
+
+
+def _number(text: str | None, where: str, default: str | None = None) -> sp.Expr:
+    if text is None:
+        if default is None:
+            raise UrdfError(f"{where}: missing; give a number")
+        text = default
+    try:
+        return exact(text.strip(), where)
+    except ValueError as error:
+        raise UrdfError(str(error)) from None
+
+
+def _angle_of(text: str, where: str) -> sp.Expr:
+    """An angle of the file as an exact multiple of pi/12, recognised at the precision the file
+    prints it: ``1.57079632679`` (within 5e-12) or ``1.5708`` is pi/2. A quarter turn needs 3
+    significant digits (``1.57``), another multiple of 15 degrees 6 (``0.785398`` for pi/4), so
+    that a ``0.5`` or ``1.6`` the author meant is not read as pi/6 or pi/2; any other angle is refused."""
+    value = float(_number(text, where))
+    if value == 0:
+        return sp.Integer(0)
+    mantissa = text.strip().lower().split("e")[0].lstrip("+-")
+    decimals = len(mantissa.split(".")[1]) if "." in mantissa else 0
+    digits = len(mantissa.replace(".", "").lstrip("0"))
+    twelfths = round(value / (math.pi / 12))
+    close = abs(value - twelfths * math.pi / 12) <= 0.5 * 10.0 ** -decimals + 1e-15 * abs(value)
+    if not (close and digits >= (3 if twelfths % 6 == 0 else 6)):
+        raise UrdfError(f"{where}: {text.strip()} rad is not a multiple of pi/12 at the precision written; this "
+                        "version reads frames turned by multiples of 15 degrees (pi/2 for the canonical model)")
+    return sp.pi * sp.Rational(twelfths, 12)
+
+
+def _triple(text: str | None, where: str, default: str) -> list[str]:
+    parts = (text if text is not None else default).split()
+    if len(parts) != 3:
+        raise UrdfError(f"{where}: expected 3 numbers, got {text!r}")
+    return parts
+
+
+def _rotation(rpy: Sequence[sp.Expr]) -> sp.Matrix:
+    """R = Rz(yaw) Ry(pitch) Rx(roll), the URDF convention, exactly."""
+    roll, pitch, yaw = rpy
+    return sp.rot_axis3(-yaw) * sp.rot_axis2(-pitch) * sp.rot_axis1(-roll)  # SymPy's rot_axis are passive
+
+
+def _transform(xyz: Sequence[sp.Expr], rpy: Sequence[sp.Expr]) -> sp.Matrix:
+    T = sp.eye(4)
+    T[:3, :3] = _rotation(rpy)
+    T[:3, 3] = sp.Matrix(xyz)
+    return T
+
+
+def _origin(element, where: str) -> tuple[tuple, tuple]:
+    origin = element.find("origin")
+    xyz = _triple(None if origin is None else origin.get("xyz"), f"{where} origin xyz", "0 0 0")
+    rpy = _triple(None if origin is None else origin.get("rpy"), f"{where} origin rpy", "0 0 0")
+    return (tuple(_number(v, f"{where} origin xyz[{k}]") for k, v in enumerate(xyz)),
+            tuple(_angle_of(v, f"{where} origin rpy[{k}]") for k, v in enumerate(rpy)))
+
+
+def _link(element) -> UrdfLink:
+    name = element.get("name")
+    inertial = element.find("inertial")
+    if inertial is None:
+        return UrdfLink(name, sp.Integer(0), (0, 0, 0), sp.zeros(3, 3))
+    where = f"link {name!r} inertial"
+    mass_element = inertial.find("mass")
+    mass = _number(None if mass_element is None else mass_element.get("value"), f"{where} mass")
+    if mass < 0:
+        raise UrdfError(f"{where} mass: {mass} kg is negative; give the link's mass (>= 0)")
+    xyz, rpy = _origin(inertial, where)
+    tensor = inertial.find("inertia")
+    entries = {key: _number(None if tensor is None else tensor.get(key), f"{where} inertia {key}", "0")
+               for key in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
+    I = sp.Matrix([[entries["ixx"], entries["ixy"], entries["ixz"]], [entries["ixy"], entries["iyy"], entries["iyz"]],
+                   [entries["ixz"], entries["iyz"], entries["izz"]]])
+    R = _rotation(rpy)
+    return UrdfLink(name, mass, xyz, R * I * R.T)
+
+
+def _joint(element) -> UrdfJoint:
+    name, kind = element.get("name"), element.get("type")
+    where = f"joint {name!r}"
+    if kind not in MOVING + ("fixed",) + tuple(REFUSED):
+        raise UrdfError(f"{where}: type {kind!r} is not a URDF joint type (revolute, continuous, prismatic, fixed, "
+                        "floating, planar)")
+    if element.find("mimic") is not None:
+        kind = "mimic"  # refused on the arm's chain; held at zero off it
+    parent, child = element.find("parent"), element.find("child")
+    if parent is None or child is None or not parent.get("link") or not child.get("link"):
+        raise UrdfError(f"{where}: needs <parent link=...> and <child link=...>")
+    xyz, rpy = _origin(element, where)
+    axis_element = element.find("axis")
+    axis = tuple(_number(v, f"{where} axis[{k}]") for k, v in enumerate(
+        _triple(None if axis_element is None else axis_element.get("xyz"), f"{where} axis", "1 0 0")))
+    if kind in MOVING:
+        nonzero = [k for k, v in enumerate(axis) if v != 0]
+        if len(nonzero) != 1:
+            raise UrdfError(f"{where}: axis {' '.join(map(str, axis))} is not along x, y or z; this version reads "
+                            "joints whose axes are coordinate axes of their frames")
+        axis = tuple(sp.sign(v) for v in axis)  # a unit vector, whatever length the file wrote
+    limit = element.find("limit")
+    values = {}
+    for key in ("lower", "upper", "velocity", "effort"):
+        text = None if limit is None else limit.get(key)
+        values[key] = None if text is None else float(_number(text, f"{where} limit {key}"))
+    if kind == "continuous":
+        values["lower"] = values["upper"] = None
+    return UrdfJoint(name, kind, parent.get("link"), child.get("link"), xyz, rpy, axis, **values)
+
+
+def read_urdf(source: str | os.PathLike) -> tuple[str, dict[str, UrdfLink], list[UrdfJoint]]:
+    """The robot name, links and joints of a URDF, checked (module text: untrusted input).
+
+    Parameters
+    ----------
+    source : str or path
+        A file's path, or the URDF text itself (text that starts with ``<``).
+
+    Returns
+    -------
+    (str, dict of str to UrdfLink, list of UrdfJoint, tuple or None)
+        The name, the links, the joints, and the gravity an ``<irb140 gravity=...>`` element states.
+
+    Raises
+    ------
+    UrdfError
+        Naming the file, link or joint: too large, not XML, entities, a missing or bad field.
+
+    Examples
+    --------
+    >>> name, links, joints, gravity = read_urdf(PENDULUM)
+    >>> name, sorted(links), [joint.kind for joint in joints]
+    ('pendulum', ['base', 'rod'], ['revolute'])
+    """
+    if isinstance(source, str) and source.lstrip().startswith("<"):
+        text, label = source, "URDF text"
+    else:
+        path = Path(source)
+        if not path.is_file():
+            raise UrdfError(f"{path}: no such file; give the path of a .urdf file, or its text")
+        if path.stat().st_size > MAX_BYTES:
+            raise UrdfError(f"{path}: {path.stat().st_size} bytes, more than the {MAX_BYTES} a robot description needs")
+        text, label = path.read_text(errors="replace"), str(path)
+    if len(text.encode()) > MAX_BYTES:
+        raise UrdfError(f"{label}: more than {MAX_BYTES} bytes, more than a robot description needs")
+    try:
+        root = ElementTree.fromstring(text, forbid_dtd=True)
+    except DefusedXmlException as error:
+        raise UrdfError(f"{label}: refused ({type(error).__name__}): a URDF needs no DTD or entities") from None
+    except ElementTree.ParseError as error:
+        raise UrdfError(f"{label}: not well-formed XML ({error})") from None
+    if root.tag != "robot":
+        raise UrdfError(f"{label}: the root element is <{root.tag}>, not <robot>")
+    link_elements, joint_elements = root.findall("link"), root.findall("joint")
+    if len(link_elements) > MAX_ELEMENTS or len(joint_elements) > MAX_ELEMENTS:
+        raise UrdfError(f"{label}: {len(link_elements)} links and {len(joint_elements)} joints; at most {MAX_ELEMENTS} each")
+    links = {}
+    for element in link_elements:
+        if not element.get("name"):
+            raise UrdfError(f"{label}: a <link> without a name")
+        if element.get("name") in links:
+            raise UrdfError(f"{label}: link {element.get('name')!r} is defined twice")
+        links[element.get("name")] = _link(element)
+    joints = [_joint(element) for element in joint_elements]
+    for joint in joints:
+        for end in (joint.parent, joint.child):
+            if end not in links:
+                raise UrdfError(f"joint {joint.name!r}: link {end!r} is not defined in the file")
+    children = {}
+    for joint in joints:
+        if joint.child in children:
+            raise UrdfError(f"link {joint.child!r} is the child of two joints ({children[joint.child]!r}, {joint.name!r}): "
+                            "a closed loop, which URDF cannot describe; this reader follows trees only")
+        children[joint.child] = joint.name
+    stated = root.find("irb140")
+    gravity = None
+    if stated is not None and stated.get("gravity") is not None:
+        gravity = tuple(_number(v, f"<irb140 gravity>[{k}]") for k, v in enumerate(
+            _triple(stated.get("gravity"), "<irb140 gravity>", "0 0 -9.81")))
+    return root.get("name") or "URDF robot", links, joints, gravity
+
+
+def _chain(links: dict, joints: list[UrdfJoint], base: str | None, tip: str | None) -> tuple[str, list[UrdfJoint]]:
+    """The base link and the joints from it to ``tip``, in order."""
+    by_child = {joint.child: joint for joint in joints}
+    roots = [name for name in links if name not in by_child]
+    if base is None:
+        if len(roots) != 1:
+            raise UrdfError(f"{len(roots)} links are no joint's child ({roots[:4]}); name the base link with base=")
+        base = roots[0]
+    for name, what in ((base, "base"), (tip, "tip")):
+        if name is not None and name not in links:
+            raise UrdfError(f"{what}: no link {name!r} in the file; its links are {sorted(links)[:8]}...")
+    if tip is None:
+        tip = _default_tip(base, joints)
+    path, link = [], tip
+    while link != base:
+        if link not in by_child:
+            raise UrdfError(f"tip: link {tip!r} does not hang below base {base!r}; pick links of one chain")
+        path.append(by_child[link])
+        link = by_child[link].parent
+    path.reverse()
+    for joint in path:
+        if joint.kind in REFUSED:
+            raise UrdfError(f"joint {joint.name!r}: {REFUSED[joint.kind]} on the chain from {base!r} to {tip!r}; this "
+                            "version reads arms of revolute and continuous joints (joints off the chain are held at zero)")
+    if not any(joint.kind in MOVING for joint in path):
+        refused = [j for j in joints if j.kind in REFUSED]
+        hint = f" (joint {refused[0].name!r} is {REFUSED[refused[0].kind]}, which this version does not read)" if refused else ""
+        raise UrdfError(f"no revolute or continuous joint between {base!r} and {tip!r}; nothing moves{hint}")
+    return base, path
+
+
+def _default_tip(base: str, joints: list[UrdfJoint]) -> str:
+    """The link after the last moving joint of the only chain of moving joints below ``base``."""
+    below: dict[str, list[UrdfJoint]] = {}
+    for joint in joints:
+        below.setdefault(joint.parent, []).append(joint)
+
+    def moves(link: str) -> bool:
+        return any(j.kind in MOVING or moves(j.child) for j in below.get(link, []))
+
+    link, tip = base, None
+    while True:
+        onward = [j for j in below.get(link, []) if j.kind in MOVING or moves(j.child)]
+        if not onward:
+            return tip or link
+        if len(onward) > 1:
+            raise UrdfError(f"the tree branches at link {link!r} ({', '.join(j.name for j in onward)}); name the "
+                            "last link of the arm with tip=")
+        joint = onward[0]
+        link = joint.child
+        if joint.kind in MOVING:
+            tip = link
+
+
+def _poses(base: str, joints: list[UrdfJoint]) -> dict[str, sp.Matrix]:
+    """Every link's pose in the base link's frame at q = 0 (links above the base are left out)."""
+    below: dict[str, list[UrdfJoint]] = {}
+    for joint in joints:
+        below.setdefault(joint.parent, []).append(joint)
+    poses, stack = {base: sp.eye(4)}, [base]
+    while stack:
+        parent = stack.pop()
+        for joint in below.get(parent, []):
+            poses[joint.child] = poses[parent] * _transform(joint.xyz, joint.rpy)
+            stack.append(joint.child)
+    return poses
+
+
+def _bodies(links: dict, joints: list[UrdfJoint], chain: list[UrdfJoint], poses: dict) -> list[tuple]:
+    """Per moving joint of the chain, the rigid body it turns: (mass, centre of mass, inertia about
+    it), in base axes at q = 0: its child link and all that hangs on it up to the next chain joint."""
+    moving = [joint for joint in chain if joint.kind in MOVING]
+    starts = {joint.name for joint in moving}
+    below: dict[str, list[UrdfJoint]] = {}
+    for joint in joints:
+        below.setdefault(joint.parent, []).append(joint)
+    bodies = []
+    for joint in moving:
+        members, stack = [], [joint.child]
+        while stack:
+            link = stack.pop()
+            members.append(links[link])
+            stack.extend(j.child for j in below.get(link, []) if j.name not in starts)
+        mass = sum((m.mass for m in members), sp.Integer(0))
+        centres = [poses[m.name][:3, :3] * sp.Matrix(m.com) + poses[m.name][:3, 3] for m in members]
+        centre = (sum((m.mass * c for m, c in zip(members, centres)), sp.zeros(3, 1)) / mass) if mass != 0 else sp.zeros(3, 1)
+        inertia = sp.zeros(3, 3)
+        for member, c in zip(members, centres):
+            R, d = poses[member.name][:3, :3], c - centre
+            inertia += R * member.inertia * R.T + member.mass * ((d.T * d)[0] * sp.eye(3) - d * d.T)
+        bodies.append((mass, centre, inertia))
+    return bodies
+
+
+def _angle(frm: sp.Matrix, to: sp.Matrix, about: sp.Matrix) -> sp.Expr:
+    """The angle that turns unit vector ``frm`` into ``to`` about ``about`` (both perpendicular to it)."""
+    return sp.simplify(sp.atan2(sp.simplify(frm.cross(to).dot(about)), sp.simplify(frm.dot(to))))
+
+
+def _unit(v: sp.Matrix) -> sp.Matrix:
+    return v / sp.sqrt(v.dot(v))
+
+
+def _perpendicular(u: sp.Matrix) -> sp.Matrix:
+    """A coordinate axis perpendicular to the unit vector ``u``."""
+    for axis in (sp.Matrix([1, 0, 0]), sp.Matrix([0, 1, 0]), sp.Matrix([0, 0, 1])):
+        if u.dot(axis) == 0:
+            return axis
+    return _unit(u.cross(sp.Matrix([1, 0, 0])))
+
+
+def _modified_dh(axes: list[tuple[sp.Matrix, sp.Matrix]]) -> tuple[list[tuple], list[sp.Matrix], sp.Matrix]:
+    """Modified DH rows (a_{i-1}, d_i, alpha_{i-1}, theta_i offset) of joint axes given as (point,
+    unit direction) in the base frame at q = 0 (Craig's construction: x_i along the common normal of
+    axes i and i+1), the DH frames' poses, and frame 0's pose in the base frame."""
+    n = len(axes)
+    origins, xs = [None] * n, [None] * n
+    # frame 0: the base frame where a DH row reaches joint 1 from it, else joint 1's frame at q = 0
+    x0, o0 = sp.Matrix([1, 0, 0]), sp.zeros(3, 1)
+    p1, u1 = axes[0]
+    reachable = u1.dot(x0) == 0 and sp.simplify((p1 - o0).dot(x0.cross(u1))) == 0
+    foot = o0 + (p1 - o0).dot(x0) * x0 if reachable else p1  # where x_0 meets axis 1
+    for i in range(n):
+        p, u = axes[i]
+        if i == n - 1:
+            origins[i] = foot
+            xs[i] = xs[i - 1] if i > 0 else (x0 if reachable else _perpendicular(u))
+            break
+        q, w = axes[i + 1]
+        normal = u.cross(w)
+        d = q - p
+        if normal != sp.zeros(3, 1):  # skew or intersecting axes
+            x = _unit(normal)
+            uw = u.dot(w)
+            t = sp.simplify((d.dot(u) - d.dot(w) * uw) / (1 - uw ** 2))
+            origins[i] = p + t * u
+            a = sp.simplify((q - origins[i]).dot(x))
+            xs[i] = -x if a.is_negative else x
+        else:  # parallel: the normal through where the previous x meets this axis (d_i = 0)
+            origins[i] = foot
+            across = (q - foot) - (q - foot).dot(u) * u
+            if across == sp.zeros(3, 1):
+                xs[i] = xs[i - 1] if i > 0 else (x0 if reachable else _perpendicular(u))
+            else:
+                xs[i] = _unit(across)
+        a = sp.simplify((q - origins[i]).dot(xs[i]))
+        foot = origins[i] + a * xs[i]
+    frames = []
+    for i in range(n):
+        z = axes[i][1]
+        F = sp.eye(4)
+        F[:3, 0], F[:3, 1], F[:3, 2], F[:3, 3] = xs[i], z.cross(xs[i]), z, origins[i]
+        frames.append(F)
+    if reachable:
+        frame0 = sp.eye(4)
+    else:
+        frame0 = frames[0]
+    rows = []
+    previous = frame0
+    for i in range(n):
+        z_prev, x_prev, o_prev = previous[:3, 2], previous[:3, 0], previous[:3, 3]
+        z, x, o = frames[i][:3, 2], frames[i][:3, 0], frames[i][:3, 3]
+        alpha = _angle(z_prev, z, x_prev)
+        a = sp.simplify((o - o_prev).dot(x_prev))
+        foot_i = o_prev + a * x_prev
+        d = sp.simplify((o - foot_i).dot(z))
+        theta = _angle(x_prev, x, z)
+        rows.append((a, d, alpha, theta))
+        previous = frames[i]
+    return rows, frames, frame0
+
+
+def robot_from_urdf(source: str | os.PathLike, base: str | None = None, tip: str | None = None,
+                    gravity: Sequence[Any] | None = None, name: str | None = None, physical: bool = True) -> Robot:
+    """The serial arm of a URDF from ``base`` to ``tip`` as an exact robot in modified DH (module text).
+
+    Parameters
+    ----------
+    source : str or path
+        A URDF file, or its text.
+    base : str, optional
+        The link the arm stands on (default the tree's root).
+    tip : str, optional
+        The arm's last link (default: after the last joint of the only chain of moving joints).
+    gravity : 3-vector, optional
+        In the URDF's base link frame (m/s^2); default the file's ``<irb140 gravity=...>`` (which
+        :func:`to_urdf` writes), else 0 0 -9.81.
+    name : str, optional
+        Default the URDF's robot name.
+    physical : bool
+        False loads inertias no real body has, with a warning (as :func:`irb140.robot.robot_from_rows`).
+
+    Returns
+    -------
+    Robot
+        ``convention="modified"``; the joint angles are the URDF's (q = 0 is the URDF's zero pose,
+        positive q turns about the URDF's axis); ranges, speeds and torques from the ``limit``
+        elements (a velocity or effort of 0, URDF's "unknown", is left out).
+
+    Raises
+    ------
+    UrdfError
+        Naming the joint or link: see :func:`read_urdf`, and prismatic, floating, planar or mimic
+        joints, axes or frames not along the coordinate axes, a base or tip not in one chain.
+
+    Examples
+    --------
+    >>> pendulum = robot_from_urdf(PENDULUM)
+    >>> pendulum.dof, pendulum.links[0].mass, pendulum.links[0].com
+    (1, 2, (1/2, 0, 0))
+    """
+    robot_name, links, joints, stated_gravity = read_urdf(source)
+    gravity = gravity if gravity is not None else (stated_gravity or (0, 0, "-9.81"))
+    base, chain = _chain(links, joints, base, tip)
+    poses = _poses(base, joints)
+    moving = [joint for joint in chain if joint.kind in MOVING]
+    axes = []
+    for joint in moving:
+        frame = poses[joint.parent] * _transform(joint.xyz, joint.rpy)
+        axes.append((frame[:3, 3], frame[:3, :3] * sp.Matrix(joint.axis)))
+    rows, frames, frame0 = _modified_dh(axes)
+    for i, (frame, row) in enumerate(zip(frames, rows)):  # the rows must rebuild the frames exactly
+        rebuilt = (frames[i - 1] if i else frame0) * _modified_dh_transform(*row)
+        if sp.simplify(rebuilt - frame) != sp.zeros(4, 4):
+            raise UrdfError(f"joint {moving[i].name!r}: the DH rewriting does not reproduce its frame; please report this")
+    coms, inertias, masses = [], [], []
+    for (mass, centre, inertia), frame in zip(_bodies(links, joints, chain, poses), frames):
+        R, o = frame[:3, :3], frame[:3, 3]
+        coms.append(tuple(_rational(x) for x in R.T * (centre - o)))
+        inertias.append([[_rational(x) for x in row] for row in (R.T * inertia * R).tolist()])
+        masses.append(mass)
+    g = frame0[:3, :3].T * sp.Matrix([exact(v, f"gravity[{k}]") for k, v in enumerate(gravity)])
+    limits = [(j.lower, j.upper) for j in moving]
+    speeds = [j.velocity for j in moving]
+    efforts = [j.effort for j in moving]
+    try:
+        return robot_from_rows(name or robot_name, rows, masses, coms, inertias, list(g), convention="modified",
+                               physical=physical,
+                               joint_limits=limits if all(None not in pair for pair in limits) else None,
+                               speed_limits=speeds if all(v is not None and v > 0 for v in speeds) else None,
+                               effort_limits=efforts if all(v is not None and v > 0 for v in efforts) else None)
+    except ValueError as error:
+        raise UrdfError(f"{name or robot_name}: {error}") from None
+
+
+def _rational(value: sp.Expr) -> sp.Expr:
+    """A mass property as a rational: exact where it is one; a body merged across a fixed joint
+    turned by pi/4 has irrational entries (sqrt(2)/2), kept to double precision (their float's
+    decimal text), which the canonical form's rational coefficients need."""
+    value = value if value.is_Rational else sp.simplify(value)
+    return value if value.is_Rational else sp.Rational(repr(float(value)))
+
+
+def _modified_dh_transform(a, d, alpha, theta) -> sp.Matrix:
+    """Rx(alpha) Tx(a) Rz(theta) Tz(d), exactly."""
+    Rx, Rz = sp.eye(4), sp.eye(4)
+    Rx[1:3, 1:3] = sp.Matrix([[sp.cos(alpha), -sp.sin(alpha)], [sp.sin(alpha), sp.cos(alpha)]])
+    Rz[0:2, 0:2] = sp.Matrix([[sp.cos(theta), -sp.sin(theta)], [sp.sin(theta), sp.cos(theta)]])
+    Tx, Tz = sp.eye(4), sp.eye(4)
+    Tx[0, 3], Tz[2, 3] = a, d
+    return Rx * Tx * Rz * Tz
+
+
+PENDULUM = """<robot name="pendulum">
+  <link name="base"/>
+  <joint name="swing" type="revolute">
+    <parent link="base"/><child link="rod"/>
+    <origin xyz="0 0 1" rpy="1.5707963268 0 0"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" velocity="2" effort="50"/>
+  </joint>
+  <link name="rod">
+    <inertial><mass value="2"/><origin xyz="0.5 0 0"/>
+      <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.17" iyz="0" izz="0.17"/></inertial>
+  </link>
+</robot>
+"""
+
+
+def _decimal(value: sp.Expr) -> str:
+    """An exact number as URDF text: its exact decimal where it has one (89159/1000000 -> 0.089159),
+    else the nearest double's shortest text."""
+    value = sp.nsimplify(value) if not value.is_Rational else value
+    if value.is_Rational:
+        p, q = int(value.p), int(value.q)
+        twos = fives = 0
+        while q % 2 == 0:
+            q, twos = q // 2, twos + 1
+        while q % 5 == 0:
+            q, fives = q // 5, fives + 1
+        if q == 1:
+            digits = max(twos, fives)
+            scaled = abs(p) * 10 ** digits // int(value.q)
+            text = str(scaled).rjust(digits + 1, "0")
+            text = (text[:-digits] + "." + text[-digits:]).rstrip("0").rstrip(".") if digits else text
+            return ("-" if p < 0 else "") + text
+    return repr(float(value))
+
+
+def _rpy(R: sp.Matrix) -> tuple[float, float, float]:
+    """URDF's (roll, pitch, yaw) of a rotation, R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    R = np.array(R.evalf(30).tolist(), dtype=float)
+    if abs(R[2, 0]) < 1 - 1e-12:
+        return math.atan2(R[2, 1], R[2, 2]), -math.asin(R[2, 0]), math.atan2(R[1, 0], R[0, 0])
+    pitch = -math.copysign(math.pi / 2, R[2, 0])  # gimbal lock: roll and yaw turn about one axis
+    return 0.0, pitch, math.atan2(-R[0, 1], R[1, 1])
+
+
+def _limit_attributes(robot: Robot, joint: int) -> list[str]:
+    """A joint's ``limit`` attributes; URDF requires effort and velocity, 0 standing for unknown."""
+    attributes = []
+    if robot.joint_limits is not None:
+        low, high = robot.joint_limits[joint]
+        attributes += [f'lower="{low!r}"', f'upper="{high!r}"']
+    for name, values in (("velocity", robot.speed_limits), ("effort", robot.effort_limits)):
+        attributes.append(f'{name}="{values[joint]!r}"' if values is not None else f'{name}="0"')
+    return attributes
+
+
+def to_urdf(robot: Robot, path: str | os.PathLike | None = None, drives: Any = None) -> str:
+    """The robot as URDF (module text): one link per DH frame, one revolute joint per row.
+
+    A classic-DH robot is written in its modified form (:func:`irb140.robot.to_modified`: the same
+    dynamics). Ranges, speeds and torques go to ``limit`` (0 where unknown, since URDF requires
+    effort and velocity; a robot without ranges gets ``continuous`` joints); a drive train's
+    friction to ``dynamics`` (``damping`` = F_v, ``friction`` = F_c). URDF has no field for the reflected rotor inertia N^2 I_m: it is written as a comment, and reading
+    the file back gives the rigid-body robot.
+
+    Parameters
+    ----------
+    robot : Robot
+        A numeric robot.
+    path : path, optional
+        Also write the file there (atomically).
+    drives : DriveTrain, optional
+        Friction to write.
+
+    Returns
+    -------
+    str
+        The URDF text.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> text = to_urdf(planar_2link())
+    >>> back = robot_from_urdf(text)
+    >>> [link.mass for link in back.links], back.gravity
+    ([1, 1], (0, -981/100, 0))
+    """
+    if robot.is_symbolic:
+        raise ValueError(f"robot {robot.name!r} has symbolic parameters; URDF needs numbers: substitute them first")
+    if drives is not None:
+        drives = check_drive_train(drives, robot.dof, f"robot {robot.name!r}")
+    modified = robot if robot.convention == "modified" else to_modified(robot)
+    lines = ['<?xml version="1.0"?>', f"<!-- {robot.name}, written by irb140 {__version__} (modified DH frames); "
+             f"gravity in the base frame: {' '.join(_decimal(g) for g in robot.gravity)} m/s^2 -->",
+             f'<robot name="{escape(robot.name, {chr(34): "&quot;"})}">', '  <link name="base"/>']
+    lines.append(f'  <irb140 gravity="{" ".join(_decimal(g) for g in robot.gravity)}"/>  '
+                 "<!-- URDF has no gravity; other readers ignore this element and assume 0 0 -9.81 -->")
+    parent = "base"
+    for i, link in enumerate(modified.links, start=1):
+        R = sp.rot_axis1(-link.alpha) * sp.rot_axis3(-link.theta_offset)  # Rx(alpha) Rz(offset), active
+        xyz = (link.a, -sp.sin(link.alpha) * link.d, sp.cos(link.alpha) * link.d)
+        kind = "revolute" if robot.joint_limits is not None else "continuous"
+        lines += [f'  <joint name="joint{i}" type="{kind}">', f'    <parent link="{parent}"/>',
+                  f'    <child link="link{i}"/>',
+                  f'    <origin xyz="{" ".join(_decimal(x) for x in xyz)}" rpy="{" ".join(repr(a + 0.0) for a in _rpy(R))}"/>',
+                  '    <axis xyz="0 0 1"/>']
+        if robot.joint_limits is not None or robot.speed_limits is not None or robot.effort_limits is not None:
+            lines.append("    <limit " + " ".join(_limit_attributes(robot, i - 1)) + "/>")
+        if drives is not None:
+            drive = drives.drives[i - 1]
+            lines.append(f'    <dynamics damping="{drive.viscous!r}" friction="{drive.coulomb!r}"/>'
+                         f"  <!-- reflected rotor inertia N^2 I_m = {drive.reflected_inertia!r} kg m^2 -->")
+        I = link.inertia
+        lines += ["  </joint>", f'  <link name="link{i}">', "    <inertial>",
+                  f'      <origin xyz="{" ".join(_decimal(x) for x in link.com)}" rpy="0 0 0"/>',
+                  f'      <mass value="{_decimal(link.mass)}"/>',
+                  f'      <inertia ixx="{_decimal(I[0][0])}" ixy="{_decimal(I[0][1])}" ixz="{_decimal(I[0][2])}" '
+                  f'iyy="{_decimal(I[1][1])}" iyz="{_decimal(I[1][2])}" izz="{_decimal(I[2][2])}"/>',
+                  "    </inertial>", "  </link>"]
+        parent = f"link{i}"
+    text = "\n".join(lines + ["</robot>", ""])
+    if path is not None:
+        with atomic_open(path) as handle:
+            handle.write(text)
+    return text
+
+
+__all__ = ["MAX_BYTES", "MAX_ELEMENTS", "PENDULUM", "read_urdf", "robot_from_urdf", "to_urdf", "UrdfError", "UrdfJoint",
+           "UrdfLink"]

@@ -1,0 +1,198 @@
+"""URDF in and out: closed forms of hand-written arms, exact round trips of every catalogue robot,
+and untrusted files refused with errors that name the joint or link (the oracle checks against
+Pinocchio on robots no one here wrote: tests/test_urdf_oracle.py)."""
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from irb140.arms import arte, datasheet, gazebo_irb140, panda, paper, planar_2link, rtb_irb140
+from irb140.derivation import derive
+from irb140.drives import drive_train
+from irb140.robot import payload, robot_from_rows, with_payload
+from irb140.rnea import rnea
+from irb140.urdf import MAX_BYTES, PENDULUM, read_urdf, robot_from_urdf, to_urdf, UrdfError
+from irb140.verify import differing_entries
+
+
+def link(name, mass="0", xyz="0 0 0", rpy="0 0 0", inertia=(0, 0, 0, 0, 0, 0)):
+    ixx, ixy, ixz, iyy, iyz, izz = inertia
+    return (f'<link name="{name}"><inertial><origin xyz="{xyz}" rpy="{rpy}"/><mass value="{mass}"/>'
+            f'<inertia ixx="{ixx}" ixy="{ixy}" ixz="{ixz}" iyy="{iyy}" iyz="{iyz}" izz="{izz}"/></inertial></link>')
+
+
+def joint(name, parent, child, kind="revolute", xyz="0 0 0", rpy="0 0 0", axis="0 0 1", extra=""):
+    return (f'<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
+            f'<origin xyz="{xyz}" rpy="{rpy}"/><axis xyz="{axis}"/>{extra}</joint>')
+
+
+def urdf(*parts, name="arm"):
+    return f'<robot name="{name}">' + "".join(parts) + "</robot>"
+
+
+def test_a_pendulum_about_a_horizontal_axis_has_its_closed_form():
+    pendulum = robot_from_urdf(PENDULUM)
+    assert (pendulum.joint_limits, pendulum.speed_limits, pendulum.effort_limits) == (((-3.0, 3.0),), (2.0,), (50.0,))
+    back = robot_from_urdf(to_urdf(pendulum))
+    assert (back.joint_limits, back.speed_limits, back.effort_limits) == (((-3.0, 3.0),), (2.0,), (50.0,))
+    model = derive(pendulum)  # 2 kg at 0.5 m, I_zz 0.17 about its centre, axis horizontal
+    q = model.q[0]
+    assert sp.simplify(model.M[0, 0] - sp.Rational(67, 100)) == 0  # I + m l^2
+    assert sp.simplify(model.G[0] - sp.Rational(981, 100) * sp.cos(q)) == 0  # m g l cos q
+    assert model.Cqd[0] == 0
+
+
+def test_a_two_link_arm_written_as_urdf_is_the_dh_arm_it_describes():
+    # two parallel vertical axes 0.4 m apart (a SCARA's shoulder and elbow), the second turned by -pi/2 in its frame
+    text = urdf(link("base"), joint("shoulder", "base", "upper", xyz="0 0 0.3"),
+                link("upper", "3", xyz="0.2 0 0", inertia=(0.01, 0, 0, 0.05, 0, 0.05)),
+                joint("elbow", "upper", "fore", xyz="0.4 0 0", rpy="0 0 -1.5707963268"),
+                link("fore", "2", xyz="0 0.15 0", inertia=(0.02, 0, 0, 0.01, 0, 0.02)))
+    from_urdf = robot_from_urdf(text)
+    by_hand = robot_from_rows("scara by hand", [[0, "0.3", 0, 0], ["0.4", 0, 0, "-pi/2"]], [3, 2],
+                              [[0.2, 0, 0], [0, 0.15, 0]], [[0.01, 0.05, 0.05], [0.02, 0.01, 0.02]],
+                              convention="modified")
+    assert differing_entries(derive(from_urdf), derive(by_hand)) == []
+    assert derive(from_urdf).G == sp.zeros(2, 1)  # vertical axes: gravity does no work
+
+
+def test_off_chain_links_and_fixed_joints_are_merged_into_the_link_they_hang_on():
+    text = urdf(link("base"), joint("turn", "base", "arm"), link("arm", "1", xyz="1 0 0"),
+                joint("weld", "arm", "tool", kind="fixed", xyz="2 0 0", rpy="0 0 0.7853981633974483"),
+                link("tool", "1", inertia=(0.1, 0, 0, 0.2, 0, 0.3)),
+                joint("finger", "tool", "pad", kind="prismatic", xyz="0 0 0", axis="1 0 0",
+                      extra='<limit lower="0" upper="0.04" velocity="0.1" effort="20"/>'),
+                link("pad", "2"))
+    robot = robot_from_urdf(text)
+    [body] = robot.links
+    assert body.mass == 4 and body.com == (sp.Rational(7, 4), 0, 0)  # (1 * 1 + 3 * 2) / 4
+    # the tool's inertia turned by 45 degrees about z, at double precision: I_zz is kept exactly
+    assert float(body.inertia[0][1]) == pytest.approx(-0.05, abs=1e-15) and body.inertia[2][2].is_Rational
+    expected = 0.3 + 1 * 0.75**2 + 3 * 0.25**2 + 0  # about the merged centre of mass
+    assert float(body.inertia[2][2]) == pytest.approx(expected, rel=1e-15)
+
+
+@pytest.mark.parametrize("make, decimal", [(planar_2link, True), (paper, True), (datasheet, True),
+                                           (gazebo_irb140, True), (panda, True), (rtb_irb140, True),
+                                           (lambda: with_payload(datasheet(), payload(6, com=[0, 0, "0.1"])), False)])
+def test_every_catalogue_robot_comes_back_from_its_urdf_with_the_same_model(make, decimal):
+    robot = make()
+    back = robot_from_urdf(to_urdf(robot), physical=False)
+    assert back.dof == robot.dof and back.gravity == robot.gravity
+    assert back.joint_limits == robot.joint_limits and back.speed_limits == robot.speed_limits
+    assert back.effort_limits is None  # none of them states its drives' torques
+    if decimal and robot.dof <= 6:  # every number has a finite decimal: the canonical models are identical
+        assert differing_entries(derive(robot), derive(back)) == []
+    # a payload merged into link 6 has centres of mass in 13ths: written to double precision
+    rng = np.random.default_rng(0)
+    q, qd, qdd = rng.uniform(-2, 2, (3, robot.dof, 20))
+    reference = rnea(robot, q, qd, qdd)
+    assert np.abs(rnea(back, q, qd, qdd) - reference).max() <= 1e-12 * np.abs(reference).max()
+
+
+def test_arte_s_lumped_inertias_come_back_only_when_asked():
+    text = to_urdf(arte())
+    with pytest.raises(UrdfError, match="link 1 inertia: breaks the triangle inequality"):
+        robot_from_urdf(text)
+    with pytest.warns(UserWarning, match="unphysical"):
+        assert robot_from_urdf(text, physical=False).dof == 6
+
+
+def test_drives_go_out_as_damping_and_friction(tmp_path):
+    drives = drive_train(6, viscous=[4, 5, 3, 0.5, 0.4, 0.2], coulomb=2.0, gear_ratio=100, rotor_inertia=1e-4)
+    path = tmp_path / "irb140.urdf"
+    text = to_urdf(datasheet(), path, drives=drives)
+    assert path.read_text() == text
+    assert text.count('<dynamics damping="4.0" friction="2.0"/>') == 1 and "N^2 I_m = 1.0 kg m^2" in text
+    name, links, joints, gravity = read_urdf(path)
+    assert name == "IRB 140 (datasheet geometry)" and gravity == (0, 0, sp.Rational(-981, 100))
+    assert [j.lower for j in joints] == [low for low, _ in datasheet().joint_limits]
+
+
+PLANTED = '<!DOCTYPE robot [<!ENTITY a "aaaaaaaaaa"><!ENTITY b "&a;&a;&a;&a;&a;&a;&a;&a;&a;&a;">]>'
+
+
+@pytest.mark.parametrize("text, message", [
+    (PLANTED + urdf(link("base"), name="&b;"), "refused .*a URDF needs no DTD or entities"),
+    ('<!DOCTYPE robot SYSTEM "file:///etc/passwd">' + urdf(link("base")), "refused"),
+    ("<robot><link name='base'>", "not well-formed XML"),
+    ("<model/>", "root element is <model>, not <robot>"),
+    (urdf(link("base"), joint("j1", "base", "a", kind="prismatic"), link("a", "1")), "joint 'j1' is a prismatic joint"),
+    (urdf(link("base"), joint("j0", "base", "a"), link("a", "1"), joint("j1", "a", "b", kind="prismatic"),
+          link("b", "1")) .replace("</robot>", "</robot>"), None),
+    (urdf(link("base"), joint("j1", "base", "a", kind="floating"), link("a", "1")), "joint 'j1' is a floating joint"),
+    (urdf(link("base"), joint("j1", "base", "a", extra='<mimic joint="j0"/>'), link("a", "1")), "joint 'j1' is a mimic"),
+    (urdf(link("base"), joint("j1", "base", "a", kind="ball"), link("a", "1")), "joint 'j1': type 'ball' is not"),
+    (urdf(link("base"), joint("j1", "base", "a", axis="1 1 0"), link("a", "1")), "joint 'j1': axis 1 1 0 is not along"),
+    (urdf(link("base"), joint("j1", "base", "a", rpy="0.5 0 0"), link("a", "1")),
+     "joint 'j1' origin rpy\\[0\\]: 0.5 rad is not a multiple of pi/12"),
+    (urdf(link("base"), joint("j1", "base", "a", rpy="1.6 0 0"), link("a", "1")), "1.6 rad is not a multiple"),
+    (urdf(link("base"), joint("j1", "base", "a", xyz="0 0 abc"), link("a", "1")), "joint 'j1' origin xyz\\[2\\]"),
+    (urdf(link("base"), joint("j1", "base", "a", xyz="0 0"), link("a", "1")), "joint 'j1' origin xyz: expected 3"),
+    (urdf(link("base"), joint("j1", "base", "a"), link("a", "-1")), "link 'a' inertial mass: -1 kg is negative"),
+    (urdf(link("base"), joint("j1", "base", "ghost")), "joint 'j1': link 'ghost' is not defined"),
+    (urdf(link("base"), link("base")), "link 'base' is defined twice"),
+    (urdf(link("base"), link("other"), joint("j1", "base", "a"), joint("j2", "other", "a"), link("a", "1")),
+     "link 'a' is the child of two joints .*closed loop"),
+    (urdf(link("base"), joint("j1", "base", "a"), link("a", "1"), joint("j2", "base", "b"), link("b", "1")),
+     "the tree branches at link 'base' \\(j1, j2\\); name the last link of the arm with tip="),
+    (urdf(link("base"), joint("weld", "base", "a", kind="fixed"), link("a", "1")), "nothing moves"),
+])
+def test_bad_or_hostile_urdfs_are_refused_with_the_joint_or_link_named(text, message):
+    if message is None:  # a prismatic joint after the last revolute one: off the chain, held at zero
+        assert robot_from_urdf(text).links[0].mass == 2
+        with pytest.raises(UrdfError, match="joint 'j1': a prismatic joint \\(not supported yet\\) on the chain"):
+            robot_from_urdf(text, tip="b")
+        return
+    with pytest.raises(UrdfError, match=message):
+        robot_from_urdf(text)
+
+
+@pytest.mark.parametrize("text, value", [("1.57079632679", sp.pi / 2), ("1.5708", sp.pi / 2), ("-3.14159", -sp.pi),
+                                         ("0.7853981633974483", sp.pi / 4), ("0.785398", sp.pi / 4), ("0", 0)])
+def test_angles_are_multiples_of_pi_to_the_precision_the_file_prints(text, value):
+    name, links, joints, _ = read_urdf(urdf(link("base"), joint("j1", "base", "a", rpy=f"{text} 0 0"), link("a")))
+    assert joints[0].rpy[0] == value
+
+
+def test_sizes_are_bounded_and_only_the_named_file_is_read(tmp_path):
+    big = tmp_path / "big.urdf"
+    big.write_text(urdf(link("base")) + " " * MAX_BYTES)
+    with pytest.raises(UrdfError, match="more than the"):
+        robot_from_urdf(big)
+    with pytest.raises(UrdfError, match="no such file"):
+        robot_from_urdf(tmp_path / "missing.urdf")
+    many = urdf(*[link(f"l{k}") for k in range(1001)])
+    with pytest.raises(UrdfError, match="1001 links .* at most 1000"):
+        robot_from_urdf(many)
+
+
+def test_base_and_tip_pick_one_chain_of_a_tree():
+    text = urdf(link("base"), joint("j1", "base", "a"), link("a", "1", xyz="1 0 0"),
+                joint("j2", "a", "b", xyz="1 0 0"), link("b", "1", xyz="0.5 0 0"),
+                joint("j3", "a", "c", xyz="0 1 0", axis="1 0 0"), link("c", "2"))
+    assert robot_from_urdf(text, tip="b").dof == 2 and robot_from_urdf(text, tip="c").dof == 2
+    with pytest.raises(UrdfError, match="tip: no link 'd'"):
+        robot_from_urdf(text, tip="d")
+    with pytest.raises(UrdfError, match="tip: link 'a' does not hang below base 'b'"):
+        robot_from_urdf(text, base="b", tip="a")
+    # the branch not followed is held at zero: c (2 kg) rides on link a when the tip is b
+    assert robot_from_urdf(text, tip="b").links[0].mass == 3
+
+
+def test_the_rest_of_the_package_works_on_a_robot_read_from_urdf():
+    from irb140.lagrange import lagrange_model
+    from irb140.regressor import regressor
+    from irb140.viz import visual_parts
+    text = urdf(link("base"), joint("j1", "base", "a", xyz="0 0 0.4"), link("a", "2", xyz="0 0 0.1"),
+                joint("j2", "a", "b", xyz="0 0.1 0.2", rpy="1.5707963267948966 0 0"),
+                link("b", "1.5", xyz="0.3 0 0", inertia=(0.01, 0, 0, 0.02, 0, 0.02)),
+                joint("j3", "b", "c", xyz="0.5 0 0", axis="0 0 -1"), link("c", "0.5", xyz="0.1 0 0"))
+    robot = robot_from_urdf(text)
+    model = derive(robot)
+    assert differing_entries(lagrange_model(robot), model) == []  # the independent route agrees exactly
+    assert model.G[0] == 0  # joint 1 is vertical
+    assert regressor(robot).shape == (3, 30)
+    q, qd, qdd = np.random.default_rng(3).uniform(-2, 2, (3, 3))
+    np.testing.assert_allclose(model.numeric("c").tau(q, qd, qdd), rnea(robot, q, qd, qdd), atol=1e-12)
+    assert {part[2] for part in visual_parts(robot)} >= {"link", "joint", "tool"}

@@ -1,0 +1,79 @@
+"""Robots no one here wrote: the arms of `example-robot-data` read from their URDFs, derived in
+canonical form and checked against Pinocchio's own parse of the same files (both test-only
+oracles, installed by `make test` from requirements-oracles.txt); and every catalogue robot
+written as URDF, read by Pinocchio."""
+
+import importlib.metadata
+
+import numpy as np
+import pytest
+
+pin = pytest.importorskip("pinocchio", reason="Pinocchio (requirements-oracles.txt) is not installed")
+
+from irb140.arms import datasheet, gazebo_irb140, panda, paper, planar_2link  # noqa: E402
+from irb140.derivation import derive  # noqa: E402
+from irb140.robot import payload, with_payload  # noqa: E402
+from irb140.rnea import rnea  # noqa: E402
+from irb140.urdf import robot_from_urdf, to_urdf  # noqa: E402
+
+
+def robots_folder():
+    try:
+        return importlib.metadata.distribution("example-robot-data").locate_file(
+            "cmeel.prefix/share/example-robot-data/robots")
+    except importlib.metadata.PackageNotFoundError:
+        pytest.skip("example-robot-data (requirements-oracles.txt) is not installed")
+
+
+def peer_model(source, dof, text=False):
+    """Pinocchio's model of a URDF, the joints after the arm's first ``dof`` held at zero."""
+    model = pin.buildModelFromXML(source) if text else pin.buildModelFromUrdf(str(source))
+    if model.nq != dof:
+        model = pin.buildReducedModel(model, list(range(dof + 1, model.njoints)), pin.neutral(model))
+    return model
+
+
+def configuration(model, q):
+    """Pinocchio's configuration of joint angles q: (cos, sin) for a continuous joint."""
+    return np.concatenate([[np.cos(x), np.sin(x)] if model.joints[k + 1].nq == 2 else [x] for k, x in enumerate(q)])
+
+
+@pytest.mark.parametrize("path, tip", [("ur_description/urdf/ur3_robot.urdf", None),
+                                       ("ur_description/urdf/ur5_robot.urdf", None),
+                                       ("ur_description/urdf/ur10_robot.urdf", None),
+                                       ("panda_description/urdf/panda.urdf", "panda_link8")])
+def test_arms_from_example_robot_data_match_pinocchio(path, tip, rng):
+    source = robots_folder() / path
+    robot = robot_from_urdf(source, tip=tip)
+    model = derive(robot)  # canonical: the URDF's decimals as rationals, its pi/2 as pi/2
+    numeric = model.numeric()
+    peer = peer_model(source, robot.dof)
+    data = peer.createData()
+    worst = dict.fromkeys(("M", "Cqd", "G", "tau"), 0.0)
+    for _ in range(20):
+        q, qd, qdd = rng.uniform(-np.pi, np.pi, (3, robot.dof))
+        config = configuration(peer, q)
+        mass = pin.crba(peer, data, config)
+        gravity = pin.computeGeneralizedGravity(peer, data, config).copy()
+        theirs = {"M": np.triu(mass) + np.triu(mass, 1).T, "G": gravity,
+                  "Cqd": pin.nonLinearEffects(peer, data, config, qd) - gravity,
+                  "tau": pin.rnea(peer, data, config, qd, qdd)}
+        ours = {"M": numeric.M(q), "G": numeric.G(q), "Cqd": numeric.Cqd(q, qd), "tau": numeric.tau(q, qd, qdd)}
+        for key in worst:
+            worst[key] = max(worst[key], np.abs(ours[key] - theirs[key]).max() / np.abs(theirs[key]).max())
+    # the UR files print pi/2 as 1.57079632679 (5e-12 short): Pinocchio turns by that, we by pi/2
+    assert max(worst.values()) < 1e-9, worst
+    assert robot.joint_limits is not None and len(robot.speed_limits) == robot.dof
+
+
+@pytest.mark.parametrize("make", [planar_2link, paper, datasheet, gazebo_irb140, panda,
+                                  lambda: with_payload(datasheet(), payload(6, com=[0, 0, "0.1"]))])
+def test_every_catalogue_robot_written_as_urdf_is_the_same_robot_to_pinocchio(make, rng):
+    robot = make()
+    peer = peer_model(to_urdf(robot), robot.dof, text=True)
+    peer.gravity.linear = np.array([float(g) for g in robot.gravity])  # URDF has no gravity
+    data = peer.createData()
+    q, qd, qdd = rng.uniform(-2.0, 2.0, (3, robot.dof, 10))
+    ours = rnea(robot, q, qd, qdd)
+    theirs = np.stack([pin.rnea(peer, data, configuration(peer, q[:, k]), qd[:, k], qdd[:, k]) for k in range(10)], 1)
+    assert np.abs(ours - theirs).max() <= 1e-12 * np.abs(theirs).max()
