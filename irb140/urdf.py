@@ -122,6 +122,8 @@ class UrdfLink:
         Its centre of mass (m).
     inertia : sympy.Matrix
         Its inertia about the centre of mass (kg m^2).
+    visuals : tuple of UrdfVisual
+        Its ``<visual>`` shapes, for the viewer.
 
     Examples
     --------
@@ -133,6 +135,34 @@ class UrdfLink:
     mass: sp.Expr
     com: tuple
     inertia: sp.Matrix
+    visuals: tuple = ()  # UrdfVisual, for the viewer
+
+
+@dataclass(frozen=True)
+class UrdfVisual:
+    """One ``<visual>`` of a link: a mesh file or a box, cylinder or sphere, placed in the link frame.
+
+    Parameters
+    ----------
+    kind : {"mesh", "box", "cylinder", "sphere"}
+        The geometry.
+    size : tuple of float
+        The mesh's scale (3), the box's sides (3), the cylinder's (radius, length), the sphere's (radius,).
+    filename : str
+        The mesh's file as the URDF names it (``package://...`` or a relative path); "" for shapes.
+    origin : tuple of float
+        The visual's ``xyz`` then ``rpy`` in the link frame (m, rad; any angle: it moves no mass).
+
+    Examples
+    --------
+    >>> read_urdf(PENDULUM)[1]["rod"].visuals[0].kind
+    'cylinder'
+    """
+
+    kind: str
+    size: tuple
+    filename: str
+    origin: tuple
 
 
 def _number(text: str | None, where: str, default: str | None = None) -> sp.Expr:
@@ -193,11 +223,47 @@ def _origin(element, where: str) -> tuple[tuple, tuple]:
             tuple(_angle_of(v, f"{where} origin rpy[{k}]") for k, v in enumerate(rpy)))
 
 
+def _floats(text: str | None, where: str, count: int, default: str) -> tuple[float, ...]:
+    parts = (text if text is not None else default).split()
+    if len(parts) != count:
+        raise UrdfError(f"{where}: expected {count} numbers, got {text!r}")
+    return tuple(float(_number(v, f"{where}[{k}]")) for k, v in enumerate(parts))
+
+
+def _visuals(element, where: str) -> tuple:
+    visuals = []
+    for k, visual in enumerate(element.findall("visual")):
+        here = f"{where} visual {k + 1}"
+        origin = visual.find("origin")
+        placed = (_floats(None if origin is None else origin.get("xyz"), f"{here} origin xyz", 3, "0 0 0")
+                  + _floats(None if origin is None else origin.get("rpy"), f"{here} origin rpy", 3, "0 0 0"))
+        geometry = visual.find("geometry")
+        shape = None if geometry is None or len(geometry) == 0 else geometry[0]
+        if shape is None or shape.tag not in ("mesh", "box", "cylinder", "sphere"):
+            raise UrdfError(f"{here}: needs <geometry> with a mesh, box, cylinder or sphere")
+        if shape.tag == "mesh":
+            if not shape.get("filename"):
+                raise UrdfError(f"{here}: <mesh> without a filename")
+            size = _floats(shape.get("scale"), f"{here} mesh scale", 3, "1 1 1")
+        elif shape.tag == "box":
+            size = _floats(shape.get("size"), f"{here} box size", 3, "")
+        elif shape.tag == "cylinder":
+            size = (_floats(shape.get("radius"), f"{here} cylinder radius", 1, "")
+                    + _floats(shape.get("length"), f"{here} cylinder length", 1, ""))
+        else:
+            size = _floats(shape.get("radius"), f"{here} sphere radius", 1, "")
+        if any(not (math.isfinite(x) and x > 0) for x in size):
+            raise UrdfError(f"{here}: sizes must be positive, got {size}")
+        visuals.append(UrdfVisual(shape.tag, size, shape.get("filename") or "", placed))
+    return tuple(visuals)
+
+
 def _link(element) -> UrdfLink:
     name = element.get("name")
     inertial = element.find("inertial")
+    visuals = _visuals(element, f"link {name!r}")
     if inertial is None:
-        return UrdfLink(name, sp.Integer(0), (0, 0, 0), sp.zeros(3, 3))
+        return UrdfLink(name, sp.Integer(0), (0, 0, 0), sp.zeros(3, 3), visuals)
     where = f"link {name!r} inertial"
     mass_element = inertial.find("mass")
     mass = _number(None if mass_element is None else mass_element.get("value"), f"{where} mass")
@@ -210,7 +276,7 @@ def _link(element) -> UrdfLink:
     I = sp.Matrix([[entries["ixx"], entries["ixy"], entries["ixz"]], [entries["ixy"], entries["iyy"], entries["iyz"]],
                    [entries["ixz"], entries["iyz"], entries["izz"]]])
     R = _rotation(rpy)
-    return UrdfLink(name, mass, xyz, R * I * R.T)
+    return UrdfLink(name, mass, xyz, R * I * R.T, visuals)
 
 
 def _joint(element) -> UrdfJoint:
@@ -384,9 +450,9 @@ def _poses(base: str, joints: list[UrdfJoint]) -> dict[str, sp.Matrix]:
     return poses
 
 
-def _bodies(links: dict, joints: list[UrdfJoint], chain: list[UrdfJoint], poses: dict) -> list[tuple]:
-    """Per moving joint of the chain, the rigid body it turns: (mass, centre of mass, inertia about
-    it), in base axes at q = 0: its child link and all that hangs on it up to the next chain joint."""
+def _members(joints: list[UrdfJoint], chain: list[UrdfJoint]) -> list[list[str]]:
+    """Per moving joint of the chain, the links of the rigid body it turns: its child link and all
+    that hangs on it up to the next joint of the chain (joints off the chain held at zero)."""
     moving = [joint for joint in chain if joint.kind in MOVING]
     starts = {joint.name for joint in moving}
     below: dict[str, list[UrdfJoint]] = {}
@@ -397,8 +463,18 @@ def _bodies(links: dict, joints: list[UrdfJoint], chain: list[UrdfJoint], poses:
         members, stack = [], [joint.child]
         while stack:
             link = stack.pop()
-            members.append(links[link])
+            members.append(link)
             stack.extend(j.child for j in below.get(link, []) if j.name not in starts)
+        bodies.append(members)
+    return bodies
+
+
+def _bodies(links: dict, joints: list[UrdfJoint], chain: list[UrdfJoint], poses: dict) -> list[tuple]:
+    """Per moving joint of the chain, the rigid body it turns (:func:`_members`): (mass, centre of
+    mass, inertia about it), in base axes at q = 0."""
+    bodies = []
+    for names in _members(joints, chain):
+        members = [links[name] for name in names]
         mass = sum((m.mass for m in members), sp.Integer(0))
         centres = [poses[m.name][:3, :3] * sp.Matrix(m.com) + poses[m.name][:3, 3] for m in members]
         centre = (sum((m.mass * c for m, c in zip(members, centres)), sp.zeros(3, 1)) / mass) if mass != 0 else sp.zeros(3, 1)
@@ -529,18 +605,7 @@ def robot_from_urdf(source: str | os.PathLike, base: str | None = None, tip: str
     """
     robot_name, links, joints, stated_gravity = read_urdf(source)
     gravity = gravity if gravity is not None else (stated_gravity or (0, 0, "-9.81"))
-    base, chain = _chain(links, joints, base, tip)
-    poses = _poses(base, joints)
-    moving = [joint for joint in chain if joint.kind in MOVING]
-    axes = []
-    for joint in moving:
-        frame = poses[joint.parent] * _transform(joint.xyz, joint.rpy)
-        axes.append((frame[:3, 3], frame[:3, :3] * sp.Matrix(joint.axis)))
-    rows, frames, frame0 = _modified_dh(axes)
-    for i, (frame, row) in enumerate(zip(frames, rows)):  # the rows must rebuild the frames exactly
-        rebuilt = (frames[i - 1] if i else frame0) * _modified_dh_transform(*row)
-        if sp.simplify(rebuilt - frame) != sp.zeros(4, 4):
-            raise UrdfError(f"joint {moving[i].name!r}: the DH rewriting does not reproduce its frame; please report this")
+    chain, poses, moving, rows, frames, frame0 = _rewritten(links, joints, base, tip)
     coms, inertias, masses = [], [], []
     for (mass, centre, inertia), frame in zip(_bodies(links, joints, chain, poses), frames):
         R, o = frame[:3, :3], frame[:3, 3]
@@ -559,6 +624,129 @@ def robot_from_urdf(source: str | os.PathLike, base: str | None = None, tip: str
                                effort_limits=efforts if all(v is not None and v > 0 for v in efforts) else None)
     except ValueError as error:
         raise UrdfError(f"{name or robot_name}: {error}") from None
+
+
+def _rewritten(links: dict, joints: list[UrdfJoint], base: str | None, tip: str | None) -> tuple:
+    """The chain, the links' poses at q = 0, its moving joints, their modified DH rows, the DH
+    frames' poses and frame 0's pose (all in the base link's frame)."""
+    base, chain = _chain(links, joints, base, tip)
+    poses = _poses(base, joints)
+    moving = [joint for joint in chain if joint.kind in MOVING]
+    axes = []
+    for joint in moving:
+        frame = poses[joint.parent] * _transform(joint.xyz, joint.rpy)
+        axes.append((frame[:3, 3], frame[:3, :3] * sp.Matrix(joint.axis)))
+    rows, frames, frame0 = _modified_dh(axes)
+    for i, (frame, row) in enumerate(zip(frames, rows)):  # the rows must rebuild the frames exactly
+        rebuilt = (frames[i - 1] if i else frame0) * _modified_dh_transform(*row)
+        if sp.simplify(rebuilt - frame) != sp.zeros(4, 4):
+            raise UrdfError(f"joint {moving[i].name!r}: the DH rewriting does not reproduce its frame; please report this")
+    return chain, poses, moving, rows, frames, frame0
+
+
+MESH_FILES = (".stl", ".dae", ".obj")  # what meshcat loads
+MAX_MESH_BYTES = 50_000_000
+
+
+def _mesh_path(filename: str, where: str, urdf_file: Path | None, package_dirs: Sequence) -> Path:
+    """The file a mesh names, found only inside the folders the user named or gave: ``package://P/...``
+    in a folder named P above the URDF file or among ``package_dirs`` (or P inside one of them), a
+    relative path from the URDF file, inside its ROS package (the nearest folder above it with a
+    ``package.xml``; else the URDF's own folder)."""
+    folders = [Path(folder) for folder in package_dirs]
+    own = [] if urdf_file is None else [next((parent for parent in urdf_file.parents if (parent / "package.xml").is_file()),
+                                             urdf_file.parent)]
+    if filename.startswith("package://"):
+        package, _, rest = filename[len("package://"):].partition("/")
+        roots = [f for f in folders if f.name == package] + [f / package for f in folders]
+        roots += [parent for parent in (urdf_file.parents if urdf_file else []) if parent.name == package]
+        candidates, allowed = [root / rest for root in roots], roots
+    elif "://" in filename or os.path.isabs(filename):
+        candidates, allowed = [Path(filename.split("://", 1)[-1])], own + folders
+    else:  # relative to the URDF file (or to a folder given, for URDF text)
+        candidates = [urdf_file.parent / filename] if urdf_file else [folder / filename for folder in folders]
+        allowed = own + folders
+    for candidate in candidates:
+        resolved = candidate.resolve()
+        if resolved.is_file() and any(root.resolve() in resolved.parents for root in allowed):
+            if resolved.suffix.lower() not in MESH_FILES:
+                raise UrdfError(f"{where}: mesh {filename!r} is a {resolved.suffix or 'suffixless'} file; the viewer "
+                                f"loads {', '.join(MESH_FILES)}")
+            if resolved.stat().st_size > MAX_MESH_BYTES:
+                raise UrdfError(f"{where}: mesh {filename!r} is over {MAX_MESH_BYTES} bytes")
+            return resolved
+    raise UrdfError(f"{where}: mesh {filename!r} not found in the URDF's folders"
+                    + (f" or in package_dirs={[str(f) for f in folders]}" if folders else "")
+                    + "; give the folder that holds it with package_dirs=[...]")
+
+
+def _placement(origin: Sequence[float]) -> np.ndarray:
+    """The 4x4 transform of a visual's xyz and rpy (R = Rz(yaw) Ry(pitch) Rx(roll))."""
+    x, y, z, roll, pitch, yaw = origin
+    cr, sr, cp, sp_, cy, sy = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch), math.cos(yaw), math.sin(yaw)
+    T = np.eye(4)
+    T[:3, :3] = [[cy * cp, cy * sp_ * sr - sy * cr, cy * sp_ * cr + sy * sr],
+                 [sy * cp, sy * sp_ * sr + cy * cr, sy * sp_ * cr - cy * sr], [-sp_, cp * sr, cp * cr]]
+    T[:3, 3] = (x, y, z)
+    return T
+
+
+def urdf_visual_parts(source: str | os.PathLike, base: str | None = None, tip: str | None = None,
+                      package_dirs: Sequence[str | os.PathLike] = ()) -> list[tuple]:
+    """The ``<visual>`` shapes and meshes of a URDF arm as the viewer's scene parts.
+
+    In the form of :func:`irb140.viz.visual_parts` (node, name, kind, size, transform in the DH
+    frame of :func:`robot_from_urdf`'s robot), so that ``Viewer(robot, parts=...)`` draws the arm
+    as its URDF shows it: meshes (``kind="mesh"``, size = (file, scale)) and boxes, cylinders
+    and spheres (``kind="link"``). A mesh file is read only from inside the folders named: the
+    URDF file's package (``package://P/...`` resolves to a folder named P above it; a relative path
+    stays inside the folder with the ``package.xml``) and ``package_dirs``.
+
+    Parameters
+    ----------
+    source : str or path
+        The URDF file (or its text, when every mesh is found through ``package_dirs``).
+    base, tip : str, optional
+        As for :func:`robot_from_urdf`.
+    package_dirs : sequence of paths
+        Folders that hold the URDF's packages or meshes.
+
+    Returns
+    -------
+    list of (int, str, str, size, numpy.ndarray)
+
+    Raises
+    ------
+    UrdfError
+        Naming the link: a mesh not found inside those folders, of another format, or too large.
+
+    Examples
+    --------
+    >>> [(node, kind) for node, _, kind, _, _ in urdf_visual_parts(PENDULUM)]
+    [(1, 'link')]
+    """
+    robot_name, links, joints, _ = read_urdf(source)
+    urdf_file = None if isinstance(source, str) and source.lstrip().startswith("<") else Path(source).resolve()
+    chain, poses, moving, rows, frames, frame0 = _rewritten(links, joints, base, tip)
+    node_of = {name: k for k, names in enumerate(_members(joints, chain), start=1) for name in names}
+    to_cylinder_axis = _placement((0, 0, 0, math.pi / 2, 0, 0))  # meshcat's cylinders lie along y, URDF's along z
+    parts = []
+    for link_name, pose in poses.items():
+        node = node_of.get(link_name, 0)
+        frame = frames[node - 1] if node else frame0
+        in_frame = np.array((frame.inv() * pose).evalf(), dtype=float)
+        for k, visual in enumerate(links[link_name].visuals, start=1):
+            where, placed = f"link {link_name!r} visual {k}", in_frame @ _placement(visual.origin)
+            name = f"{link_name} visual {k}"
+            if visual.kind == "mesh":
+                path = _mesh_path(visual.filename, where, urdf_file, package_dirs)
+                parts.append((node, name, "mesh", (str(path), visual.size), placed))
+            elif visual.kind == "cylinder":
+                radius, length = visual.size
+                parts.append((node, name, "link", (length, radius), placed @ to_cylinder_axis))
+            else:
+                parts.append((node, name, "link", visual.size if visual.kind == "box" else visual.size[0], placed))
+    return parts
 
 
 def _rational(value: sp.Expr) -> sp.Expr:
@@ -589,6 +777,7 @@ PENDULUM = """<robot name="pendulum">
   <link name="rod">
     <inertial><mass value="2"/><origin xyz="0.5 0 0"/>
       <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.17" iyz="0" izz="0.17"/></inertial>
+    <visual><origin xyz="0.5 0 0" rpy="0 1.5707963268 0"/><geometry><cylinder radius="0.02" length="1"/></geometry></visual>
   </link>
 </robot>
 """
@@ -705,5 +894,5 @@ def to_urdf(robot: Robot, path: str | os.PathLike | None = None, drives: Any = N
     return text
 
 
-__all__ = ["MAX_BYTES", "MAX_ELEMENTS", "PENDULUM", "read_urdf", "robot_from_urdf", "to_urdf", "UrdfError", "UrdfJoint",
-           "UrdfLink"]
+__all__ = ["MAX_BYTES", "MAX_ELEMENTS", "MAX_MESH_BYTES", "MESH_FILES", "PENDULUM", "read_urdf", "robot_from_urdf",
+           "to_urdf", "urdf_visual_parts", "UrdfError", "UrdfJoint", "UrdfLink", "UrdfVisual"]

@@ -32,7 +32,7 @@ from .robot import Payload, Robot
 
 ANSWER_TIMEOUT_S = 60  # how long a call waits for the server before it says the server is gone
 COLOURS = {"base": 0x555555, "link": 0xE8731A, "joint": 0x2F5C8F, "tool": 0xD62728, "trace": 0x1F77B4,
-           "motor": 0x3C3C3C, "flange": 0x9A9A9A, "payload": 0x4E9A2E}
+           "motor": 0x3C3C3C, "flange": 0x9A9A9A, "payload": 0x4E9A2E, "mesh": 0x8E5BB5}
 STYLES = ("auto", "silhouette", "sticks")
 PAYLOAD_DENSITY = 2700.0  # kg/m^3 (aluminium): the drawn payload is a cube of the load's mass
 
@@ -201,6 +201,9 @@ class Viewer:
         As above.
     load : Payload, optional
         Drawn at the flange (silhouette).
+    parts : list, optional
+        Scene parts to draw instead of a style's, in the form of :func:`visual_parts` (a URDF's
+        meshes and shapes: :func:`irb140.urdf.urdf_visual_parts`).
 
     Examples
     --------
@@ -212,7 +215,7 @@ class Viewer:
     """
 
     def __init__(self, robot: Robot, host: str = LOOPBACK, triads: bool = True, prefix: str = "robot",
-                 style: str = "auto", load: Payload | None = None):
+                 style: str = "auto", load: Payload | None = None, parts: list | None = None):
         import meshcat
 
         if style not in STYLES:
@@ -220,9 +223,13 @@ class Viewer:
         if load is not None and not isinstance(load, Payload):
             raise ValueError(f"load: expected a payload, e.g. load=irb140.robot.payload(6, com=[0, 0, 0.05]), "
                              f"got {load!r}")
-        if style == "auto":
+        if parts is not None:
+            parts, style = _checked_parts(parts, robot), "parts"
+        elif style == "auto":
             style = "silhouette" if has_datasheet_geometry(robot) else "sticks"
-        if style == "silhouette":
+        if style == "parts":
+            pass
+        elif style == "silhouette":
             parts = silhouette_parts(robot, load, triads=triads)  # refuses another geometry before a server starts
         elif load is not None:
             raise ValueError("load: the payload is drawn on the silhouette only; use style='silhouette' "
@@ -282,6 +289,12 @@ class Viewer:
                 target.set_transform(local)
                 continue
             material = g.MeshLambertMaterial(color=COLOURS[kind], opacity=opacity, transparent=opacity < 1.0)
+            if kind == "mesh":  # a mesh file (irb140.urdf.urdf_visual_parts): (path, scale)
+                path, scale = size
+                loader = {".stl": g.StlMeshGeometry, ".obj": g.ObjMeshGeometry, ".dae": g.DaeMeshGeometry}
+                target.set_object(loader[Path(path).suffix.lower()].from_file(path), material)
+                target.set_transform(local @ np.diag([*scale, 1.0]))
+                continue
             if np.ndim(size) == 0:  # a sphere of this radius
                 target.set_object(g.Sphere(size), material)
             elif len(size) == 3:  # a box of these sides
@@ -394,6 +407,27 @@ HOSTED_JUPYTER = {  # environment variables that say the browser is not on this 
     "JUPYTERHUB_SERVICE_PREFIX": "JupyterHub", "BINDER_SERVICE_HOST": "Binder", "BINDER_REQUEST": "Binder",
     "COLAB_RELEASE_TAG": "Colab", "COLAB_GPU": "Colab",
 }
+
+
+def _checked_parts(parts, robot: Robot) -> list:
+    """Scene parts given by the caller, checked before a server starts: frames of this robot, kinds
+    the viewer draws, 4x4 transforms, mesh files that exist."""
+    checked = []
+    for index, part in enumerate(parts):
+        if len(part) != 5:
+            raise ValueError(f"parts[{index}]: expected (node, name, kind, size, transform), got {part!r}")
+        node, name, kind, size, local = part
+        if not (isinstance(node, int) and 0 <= node <= robot.dof):
+            raise ValueError(f"parts[{index}] ({name}): node {node!r} is not a frame 0..{robot.dof} of {robot.name!r}")
+        if kind not in COLOURS and kind != "triad":
+            raise ValueError(f"parts[{index}] ({name}): kind {kind!r} is not one of {sorted(COLOURS)}")
+        if kind == "mesh" and not Path(size[0]).is_file():
+            raise ValueError(f"parts[{index}] ({name}): mesh file {size[0]} does not exist")
+        local = np.asarray(local, dtype=float)
+        if local.shape != (4, 4) or not np.all(np.isfinite(local)):
+            raise ValueError(f"parts[{index}] ({name}): the transform must be a finite 4x4 matrix")
+        checked.append((node, str(name), kind, size, local))
+    return checked
 
 
 def viewer_mode(environ=None) -> str:

@@ -2,6 +2,8 @@
 and untrusted files refused with errors that name the joint or link (the oracle checks against
 Pinocchio on robots no one here wrote: tests/test_urdf_oracle.py)."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 import sympy as sp
@@ -196,3 +198,74 @@ def test_the_rest_of_the_package_works_on_a_robot_read_from_urdf():
     q, qd, qdd = np.random.default_rng(3).uniform(-2, 2, (3, 3))
     np.testing.assert_allclose(model.numeric("c").tau(q, qd, qdd), rnea(robot, q, qd, qdd), atol=1e-12)
     assert {part[2] for part in visual_parts(robot)} >= {"link", "joint", "tool"}
+
+
+STL = """solid tri
+facet normal 0 0 1
+ outer loop
+  vertex 0 0 0
+  vertex 0.1 0 0
+  vertex 0 0.1 0
+ endloop
+endfacet
+endsolid tri
+"""
+
+
+def meshed(filename, scale="1 1 1"):
+    visual = (f'<visual><origin xyz="0.5 0 0" rpy="0 0 0.3"/><geometry><mesh filename="{filename}" scale="{scale}"/>'
+              "</geometry></visual>")
+    return urdf(link("base"), joint("j1", "base", "arm", xyz="0 0 0.2"),
+                link("arm", "1", xyz="0.5 0 0").replace("</link>", visual + "</link>"))
+
+
+def test_meshes_are_found_inside_the_urdf_s_own_folders_only(tmp_path):
+    from irb140.urdf import urdf_visual_parts
+    package = tmp_path / "mypkg"
+    (package / "urdf").mkdir(parents=True)
+    (package / "meshes").mkdir()
+    (package / "meshes" / "arm.stl").write_text(STL)
+    (package / "package.xml").write_text("<package><name>mypkg</name></package>")
+    (tmp_path / "secret.stl").write_text(STL)
+    for name, filename in (("relative.urdf", "../meshes/arm.stl"), ("package.urdf", "package://mypkg/meshes/arm.stl")):
+        path = package / "urdf" / name
+        path.write_text(meshed(filename, "2 2 2"))
+        [(node, _, kind, (found, scale), local)] = urdf_visual_parts(path)
+        assert (node, kind, Path(found), scale) == (1, "mesh", package / "meshes" / "arm.stl", (2.0, 2.0, 2.0))
+        # in DH frame 1 (its origin where x_0 meets the axis, 0.2 m below the URDF's link frame)
+        np.testing.assert_allclose(local[:3, 3], [0.5, 0, 0.2], atol=1e-12)
+        np.testing.assert_allclose(local[:2, :2], [[np.cos(0.3), -np.sin(0.3)], [np.sin(0.3), np.cos(0.3)]], atol=1e-12)
+    outside = package / "urdf" / "outside.urdf"
+    outside.write_text(meshed("../../secret.stl"))  # a file beside the package, not in it
+    with pytest.raises(UrdfError, match="link 'arm' visual 1: mesh '../../secret.stl' not found .* package_dirs"):
+        urdf_visual_parts(outside)
+    assert urdf_visual_parts(outside, package_dirs=[tmp_path])[0][3][0] == str(tmp_path / "secret.stl")  # named: read
+    (package / "meshes" / "arm.ply").write_text("ply")
+    (package / "urdf" / "ply.urdf").write_text(meshed("../meshes/arm.ply"))
+    with pytest.raises(UrdfError, match="is a .ply file; the viewer loads .stl, .dae, .obj"):
+        urdf_visual_parts(package / "urdf" / "ply.urdf")
+    with pytest.raises(UrdfError, match="not found"):
+        urdf_visual_parts(meshed("package://mypkg/meshes/arm.stl"))  # text: no folder of its own to look in
+    assert len(urdf_visual_parts(meshed("package://mypkg/meshes/arm.stl"), package_dirs=[package])) == 1
+
+
+def test_the_viewer_draws_a_urdf_s_meshes(tmp_path):
+    from irb140.urdf import urdf_visual_parts
+    from irb140.viz import COLOURS, Viewer
+    from test_viz import CHROMIUM, colour_fraction, render
+    (tmp_path / "arm.stl").write_text(STL.replace("0.1", "0.8"))  # a triangle 0.8 m on a side, facing up
+    (tmp_path / "arm.urdf").write_text(meshed("arm.stl"))
+    robot, parts = robot_from_urdf(tmp_path / "arm.urdf"), urdf_visual_parts(tmp_path / "arm.urdf")
+    with pytest.raises(ValueError, match=r"parts\[0\] \(x\): node 7 is not a frame 0..1"):
+        Viewer(robot, parts=[(7, "x", "link", 0.1, np.eye(4))])
+    pages = {}
+    for style, given in (("parts", parts), ("sticks", None)):
+        with Viewer(robot, parts=given, style="auto" if given else "sticks", triads=False) as viewer:
+            viewer.show([0.4])
+            assert viewer.style == style
+            pages[style] = viewer.to_html(tmp_path / f"{style}.html")
+    if CHROMIUM is None:
+        pytest.skip("headless Chromium is not installed: the pages were written but not rendered")
+    shown = {style: colour_fraction(render(page, tmp_path / f"{style}.png", 2500), COLOURS["mesh"])
+             for style, page in pages.items()}
+    assert shown["parts"] > 0.01 and shown["sticks"] < 0.001, shown

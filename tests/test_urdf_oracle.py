@@ -77,3 +77,18 @@ def test_every_catalogue_robot_written_as_urdf_is_the_same_robot_to_pinocchio(ma
     ours = rnea(robot, q, qd, qdd)
     theirs = np.stack([pin.rnea(peer, data, configuration(peer, q[:, k]), qd[:, k], qdd[:, k]) for k in range(10)], 1)
     assert np.abs(ours - theirs).max() <= 1e-12 * np.abs(theirs).max()
+
+
+def test_the_ur5_s_meshes_are_found_and_drawn(tmp_path):
+    from irb140.urdf import read_urdf, urdf_visual_parts
+    from irb140.viz import Viewer
+    source = robots_folder() / "ur_description/urdf/ur5_robot.urdf"
+    parts = urdf_visual_parts(source)  # package://example-robot-data/... : the folder above the file
+    _, links, _, _ = read_urdf(source)
+    assert len(parts) == sum(len(link.visuals) for link in links.values()) >= 7
+    assert all(kind == "mesh" and found.endswith(".dae") for _, _, kind, (found, _), _ in parts)
+    assert sorted({node for node, *_ in parts}) == list(range(7))  # the base and each of the six links
+    with Viewer(robot_from_urdf(source), parts=parts) as viewer:
+        viewer.show(np.full(6, 0.3))
+        page = viewer.to_html(tmp_path / "ur5.html")
+    assert page.stat().st_size > 1_000_000  # the meshes travel inside the page
