@@ -26,7 +26,7 @@ from .trajectory import demo_trajectory
 from .urdf import robot_from_urdf, to_urdf, UrdfError
 from .verify import check_model
 from .meshcat_server import ViewerError
-from .viz import Viewer
+from .viz import has_datasheet_geometry, silhouette_parts, Viewer
 
 MODELS = {"paper": paper, "datasheet": datasheet}  # the demo's two IRB 140 models
 # every parameter set `derive --model` accepts: the IRB 140 models, the published sets, the Panda
@@ -147,8 +147,13 @@ def command_export(args) -> int:
     target = output_file(args.urdf, "--urdf")
     if target.exists() and not args.replace:
         raise UsageError(f"{target} exists; pass --replace to overwrite it")
-    to_urdf(SETS[args.model](), target)
-    print(f"wrote {target} ({SETS[args.model]().name}, {SETS[args.model]().dof} joints)")
+    robot = SETS[args.model]()
+    if args.silhouette and not has_datasheet_geometry(robot):
+        raise UsageError(f"--silhouette: the IRB 140's silhouette is built for the datasheet geometry (datasheet, "
+                         f"gazebo), not {args.model}'s frames")
+    parts = [part for part in silhouette_parts(robot) if part[2] != "triad"] if args.silhouette else None
+    to_urdf(robot, target, parts=parts)
+    print(f"wrote {target} ({robot.name}, {robot.dof} joints{', with its silhouette' if parts else ''})")
     return 0
 
 
@@ -313,6 +318,8 @@ def main(argv=None) -> int:
     p.add_argument("--model", choices=sorted(SETS), default="datasheet", help="the parameter set")
     p.add_argument("--urdf", required=True, help="the .urdf file to write")
     p.add_argument("--replace", action="store_true", help="overwrite the file if it exists")
+    p.add_argument("--silhouette", action="store_true",
+                   help="write the IRB 140's housings as <visual> boxes and cylinders (datasheet geometry)")
     p.set_defaults(run=command_export)
 
     p = commands.add_parser("demo", help="derive and verify both IRB 140 models, write results/", **sub)

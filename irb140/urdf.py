@@ -749,6 +749,15 @@ def urdf_visual_parts(source: str | os.PathLike, base: str | None = None, tip: s
     return parts
 
 
+def _shift(link) -> np.ndarray:
+    """X_i = Tx(a_i) Rx(alpha_i) of a classic link, as floats."""
+    alpha, a = float(link.alpha), float(link.a)
+    X = np.eye(4)
+    X[:3, :3] = [[1, 0, 0], [0, math.cos(alpha), -math.sin(alpha)], [0, math.sin(alpha), math.cos(alpha)]]
+    X[0, 3] = a
+    return X
+
+
 def _rational(value: sp.Expr) -> sp.Expr:
     """A mass property as a rational: exact where it is one; a body merged across a fixed joint
     turned by pi/4 has irrational entries (sqrt(2)/2), kept to double precision (their float's
@@ -823,7 +832,27 @@ def _limit_attributes(robot: Robot, joint: int) -> list[str]:
     return attributes
 
 
-def to_urdf(robot: Robot, path: str | os.PathLike | None = None, drives: Any = None) -> str:
+def _visual_xml(part, frame_shift: np.ndarray) -> str:
+    """One scene part (in the form of :func:`irb140.viz.visual_parts`) as a URDF ``<visual>`` of the
+    link of its frame; ``frame_shift`` takes the part from the robot's frame into the written one."""
+    node, name, kind, size, local = part
+    placed = frame_shift @ np.asarray(local, dtype=float)
+    if kind == "mesh":
+        geometry = f'<mesh filename="{escape(str(size[0]))}" scale="{" ".join(repr(float(x)) for x in size[1])}"/>'
+    elif np.ndim(size) == 0:
+        geometry = f'<sphere radius="{float(size)!r}"/>'
+    elif len(size) == 3:
+        geometry = f'<box size="{" ".join(repr(float(x)) for x in size)}"/>'
+    else:  # the viewer's cylinders lie along y, URDF's along z
+        placed = placed @ _placement((0, 0, 0, -math.pi / 2, 0, 0))
+        geometry = f'<cylinder radius="{float(size[1])!r}" length="{float(size[0])!r}"/>'
+    xyz = " ".join(repr(float(x) + 0.0) for x in placed[:3, 3])
+    rpy = " ".join(repr(a + 0.0) for a in _rpy(sp.Matrix(placed[:3, :3])))
+    return (f'    <visual name="{escape(name, {chr(34): "&quot;"})}"><origin xyz="{xyz}" rpy="{rpy}"/>'
+            f'<geometry>{geometry}</geometry><material name="{kind}"/></visual>')
+
+
+def to_urdf(robot: Robot, path: str | os.PathLike | None = None, drives: Any = None, parts: Sequence | None = None) -> str:
     """The robot as URDF (module text): one link per DH frame, one revolute joint per row.
 
     A classic-DH robot is written in its modified form (:func:`irb140.robot.to_modified`: the same
@@ -840,6 +869,10 @@ def to_urdf(robot: Robot, path: str | os.PathLike | None = None, drives: Any = N
         Also write the file there (atomically).
     drives : DriveTrain, optional
         Friction to write.
+    parts : list, optional
+        Scene parts to write as ``<visual>`` geometry, in the form of :func:`irb140.viz.visual_parts`
+        and in the robot's own frames: ``silhouette_parts(datasheet())`` exports the IRB 140's
+        housings as boxes and cylinders (triads are left out).
 
     Returns
     -------
@@ -864,6 +897,12 @@ def to_urdf(robot: Robot, path: str | os.PathLike | None = None, drives: Any = N
              f'<robot name="{escape(robot.name, {chr(34): "&quot;"})}">', '  <link name="base"/>']
     lines.append(f'  <irb140 gravity="{" ".join(_decimal(g) for g in robot.gravity)}"/>  '
                  "<!-- URDF has no gravity; other readers ignore this element and assume 0 0 -9.81 -->")
+    # a part drawn in classic frame i sits in modified frame i moved by X_i = Tx(a_i) Rx(alpha_i)
+    shifts = [np.eye(4)] + [np.eye(4) if robot.convention == "modified" else _shift(link) for link in robot.links]
+    visuals = {i: [_visual_xml(part, shifts[part[0]]) for part in (parts or []) if part[0] == i and part[2] != "triad"]
+               for i in range(robot.dof + 1)}
+    if visuals[0]:
+        lines[lines.index('  <link name="base"/>')] = '  <link name="base">\n' + "\n".join(visuals[0]) + "\n  </link>"
     parent = "base"
     for i, link in enumerate(modified.links, start=1):
         R = sp.rot_axis1(-link.alpha) * sp.rot_axis3(-link.theta_offset)  # Rx(alpha) Rz(offset), active
@@ -885,7 +924,7 @@ def to_urdf(robot: Robot, path: str | os.PathLike | None = None, drives: Any = N
                   f'      <mass value="{_decimal(link.mass)}"/>',
                   f'      <inertia ixx="{_decimal(I[0][0])}" ixy="{_decimal(I[0][1])}" ixz="{_decimal(I[0][2])}" '
                   f'iyy="{_decimal(I[1][1])}" iyz="{_decimal(I[1][2])}" izz="{_decimal(I[2][2])}"/>',
-                  "    </inertial>", "  </link>"]
+                  "    </inertial>", *visuals[i], "  </link>"]
         parent = f"link{i}"
     text = "\n".join(lines + ["</robot>", ""])
     if path is not None:

@@ -146,6 +146,11 @@ def test_derive_reads_a_urdf_and_export_writes_one_that_reads_back(tmp_path):
     assert str(load_model(tmp_path / "pendulum.json").G[0]) == "981*cos(q1)/100"
     result = run("export", "--model", "datasheet", "--urdf", "irb140.urdf", cwd=tmp_path)
     assert result.returncode == 0 and "wrote irb140.urdf" in result.stdout, result.stderr
+    result = run("export", "--model", "gazebo", "--urdf", "housings.urdf", "--silhouette", cwd=tmp_path)
+    assert result.returncode == 0 and "with its silhouette" in result.stdout, result.stderr
+    assert (tmp_path / "housings.urdf").read_text().count("<visual") > 20
+    result = run("export", "--model", "paper", "--urdf", "paper.urdf", "--silhouette", cwd=tmp_path)
+    assert result.returncode == 2 and "silhouette is built for the datasheet geometry" in result.stderr, result.stderr
     result = run("derive", "--urdf", "irb140.urdf", "--out", "back.json", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     assert differing_entries(load_model(tmp_path / "back.json"), derive(datasheet())) == []

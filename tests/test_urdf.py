@@ -269,3 +269,23 @@ def test_the_viewer_draws_a_urdf_s_meshes(tmp_path):
     shown = {style: colour_fraction(render(page, tmp_path / f"{style}.png", 2500), COLOURS["mesh"])
              for style, page in pages.items()}
     assert shown["parts"] > 0.01 and shown["sticks"] < 0.001, shown
+
+
+def test_the_irb140_silhouette_goes_out_as_urdf_geometry_and_comes_back_in_place():
+    from irb140.kinematics import forward_kinematics
+    from irb140.urdf import urdf_visual_parts
+    from irb140.viz import silhouette_parts
+    robot = datasheet()
+    parts = [part for part in silhouette_parts(robot) if part[2] != "triad"]
+    text = to_urdf(robot, parts=parts)
+    assert text.count("<visual") == len(parts) and "<box" in text and "<cylinder" in text
+    back, back_parts = robot_from_urdf(text), urdf_visual_parts(text)
+    assert len(back_parts) == len(parts)
+    q = np.deg2rad([20, -30, 40, 10, -50, 60])  # any pose: the housings ride on their links
+    here, there = forward_kinematics(robot, q), forward_kinematics(back, q)
+    read = [(np.ravel(size), there[node] @ local) for node, _, _, size, local in back_parts]
+    for node, name, _, size, local in parts:
+        pose = here[node] @ local
+        same = [T for s, T in read if s.shape == np.ravel(size).shape and np.allclose(s, np.ravel(size))]
+        # where it was, turned the same way (markers of joints 4 and 6 share a centre and a size)
+        assert any(np.allclose(T, pose, atol=1e-9) for T in same), f"{name} did not come back as it was"

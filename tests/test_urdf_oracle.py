@@ -92,3 +92,12 @@ def test_the_ur5_s_meshes_are_found_and_drawn(tmp_path):
         viewer.show(np.full(6, 0.3))
         page = viewer.to_html(tmp_path / "ur5.html")
     assert page.stat().st_size > 1_000_000  # the meshes travel inside the page
+
+
+def test_pinocchio_reads_the_irb140_with_its_silhouette():
+    from irb140.viz import silhouette_parts
+    text = to_urdf(datasheet(), parts=[part for part in silhouette_parts(datasheet()) if part[2] != "triad"])
+    geometry = pin.GeometryModel()
+    model = pin.buildModelFromXML(text)
+    pin.buildGeomFromUrdfString(model, text, pin.GeometryType.VISUAL, geometry)
+    assert model.nq == 6 and geometry.ngeoms == text.count("<visual")
