@@ -749,15 +749,6 @@ def urdf_visual_parts(source: str | os.PathLike, base: str | None = None, tip: s
     return parts
 
 
-def _shift(link) -> np.ndarray:
-    """X_i = Tx(a_i) Rx(alpha_i) of a classic link, as floats."""
-    alpha, a = float(link.alpha), float(link.a)
-    X = np.eye(4)
-    X[:3, :3] = [[1, 0, 0], [0, math.cos(alpha), -math.sin(alpha)], [0, math.sin(alpha), math.cos(alpha)]]
-    X[0, 3] = a
-    return X
-
-
 def _rational(value: sp.Expr) -> sp.Expr:
     """A mass property as a rational: exact where it is one; a body merged across a fixed joint
     turned by pi/4 has irrational entries (sqrt(2)/2), kept to double precision (their float's
@@ -898,15 +889,18 @@ def to_urdf(robot: Robot, path: str | os.PathLike | None = None, drives: Any = N
     lines.append(f'  <irb140 gravity="{" ".join(_decimal(g) for g in robot.gravity)}"/>  '
                  "<!-- URDF has no gravity; other readers ignore this element and assume 0 0 -9.81 -->")
     # a part drawn in classic frame i sits in modified frame i moved by X_i = Tx(a_i) Rx(alpha_i)
-    shifts = [np.eye(4)] + [np.eye(4) if robot.convention == "modified" else _shift(link) for link in robot.links]
+    # (Tx and Rx commute, so X_i is the modified row (a_i, 0, alpha_i, 0))
+    shifts = [np.eye(4)] + [np.eye(4) if robot.convention == "modified" else
+                            np.array(_modified_dh_transform(link.a, 0, link.alpha, 0).evalf(), dtype=float)
+                            for link in robot.links]
     visuals = {i: [_visual_xml(part, shifts[part[0]]) for part in (parts or []) if part[0] == i and part[2] != "triad"]
                for i in range(robot.dof + 1)}
     if visuals[0]:
         lines[lines.index('  <link name="base"/>')] = '  <link name="base">\n' + "\n".join(visuals[0]) + "\n  </link>"
     parent = "base"
     for i, link in enumerate(modified.links, start=1):
-        R = sp.rot_axis1(-link.alpha) * sp.rot_axis3(-link.theta_offset)  # Rx(alpha) Rz(offset), active
-        xyz = (link.a, -sp.sin(link.alpha) * link.d, sp.cos(link.alpha) * link.d)
+        row = _modified_dh_transform(link.a, link.d, link.alpha, link.theta_offset)  # the joint's origin at q = 0
+        R, xyz = row[:3, :3], tuple(row[:3, 3])
         kind = "revolute" if robot.joint_limits is not None else "continuous"
         lines += [f'  <joint name="joint{i}" type="{kind}">', f'    <parent link="{parent}"/>',
                   f'    <child link="link{i}"/>',
