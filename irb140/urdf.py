@@ -749,6 +749,200 @@ def urdf_visual_parts(source: str | os.PathLike, base: str | None = None, tip: s
     return parts
 
 
+# --- the file's own frames: a route to the dynamics that uses no DH row ------------------------------
+
+def joint_transform(xyz: Sequence[float], rpy: Sequence[float], axis: Sequence[float], q: float) -> np.ndarray:
+    """A URDF joint's transform from its parent link to its child link at angle ``q`` (floats).
+
+    ``T(q) = Trans(xyz) Rz(yaw) Ry(pitch) Rx(roll) Rot(axis, q)``: the ``origin`` places the joint
+    frame in the parent link (translation, then the fixed-axis roll-pitch-yaw rotation), and the
+    motion turns about ``axis``, given in the joint frame (Rodrigues' formula,
+    ``R = I + sin q [a]x + (1 - cos q) [a]x^2`` for the unit axis a). Lesson 12 reads joints with it.
+
+    Parameters
+    ----------
+    xyz : 3 floats
+        The origin's translation (m).
+    rpy : 3 floats
+        Its roll, pitch, yaw (rad).
+    axis : 3 floats
+        The joint axis in the joint frame (normalised here; URDF asks for a unit vector).
+    q : float
+        The joint angle (rad); 0 for a fixed joint.
+
+    Returns
+    -------
+    numpy.ndarray
+        4x4.
+
+    Examples
+    --------
+    >>> joint_transform([0, 0, 1], [np.pi / 2, 0, 0], [0, 0, 1], 0.0).round(12)[:3, :]
+    array([[ 1.,  0.,  0.,  0.],
+           [ 0.,  0., -1.,  0.],
+           [ 0.,  1.,  0.,  1.]])
+    """
+    a = np.asarray(axis, dtype=float)
+    a = a / np.linalg.norm(a)
+    skew = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+    motion = np.eye(4)
+    motion[:3, :3] = np.eye(3) + math.sin(q) * skew + (1.0 - math.cos(q)) * skew @ skew
+    return _placement((*map(float, xyz), *map(float, rpy))) @ motion
+
+
+def urdf_link_poses(source: str | os.PathLike, q: Sequence[float], base: str | None = None,
+                    tip: str | None = None) -> dict[str, np.ndarray]:
+    """Every link's pose in the base link's frame, chaining the file's own joint transforms.
+
+    The moving joints of the chain from ``base`` to ``tip`` (as :func:`robot_from_urdf` picks
+    them) take the angles ``q``; every other joint is held at zero. No DH row is involved, so the
+    poses check :func:`robot_from_urdf`'s rewriting independently.
+
+    Parameters
+    ----------
+    source : str or path
+        A URDF file, or its text.
+    q : sequence of float
+        One angle per moving joint of the chain (rad).
+    base, tip : str, optional
+        As for :func:`robot_from_urdf`.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        Link name -> 4x4 pose (links above the base are left out).
+
+    Raises
+    ------
+    UrdfError
+        As :func:`robot_from_urdf`, or ``q`` of the wrong length.
+
+    Examples
+    --------
+    >>> urdf_link_poses(PENDULUM, [0.0])["rod"].round(12)[:3, 3]
+    array([0., 0., 1.])
+    """
+    _, links, joints, _ = read_urdf(source)
+    base, chain = _chain(links, joints, base, tip)
+    moving = [joint.name for joint in chain if joint.kind in MOVING]
+    angles = np.asarray(q, dtype=float).reshape(-1)
+    if angles.shape != (len(moving),):
+        raise UrdfError(f"q: {angles.size} angles given; the chain from {base!r} has {len(moving)} moving joints")
+    angle_of = dict(zip(moving, angles))
+    below: dict[str, list[UrdfJoint]] = {}
+    for joint in joints:
+        below.setdefault(joint.parent, []).append(joint)
+    poses, stack = {base: np.eye(4)}, [base]
+    while stack:
+        parent = stack.pop()
+        for joint in below.get(parent, []):
+            poses[joint.child] = poses[parent] @ joint_transform(
+                [float(x) for x in joint.xyz], [float(x) for x in joint.rpy], [float(x) for x in joint.axis],
+                float(angle_of.get(joint.name, 0.0)))
+            stack.append(joint.child)
+    return poses
+
+
+def urdf_energies(source: str | os.PathLike, q: Sequence[float], qd: Sequence[float], base: str | None = None,
+                  tip: str | None = None, gravity: Sequence[float] | None = None) -> tuple[float, float]:
+    """The arm's kinetic and potential energy computed from the file alone (no DH, no RNEA).
+
+    ``T = sum_k 1/2 m_k |v_k|^2 + 1/2 w_k^T R_k I_k R_k^T w_k`` and ``V = -sum_k m_k g . c_k`` over
+    the links, with the poses of :func:`urdf_link_poses`, each link's angular velocity
+    ``w_k = sum_j a_j qd_j`` and centre-of-mass velocity ``v_k = sum_j a_j x (c_k - o_j) qd_j``
+    summed over the moving joints j above it (axis a_j through o_j, in the base frame). The
+    derived model must give ``T = 1/2 qd^T M(q) qd`` and ``G = dV/dq``: an independent check of
+    the whole rewriting (frames, centres of mass, inertias, gravity).
+
+    Parameters
+    ----------
+    source : str or path
+        A URDF file, or its text.
+    q, qd : sequence of float
+        Angles (rad) and rates (rad/s) of the chain's moving joints.
+    base, tip : str, optional
+        As for :func:`robot_from_urdf`.
+    gravity : 3 floats, optional
+        In the base link's frame (m/s^2); default as for :func:`robot_from_urdf`.
+
+    Returns
+    -------
+    (float, float)
+        T and V (J); V is zero when every centre of mass is at the base origin's height.
+
+    Examples
+    --------
+    >>> T, V = urdf_energies(PENDULUM, [0.0], [2.0])  # 2 kg, centre 0.5 m out, I_zz 0.17 about it
+    >>> round(T, 12), round(V, 12)  # 1/2 (0.17 + 2 * 0.5^2) 2^2 and -m g . c with c = (0.5, 0, 1)
+    (1.34, 19.62)
+    """
+    _, links, joints, stated = read_urdf(source)
+    base, chain = _chain(links, joints, base, tip)
+    poses = urdf_link_poses(source, q, base, tip)
+    rates = np.asarray(qd, dtype=float).reshape(-1)
+    moving = [joint for joint in chain if joint.kind in MOVING]
+    if rates.shape != (len(moving),):
+        raise UrdfError(f"qd: {rates.size} rates given; the chain from {base!r} has {len(moving)} moving joints")
+    g = np.array([float(x) for x in (gravity if gravity is not None else (stated or (0.0, 0.0, -9.81)))])
+    axes = []  # (origin, axis) of each moving joint, in the base frame
+    for joint in moving:
+        frame = poses[joint.parent] @ _placement((*map(float, joint.xyz), *map(float, joint.rpy)))
+        axis = frame[:3, :3] @ np.array([float(x) for x in joint.axis])
+        axes.append((frame[:3, 3], axis / np.linalg.norm(axis)))
+    driven_by = {name: k for k, names in enumerate(_members(joints, chain), start=1) for name in names}
+    kinetic = potential = 0.0
+    for name, pose in poses.items():
+        link = links[name]
+        mass = float(link.mass)
+        if mass == 0.0:
+            continue
+        R = pose[:3, :3]
+        centre = R @ np.array([float(x) for x in link.com]) + pose[:3, 3]
+        w, v = np.zeros(3), np.zeros(3)
+        for (origin, axis), rate in list(zip(axes, rates))[:driven_by.get(name, 0)]:
+            w += axis * rate
+            v += np.cross(axis, centre - origin) * rate
+        inertia = R @ np.array(link.inertia.evalf().tolist(), dtype=float) @ R.T
+        kinetic += 0.5 * mass * v @ v + 0.5 * w @ inertia @ w
+        potential -= mass * g @ centre
+    return float(kinetic), float(potential)
+
+
+BUNDLED = {"ur5": Path(__file__).parent / "robots" / "ur_description" / "urdf" / "ur5.urdf"}
+
+
+def bundled_urdf(name: str = "ur5") -> Path:
+    """A URDF shipped with the package, with its meshes: a robot no one here described.
+
+    ``"ur5"``: Universal Robots' UR5 as example-robot-data 6.0.0 ships it (ROS-Industrial's
+    ``ur_description``, BSD), with its collision meshes as visuals; the folder's README says what
+    was changed (only the mesh names). Lesson 12 reads it.
+
+    Parameters
+    ----------
+    name : str
+        ``"ur5"``.
+
+    Returns
+    -------
+    pathlib.Path
+        The ``.urdf`` file (its meshes beside it, inside its ``package.xml`` folder).
+
+    Raises
+    ------
+    ValueError
+        For another name, listing those there are.
+
+    Examples
+    --------
+    >>> robot_from_urdf(bundled_urdf("ur5")).dof
+    6
+    """
+    if name not in BUNDLED:
+        raise ValueError(f"name: no bundled URDF {name!r}; there are {sorted(BUNDLED)}")
+    return BUNDLED[name]
+
+
 def _rational(value: sp.Expr) -> sp.Expr:
     """A mass property as a rational: exact where it is one; a body merged across a fixed joint
     turned by pi/4 has irrational entries (sqrt(2)/2), kept to double precision (their float's
@@ -927,5 +1121,6 @@ def to_urdf(robot: Robot, path: str | os.PathLike | None = None, drives: Any = N
     return text
 
 
-__all__ = ["MAX_BYTES", "MAX_ELEMENTS", "MAX_MESH_BYTES", "MESH_FILES", "PENDULUM", "read_urdf", "robot_from_urdf",
-           "to_urdf", "urdf_visual_parts", "UrdfError", "UrdfJoint", "UrdfLink", "UrdfVisual"]
+__all__ = ["BUNDLED", "bundled_urdf", "joint_transform", "MAX_BYTES", "MAX_ELEMENTS", "MAX_MESH_BYTES", "MESH_FILES",
+           "PENDULUM", "read_urdf", "robot_from_urdf", "to_urdf", "urdf_energies", "urdf_link_poses", "urdf_visual_parts",
+           "UrdfError", "UrdfJoint", "UrdfLink", "UrdfVisual"]

@@ -482,3 +482,61 @@ def test_the_control_checkers_refuse_the_packages_laws_and_what_is_not_a_number(
     assert_feedback(exercises.check_rms_error(tracking_error), "not yet right", "simulate.tracking_error")
     assert_feedback(exercises.check_rms_error(lambda q, q_d: True), "not yet right", "booleans")
     assert_feedback(exercises.check_pd_gravity(lambda q, qd, goal, kp, kd, G: [0.0] * 5), "not yet right", "shape (6,)")
+
+
+# --- lesson 12: your own robot, URDF in and out -----------------------------------------------------
+
+def test_the_urdf_checkers_accept_the_answers_and_say_not_done_for_stubs():
+    solved = answer("joint_transform")
+    assert_feedback(exercises.check_joint_transform(solved["joint_transform"]), "correct", "all 3 joints agree")
+    assert_feedback(exercises.check_joint_transform(stub), "not done", "not done yet.")
+    solved = answer("inertia_at_origin", rpy_rotation=solved["rpy_rotation"])
+    assert_feedback(exercises.check_inertia_at_origin(solved["inertia_at_origin"]), "correct", "all 3 inertials agree")
+    assert_feedback(exercises.check_inertia_at_origin(stub), "not done", "not done yet.")
+
+
+def _rotation(rpy, order="zyx"):
+    turns = {}
+    for axis, angle in zip("xyz", rpy):
+        c, s = np.cos(angle), np.sin(angle)
+        turns[axis] = {"x": np.array([[1, 0, 0], [0, c, -s], [0, s, c]]), "y": np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]),
+                       "z": np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])}[axis]
+    return turns[order[0]] @ turns[order[1]] @ turns[order[2]]
+
+
+def _joint(xyz, rpy, axis, q, order="zyx", motion_first=False, sign=1.0):
+    a = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+    origin, motion = np.eye(4), np.eye(4)
+    origin[:3, :3], origin[:3, 3] = _rotation(rpy, order), xyz
+    motion[:3, :3] = np.eye(3) + np.sin(sign * q) * K + (1 - np.cos(q)) * K @ K
+    return motion @ origin if motion_first else origin @ motion
+
+
+def test_the_urdf_checkers_name_the_typical_mistakes():
+    assert _joint((0.1, 0.2, 0.3), (0.3, -0.5, 1.1), (0.48, 0.6, 0.64), 0.7).shape == (4, 4)
+    assert_feedback(exercises.check_joint_transform(lambda *a: _joint(*a, order="xyz")), "not yet right",
+                    "Rx(roll) Ry(pitch) Rz(yaw)")
+    assert_feedback(exercises.check_joint_transform(lambda *a: _joint(*a, motion_first=True)), "not yet right",
+                    "motion applied before the origin")
+    assert_feedback(exercises.check_joint_transform(lambda *a: _joint(*a, sign=-1.0)), "not yet right", "turned by -q")
+
+    def inertia(mass, xyz, rpy, I, shift=1.0, rotate=True):
+        R, c = _rotation(rpy) if rotate else np.eye(3), np.asarray(xyz)
+        return R @ I @ R.T + shift * mass * ((c @ c) * np.eye(3) - np.outer(c, c))
+    assert_feedback(exercises.check_inertia_at_origin(lambda *a: inertia(*a, shift=0.0)), "not yet right",
+                    "no parallel-axis term")
+    assert_feedback(exercises.check_inertia_at_origin(lambda *a: inertia(*a, shift=-1.0)), "not yet right",
+                    "parallel-axis term subtracted")
+    assert_feedback(exercises.check_inertia_at_origin(lambda *a: inertia(*a, rotate=False)), "not yet right",
+                    "rotation left out")
+
+
+def test_the_urdf_checkers_refuse_the_packages_reader_and_what_is_not_a_number():
+    from irb140.exercises.lesson12 import inertia_at_origin
+    from irb140.urdf import joint_transform
+    assert_feedback(exercises.check_joint_transform(joint_transform), "not yet right", "urdf.joint_transform")
+    assert_feedback(exercises.check_inertia_at_origin(inertia_at_origin), "not yet right", "lesson12.inertia_at_origin")
+    assert_feedback(exercises.check_joint_transform(lambda *a: np.eye(3)), "not yet right", "shape (4, 4)")
+    assert_feedback(exercises.check_inertia_at_origin(lambda *a: [[1j, 0, 0], [0, 1, 0], [0, 0, 1]]), "not yet right",
+                    "real")

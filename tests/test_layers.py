@@ -16,7 +16,7 @@ PACKAGE = Path(__file__).resolve().parent.parent / "irb140"
 LAYERS = ["__init__", "files", "symbols", "ring", "progress", "processes", "meshcat_server", "study.performance", "robot", "kinematics",
           "arms", "drives", "urdf", "trajectory", "rnea", "native", "codegen", "dynamics_model", "lagrange", "tasks", "parallel",
           "derivation", "cache", "verify", "regressor", "identification", "simulate", "plots", "viz",
-          "exercises.feedback", *(f"exercises.lesson{n:02d}" for n in range(1, 12)), "exercises",
+          "exercises.feedback", *(f"exercises.lesson{n:02d}" for n in range(1, 13)), "exercises",
           "study.measure", "study.report", "study.figures", "study.peers", "study.bench", "study", "__main__"]
 
 

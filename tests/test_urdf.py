@@ -289,3 +289,106 @@ def test_the_irb140_silhouette_goes_out_as_urdf_geometry_and_comes_back_in_place
         same = [T for s, T in read if s.shape == np.ravel(size).shape and np.allclose(s, np.ravel(size))]
         # where it was, turned the same way (markers of joints 4 and 6 share a centre and a size)
         assert any(np.allclose(T, pose, atol=1e-9) for T in same), f"{name} did not come back as it was"
+
+
+# --- the file's own frames: joint transforms, link poses, energies -------------------------------------
+
+def test_a_joint_transform_is_the_origin_then_the_turn_about_the_axis():
+    from irb140.urdf import _transform, joint_transform
+    # a coordinate axis: Rodrigues' turn must equal the exact elementary rotation after the exact origin
+    for axis, turn in (((1, 0, 0), sp.rot_axis1), ((0, 1, 0), sp.rot_axis2), ((0, 0, 1), sp.rot_axis3)):
+        xyz, rpy, q = (sp.Rational(1, 10), sp.Rational(-2, 10), sp.Rational(3, 10)), (sp.pi / 2, 0, -sp.pi / 3), 0.7
+        exact = _transform(xyz, rpy) * sp.diag(turn(-q), 1)  # SymPy's rot_axis are passive
+        got = joint_transform([float(x) for x in xyz], [float(x) for x in rpy], axis, q)
+        assert np.abs(got - np.array(exact.evalf(), dtype=float)).max() < 1e-14
+    # any axis: the axis itself stays put, a vector across it turns by q, and a scaled axis means the same
+    a = np.array([0.48, 0.6, 0.64])
+    T = joint_transform([0, 0, 0], [0, 0, 0], a, 1.1)
+    assert np.allclose(T[:3, :3] @ a, a, atol=1e-15)
+    across = np.cross(a, [1.0, 0.0, 0.0])
+    assert np.isclose(np.dot(T[:3, :3] @ across, across) / np.dot(across, across), np.cos(1.1), atol=1e-15)
+    assert np.allclose(joint_transform([0, 0, 0], [0, 0, 0], 3 * a, 1.1), T, atol=1e-15)
+
+
+def test_the_ur5_s_joint_axes_are_the_z_axes_of_its_dh_frames():
+    """The DH rewriting checked by the file's own chain of transforms: at any pose, DH frame i's z
+    axis is joint i's axis as the file places it, and its origin lies on that axis."""
+    from irb140.kinematics import forward_kinematics
+    from irb140.urdf import bundled_urdf, urdf_link_poses
+    path = bundled_urdf("ur5")
+    robot = robot_from_urdf(path)
+    assert robot.gravity == (0, 0, sp.Rational(-981, 100))  # frame 0 is the base link: no rotation between them
+    _, links, joints, _ = read_urdf(path)
+    moving = [j for j in joints if j.kind == "revolute"]
+    for q in np.random.default_rng(5).uniform(-3, 3, (5, 6)):
+        poses, frames = urdf_link_poses(path, q), forward_kinematics(robot, q)
+        for i, joint in enumerate(moving, start=1):
+            child = poses[joint.child]
+            axis, origin = child[:3, :3] @ np.array(joint.axis, dtype=float), child[:3, 3]
+            z, o = frames[i][:3, 2], frames[i][:3, 3]
+            assert np.allclose(z, axis, atol=1e-12), (i, z, axis)
+            assert np.linalg.norm(np.cross(o - origin, axis)) < 1e-12, i
+    with pytest.raises(UrdfError, match="q: 5 angles given; the chain from 'world' has 6 moving joints"):
+        urdf_link_poses(path, np.zeros(5))
+
+
+@pytest.mark.parametrize("source", ["ur5", "branching"])
+def test_energies_from_the_file_alone_equal_the_derived_model(source, rng):
+    """T = qd^T M qd / 2 and G = dV/dq, with T and V from the URDF's frames and inertials only; the
+    branching arm has fixed joints (one turned by pi/4, after the last joint) and a link off the
+    chain, all merged."""
+    from irb140.simulate import kinetic_energy, potential_energy
+    from irb140.urdf import bundled_urdf, urdf_energies
+    if source == "ur5":
+        text, tip = bundled_urdf("ur5"), None
+    else:
+        text, tip = urdf(link("base"), link("a", "2", "0.1 0 0.2", inertia=(0.02, 0.001, 0, 0.025, 0.002, 0.015)),
+                         link("b", "1.5", "0 0.1 0.3", inertia=(0.01, 0, 0, 0.01, 0, 0.005)),
+                         link("bracket", "0.5", "0.05 0 0", inertia=(0.001, 0, 0, 0.002, 0, 0.002)),
+                         link("aside", "0.7", "0 0 0.1", inertia=(0.003, 0, 0, 0.003, 0, 0.001)),
+                         link("c", "1", "0 0 0.1", inertia=(0.004, 0, 0, 0.004, 0, 0.002)),
+                         joint("j1", "base", "a", xyz="0 0 0.3"), joint("j2", "a", "b", xyz="0.2 0 0.1", rpy="1.5707963268 0 0"),
+                         joint("bolt", "b", "bracket", "fixed", xyz="0 0.4 0", rpy="0 0 -1.5707963268"),
+                         joint("side", "b", "aside", xyz="0.1 0 0", axis="1 0 0"),
+                         link("hand", "0.4", "0.02 0 0.03", inertia=(0.001, 0, 0, 0.0015, 0, 0.002)),
+                         joint("j3", "bracket", "c", xyz="0.1 0 0", rpy="0 1.5707963268 0"),
+                         joint("flange", "c", "hand", "fixed", xyz="0 0 0.2", rpy="0.785398163397 0 0"), name="branching"), "hand"
+    robot = robot_from_urdf(text, tip=tip)
+    numeric = derive(robot).numeric()
+    V0 = urdf_energies(text, np.zeros(robot.dof), np.zeros(robot.dof), tip=tip)[1] - float(potential_energy(robot, np.zeros(robot.dof)))
+    for _ in range(5):
+        q, qd = rng.uniform(-3, 3, (2, robot.dof))
+        T, V = urdf_energies(text, q, qd, tip=tip)
+        assert abs(T - float(kinetic_energy(numeric, q, qd))) < 1e-12 * max(1.0, T)
+        assert abs(V - float(potential_energy(robot, q)) - V0) < 1e-12 * max(1.0, abs(V))
+        h = 1e-5
+        dV = [(urdf_energies(text, q + h * e, qd, tip=tip)[1] - urdf_energies(text, q - h * e, qd, tip=tip)[1]) / (2 * h)
+              for e in np.eye(robot.dof)]
+        assert np.abs(np.array(dV) - numeric.G(q)).max() < 1e-7 * max(1.0, np.abs(numeric.G(q)).max())
+
+
+def test_a_wrong_inertial_rewriting_is_caught_by_the_energies(rng):
+    """The check can fail: a robot whose link 2 inertia is left in the URDF link's axes (not turned
+    into its DH frame) gives a kinetic energy that the file does not."""
+    from dataclasses import replace
+    from irb140.simulate import kinetic_energy
+    from irb140.urdf import bundled_urdf, urdf_energies
+    path = bundled_urdf("ur5")
+    robot = robot_from_urdf(path)
+    _, links, _, _ = read_urdf(path)
+    unturned = tuple(tuple(row) for row in links["upper_arm_link"].inertia.tolist())
+    wrong = replace(robot, links=(robot.links[0], replace(robot.links[1], inertia=unturned), *robot.links[2:]))
+    q, qd = rng.uniform(-3, 3, (2, 6))
+    T = urdf_energies(path, q, qd)[0]
+    assert abs(T - float(kinetic_energy(derive(robot).numeric(), q, qd))) < 1e-12 * T
+    assert abs(T - float(kinetic_energy(derive(wrong).numeric(), q, qd))) > 1e-4 * T
+
+
+def test_the_bundled_ur5_is_a_whole_package_with_its_meshes():
+    from irb140.urdf import bundled_urdf, urdf_visual_parts
+    path = bundled_urdf()
+    assert (path.parent.parent / "package.xml").is_file() and (path.parent.parent / "LICENSE").is_file()
+    meshes = [Path(size[0]) for _, _, kind, size, _ in urdf_visual_parts(path) if kind == "mesh"]
+    assert len(meshes) == 7 and all(path.parent.parent in m.parents and m.suffix == ".stl" for m in meshes)
+    with pytest.raises(ValueError, match="name: no bundled URDF 'ur6'; there are \\['ur5'\\]"):
+        bundled_urdf("ur6")

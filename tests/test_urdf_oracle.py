@@ -101,3 +101,29 @@ def test_pinocchio_reads_the_irb140_with_its_silhouette():
     model = pin.buildModelFromXML(text)
     pin.buildGeomFromUrdfString(model, text, pin.GeometryType.VISUAL, geometry)
     assert model.nq == 6 and geometry.ngeoms == text.count("<visual")
+
+
+def test_the_bundled_ur5_is_example_robot_data_s_ur5():
+    """Lesson 12's UR5 changed only its mesh names: the same canonical model, entry by entry."""
+    from irb140.urdf import bundled_urdf
+    from irb140.verify import differing_entries
+    ours = derive(robot_from_urdf(bundled_urdf("ur5")))
+    theirs = derive(robot_from_urdf(robots_folder() / "ur_description/urdf/ur5_robot.urdf"))
+    assert differing_entries(ours, theirs) == []
+
+
+def test_the_panda_s_energies_from_its_file_equal_its_model_and_pinocchio_s(rng):
+    """urdf_energies (the file's frames, no DH) against the derived model and Pinocchio's
+    computeKineticEnergy, on an arm with a hand turned by pi/4 and fingers merged."""
+    from irb140.simulate import kinetic_energy
+    from irb140.urdf import urdf_energies
+    path = robots_folder() / "panda_description/urdf/panda.urdf"
+    robot = robot_from_urdf(path, tip="panda_link8")
+    numeric = derive(robot).numeric()
+    model = peer_model(path, 7)
+    data = model.createData()
+    for _ in range(3):
+        q, qd = rng.uniform(-2, 2, (2, 7))
+        T = urdf_energies(path, q, qd, tip="panda_link8")[0]
+        assert abs(T - float(kinetic_energy(numeric, q, qd))) < 1e-12 * T
+        assert abs(T - pin.computeKineticEnergy(model, data, configuration(model, q), qd)) < 1e-9 * T

@@ -27,6 +27,7 @@ from .lesson08 import check_critical_path_bound, check_growth_fit
 from .lesson09 import check_least_squares, check_prediction, check_stacked_regressor
 from .lesson10 import check_friction_power, check_holding_torque, HOLDING_POSES
 from .lesson11 import check_computed_torque, check_pd_gravity, check_rms_error, GAINS
+from .lesson12 import check_inertia_at_origin, check_joint_transform, INERTIAL_SAMPLES, JOINT_SAMPLES
 
 __all__ = [
     "Feedback",
@@ -62,4 +63,8 @@ __all__ = [
     "check_computed_torque",
     "check_pd_gravity",
     "check_rms_error",
+    "JOINT_SAMPLES",
+    "check_joint_transform",
+    "INERTIAL_SAMPLES",
+    "check_inertia_at_origin",
 ]

@@ -208,3 +208,34 @@ def rms_error(q, q_desired):
 
 
 check_rms_error(rms_error)
+
+# %% joint_transform
+def rpy_rotation(rpy):
+    """URDF's fixed-axis roll, pitch, yaw: R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    (cr, sr), (cp, sp), (cy, sy) = [(np.cos(a), np.sin(a)) for a in rpy]
+    Rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
+    Ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
+    Rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
+    return Rz @ Ry @ Rx
+
+
+def joint_transform(xyz, rpy, axis, q):
+    """Trans(xyz) R(rpy) Rot(axis, q), the turn by Rodrigues' formula."""
+    a = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    K = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+    origin, motion = np.eye(4), np.eye(4)
+    origin[:3, :3], origin[:3, 3] = rpy_rotation(rpy), xyz
+    motion[:3, :3] = np.eye(3) + np.sin(q) * K + (1.0 - np.cos(q)) * K @ K
+    return origin @ motion
+
+
+check_joint_transform(joint_transform)
+
+# %% inertia_at_origin
+def inertia_at_origin(mass, xyz, rpy, inertia):
+    """R I R^T in the link's axes, then the parallel-axis theorem to the link origin."""
+    R, c = rpy_rotation(rpy), np.asarray(xyz, dtype=float)
+    return R @ inertia @ R.T + mass * ((c @ c) * np.eye(3) - np.outer(c, c))
+
+
+check_inertia_at_origin(inertia_at_origin)
