@@ -305,7 +305,7 @@ def main(argv=None) -> int:
     p.add_argument("--model", choices=sorted(SETS), default=None,
                    help="the parameter set (default: datasheet): the paper's Table I, the datasheet geometry, ARTE's, "
                         "Robotics Toolbox's, the Gazebo package's, or the Panda; not with --urdf")
-    p.add_argument("--urdf", help="derive the arm of this URDF file instead (revolute joints, irb140.urdf)")
+    p.add_argument("--urdf", help="derive the arm of this URDF file instead (revolute and prismatic joints, irb140.urdf)")
     p.add_argument("--base", help="--urdf: the link the arm stands on (default: the tree's root)")
     p.add_argument("--tip", help="--urdf: the arm's last link (default: after its last joint)")
     p.add_argument("--simplify", choices=LEVELS, default="canonical", help="the simplification level")

@@ -24,7 +24,6 @@ from . import __version__
 from .tasks import LEVELS
 from .dynamics_model import DynamicsModel
 from .derivation import derive
-from .ring import TrigRing
 from .symbols import joint_symbols, model_entries
 from .files import cache_dir, private_file_problem, private_folder_problem, private_mode, write_json
 from .robot import Robot, robot_from_rows
@@ -207,6 +206,7 @@ def _robot_to_json(robot: Robot) -> dict:
                 "mass": expr_to_json(link.mass),
                 "com": [expr_to_json(v) for v in link.com],
                 "inertia": [[expr_to_json(v) for v in row] for row in link.inertia],
+                **({"prismatic": True} if link.prismatic else {}),  # revolute links are stored as they always were
             }
             for link in robot.links
         ],
@@ -221,13 +221,16 @@ def _robot_from_json(data: dict) -> Robot:
     links = data["links"]
     if not isinstance(links, list) or not isinstance(data["name"], str):
         raise ModelFileError("malformed robot description")
+    if any(not isinstance(link, dict) or type(link.get("prismatic", False)) is not bool for link in links):
+        raise ModelFileError("malformed robot description: a link's 'prismatic' must be true or false")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # lumped (physical=False) robots are stored too; the key decides
         robot = robot_from_rows(
             data["name"], [[value(v) for v in link["dh"]] for link in links], [value(link["mass"]) for link in links],
             [[value(v) for v in link["com"]] for link in links],
             [[[value(v) for v in row] for row in link["inertia"]] for link in links],
-            gravity=[value(g) for g in data["gravity"]], convention=data["convention"], physical=False)
+            gravity=[value(g) for g in data["gravity"]], convention=data["convention"], physical=False,
+            joint_types=["prismatic" if link.get("prismatic", False) else "revolute" for link in links])
     if symbols:
         raise ModelFileError(f"the stored robot has symbols {sorted(symbols)}; stored robots are numeric")
     return robot
@@ -417,7 +420,7 @@ def _model_from_content(robot: Robot, content: dict) -> DynamicsModel:
             and len(content["Cqd"]) == n and len(content["G"]) == n):
         raise ValueError("wrong number of entries")
     if level == "canonical":  # checked terms; the SymPy matrices are built when first used
-        trig = TrigRing(n)
+        trig = robot.ring()
 
         def read(value, quantity):
             terms = _terms_from_json(value, trig.generators)

@@ -165,7 +165,7 @@ def rnea_program(robot: Robot, accelerations: bool = True, gravity: bool = True)
     ('q', 'qd', 'qdd')
     """
     n = robot.dof
-    _, qd, qdd = joint_symbols(n)
+    q, qd, qdd = joint_symbols(n)
     qd, qdd = list(qd), list(qdd) if accelerations else [0] * n
     trig = _trig_symbols(n)
     definitions: list = []
@@ -183,7 +183,7 @@ def rnea_program(robot: Robot, accelerations: bool = True, gravity: bool = True)
         return named
 
     tau = rnea_generic(robot, link_constants(robot, lambda x: x), [c for c, _ in trig], [s for _, s in trig],
-                       qd, qdd, list(robot.gravity) if gravity else [0, 0, 0], keep=name_each)
+                       qd, qdd, list(robot.gravity) if gravity else [0, 0, 0], keep=name_each, positions=list(q))
     inputs = ("q", "qd", "qdd") if accelerations else ("q", "qd")
     return _optimise(inputs, definitions, tau, trig)
 
@@ -259,8 +259,8 @@ def polynomial_program(trig: TrigRing, polynomials: Sequence, inputs=("q",)) -> 
         raise ValueError(f"code generation: parameters {[str(p) for p in trig.parameters][:5]} are symbols; "
                          "substitute numbers first (DynamicsModel.subs)")
     pairs = _trig_symbols(trig.n)
-    _, qd, qdd = trig.symbols
-    generators = [s for _, s in pairs] + [c for c, _ in pairs] + list(qd) + list(qdd)
+    q, qd, qdd = trig.symbols
+    generators = [s for _, s in pairs] + [c for c, _ in pairs] + list(qd) + list(qdd) + [q[i] for i in trig.prismatic]
     return _optimise(inputs, [], [_grouped_by_rates(trig, poly, generators) for poly in polynomials], pairs)
 
 

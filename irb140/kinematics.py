@@ -44,6 +44,8 @@ class LinkConstants:
         h = m r (only for the barycentric RNEA; see :func:`link_constants`).
     origin_inertia : 3x3 nested list, optional
         The inertia about the frame origin (likewise).
+    prismatic : bool
+        The joint slides along z by q_i (its angle is the offset alone).
 
     Examples
     --------
@@ -64,6 +66,7 @@ class LinkConstants:
     inertia: Matrix3
     first_moment: Vector | None = None
     origin_inertia: Matrix3 | None = None
+    prismatic: bool = False
 
 
 def link_constants(robot: Robot, convert: Callable[[sp.Expr], Scalar],
@@ -109,6 +112,7 @@ def link_constants(robot: Robot, convert: Callable[[sp.Expr], Scalar],
             cos_alpha=conv(sp.cos(link.alpha)), sin_alpha=conv(sp.sin(link.alpha)),
             cos_offset=conv(sp.cos(link.theta_offset)), sin_offset=conv(sp.sin(link.theta_offset)),
             has_offset=link.theta_offset != 0,
+            prismatic=link.prismatic,
             mass=conv(link.mass),
             # the barycentric form does not need r and I_c (with symbolic parameters they are
             # rational functions, which a polynomial ring cannot hold)
@@ -121,7 +125,8 @@ def link_constants(robot: Robot, convert: Callable[[sp.Expr], Scalar],
 
 
 def joint_trig(constants: Sequence[LinkConstants], cos_q: Sequence[Scalar], sin_q: Sequence[Scalar]):
-    """cos and sin of each DH angle theta_i = q_i + offset_i, from cos q_i and sin q_i.
+    """cos and sin of each DH angle theta_i = q_i + offset_i, from cos q_i and sin q_i (a
+    prismatic joint's angle is its offset alone, and its cos q_i, sin q_i are not used).
 
     Parameters
     ----------
@@ -143,7 +148,9 @@ def joint_trig(constants: Sequence[LinkConstants], cos_q: Sequence[Scalar], sin_
     """
     cos_theta, sin_theta = [], []
     for link, c, s in zip(constants, cos_q, sin_q):
-        if link.has_offset:
+        if link.prismatic:
+            c, s = link.cos_offset, link.sin_offset
+        elif link.has_offset:
             c, s = c * link.cos_offset - s * link.sin_offset, s * link.cos_offset + c * link.sin_offset
         cos_theta.append(c)
         sin_theta.append(s)
@@ -181,7 +188,7 @@ def link_rotation(link: LinkConstants, c: Scalar, s: Scalar, convention: str) ->
     return [[c, -s, 0], [s * ca, c * ca, -sa], [s * sa, c * sa, ca]]
 
 
-def link_translation(link: LinkConstants, c: Scalar, s: Scalar, convention: str) -> Vector:
+def link_translation(link: LinkConstants, c: Scalar, s: Scalar, convention: str, d: Scalar | None = None) -> Vector:
     """The origin of frame i in frame i-1.
 
     Classic: [a c, a s, d]; modified: [a_{i-1}, -sin(alpha_{i-1}) d, cos(alpha_{i-1}) d].
@@ -194,6 +201,9 @@ def link_translation(link: LinkConstants, c: Scalar, s: Scalar, convention: str)
         cos theta_i and sin theta_i.
     convention : {"classic", "modified"}
         Which DH.
+    d : scalar, optional
+        The offset to use instead of the link's own (a prismatic joint's d_i + q_i,
+        :func:`joint_offsets`).
 
     Returns
     -------
@@ -205,9 +215,42 @@ def link_translation(link: LinkConstants, c: Scalar, s: Scalar, convention: str)
     >>> link_translation(numeric_constants(planar_2link())[0], 0.0, 1.0, "classic")
     [0.0, 1.0, 0]
     """
+    d = link.d if d is None else d
     if convention == "classic":
-        return [link.a * c, link.a * s, link.d]
-    return [link.a, -link.sin_alpha * link.d, link.cos_alpha * link.d]
+        return [link.a * c, link.a * s, d]
+    return [link.a, -link.sin_alpha * d, link.cos_alpha * d]
+
+
+def joint_offsets(constants: Sequence[LinkConstants], positions: Sequence[Scalar] | None) -> list[Scalar]:
+    """Each link's DH offset d_i, plus q_i where the joint is prismatic.
+
+    Parameters
+    ----------
+    constants : sequence of LinkConstants
+        The links' constants.
+    positions : sequence of scalars, optional
+        q_i for every joint (only the prismatic ones' are used; None for a revolute robot).
+
+    Returns
+    -------
+    list of scalars
+
+    Raises
+    ------
+    ValueError
+        When the robot has a prismatic joint and no positions are given.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> joint_offsets(numeric_constants(planar_2link()), None)
+    [0, 0]
+    """
+    if positions is None:
+        if any(link.prismatic for link in constants):
+            raise ValueError("positions: a robot with prismatic joints needs the joint positions q (their d_i + q_i)")
+        return [link.d for link in constants]
+    return [link.d + x if link.prismatic else link.d for link, x in zip(constants, positions)]
 
 
 def matvec(R: Matrix3, v: Vector) -> Vector:
@@ -314,7 +357,7 @@ def add(*vectors: Vector) -> Vector:
     return [sum(components) for components in zip(*vectors)]
 
 
-def frame_chain(robot: Robot, constants: Sequence[LinkConstants], cos_q, sin_q):
+def frame_chain(robot: Robot, constants: Sequence[LinkConstants], cos_q, sin_q, positions=None):
     """Rotations and origins of frames 0..n in the base frame, as nested lists of scalars.
 
     The loop the numeric, symbolic and ring routes share (eq. 1, composed link by link).
@@ -327,6 +370,8 @@ def frame_chain(robot: Robot, constants: Sequence[LinkConstants], cos_q, sin_q):
         The links' constants in the arithmetic in use.
     cos_q, sin_q : sequences of scalars
         cos q_i and sin q_i.
+    positions : sequence of scalars, optional
+        q_i itself, for prismatic joints (:func:`joint_offsets`).
 
     Returns
     -------
@@ -344,8 +389,8 @@ def frame_chain(robot: Robot, constants: Sequence[LinkConstants], cos_q, sin_q):
     cos_theta, sin_theta = joint_trig(constants, cos_q, sin_q)
     rotations = [[[1, 0, 0], [0, 1, 0], [0, 0, 1]]]
     origins = [[0, 0, 0]]
-    for link, c, s in zip(constants, cos_theta, sin_theta):
-        R, p = link_rotation(link, c, s, robot.convention), link_translation(link, c, s, robot.convention)
+    for link, c, s, d in zip(constants, cos_theta, sin_theta, joint_offsets(constants, positions)):
+        R, p = link_rotation(link, c, s, robot.convention), link_translation(link, c, s, robot.convention, d)
         origins.append(add(origins[-1], matvec(rotations[-1], p)))
         rotations.append(matmul(rotations[-1], R))
     return rotations, origins
@@ -402,7 +447,7 @@ def forward_kinematics_symbolic(robot: Robot, q: Sequence[sp.Symbol]) -> list[sp
     cos(q1) + cos(q1 + q2)
     """
     constants = link_constants(robot, lambda x: x)
-    rotations, origins = frame_chain(robot, constants, [sp.cos(x) for x in q], [sp.sin(x) for x in q])
+    rotations, origins = frame_chain(robot, constants, [sp.cos(x) for x in q], [sp.sin(x) for x in q], list(q))
     return [
         sp.Matrix([[*R[0], p[0]], [*R[1], p[1]], [*R[2], p[2]], [0, 0, 0, 1]])
         for R, p in zip(rotations, origins)
@@ -451,7 +496,7 @@ def forward_kinematics(robot: Robot, q: Any) -> np.ndarray:
     array([2., 0., 0.])
     """
     q = check_joint_array(q, robot.dof, "q")
-    rotations, origins = frame_chain(robot, numeric_constants(robot), list(np.cos(q)), list(np.sin(q)))
+    rotations, origins = frame_chain(robot, numeric_constants(robot), list(np.cos(q)), list(np.sin(q)), list(q))
     shape = q.shape[1:]
     out = np.zeros((robot.dof + 1, 4, 4) + shape)
     for k, (R, p) in enumerate(zip(rotations, origins)):
@@ -524,8 +569,11 @@ def geometric_jacobian(robot: Robot, q: Any) -> np.ndarray:
     for j in range(robot.dof):
         frame = frames[robot.axis_frame(j + 1)]
         axis, point = frame[:3, 2], frame[:3, 3]
-        J[:3, j] = np.cross(axis, tip - point)
-        J[3:, j] = axis
+        if robot.links[j].prismatic:  # a slide moves the tip along its axis and turns nothing
+            J[:3, j] = axis
+        else:
+            J[:3, j] = np.cross(axis, tip - point)
+            J[3:, j] = axis
     return J
 
 
@@ -680,7 +728,7 @@ def check_joint_state(dof: int, q: Any, qd: Any, qdd: Any) -> tuple[np.ndarray, 
 
 __all__ = [
     "add", "centres_of_mass", "check_joint_array", "check_joint_state", "check_vector", "cross", "dh_transform",
-    "forward_kinematics", "forward_kinematics_symbolic", "frame_chain", "geometric_jacobian", "joint_trig",
+    "forward_kinematics", "forward_kinematics_symbolic", "frame_chain", "geometric_jacobian", "joint_offsets", "joint_trig",
     "link_constants", "link_rotation", "link_translation", "LinkConstants", "matmul", "Matrix3", "matTvec",
     "matvec", "numeric_constants", "Scalar", "Vector", "wrench_torques",
 ]

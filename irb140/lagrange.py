@@ -16,7 +16,8 @@ from __future__ import annotations
 
 import time
 
-from .kinematics import add, cross, joint_trig, link_constants, link_rotation, link_translation, matmul, matvec
+from .kinematics import (add, cross, joint_offsets, joint_trig, link_constants, link_rotation, link_translation, matmul,
+                         matvec)
 from .dynamics_model import DynamicsModel
 from .robot import Robot
 from .ring import TrigRing
@@ -28,9 +29,9 @@ def _frames(trig: TrigRing, robot: Robot, constants):
     keep = trig.reduce
     cos_theta, sin_theta = joint_trig(constants, trig.c, trig.s)
     rotations, origins = [[[1, 0, 0], [0, 1, 0], [0, 0, 1]]], [[0, 0, 0]]
-    for link, c, s in zip(constants, cos_theta, sin_theta):
+    for link, c, s, d in zip(constants, cos_theta, sin_theta, joint_offsets(constants, trig.x)):
         c, s = keep(c), keep(s)
-        R, p = link_rotation(link, c, s, robot.convention), link_translation(link, c, s, robot.convention)
+        R, p = link_rotation(link, c, s, robot.convention), link_translation(link, c, s, robot.convention, d)
         origins.append([keep(x) for x in add(origins[-1], matvec(rotations[-1], p))])
         rotations.append([[keep(x) for x in row] for row in matmul(rotations[-1], R)])
     return rotations, origins
@@ -64,7 +65,7 @@ def lagrange_model(robot: Robot) -> DynamicsModel:
                          "and inertias about them); use derive() for symbolic ones")
     start = time.perf_counter()
     n = robot.dof
-    trig = TrigRing(n)
+    trig = TrigRing(n, (), robot.prismatic_joints)
     keep = trig.reduce
     constants = link_constants(robot, trig.constant)
     rotations, origins = _frames(trig, robot, constants)
@@ -76,11 +77,13 @@ def lagrange_model(robot: Robot) -> DynamicsModel:
     for i, link in enumerate(constants):
         R, origin = rotations[i + 1], origins[i + 1]
         centre = [keep(x) for x in add(origin, matvec(R, link.com))]
-        velocity_columns = [[keep(x) for x in cross(axes[j], add(centre, [-y for y in origins[axis_frame[j]]]))]
+        # a slide moves the centre along its axis and turns nothing; a turn moves it by z_j x (p - o_j)
+        velocity_columns = [([keep(x) for x in axes[j]] if robot.links[j].prismatic else
+                             [keep(x) for x in cross(axes[j], add(centre, [-y for y in origins[axis_frame[j]]]))])
                             if j <= i else [0, 0, 0] for j in range(n)]
         # the angular velocity Jacobian in link i's own frame: R_iᵀ z_j, so that I_i is used as given
-        local_axes = [[keep(sum(R[k][r] * axes[j][k] for k in range(3))) for r in range(3)] if j <= i else [0, 0, 0]
-                      for j in range(n)]
+        local_axes = [[keep(sum(R[k][r] * axes[j][k] for k in range(3))) for r in range(3)]
+                      if j <= i and not robot.links[j].prismatic else [0, 0, 0] for j in range(n)]
         inertia_axes = [matvec(link.inertia, axis) for axis in local_axes]
         for j in range(i + 1):  # only joints 1..i move link i
             for k in range(j, i + 1):

@@ -200,7 +200,7 @@ def numeric_regressor(robot: Robot, q, qd, qdd, drives: DriveTrain | None = None
             unit = [0.0] * 10
             unit[k] = 1.0
             constants = [_with_parameters(c, unit if i == link_index else [0.0] * 10) for i, c in enumerate(geometry)]
-            tau = rnea_generic(robot, constants, cos_q, sin_q, list(qd), list(qdd), list(gravity))
+            tau = rnea_generic(robot, constants, cos_q, sin_q, list(qd), list(qdd), list(gravity), positions=list(q))
             columns.append([np.broadcast_to(t, q.shape[1:]) for t in tau])
     if drives is not None:
         check_drive_train(drives, n, "robot")

@@ -36,12 +36,18 @@ class TrigRing:
     numerator, denominator) in FLINT's (lex, deterministic) order, the exponents in the order of
     the generators s_1..s_n, c_1..c_n, qd_1..qd_n, qdd_1..qdd_n, parameters.
 
+    A prismatic joint's position q_i is itself a generator x_i (after the parameters, one per
+    prismatic joint, no relation): its c_i, s_i are generators that never appear. A ring of
+    revolute joints has exactly the generators it always had.
+
     Parameters
     ----------
     n : int
         The number of joints.
     parameters : sequence of sympy.Symbol
         Symbolic robot parameters, as extra generators (none for a numeric robot).
+    prismatic : sequence of int
+        The (0-based) indices of the prismatic joints.
 
     Examples
     --------
@@ -51,16 +57,22 @@ class TrigRing:
     1
     """
 
-    def __init__(self, n: int, parameters: Sequence[sp.Symbol] = ()):
+    def __init__(self, n: int, parameters: Sequence[sp.Symbol] = (), prismatic: Sequence[int] = ()):
         self.n = n
         self.parameters = tuple(parameters)
+        self.prismatic = tuple(sorted(set(int(i) for i in prismatic)))
+        if any(not 0 <= i < n for i in self.prismatic):
+            raise ValueError(f"prismatic: joint indices {self.prismatic} are not all in 0..{n - 1}")
         names = ([f"s{i}" for i in range(1, n + 1)] + [f"c{i}" for i in range(1, n + 1)]
                  + [f"qd{i}" for i in range(1, n + 1)] + [f"qdd{i}" for i in range(1, n + 1)]
-                 + [f"p{k}" for k in range(len(self.parameters))])
+                 + [f"p{k}" for k in range(len(self.parameters))] + [f"x{i + 1}" for i in self.prismatic])
         self.context = flint.fmpq_mpoly_ctx.get(tuple(names), "lex")
         gens = self.context.gens()
         self.s, self.c = list(gens[:n]), list(gens[n:2 * n])
         self.qd, self.qdd = list(gens[2 * n:3 * n]), list(gens[3 * n:4 * n])
+        first = 4 * n + len(self.parameters)
+        self._position_index = {joint: first + k for k, joint in enumerate(self.prismatic)}
+        self.x = [gens[self._position_index[i]] if i in self._position_index else None for i in range(n)]
         self.generators = len(gens)
         self.zero = self.context.from_dict({})
         self.symbols = joint_symbols(n)  # (q, qd, qdd): what to_expr and from_expr write and read by default
@@ -87,7 +99,8 @@ class TrigRing:
         for monomial, coefficient in sp.Poly(value, *self.parameters).terms():
             if not coefficient.is_Rational:
                 raise ValueError(f"the canonical form needs rational coefficients, got {coefficient}")
-            terms[tuple([0] * offset + list(monomial))] = flint.fmpq(int(coefficient.p), int(coefficient.q))
+            terms[tuple([0] * offset + list(monomial) + [0] * len(self.prismatic))] = flint.fmpq(
+                int(coefficient.p), int(coefficient.q))
         return self.context.from_dict(terms)
 
     def reduce(self, poly) -> Poly:
@@ -117,10 +130,12 @@ class TrigRing:
 
     # --- SymPy expressions ---------------------------------------------------------------------------
     def expr_symbols(self, q=None, qd=None, qdd=None) -> list[sp.Expr]:
-        """What each exponent stands for: sin q_i, cos q_i, qd_i, qdd_i, the parameters (the joint
-        symbols default to the package's, :func:`irb140.symbols.joint_symbols`)."""
+        """What each exponent stands for: sin q_i, cos q_i, qd_i, qdd_i, the parameters, then the
+        prismatic joints' q_i (the joint symbols default to the package's,
+        :func:`irb140.symbols.joint_symbols`)."""
         q, qd, qdd = (given if given is not None else default for given, default in zip((q, qd, qdd), self.symbols))
-        return [sp.sin(x) for x in q] + [sp.cos(x) for x in q] + list(qd) + list(qdd) + list(self.parameters)
+        return ([sp.sin(x) for x in q] + [sp.cos(x) for x in q] + list(qd) + list(qdd) + list(self.parameters)
+                + [q[i] for i in self.prismatic])
 
     def to_expr(self, poly: Poly, q=None, qd=None, qdd=None) -> sp.Expr:
         """The expanded SymPy expression of a ring element, in cos q_i, sin q_i, qd_i, qdd_i."""
@@ -170,7 +185,9 @@ class TrigRing:
 
     # --- calculus ------------------------------------------------------------------------------------
     def diff_q(self, poly: Poly, k: int) -> Poly:
-        """d/dq_k, using dc_k/dq_k = -s_k and ds_k/dq_k = c_k."""
+        """d/dq_k, using dc_k/dq_k = -s_k and ds_k/dq_k = c_k (a prismatic joint: d/dx_k)."""
+        if k in self._position_index:
+            return poly.derivative(self._position_index[k])
         return self.reduce(-self.s[k] * poly.derivative(self.n + k) + self.c[k] * poly.derivative(k))
 
     def derivative(self, poly: Poly, index: int) -> Poly:
@@ -272,7 +289,7 @@ def sum_of_angles(trig: TrigRing, poly: Poly, q, qd, qdd) -> sp.Expr:
             entry = grouped.setdefault((rates, k), [Fraction(0), Fraction(0)])
             entry[0] += coefficient * a
             entry[1] += coefficient * b
-    rate_symbols = list(qd) + list(qdd) + list(trig.parameters)
+    rate_symbols = list(qd) + list(qdd) + list(trig.parameters) + [q[i] for i in trig.prismatic]
     total = []
     for (rates, k), (a, b) in sorted(grouped.items()):
         factor = sp.Mul(*[x**e for x, e in zip(rate_symbols, rates) if e])

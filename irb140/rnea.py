@@ -15,6 +15,11 @@ origin of frame i-1, and the torque is the component of n_i along z_{i-1}, which
 printed (modified) equations to classic DH rows gives wrong torques.
 
 Gravity enters, as usual, as an upward acceleration of the base: ``vd_0 = -g``.
+
+A prismatic joint (beyond the paper) slides along the same axis instead: the angular velocity
+and acceleration pass through unchanged, the linear acceleration gains ``qdd_i z + 2 w_i x (qd_i z)``
+(the Coriolis term of a slide in a turning frame) and the joint's force is the axis component of
+f_i instead of the moment's (Craig, ch. 6; Luh, Walker & Paul).
 """
 
 from __future__ import annotations
@@ -25,8 +30,8 @@ import numpy as np
 import sympy as sp
 
 from .kinematics import (
-    LinkConstants, add, check_joint_state, cross, joint_trig, link_constants, link_rotation, link_translation,
-    matTvec, matvec, numeric_constants,
+    LinkConstants, add, check_joint_state, cross, joint_offsets, joint_trig, link_constants, link_rotation,
+    link_translation, matTvec, matvec, numeric_constants,
 )
 from .drives import check_drive_train, DriveTrain
 from .robot import Robot
@@ -62,18 +67,22 @@ def _link_wrench(link: LinkConstants, w, wd, vd, keep):
     return force, moment, r
 
 
-def _rnea_modified(links, cos_t, sin_t, qd, qdd, gravity, keep):
+def _rnea_modified(links, cos_t, sin_t, offsets, qd, qdd, gravity, keep):
     """Eqs. (14)-(22) as printed (modified DH: joint i about z_i)."""
     n = len(links)
     w, wd, vd = [0, 0, 0], [0, 0, 0], _scale(-1, gravity)
     rotations, origins, forces, moments, points = [], [], [], [], []
     for i, link in enumerate(links):
         R = link_rotation(link, cos_t[i], sin_t[i], "modified")
-        P = link_translation(link, cos_t[i], sin_t[i], "modified")
+        P = link_translation(link, cos_t[i], sin_t[i], "modified", offsets[i])
         vd = keep(matTvec(R, add(cross(wd, P), cross(w, cross(w, P)), vd)))  # (16), with the old w, wd
         w_rotated = keep(matTvec(R, w))
-        w = add(w_rotated, _scale(qd[i], Z))  # (14)
-        wd = keep(add(matTvec(R, wd), cross(w_rotated, _scale(qd[i], Z)), _scale(qdd[i], Z)))  # (15)
+        if link.prismatic:  # the frame slides along z_i: w, wd pass through, vd gains the slide's terms
+            w, wd = w_rotated, keep(matTvec(R, wd))
+            vd = keep(add(vd, _scale(2, cross(w, _scale(qd[i], Z))), _scale(qdd[i], Z)))
+        else:
+            w = add(w_rotated, _scale(qd[i], Z))  # (14)
+            wd = keep(add(matTvec(R, wd), cross(w_rotated, _scale(qd[i], Z)), _scale(qdd[i], Z)))  # (15)
         force, moment, point = _link_wrench(link, w, wd, vd, keep)
         rotations.append(R)
         origins.append(P)
@@ -91,21 +100,27 @@ def _rnea_modified(links, cos_t, sin_t, qd, qdd, gravity, keep):
             f_child, n_child, lever = [0, 0, 0], [0, 0, 0], [0, 0, 0]
         nm = keep(add(moments[i], n_child, cross(points[i], forces[i]), cross(lever, f_child)))  # (21)
         f = keep(add(forces[i], f_child))  # (20)
-        tau[i] = nm[2]  # (22)
+        tau[i] = f[2] if links[i].prismatic else nm[2]  # (22)
     return tau
 
 
-def _rnea_classic(links, cos_t, sin_t, qd, qdd, gravity, keep):
+def _rnea_classic(links, cos_t, sin_t, offsets, qd, qdd, gravity, keep):
     """The same recursions for classic DH (joint i about z_{i-1}); see the module text."""
     n = len(links)
     w, wd, vd = [0, 0, 0], [0, 0, 0], _scale(-1, gravity)
     rotations, levers, forces, moments, points = [], [], [], [], []
     for i, link in enumerate(links):
         R = link_rotation(link, cos_t[i], sin_t[i], "classic")
-        p_star = [link.a, link.d * link.sin_alpha, link.d * link.cos_alpha]
-        wd = keep(matTvec(R, add(wd, _scale(qdd[i], Z), cross(w, _scale(qd[i], Z)))))
-        w = keep(matTvec(R, add(w, _scale(qd[i], Z))))
-        vd = keep(add(matTvec(R, vd), cross(wd, p_star), cross(w, cross(w, p_star))))
+        p_star = [link.a, offsets[i] * link.sin_alpha, offsets[i] * link.cos_alpha]
+        if link.prismatic:  # the slide along z_{i-1}: [0, sin alpha, cos alpha] in frame i
+            axis = [0, link.sin_alpha, link.cos_alpha]
+            wd, w = keep(matTvec(R, wd)), keep(matTvec(R, w))
+            vd = keep(add(matTvec(R, add(vd, _scale(qdd[i], Z))), cross(wd, p_star),
+                          _scale(2, cross(w, _scale(qd[i], axis))), cross(w, cross(w, p_star))))
+        else:
+            wd = keep(matTvec(R, add(wd, _scale(qdd[i], Z), cross(w, _scale(qd[i], Z)))))
+            w = keep(matTvec(R, add(w, _scale(qd[i], Z))))
+            vd = keep(add(matTvec(R, vd), cross(wd, p_star), cross(w, cross(w, p_star))))
         force, moment, point = _link_wrench(link, w, wd, vd, keep)
         rotations.append(R)
         levers.append(p_star)
@@ -123,7 +138,8 @@ def _rnea_classic(links, cos_t, sin_t, qd, qdd, gravity, keep):
         to_point = add(levers[i], points[i])
         nm = keep(add(moments[i], n_child, cross(to_point, forces[i]), cross(levers[i], f_child)))
         f = keep(add(forces[i], f_child))
-        tau[i] = nm[1] * links[i].sin_alpha + nm[2] * links[i].cos_alpha
+        along = f if links[i].prismatic else nm
+        tau[i] = along[1] * links[i].sin_alpha + along[2] * links[i].cos_alpha
     return tau
 
 
@@ -132,7 +148,7 @@ def _unchanged(vector):
 
 
 def rnea_generic(
-    robot: Robot, constants: Sequence[LinkConstants], cos_q, sin_q, qd, qdd, gravity, keep=_unchanged
+    robot: Robot, constants: Sequence[LinkConstants], cos_q, sin_q, qd, qdd, gravity, keep=_unchanged, positions=None
 ) -> list:
     """Joint torques tau = M(q) qdd + C(q, qd) qd + G(q) in whatever arithmetic the inputs use.
 
@@ -154,11 +170,13 @@ def rnea_generic(
     keep : callable
         Applied to every vector the recursions compute (velocities, accelerations, forces,
         moments): the ring uses it to stay reduced, the code generator to name intermediate results.
+    positions : sequence of scalars, optional
+        The joint positions q_i themselves: needed, and only used, for prismatic joints.
 
     Returns
     -------
     list
-        The n torques.
+        The n torques (forces, N, for prismatic joints).
 
     Examples
     --------
@@ -170,7 +188,7 @@ def rnea_generic(
     """
     cos_t, sin_t = joint_trig(constants, cos_q, sin_q)
     recursion = _rnea_classic if robot.convention == "classic" else _rnea_modified
-    return recursion(constants, cos_t, sin_t, qd, qdd, gravity, keep)
+    return recursion(constants, cos_t, sin_t, joint_offsets(constants, positions), qd, qdd, gravity, keep)
 
 
 def rnea(robot: Robot, q: Any, qd: Any, qdd: Any, gravity: Any = None, drives: DriveTrain | None = None) -> np.ndarray:
@@ -206,7 +224,7 @@ def rnea(robot: Robot, q: Any, qd: Any, qdd: Any, gravity: Any = None, drives: D
     if g.shape != (3,):
         raise ValueError(f"gravity: expected 3 numbers, got shape {g.shape}")
     tau = rnea_generic(robot, numeric_constants(robot), list(np.cos(q)), list(np.sin(q)),
-                       list(qd), list(qdd), list(g))
+                       list(qd), list(qdd), list(g), positions=list(q))
     tau = np.array([np.broadcast_to(t, q.shape[1:]) for t in tau], dtype=float)
     if drives is not None:
         check_drive_train(drives, n, "robot")
@@ -239,7 +257,7 @@ def rnea_symbolic(robot: Robot, q, qd, qdd, gravity=None) -> list[sp.Expr]:
     constants = link_constants(robot, lambda x: x)
     g = list(robot.gravity if gravity is None else gravity)
     tau = rnea_generic(robot, constants, [sp.cos(x) for x in q], [sp.sin(x) for x in q],
-                       list(qd), list(qdd), g)
+                       list(qd), list(qdd), g, positions=list(q))
     return [sp.sympify(t) for t in tau]
 
 
@@ -277,7 +295,8 @@ def rnea_in_ring(ring, robot: Robot, qd, qdd, gravity) -> list:
     constants = link_constants(robot, ring.constant, barycentric=True)
     g = [0 if x == 0 else ring.constant(x) for x in gravity]
     keep = lambda vector: [ring.reduce(x) for x in vector]  # noqa: E731
-    return [ring.reduce(t) for t in rnea_generic(robot, constants, ring.c, ring.s, qd, qdd, g, keep=keep)]
+    return [ring.reduce(t) for t in rnea_generic(robot, constants, ring.c, ring.s, qd, qdd, g, keep=keep,
+                                                 positions=ring.x)]
 
 __all__ = [
     "rnea", "rnea_generic", "rnea_in_ring", "rnea_symbolic", "Z",

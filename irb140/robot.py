@@ -32,6 +32,7 @@ import sympy as sp
 from .ring import TrigRing
 
 CONVENTIONS = ("classic", "modified")
+JOINT_TYPES = ("revolute", "prismatic")
 
 
 # Text that is read as a number: an integer, a decimal (exponent allowed), a fraction p/q, or a
@@ -316,15 +317,16 @@ def inertia_problems(inertia: Sequence[Sequence[Any]]) -> list[str]:
 
 @dataclass(frozen=True)
 class Link:
-    """One revolute link: its DH row and its mass properties, all exact SymPy numbers.
+    """One link: its DH row, its joint's kind and its mass properties, all exact SymPy numbers.
 
     Build links with :func:`robot_from_rows`, which validates them; see the module text for what
-    the DH entries mean in each convention.
+    the DH entries mean in each convention. A revolute joint turns: theta_i = q_i + theta_offset.
+    A prismatic joint slides along the same z axis: d_i + q_i, with theta_offset its fixed angle.
 
     Parameters
     ----------
     a, d, alpha, theta_offset : sympy.Expr
-        The DH row (m, m, rad, rad).
+        The DH row (m, m, rad, rad); for a prismatic joint, d is its offset at q = 0.
     mass : sympy.Expr
         The link's mass (kg).
     com : 3-tuple of sympy.Expr
@@ -347,6 +349,7 @@ class Link:
     mass: sp.Expr
     com: tuple[sp.Expr, sp.Expr, sp.Expr]
     inertia: tuple[tuple[sp.Expr, ...], ...]
+    prismatic: bool = False
 
 
 @dataclass(frozen=True)
@@ -363,6 +366,8 @@ class NumericLink:
         Centre of mass in the link frame (m), shape (3,).
     inertia : numpy.ndarray
         Inertia about the centre of mass (kg m^2), shape (3, 3).
+    prismatic : bool
+        The joint slides along z (d_i + q_i) instead of turning about it.
 
     Examples
     --------
@@ -379,11 +384,12 @@ class NumericLink:
     mass: float
     com: np.ndarray
     inertia: np.ndarray
+    prismatic: bool = False
 
 
 @dataclass(frozen=True)
 class Robot:
-    """A serial chain of revolute joints (any number), validated on construction.
+    """A serial chain of revolute and prismatic joints (any number), validated on construction.
 
     Build one with :func:`robot_from_rows` (from plain numbers) or take a ready arm from
     :mod:`irb140.arms` (``paper()``, ``datasheet()``, ``planar_2link()``, ``random_chain(n)`` ...).
@@ -394,16 +400,17 @@ class Robot:
     ----------
     name : str
     links : tuple of Link
-        DH row and mass properties per link, exact.
+        DH row, joint kind and mass properties per link, exact.
     gravity : 3-tuple
         The gravity vector in the base frame (m/s^2).
     convention : {"classic", "modified"}
     joint_limits : tuple of (low, high), optional
-        Axis ranges (rad).
+        Axis ranges (rad; m for a prismatic joint).
     speed_limits : tuple, optional
-        Axis speeds (rad/s).
+        Axis speeds (rad/s; m/s).
     effort_limits : tuple, optional
-        Joint torques the drives can give (N m), where known (a URDF's ``limit effort``).
+        Joint torques the drives can give (N m; N for a prismatic joint), where known (a URDF's
+        ``limit effort``).
 
     Examples
     --------
@@ -468,9 +475,14 @@ class Robot:
                        speed_limits=None if self.speed_limits is None else self.speed_limits[:count],
                        effort_limits=None if self.effort_limits is None else self.effort_limits[:count])
 
+    @property
+    def prismatic_joints(self) -> tuple[int, ...]:
+        """The indices (0-based) of the prismatic joints."""
+        return tuple(i for i, link in enumerate(self.links) if link.prismatic)
+
     def ring(self) -> TrigRing:
         """The polynomial ring of this robot's dynamics: its joints and its parameter symbols."""
-        return TrigRing(self.dof, self.parameter_symbols())
+        return TrigRing(self.dof, self.parameter_symbols(), self.prismatic_joints)
 
     @property
     def is_symbolic(self) -> bool:
@@ -506,6 +518,7 @@ class Robot:
                 mass=float(link.mass),
                 com=np.array([float(x) for x in link.com]),
                 inertia=np.array([[float(x) for x in row] for row in link.inertia]),
+                prismatic=link.prismatic,
             )
             for link in self.links
         ]
@@ -518,6 +531,8 @@ class Robot:
             + [str(v) for row in link.inertia for v in row]
             for link in self.links
         ]
+        if self.prismatic_joints:  # revolute robots keep the keys they always had
+            return repr((self.convention, rows, [str(g) for g in self.gravity], ("prismatic", self.prismatic_joints)))
         return repr((self.convention, rows, [str(g) for g in self.gravity]))
 
     def subs(self, values: dict, physical: bool = True) -> "Robot":
@@ -546,6 +561,7 @@ class Robot:
                 com=tuple(sub(x, f"{where} com[{k}]") for k, x in enumerate(link.com)),
                 inertia=tuple(tuple(sub(x, f"{where} inertia[{r}][{c}]") for c, x in enumerate(row))
                               for r, row in enumerate(link.inertia)),
+                prismatic=link.prismatic,
             ), where, physical, self.name))
         return replace(self, links=tuple(links),
                        gravity=tuple(sub(g, f"gravity[{k}]") for k, g in enumerate(self.gravity)))
@@ -701,6 +717,7 @@ def robot_from_rows(
     joint_limits: Sequence[Sequence[Any]] | None = None,
     speed_limits: Sequence[Any] | None = None,
     effort_limits: Sequence[Any] | None = None,
+    joint_types: Sequence[str] | None = None,
 ) -> Robot:
     """Build a validated :class:`Robot` from plain numbers.
 
@@ -730,6 +747,9 @@ def robot_from_rows(
         (low, high) per joint in rad, and speeds in rad/s; paths and excitations use them.
     effort_limits : optional
         The torque each joint's drive can give (N m), where known.
+    joint_types : sequence of {"revolute", "prismatic"}, optional
+        One per joint (default all revolute). A prismatic joint slides along its row's z axis by
+        q_i from d_i; its ranges are in m, speeds in m/s and efforts in N.
 
     Returns
     -------
@@ -762,6 +782,13 @@ def robot_from_rows(
         if len(values) != count:
             raise ValueError(f"{field_name}: {len(values)} entries for {count} DH rows; give one per link")
     gravity_exact = exact_vector(gravity, 3, "gravity")
+    if joint_types is None:
+        joint_types = ["revolute"] * count
+    if isinstance(joint_types, str) or len(joint_types) != count:
+        raise ValueError(f"joint_types: expected a list of {count} entries ('revolute' or 'prismatic'), got {joint_types!r}")
+    for index, kind in enumerate(joint_types):
+        if kind not in JOINT_TYPES:
+            raise ValueError(f"joint_types[{index}]: {kind!r} is not one of {JOINT_TYPES}")
     links = []
     for index in range(count):
         where = f"link {index + 1}"
@@ -769,7 +796,8 @@ def robot_from_rows(
         mass = exact(masses[index], f"{where} mass")
         com = exact_vector(coms[index], 3, f"{where} com")
         inertia = _inertia(inertias[index], f"{where} inertia")
-        links.append(_checked_link(Link(*row, mass=mass, com=com, inertia=inertia), where, physical, name))
+        links.append(_checked_link(Link(*row, mass=mass, com=com, inertia=inertia,
+                                        prismatic=joint_types[index] == "prismatic"), where, physical, name))
     return Robot(name=name, links=tuple(links), gravity=gravity_exact, convention=convention,
                  joint_limits=joint_limits, speed_limits=speed_limits, effort_limits=effort_limits)
 
@@ -972,7 +1000,8 @@ def symbolic_robot(robot: Robot, lengths: bool = False) -> Robot:
         centre = origin - ((h.T * h)[0] * sp.eye(3) - h * h.T) / m
         links.append(Link(a=a, d=d, alpha=link.alpha, theta_offset=link.theta_offset, mass=m,
                           com=tuple(x / m for x in h),
-                          inertia=tuple(tuple(centre[r, c] for c in range(3)) for r in range(3))))
+                          inertia=tuple(tuple(centre[r, c] for c in range(3)) for r in range(3)),
+                          prismatic=link.prismatic))
     suffix = "symbolic inertial parameters and lengths" if lengths else "symbolic inertial parameters"
     return replace(robot, name=f"{robot.name}, {suffix}", links=tuple(links))
 
@@ -1049,6 +1078,7 @@ def to_modified(robot: Robot) -> Robot:
             a=previous_a, d=link.d, alpha=previous_alpha, theta_offset=link.theta_offset, mass=link.mass,
             com=tuple(com),
             inertia=tuple(tuple(inertia[r, col] for col in range(3)) for r in range(3)),
+            prismatic=link.prismatic,
         ))
         previous_a, previous_alpha = link.a, link.alpha
     return replace(robot, name=f"{robot.name}, modified DH", links=tuple(links), convention="modified")
@@ -1084,15 +1114,18 @@ def dh_table(robot: Robot) -> str:
     lines = [header, "|" + "---|" * 8]
     for i, link in enumerate(robot.links, start=1):
         theta = f"q{i}" if link.theta_offset == 0 else f"q{i} + ({link.theta_offset})"
+        d = text(link.d)
+        if link.prismatic:
+            theta, d = text(link.theta_offset), f"q{i}" if link.d == 0 else f"{d} + q{i}"
         diagonal = ", ".join(text(link.inertia[k][k]) for k in range(3))
         com = ", ".join(text(x) for x in link.com)
-        lines.append(f"| {i} | {text(link.a)} | {text(link.d)} | {text(link.alpha)} | {theta} | {text(link.mass)} "
+        lines.append(f"| {i} | {text(link.a)} | {d} | {text(link.alpha)} | {theta} | {text(link.mass)} "
                      f"| [{com}] | {diagonal} |")
     return "\n".join(lines)
 
 
 __all__ = [
-    "barycentric_parameters", "check_real", "CONVENTIONS", "dh_table", "exact", "exact_vector", "inertia_problems",
+    "barycentric_parameters", "check_real", "CONVENTIONS", "JOINT_TYPES", "dh_table", "exact", "exact_vector", "inertia_problems",
     "INERTIAL_NAMES", "inertial_symbols", "joint_ranges", "joint_speeds", "Link", "NumericLink",
     "parameter_values", "parse_number", "Payload", "payload", "Robot", "robot_from_rows", "substitution",
     "symbolic_robot", "to_modified", "whole_number", "with_payload",

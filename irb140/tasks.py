@@ -132,10 +132,11 @@ class TaskResult:
     simplify: str = "canonical"
     dof: int = 0
     parameters: tuple = ()
+    prismatic: tuple = ()
 
     def ring(self) -> TrigRing:
         """The ring a canonical result's polynomials live in."""
-        return TrigRing(self.dof, self.parameters)
+        return TrigRing(self.dof, self.parameters, self.prismatic)
 
     def expressions(self) -> dict:
         """The entries as SymPy expressions in the joint symbols, keyed like ``entries``."""
@@ -146,16 +147,17 @@ class TaskResult:
 
     def __reduce__(self):
         if self.simplify != "canonical":
-            return (TaskResult, (self.task, self.entries, self.seconds, self.simplify, self.dof, self.parameters))
+            return (TaskResult, (self.task, self.entries, self.seconds, self.simplify, self.dof, self.parameters,
+                                 self.prismatic))
         trig = self.ring()
         terms = {key: trig.to_terms(poly) for key, poly in self.entries.items()}
-        return (_canonical_result, (self.task, terms, self.seconds, self.dof, self.parameters))
+        return (_canonical_result, (self.task, terms, self.seconds, self.dof, self.parameters, self.prismatic))
 
 
-def _canonical_result(task, terms, seconds, dof, parameters) -> TaskResult:
-    trig = TrigRing(dof, parameters)
+def _canonical_result(task, terms, seconds, dof, parameters, prismatic=()) -> TaskResult:
+    trig = TrigRing(dof, parameters, prismatic)
     entries = {key: trig.from_terms(value) for key, value in terms.items()}
-    return TaskResult(task, entries, seconds, "canonical", dof, parameters)
+    return TaskResult(task, entries, seconds, "canonical", dof, parameters, prismatic)
 
 
 def _unit(n: int, *indices: int) -> list[int]:
@@ -242,7 +244,8 @@ def run_task(robot: Robot, task: Task, simplify: str = "canonical") -> TaskResul
                 entries[_key(task, i)] = sum_of_angles(trig, poly, *trig.symbols)
             else:
                 entries[_key(task, i)] = trigsimp_by_rates(trig, poly, *trig.symbols)
-    return TaskResult(task, entries, time.perf_counter() - start, simplify, n, robot.parameter_symbols())
+    return TaskResult(task, entries, time.perf_counter() - start, simplify, n, robot.parameter_symbols(),
+                      robot.prismatic_joints)
 
 
 def trigsimp_by_rates(trig: TrigRing, poly, q, qd, qdd) -> sp.Expr:

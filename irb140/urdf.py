@@ -1,4 +1,4 @@
-"""URDF robots in and out (beyond the paper): any serial arm of revolute joints read from a URDF
+"""URDF robots in and out (beyond the paper): any serial arm of revolute and prismatic joints read from a URDF
 file into an exact :class:`irb140.robot.Robot`, and every robot written out as URDF.
 
 **In.** :func:`robot_from_urdf` follows the chain of joints from a base link to a tip link. Fixed
@@ -13,10 +13,11 @@ between the two frames (both turn with the joint). Frame 0 is the URDF's base li
 axes allow a DH row to the first joint, else the first joint's frame at q = 0, with gravity
 rotated into it.
 
-This first version reads arms whose joint axes and frame rotations are along the coordinate
-axes (rpy multiples of pi/2; the UR arms, the Panda, most industrial arms): a joint axis or
-``rpy`` at another angle, a prismatic, floating or planar joint, a mimic joint or a closed loop
-is refused with an error that names the joint.
+Revolute, continuous and prismatic joints are read (a prismatic joint becomes a DH row whose
+d_i + q_i slides). This version reads arms whose joint axes and frame rotations are along the
+coordinate axes (rpy multiples of pi/12; the UR arms, the Panda, most industrial arms): a joint
+axis or ``rpy`` at another angle, a floating or planar joint, a mimic joint or a closed loop is
+refused with an error that names the joint.
 
 **Untrusted input.** The XML is parsed by ``defusedxml`` (no entity expansion, no external
 entities or DTDs: a "billion laughs" file is refused, not expanded), the file must be under
@@ -50,8 +51,8 @@ from .robot import exact, Robot, robot_from_rows, to_modified
 
 MAX_BYTES = 5_000_000  # a URDF of an arm is tens of kB; its meshes are separate files
 MAX_ELEMENTS = 1000  # links and joints, each
-MOVING = ("revolute", "continuous")
-REFUSED = {"prismatic": "a prismatic joint (not supported yet)", "floating": "a floating joint (a free base)",
+MOVING = ("revolute", "continuous", "prismatic")
+REFUSED = {"floating": "a floating joint (a free base)",
            "planar": "a planar joint", "mimic": "a mimic joint (it follows another joint)"}
 
 
@@ -62,10 +63,10 @@ class UrdfError(ValueError):
 
     Examples
     --------
-    >>> robot_from_urdf(PENDULUM.replace('type="revolute"', 'type="prismatic"'), tip="rod")
+    >>> robot_from_urdf(PENDULUM.replace('type="revolute"', 'type="floating"'), tip="rod")
     Traceback (most recent call last):
     ...
-    irb140.urdf.UrdfError: joint 'swing': a prismatic joint (not supported yet) on the chain from 'base' to 'rod'; this version reads arms of revolute and continuous joints (joints off the chain are held at zero)
+    irb140.urdf.UrdfError: joint 'swing': a floating joint (a free base) on the chain from 'base' to 'rod'; this version reads arms of revolute, continuous and prismatic joints (joints off the chain are held at zero)
     """
 
 
@@ -76,7 +77,7 @@ class UrdfJoint:
     Parameters
     ----------
     name, kind : str
-        Its name and type (``revolute``, ``continuous``, ``fixed``; ``prismatic``, ``floating``,
+        Its name and type (``revolute``, ``continuous``, ``prismatic``, ``fixed``; ``floating``,
         ``planar`` and ``mimic`` are read but refused on an arm's chain).
     parent, child : str
         The links it joins.
@@ -405,11 +406,12 @@ def _chain(links: dict, joints: list[UrdfJoint], base: str | None, tip: str | No
     for joint in path:
         if joint.kind in REFUSED:
             raise UrdfError(f"joint {joint.name!r}: {REFUSED[joint.kind]} on the chain from {base!r} to {tip!r}; this "
-                            "version reads arms of revolute and continuous joints (joints off the chain are held at zero)")
+                            "version reads arms of revolute, continuous and prismatic joints (joints off the chain are "
+                            "held at zero)")
     if not any(joint.kind in MOVING for joint in path):
         refused = [j for j in joints if j.kind in REFUSED]
         hint = f" (joint {refused[0].name!r} is {REFUSED[refused[0].kind]}, which this version does not read)" if refused else ""
-        raise UrdfError(f"no revolute or continuous joint between {base!r} and {tip!r}; nothing moves{hint}")
+        raise UrdfError(f"no revolute, continuous or prismatic joint between {base!r} and {tip!r}; nothing moves{hint}")
     return base, path
 
 
@@ -588,14 +590,15 @@ def robot_from_urdf(source: str | os.PathLike, base: str | None = None, tip: str
     -------
     Robot
         ``convention="modified"``; the joint angles are the URDF's (q = 0 is the URDF's zero pose,
-        positive q turns about the URDF's axis); ranges, speeds and torques from the ``limit``
-        elements (a velocity or effort of 0, URDF's "unknown", is left out).
+        positive q turns about the URDF's axis, or slides along it for a prismatic joint); ranges,
+        speeds and torques from the ``limit`` elements (a velocity or effort of 0, or a range with
+        lower = upper, URDF's "unknown", is left out).
 
     Raises
     ------
     UrdfError
-        Naming the joint or link: see :func:`read_urdf`, and prismatic, floating, planar or mimic
-        joints, axes or frames not along the coordinate axes, a base or tip not in one chain.
+        Naming the joint or link: see :func:`read_urdf`, and floating, planar or mimic joints,
+        axes or frames not along the coordinate axes, a base or tip not in one chain.
 
     Examples
     --------
@@ -613,12 +616,15 @@ def robot_from_urdf(source: str | os.PathLike, base: str | None = None, tip: str
         inertias.append([[_rational(x) for x in row] for row in (R.T * inertia * R).tolist()])
         masses.append(mass)
     g = frame0[:3, :3].T * sp.Matrix([exact(v, f"gravity[{k}]") for k, v in enumerate(gravity)])
-    limits = [(j.lower, j.upper) for j in moving]
+    # lower = upper (URDF's default 0, 0) says nothing about the range
+    limits = [(j.lower, j.upper) if j.lower is None or j.upper is None or j.lower < j.upper else (None, None)
+              for j in moving]
     speeds = [j.velocity for j in moving]
     efforts = [j.effort for j in moving]
     try:
         return robot_from_rows(name or robot_name, rows, masses, coms, inertias, list(g), convention="modified",
-                               physical=physical,
+                               physical=physical, joint_types=["prismatic" if j.kind == "prismatic" else "revolute"
+                                                               for j in moving],
                                joint_limits=limits if all(None not in pair for pair in limits) else None,
                                speed_limits=speeds if all(v is not None and v > 0 for v in speeds) else None,
                                effort_limits=efforts if all(v is not None and v > 0 for v in efforts) else None)
@@ -751,13 +757,15 @@ def urdf_visual_parts(source: str | os.PathLike, base: str | None = None, tip: s
 
 # --- the file's own frames: a route to the dynamics that uses no DH row ------------------------------
 
-def joint_transform(xyz: Sequence[float], rpy: Sequence[float], axis: Sequence[float], q: float) -> np.ndarray:
+def joint_transform(xyz: Sequence[float], rpy: Sequence[float], axis: Sequence[float], q: float,
+                    prismatic: bool = False) -> np.ndarray:
     """A URDF joint's transform from its parent link to its child link at angle ``q`` (floats).
 
     ``T(q) = Trans(xyz) Rz(yaw) Ry(pitch) Rx(roll) Rot(axis, q)``: the ``origin`` places the joint
     frame in the parent link (translation, then the fixed-axis roll-pitch-yaw rotation), and the
     motion turns about ``axis``, given in the joint frame (Rodrigues' formula,
-    ``R = I + sin q [a]x + (1 - cos q) [a]x^2`` for the unit axis a). Lesson 12 reads joints with it.
+    ``R = I + sin q [a]x + (1 - cos q) [a]x^2`` for the unit axis a), or for a prismatic joint
+    slides along it, ``Trans(q a)``. Lesson 12 reads joints with it.
 
     Parameters
     ----------
@@ -768,7 +776,9 @@ def joint_transform(xyz: Sequence[float], rpy: Sequence[float], axis: Sequence[f
     axis : 3 floats
         The joint axis in the joint frame (normalised here; URDF asks for a unit vector).
     q : float
-        The joint angle (rad); 0 for a fixed joint.
+        The joint angle (rad), or position (m) for a prismatic joint; 0 for a fixed joint.
+    prismatic : bool
+        Slide along the axis instead of turning about it.
 
     Returns
     -------
@@ -786,7 +796,10 @@ def joint_transform(xyz: Sequence[float], rpy: Sequence[float], axis: Sequence[f
     a = a / np.linalg.norm(a)
     skew = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
     motion = np.eye(4)
-    motion[:3, :3] = np.eye(3) + math.sin(q) * skew + (1.0 - math.cos(q)) * skew @ skew
+    if prismatic:
+        motion[:3, 3] = q * a
+    else:
+        motion[:3, :3] = np.eye(3) + math.sin(q) * skew + (1.0 - math.cos(q)) * skew @ skew
     return _placement((*map(float, xyz), *map(float, rpy))) @ motion
 
 
@@ -838,7 +851,7 @@ def urdf_link_poses(source: str | os.PathLike, q: Sequence[float], base: str | N
         for joint in below.get(parent, []):
             poses[joint.child] = poses[parent] @ joint_transform(
                 [float(x) for x in joint.xyz], [float(x) for x in joint.rpy], [float(x) for x in joint.axis],
-                float(angle_of.get(joint.name, 0.0)))
+                float(angle_of.get(joint.name, 0.0)), prismatic=joint.kind == "prismatic")
             stack.append(joint.child)
     return poses
 
@@ -850,7 +863,8 @@ def urdf_energies(source: str | os.PathLike, q: Sequence[float], qd: Sequence[fl
     ``T = sum_k 1/2 m_k |v_k|^2 + 1/2 w_k^T R_k I_k R_k^T w_k`` and ``V = -sum_k m_k g . c_k`` over
     the links, with the poses of :func:`urdf_link_poses`, each link's angular velocity
     ``w_k = sum_j a_j qd_j`` and centre-of-mass velocity ``v_k = sum_j a_j x (c_k - o_j) qd_j``
-    summed over the moving joints j above it (axis a_j through o_j, in the base frame). The
+    summed over the moving joints j above it (axis a_j through o_j, in the base frame; a prismatic
+    joint adds ``a_j qd_j`` to v_k and nothing to w_k). The
     derived model must give ``T = 1/2 qd^T M(q) qd`` and ``G = dV/dq``: an independent check of
     the whole rewriting (frames, centres of mass, inertias, gravity).
 
@@ -886,7 +900,7 @@ def urdf_energies(source: str | os.PathLike, q: Sequence[float], qd: Sequence[fl
     g = np.array([float(x) for x in (gravity if gravity is not None else (stated or (0.0, 0.0, -9.81)))])
     axes = []  # (origin, axis) of each moving joint, in the base frame
     for joint in moving:
-        frame = poses[joint.parent] @ _placement((*map(float, joint.xyz), *map(float, joint.rpy)))
+        frame = poses[joint.child]  # the joint frame turned or slid by q: same axis, a point on it
         axis = frame[:3, :3] @ np.array([float(x) for x in joint.axis])
         axes.append((frame[:3, 3], axis / np.linalg.norm(axis)))
     driven_by = {name: k for k, names in enumerate(_members(joints, chain), start=1) for name in names}
@@ -899,9 +913,12 @@ def urdf_energies(source: str | os.PathLike, q: Sequence[float], qd: Sequence[fl
         R = pose[:3, :3]
         centre = R @ np.array([float(x) for x in link.com]) + pose[:3, 3]
         w, v = np.zeros(3), np.zeros(3)
-        for (origin, axis), rate in list(zip(axes, rates))[:driven_by.get(name, 0)]:
-            w += axis * rate
-            v += np.cross(axis, centre - origin) * rate
+        for joint, (origin, axis), rate in list(zip(moving, axes, rates))[:driven_by.get(name, 0)]:
+            if joint.kind == "prismatic":
+                v += axis * rate
+            else:
+                w += axis * rate
+                v += np.cross(axis, centre - origin) * rate
         inertia = R @ np.array(link.inertia.evalf().tolist(), dtype=float) @ R.T
         kinetic += 0.5 * mass * v @ v + 0.5 * w @ inertia @ w
         potential -= mass * g @ centre
@@ -977,6 +994,44 @@ PENDULUM = """<robot name="pendulum">
 """
 
 
+SCARA = """<robot name="scara">
+  <link name="base"><inertial><mass value="10"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>
+  <joint name="shoulder" type="revolute">
+    <parent link="base"/><child link="arm1"/><origin xyz="0 0 0.4"/><axis xyz="0 0 1"/>
+    <limit lower="-2.5" upper="2.5" velocity="3" effort="60"/>
+  </joint>
+  <link name="arm1">
+    <inertial><mass value="4"/><origin xyz="0.175 0 0.02"/>
+      <inertia ixx="0.004" ixy="0" ixz="0.0004" iyy="0.045" iyz="0" izz="0.046"/></inertial>
+  </link>
+  <joint name="elbow" type="revolute">
+    <parent link="arm1"/><child link="arm2"/><origin xyz="0.35 0 0.05"/><axis xyz="0 0 1"/>
+    <limit lower="-2.6" upper="2.6" velocity="4" effort="30"/>
+  </joint>
+  <link name="arm2">
+    <inertial><mass value="2.5"/><origin xyz="0.14 0.01 0" rpy="1.5707963268 0 0"/>
+      <inertia ixx="0.002" ixy="0" ixz="0" iyy="0.02" iyz="0.0001" izz="0.0205"/></inertial>
+  </link>
+  <joint name="quill" type="prismatic">
+    <parent link="arm2"/><child link="spline"/><origin xyz="0.3 0 0"/><axis xyz="0 0 -1"/>
+    <limit lower="0" upper="0.2" velocity="1.1" effort="200"/>
+  </joint>
+  <link name="spline">
+    <inertial><mass value="1.2"/><origin xyz="0 0 0.1"/>
+      <inertia ixx="0.004" ixy="0" ixz="0" iyy="0.004" iyz="0" izz="0.0002"/></inertial>
+  </link>
+  <joint name="wrist" type="continuous">
+    <parent link="spline"/><child link="tool"/><origin xyz="0 0 -0.05" rpy="3.14159265359 0 0"/><axis xyz="0 0 1"/>
+  </joint>
+  <link name="tool">
+    <inertial><mass value="0.6"/><origin xyz="0.02 0 0.03"/>
+      <inertia ixx="0.0006" ixy="0" ixz="0" iyy="0.0005" iyz="0" izz="0.0003"/></inertial>
+  </link>
+</robot>
+"""
+"""A SCARA arm (two turns, a quill that slides down, a wrist), for examples and tests of a
+prismatic joint: ``robot_from_urdf(SCARA)``."""
+
 def _decimal(value: sp.Expr) -> str:
     """An exact number as URDF text: its exact decimal where it has one (89159/1000000 -> 0.089159),
     else the nearest double's shortest text."""
@@ -1038,7 +1093,7 @@ def _visual_xml(part, frame_shift: np.ndarray) -> str:
 
 
 def to_urdf(robot: Robot, path: str | os.PathLike | None = None, drives: Any = None, parts: Sequence | None = None) -> str:
-    """The robot as URDF (module text): one link per DH frame, one revolute joint per row.
+    """The robot as URDF (module text): one link per DH frame, one revolute or prismatic joint per row.
 
     A classic-DH robot is written in its modified form (:func:`irb140.robot.to_modified`: the same
     dynamics). Ranges, speeds and torques go to ``limit`` (0 where unknown, since URDF requires
@@ -1095,12 +1150,13 @@ def to_urdf(robot: Robot, path: str | os.PathLike | None = None, drives: Any = N
     for i, link in enumerate(modified.links, start=1):
         row = _modified_dh_transform(link.a, link.d, link.alpha, link.theta_offset)  # the joint's origin at q = 0
         R, xyz = row[:3, :3], tuple(row[:3, 3])
-        kind = "revolute" if robot.joint_limits is not None else "continuous"
+        kind = "prismatic" if link.prismatic else "revolute" if robot.joint_limits is not None else "continuous"
         lines += [f'  <joint name="joint{i}" type="{kind}">', f'    <parent link="{parent}"/>',
                   f'    <child link="link{i}"/>',
                   f'    <origin xyz="{" ".join(_decimal(x) for x in xyz)}" rpy="{" ".join(repr(a + 0.0) for a in _rpy(R))}"/>',
                   '    <axis xyz="0 0 1"/>']
-        if robot.joint_limits is not None or robot.speed_limits is not None or robot.effort_limits is not None:
+        if (robot.joint_limits is not None or robot.speed_limits is not None or robot.effort_limits is not None
+                or link.prismatic):  # URDF requires a limit on a prismatic joint
             lines.append("    <limit " + " ".join(_limit_attributes(robot, i - 1)) + "/>")
         if drives is not None:
             drive = drives.drives[i - 1]
@@ -1122,5 +1178,5 @@ def to_urdf(robot: Robot, path: str | os.PathLike | None = None, drives: Any = N
 
 
 __all__ = ["BUNDLED", "bundled_urdf", "joint_transform", "MAX_BYTES", "MAX_ELEMENTS", "MAX_MESH_BYTES", "MESH_FILES",
-           "PENDULUM", "read_urdf", "robot_from_urdf", "to_urdf", "urdf_energies", "urdf_link_poses", "urdf_visual_parts",
+           "PENDULUM", "read_urdf", "SCARA", "robot_from_urdf", "to_urdf", "urdf_energies", "urdf_link_poses", "urdf_visual_parts",
            "UrdfError", "UrdfJoint", "UrdfLink", "UrdfVisual"]

@@ -43,7 +43,8 @@ class Check:
 
 
 def joint1_parallel_to_gravity(model: DynamicsModel) -> bool:
-    """Whether joint 1's axis is parallel to gravity (then gravity can exert no torque about it: G_1 = 0).
+    """Whether joint 1 turns about an axis parallel to gravity (then gravity can exert no torque
+    about it: G_1 = 0). A prismatic joint 1 is never counted: sliding along gravity, it holds the weight.
 
     Parameters
     ----------
@@ -62,6 +63,8 @@ def joint1_parallel_to_gravity(model: DynamicsModel) -> bool:
     (True, False)
     """
     robot = model.robot
+    if robot.links[0].prismatic:
+        return False
     frames = forward_kinematics(robot, np.zeros(robot.dof))
     axis = frames[robot.axis_frame(1)][:3, 2]
     gravity = np.array([float(g) for g in robot.gravity])

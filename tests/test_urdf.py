@@ -65,7 +65,8 @@ def test_off_chain_links_and_fixed_joints_are_merged_into_the_link_they_hang_on(
                 joint("finger", "tool", "pad", kind="prismatic", xyz="0 0 0", axis="1 0 0",
                       extra='<limit lower="0" upper="0.04" velocity="0.1" effort="20"/>'),
                 link("pad", "2"))
-    robot = robot_from_urdf(text)
+    assert [link.prismatic for link in robot_from_urdf(text).links] == [False, True]  # the finger is a joint too
+    robot = robot_from_urdf(text, tip="tool")  # as the Panda's fingers: off the chain, held at zero
     [body] = robot.links
     assert body.mass == 4 and body.com == (sp.Rational(7, 4), 0, 0)  # (1 * 1 + 3 * 2) / 4
     # the tool's inertia turned by 45 degrees about z, at double precision: I_zz is kept exactly
@@ -119,7 +120,7 @@ PLANTED = '<!DOCTYPE robot [<!ENTITY a "aaaaaaaaaa"><!ENTITY b "&a;&a;&a;&a;&a;&
     ('<!DOCTYPE robot SYSTEM "file:///etc/passwd">' + urdf(link("base")), "refused"),
     ("<robot><link name='base'>", "not well-formed XML"),
     ("<model/>", "root element is <model>, not <robot>"),
-    (urdf(link("base"), joint("j1", "base", "a", kind="prismatic"), link("a", "1")), "joint 'j1' is a prismatic joint"),
+    (urdf(link("base"), joint("j1", "base", "a", kind="planar"), link("a", "1")), "joint 'j1' is a planar joint"),
     (urdf(link("base"), joint("j0", "base", "a"), link("a", "1"), joint("j1", "a", "b", kind="prismatic"),
           link("b", "1")) .replace("</robot>", "</robot>"), None),
     (urdf(link("base"), joint("j1", "base", "a", kind="floating"), link("a", "1")), "joint 'j1' is a floating joint"),
@@ -141,10 +142,9 @@ PLANTED = '<!DOCTYPE robot [<!ENTITY a "aaaaaaaaaa"><!ENTITY b "&a;&a;&a;&a;&a;&
     (urdf(link("base"), joint("weld", "base", "a", kind="fixed"), link("a", "1")), "nothing moves"),
 ])
 def test_bad_or_hostile_urdfs_are_refused_with_the_joint_or_link_named(text, message):
-    if message is None:  # a prismatic joint after the last revolute one: off the chain, held at zero
-        assert robot_from_urdf(text).links[0].mass == 2
-        with pytest.raises(UrdfError, match="joint 'j1': a prismatic joint \\(not supported yet\\) on the chain"):
-            robot_from_urdf(text, tip="b")
+    if message is None:  # a prismatic joint after the revolute one: on the chain; off it (tip="a") held at zero
+        assert [link.prismatic for link in robot_from_urdf(text).links] == [False, True]
+        assert robot_from_urdf(text, tip="a").links[0].mass == 2
         return
     with pytest.raises(UrdfError, match=message):
         robot_from_urdf(text)

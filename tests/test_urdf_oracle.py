@@ -113,17 +113,47 @@ def test_the_bundled_ur5_is_example_robot_data_s_ur5():
 
 
 def test_the_panda_s_energies_from_its_file_equal_its_model_and_pinocchio_s(rng):
-    """urdf_energies (the file's frames, no DH) against the derived model and Pinocchio's
+    """urdf_energies (the file's frames, no DH) against the RNEA's M qd and Pinocchio's
     computeKineticEnergy, on an arm with a hand turned by pi/4 and fingers merged."""
-    from irb140.simulate import kinetic_energy
     from irb140.urdf import urdf_energies
     path = robots_folder() / "panda_description/urdf/panda.urdf"
     robot = robot_from_urdf(path, tip="panda_link8")
-    numeric = derive(robot).numeric()
     model = peer_model(path, 7)
     data = model.createData()
     for _ in range(3):
         q, qd = rng.uniform(-2, 2, (2, 7))
         T = urdf_energies(path, q, qd, tip="panda_link8")[0]
-        assert abs(T - float(kinetic_energy(numeric, q, qd))) < 1e-12 * T
+        ours = 0.5 * qd @ rnea(robot, q, np.zeros(7), qd, gravity=[0, 0, 0])  # M qd by the numeric RNEA
+        assert abs(T - ours) < 1e-12 * T
         assert abs(T - pin.computeKineticEnergy(model, data, configuration(model, q), qd)) < 1e-9 * T
+
+
+@pytest.mark.parametrize("source", ["scara", "stanford"])
+def test_prismatic_arms_match_pinocchio(source, rng):
+    """A SCARA written as URDF here (irb140.urdf.SCARA: a quill sliding down) and the Stanford arm
+    (classic DH, written out by to_urdf): M, C qd, G and tau against Pinocchio's own parser and
+    algorithms, and the file-only energies against its computeKineticEnergy."""
+    from test_prismatic import stanford
+    from irb140.simulate import kinetic_energy
+    from irb140.urdf import SCARA, urdf_energies
+    text = SCARA if source == "scara" else to_urdf(stanford())
+    robot = robot_from_urdf(text)
+    numeric = derive(robot).numeric()
+    peer = peer_model(text, robot.dof, text=True)
+    data = peer.createData()
+    kinds = [peer.joints[k + 1].shortname() for k in range(robot.dof)]
+    assert sum(kind.startswith("JointModelP") for kind in kinds) == 1, kinds  # Pinocchio sees one slide too
+    worst = 0.0
+    for _ in range(10):
+        q, qd, qdd = rng.uniform(-1, 1, (3, robot.dof))
+        config = configuration(peer, q)
+        mass = pin.crba(peer, data, config)
+        gravity = pin.computeGeneralizedGravity(peer, data, config).copy()
+        theirs = [np.triu(mass) + np.triu(mass, 1).T, gravity, pin.nonLinearEffects(peer, data, config, qd) - gravity,
+                  pin.rnea(peer, data, config, qd, qdd)]
+        ours = [numeric.M(q), numeric.G(q), numeric.Cqd(q, qd), numeric.tau(q, qd, qdd)]
+        worst = max([worst] + [np.abs(a - b).max() / max(np.abs(b).max(), 1e-300) for a, b in zip(ours, theirs)])
+        T = urdf_energies(text, q, qd)[0]
+        assert abs(T - float(kinetic_energy(numeric, q, qd))) < 1e-12 * T
+        assert abs(T - pin.computeKineticEnergy(peer, data, config, qd)) < 1e-10 * T
+    assert worst < 1e-10
