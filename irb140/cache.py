@@ -47,7 +47,7 @@ class ModelFileError(ValueError):
 
 # --- a safe JSON form of SymPy expressions -------------------------------------------------------
 
-_FUNCTIONS = {"cos": sp.cos, "sin": sp.sin}
+_FUNCTIONS = {"cos": sp.cos, "sin": sp.sin, "atan": sp.atan}  # atan: twists 2 atan(t) of URDF frames at general angles
 
 
 def expr_to_json(expr: sp.Expr):
@@ -93,7 +93,7 @@ def expr_to_json(expr: sp.Expr):
 # small, and trees at most MAX_DEPTH deep (the raw IRB 140 trees are 23 deep).
 _NAME = re.compile(r"^(q|qd|qdd|m|mx|my|mz|XX|XY|XZ|YY|YZ|ZZ|a|d)([1-9][0-9]{0,2})$")
 MAX_DEPTH = 200
-MAX_DIGITS = 100
+MAX_DIGITS = 1000  # a URDF arm at general angles has coefficients of a few hundred digits
 MAX_EXPONENT = 64
 MAX_FILE_BYTES = 256 * 2**20
 

@@ -35,11 +35,9 @@ import contextlib
 import time
 import warnings
 
-import sympy as sp
-
 from . import parallel
 from .dynamics_model import DynamicsModel, operation_counts
-from .robot import Robot
+from .robot import canonical_angle, Robot
 from .tasks import assemble, LEVELS, run_sequential, task_list
 
 __all__ = ["DerivationTooLong", "derive", "estimated_seconds", "GROWTH_LAWS", "LONG_DERIVATION_S", "METHODS",
@@ -126,11 +124,12 @@ def _check_derivable(robot: Robot, simplify: str):
     for i, link in enumerate(robot.links, start=1):
         for name in ("alpha", "theta_offset"):
             value = getattr(link, name)
-            if value.free_symbols or not (value / sp.pi * 2).is_Integer:
+            if not canonical_angle(value):
                 raise ValueError(
                     f"link {i} {name}: {value} is not a multiple of pi/2; the {simplify!r} level works in "
-                    "polynomials of cos and sin of the joints and needs numeric twists and joint offsets that "
-                    "are multiples of pi/2 (use simplify='none' for others)")
+                    "polynomials of cos and sin of the joints and needs numeric twists and joint offsets whose "
+                    "cosines and sines are rational: multiples of pi/2, or rotations 2 atan(t) with t rational "
+                    "(use simplify='none' for others)")
 
 
 def _human(seconds: float) -> str:

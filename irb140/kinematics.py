@@ -13,7 +13,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 import sympy as sp
 
-from .robot import barycentric_parameters, Robot
+from .robot import angle_cos_sin, barycentric_parameters, Robot
 
 Scalar = Any  # a SymPy expression, a float, a NumPy array or a polynomial-ring element
 Vector = list  # three scalars
@@ -109,8 +109,8 @@ def link_constants(robot: Robot, convert: Callable[[sp.Expr], Scalar],
             extra = {"first_moment": [hx, hy, hz], "origin_inertia": [[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]}
         return LinkConstants(
             a=conv(link.a), d=conv(link.d),
-            cos_alpha=conv(sp.cos(link.alpha)), sin_alpha=conv(sp.sin(link.alpha)),
-            cos_offset=conv(sp.cos(link.theta_offset)), sin_offset=conv(sp.sin(link.theta_offset)),
+            cos_alpha=conv(angle_cos_sin(link.alpha)[0]), sin_alpha=conv(angle_cos_sin(link.alpha)[1]),
+            cos_offset=conv(angle_cos_sin(link.theta_offset)[0]), sin_offset=conv(angle_cos_sin(link.theta_offset)[1]),
             has_offset=link.theta_offset != 0,
             prismatic=link.prismatic,
             mass=conv(link.mass),

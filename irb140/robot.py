@@ -217,6 +217,51 @@ def exact(value: Any, where: str, angle: bool = False) -> sp.Expr:
     return sp.Rational(repr(float(value)))
 
 
+def angle_cos_sin(angle: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
+    """The exact cosine and sine of a DH angle, with ``2 atan(t)`` (a rotation with rational
+    cosine (1 - t^2)/(1 + t^2) and sine 2t/(1 + t^2), which :func:`irb140.urdf.robot_from_urdf`
+    gives frames at general angles) written out as those rationals.
+
+    Parameters
+    ----------
+    angle : sympy.Expr
+        A twist or joint offset.
+
+    Returns
+    -------
+    (sympy.Expr, sympy.Expr)
+
+    Examples
+    --------
+    >>> angle_cos_sin(2 * sp.atan(sp.Rational(1, 3))), angle_cos_sin(sp.pi / 2)
+    ((4/5, 3/5), (0, 1))
+    """
+    return sp.expand_trig(sp.cos(angle)), sp.expand_trig(sp.sin(angle))
+
+
+def canonical_angle(angle: sp.Expr) -> bool:
+    """Whether an angle's cosine and sine are rational numbers, as the canonical form needs: a
+    multiple of pi/2, or a rotation ``2 atan(t)`` with t rational (:func:`angle_cos_sin`).
+
+    Parameters
+    ----------
+    angle : sympy.Expr
+        A twist or joint offset.
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> canonical_angle(sp.pi / 2), canonical_angle(sp.pi / 4), canonical_angle(sp.pi + 2 * sp.atan(sp.Rational(1, 7)))
+    (True, False, True)
+    """
+    if angle.free_symbols:
+        return False
+    return all(value.is_Rational for value in angle_cos_sin(angle))
+
+
 def exact_vector(values: Any, length: int, where: str, angles: Sequence[bool] = ()) -> tuple[sp.Expr, ...]:
     """A fixed-length list of values, each read by :func:`exact`.
 
@@ -1070,7 +1115,7 @@ def to_modified(robot: Robot) -> Robot:
     links = []
     previous_a, previous_alpha = sp.Integer(0), sp.Integer(0)
     for link in robot.links:
-        c, s = sp.cos(link.alpha), sp.sin(link.alpha)
+        c, s = angle_cos_sin(link.alpha)
         rx = sp.Matrix([[1, 0, 0], [0, c, -s], [0, s, c]])
         com = rx * sp.Matrix(link.com) + sp.Matrix([link.a, 0, 0])
         inertia = rx * sp.Matrix(link.inertia) * rx.T
@@ -1125,7 +1170,7 @@ def dh_table(robot: Robot) -> str:
 
 
 __all__ = [
-    "barycentric_parameters", "check_real", "CONVENTIONS", "JOINT_TYPES", "dh_table", "exact", "exact_vector", "inertia_problems",
+    "angle_cos_sin", "barycentric_parameters", "canonical_angle", "check_real", "CONVENTIONS", "JOINT_TYPES", "dh_table", "exact", "exact_vector", "inertia_problems",
     "INERTIAL_NAMES", "inertial_symbols", "joint_ranges", "joint_speeds", "Link", "NumericLink",
     "parameter_values", "parse_number", "Payload", "payload", "Robot", "robot_from_rows", "substitution",
     "symbolic_robot", "to_modified", "whole_number", "with_payload",

@@ -14,10 +14,14 @@ axes allow a DH row to the first joint, else the first joint's frame at q = 0, w
 rotated into it.
 
 Revolute, continuous and prismatic joints are read (a prismatic joint becomes a DH row whose
-d_i + q_i slides). This version reads arms whose joint axes and frame rotations are along the
-coordinate axes (rpy multiples of pi/12; the UR arms, the Panda, most industrial arms): a joint
-axis or ``rpy`` at another angle, a floating or planar joint, a mimic joint or a closed loop is
-refused with an error that names the joint.
+d_i + q_i slides), with any ``xyz``, ``rpy`` and ``axis``. Where every frame turns by multiples of
+pi/2 about coordinate axes (the UR arms, the Panda, most industrial arms) the rewriting is exact.
+Otherwise (an ``rpy`` of 0.3 rad, an axis ``0 0.6 0.8``, a twist of pi/4) it is done in floats and
+each DH angle becomes the rotation ``2 atan(t)``, t rational, nearest it (within about 1e-16 rad;
+its cosine and sine are rational, so the canonical form holds it exactly), each length the
+rational of its double, checked to rebuild every joint frame to ``REBUILD_TOLERANCE``: the model
+is then exact for a robot within double precision of the file's. A floating or planar joint, a
+mimic joint or a closed loop is refused with an error that names the joint.
 
 **Untrusted input.** The XML is parsed by ``defusedxml`` (no entity expansion, no external
 entities or DTDs: a "billion laughs" file is refused, not expanded), the file must be under
@@ -35,6 +39,7 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass
+from fractions import Fraction
 from pathlib import Path
 from typing import Any, Sequence
 from xml.sax.saxutils import escape
@@ -47,7 +52,7 @@ from defusedxml.common import DefusedXmlException
 from . import __version__
 from .drives import check_drive_train
 from .files import atomic_open
-from .robot import exact, Robot, robot_from_rows, to_modified
+from .robot import angle_cos_sin, canonical_angle, exact, Robot, robot_from_rows, to_modified
 
 MAX_BYTES = 5_000_000  # a URDF of an arm is tens of kB; its meshes are separate files
 MAX_ELEMENTS = 1000  # links and joints, each
@@ -84,9 +89,10 @@ class UrdfJoint:
     xyz : tuple of sympy.Expr
         Its origin's translation (m), the file's decimals as rationals.
     rpy : tuple of sympy.Expr
-        Its origin's roll, pitch, yaw (rad), multiples of pi/12.
+        Its origin's roll, pitch, yaw (rad): multiples of pi/12 where the file's decimals are
+        (:func:`_angle_of`), else those decimals.
     axis : tuple of sympy.Expr
-        Its axis in its frame, a unit coordinate axis for moving joints.
+        Its axis in its frame: a unit vector where it is a coordinate axis, else as written.
     lower, upper, velocity, effort : float or None
         Its ``limit`` (rad, rad/s, N m); None where the file gives none.
 
@@ -178,10 +184,11 @@ def _number(text: str | None, where: str, default: str | None = None) -> sp.Expr
 
 
 def _angle_of(text: str, where: str) -> sp.Expr:
-    """An angle of the file as an exact multiple of pi/12, recognised at the precision the file
-    prints it: ``1.57079632679`` (within 5e-12) or ``1.5708`` is pi/2. A quarter turn needs 3
-    significant digits (``1.57``), another multiple of 15 degrees 6 (``0.785398`` for pi/4), so
-    that a ``0.5`` or ``1.6`` the author meant is not read as pi/6 or pi/2; any other angle is refused."""
+    """An angle of the file: an exact multiple of pi/12 where it is one at the precision the file
+    prints it (``1.57079632679``, within 5e-12, or ``1.5708`` is pi/2; a quarter turn needs 3
+    significant digits, ``1.57``, another multiple of 15 degrees 6, ``0.785398`` for pi/4, so that a
+    ``0.5`` or ``1.6`` the author meant is not read as pi/6 or pi/2), else the file's decimal itself
+    as a rational number of radians (a *general* angle, :func:`_is_general`)."""
     value = float(_number(text, where))
     if value == 0:
         return sp.Integer(0)
@@ -191,9 +198,13 @@ def _angle_of(text: str, where: str) -> sp.Expr:
     twelfths = round(value / (math.pi / 12))
     close = abs(value - twelfths * math.pi / 12) <= 0.5 * 10.0 ** -decimals + 1e-15 * abs(value)
     if not (close and digits >= (3 if twelfths % 6 == 0 else 6)):
-        raise UrdfError(f"{where}: {text.strip()} rad is not a multiple of pi/12 at the precision written; this "
-                        "version reads frames turned by multiples of 15 degrees (pi/2 for the canonical model)")
+        return _number(text, where)
     return sp.pi * sp.Rational(twelfths, 12)
+
+
+def _is_general(angle: sp.Expr) -> bool:
+    """An angle :func:`_angle_of` kept as the file's decimal: not a multiple of pi/12."""
+    return angle != 0 and not angle.has(sp.pi)
 
 
 def _triple(text: str | None, where: str, default: str) -> list[str]:
@@ -259,6 +270,17 @@ def _visuals(element, where: str) -> tuple:
     return tuple(visuals)
 
 
+def _rounded_symmetric(matrix) -> sp.Matrix:
+    """A symmetric 3x3 (an inertia) of floats or irrational entries as rationals of its doubles, each
+    pair from the upper triangle (so that it stays symmetric) and float noise below 1e-12 of its
+    largest entry as 0."""
+    values = np.array([[float(matrix[r, c]) for c in range(3)] for r in range(3)])
+    scale = np.abs(values).max()
+    upper = [[sp.Integer(0) if abs(values[r, c]) < 1e-12 * scale else sp.Rational(repr(float(values[r, c])))
+              for c in range(3)] for r in range(3)]
+    return sp.Matrix([[upper[min(r, c)][max(r, c)] for c in range(3)] for r in range(3)])
+
+
 def _link(element) -> UrdfLink:
     name = element.get("name")
     inertial = element.find("inertial")
@@ -277,7 +299,10 @@ def _link(element) -> UrdfLink:
     I = sp.Matrix([[entries["ixx"], entries["ixy"], entries["ixz"]], [entries["ixy"], entries["iyy"], entries["iyz"]],
                    [entries["ixz"], entries["iyz"], entries["izz"]]])
     R = _rotation(rpy)
-    return UrdfLink(name, mass, xyz, R * I * R.T, visuals)
+    inertia = R * I * R.T
+    if any(_is_general(angle) for angle in rpy):  # cos(0.3) is no rational: the turned inertia to double precision
+        inertia = _rounded_symmetric(inertia)
+    return UrdfLink(name, mass, xyz, inertia, visuals)
 
 
 def _joint(element) -> UrdfJoint:
@@ -297,10 +322,10 @@ def _joint(element) -> UrdfJoint:
         _triple(None if axis_element is None else axis_element.get("xyz"), f"{where} axis", "1 0 0")))
     if kind in MOVING:
         nonzero = [k for k, v in enumerate(axis) if v != 0]
-        if len(nonzero) != 1:
-            raise UrdfError(f"{where}: axis {' '.join(map(str, axis))} is not along x, y or z; this version reads "
-                            "joints whose axes are coordinate axes of their frames")
-        axis = tuple(sp.sign(v) for v in axis)  # a unit vector, whatever length the file wrote
+        if not nonzero:
+            raise UrdfError(f"{where}: axis 0 0 0 has no direction; give the joint's axis, e.g. <axis xyz=\"0 0 1\"/>")
+        if len(nonzero) == 1:
+            axis = tuple(sp.sign(v) for v in axis)  # a unit vector, whatever length the file wrote
     limit = element.find("limit")
     values = {}
     for key in ("lower", "upper", "velocity", "effort"):
@@ -598,7 +623,7 @@ def robot_from_urdf(source: str | os.PathLike, base: str | None = None, tip: str
     ------
     UrdfError
         Naming the joint or link: see :func:`read_urdf`, and floating, planar or mimic joints,
-        axes or frames not along the coordinate axes, a base or tip not in one chain.
+        a joint axis of length 0, a base or tip not in one chain.
 
     Examples
     --------
@@ -609,13 +634,19 @@ def robot_from_urdf(source: str | os.PathLike, base: str | None = None, tip: str
     robot_name, links, joints, stated_gravity = read_urdf(source)
     gravity = gravity if gravity is not None else (stated_gravity or (0, 0, "-9.81"))
     chain, poses, moving, rows, frames, frame0 = _rewritten(links, joints, base, tip)
+    rounded = isinstance(frame0, np.ndarray)  # frames at general angles: mass properties to double precision
+    if rounded:
+        poses, frames, frame0 = {k: sp.Matrix(v) for k, v in poses.items()}, [sp.Matrix(f) for f in frames], sp.Matrix(frame0)
     coms, inertias, masses = [], [], []
     for (mass, centre, inertia), frame in zip(_bodies(links, joints, chain, poses), frames):
         R, o = frame[:3, :3], frame[:3, 3]
-        coms.append(tuple(_rational(x) for x in R.T * (centre - o)))
-        inertias.append([[_rational(x) for x in row] for row in (R.T * inertia * R).tolist()])
+        coms.append(tuple(_length(float(x)) if rounded else _rational(x) for x in R.T * (centre - o)))
+        turned = R.T * inertia * R
+        inertias.append((_rounded_symmetric(turned) if rounded else turned.applyfunc(_rational)).tolist())
         masses.append(mass)
     g = frame0[:3, :3].T * sp.Matrix([exact(v, f"gravity[{k}]") for k, v in enumerate(gravity)])
+    if rounded:
+        g = g.applyfunc(lambda x: _length(float(x)))
     # lower = upper (URDF's default 0, 0) says nothing about the range
     limits = [(j.lower, j.upper) if j.lower is None or j.upper is None or j.lower < j.upper else (None, None)
               for j in moving]
@@ -634,20 +665,146 @@ def robot_from_urdf(source: str | os.PathLike, base: str | None = None, tip: str
 
 def _rewritten(links: dict, joints: list[UrdfJoint], base: str | None, tip: str | None) -> tuple:
     """The chain, the links' poses at q = 0, its moving joints, their modified DH rows, the DH
-    frames' poses and frame 0's pose (all in the base link's frame)."""
+    frames' poses and frame 0's pose (all in the base link's frame).
+
+    Exact (SymPy matrices) where every frame turns by multiples of pi/12 about coordinate axes and
+    the rows come out as multiples of pi/2; otherwise in floats (NumPy arrays, :func:`_float_rewriting`)."""
     base, chain = _chain(links, joints, base, tip)
-    poses = _poses(base, joints)
     moving = [joint for joint in chain if joint.kind in MOVING]
+    general = (any(_is_general(angle) for joint in joints for angle in joint.rpy)
+               or any(sum(v != 0 for v in joint.axis) != 1 for joint in moving))
+    if not general:
+        poses = _poses(base, joints)
+        axes = []
+        for joint in moving:
+            frame = poses[joint.parent] * _transform(joint.xyz, joint.rpy)
+            axes.append((frame[:3, 3], frame[:3, :3] * sp.Matrix(joint.axis)))
+        rows, frames, frame0 = _modified_dh(axes)
+        if all(canonical_angle(angle) for row in rows for angle in row[2:]):
+            for i, (frame, row) in enumerate(zip(frames, rows)):  # the rows must rebuild the frames exactly
+                rebuilt = (frames[i - 1] if i else frame0) * _modified_dh_transform(*row)
+                if sp.simplify(rebuilt - frame) != sp.zeros(4, 4):
+                    raise UrdfError(f"joint {moving[i].name!r}: the DH rewriting does not reproduce its frame; "
+                                    "please report this")
+            return chain, poses, moving, rows, frames, frame0
+    return (chain, *_float_rewriting(base, joints, moving))
+
+
+REBUILD_TOLERANCE = 1e-9  # m and rad: how closely rows of a float rewriting must rebuild the file's frames
+
+
+def _float_rewriting(base: str, joints: list[UrdfJoint], moving: list[UrdfJoint]) -> tuple:
+    """:func:`_rewritten` for frames or axes at general angles: the construction in floats, then
+    rows the canonical form can hold exactly: lengths as the rationals of their doubles (0 below
+    1e-12 m) and angles as multiples of pi/2 or rotations 2 atan(t) (:func:`_exact_angle`), checked
+    to rebuild every joint frame to ``REBUILD_TOLERANCE``."""
+    poses = {name: np.array(pose, dtype=float) for name, pose in _float_poses(base, joints).items()}
     axes = []
     for joint in moving:
-        frame = poses[joint.parent] * _transform(joint.xyz, joint.rpy)
-        axes.append((frame[:3, 3], frame[:3, :3] * sp.Matrix(joint.axis)))
-    rows, frames, frame0 = _modified_dh(axes)
-    for i, (frame, row) in enumerate(zip(frames, rows)):  # the rows must rebuild the frames exactly
-        rebuilt = (frames[i - 1] if i else frame0) * _modified_dh_transform(*row)
-        if sp.simplify(rebuilt - frame) != sp.zeros(4, 4):
-            raise UrdfError(f"joint {moving[i].name!r}: the DH rewriting does not reproduce its frame; please report this")
-    return chain, poses, moving, rows, frames, frame0
+        frame = poses[joint.parent] @ _placement((*map(float, joint.xyz), *map(float, joint.rpy)))
+        direction = frame[:3, :3] @ np.array([float(v) for v in joint.axis])
+        axes.append((frame[:3, 3], direction / np.linalg.norm(direction)))
+    rows_f, frames, frame0 = _modified_dh_float(axes)
+    rows = [(_length(a), _length(d), _exact_angle(alpha), _exact_angle(theta)) for a, d, alpha, theta in rows_f]
+    for i, (frame, row) in enumerate(zip(frames, rows)):
+        rebuilt = (frames[i - 1] if i else frame0) @ np.array(_modified_dh_transform(*row).evalf(), dtype=float)
+        if np.abs(rebuilt - frame).max() > REBUILD_TOLERANCE:
+            raise UrdfError(f"joint {moving[i].name!r}: the DH rewriting does not reproduce its frame (off by "
+                            f"{np.abs(rebuilt - frame).max():.1e}); please report this")
+    return poses, moving, rows, frames, frame0
+
+
+def _float_poses(base: str, joints: list[UrdfJoint]) -> dict[str, np.ndarray]:
+    """:func:`_poses` in floats (frames at any angle)."""
+    below: dict[str, list[UrdfJoint]] = {}
+    for joint in joints:
+        below.setdefault(joint.parent, []).append(joint)
+    poses, stack = {base: np.eye(4)}, [base]
+    while stack:
+        parent = stack.pop()
+        for joint in below.get(parent, []):
+            poses[joint.child] = poses[parent] @ _placement((*map(float, joint.xyz), *map(float, joint.rpy)))
+            stack.append(joint.child)
+    return poses
+
+
+def _length(value: float) -> sp.Expr:
+    """A length of a float construction as a rational: its double's shortest decimal, 0 below 1e-12 m."""
+    return sp.Integer(0) if abs(value) < 1e-12 else sp.Rational(repr(float(value)))
+
+
+def _exact_angle(value: float) -> sp.Expr:
+    """A DH angle of a float construction with rational cosine and sine: a multiple of pi/2 where it
+    is one (to 1e-12 rad), else pi times a whole number plus 2 atan(t) with t the rational nearest
+    tan(rest/2) of denominator at most 10^8: cos = (1 - t^2)/(1 + t^2), sin = 2t/(1 + t^2) are exactly
+    a rotation, within about 1e-16 rad of the float, which the canonical form can hold."""
+    quarters = round(value / (math.pi / 2))
+    if abs(value - quarters * math.pi / 2) < 1e-12:
+        return sp.pi * sp.Rational(quarters, 2)
+    turns = round(value / math.pi)  # |rest| <= pi/2: tan(rest/2) stays within [-1, 1]
+    t = Fraction(math.tan((value - turns * math.pi) / 2)).limit_denominator(10 ** 8)
+    return sp.pi * turns + 2 * sp.atan(sp.Rational(t.numerator, t.denominator))
+
+
+TOLERANCE = 1e-12  # below this a float construction's length or cosine is taken as zero
+
+
+def _unit_float(v: np.ndarray) -> np.ndarray:
+    return v / np.linalg.norm(v)
+
+
+def _perpendicular_float(u: np.ndarray) -> np.ndarray:
+    """A coordinate axis perpendicular to the unit vector ``u``, else one perpendicular to it."""
+    for axis in np.eye(3):
+        if abs(u @ axis) < TOLERANCE:
+            return axis
+    return _unit_float(np.cross(u, [1.0, 0.0, 0.0]))
+
+
+def _modified_dh_float(axes: list[tuple[np.ndarray, np.ndarray]]) -> tuple[list[tuple], list[np.ndarray], np.ndarray]:
+    """:func:`_modified_dh` in floats, for axes and frames at any angle: the rows as floats."""
+    n = len(axes)
+    origins, xs = [None] * n, [None] * n
+    x0, o0 = np.array([1.0, 0.0, 0.0]), np.zeros(3)
+    p1, u1 = axes[0]
+    reachable = abs(u1 @ x0) < TOLERANCE and abs((p1 - o0) @ np.cross(x0, u1)) < TOLERANCE
+    foot = o0 + ((p1 - o0) @ x0) * x0 if reachable else p1  # where x_0 meets axis 1
+    for i in range(n):
+        p, u = axes[i]
+        if i == n - 1:
+            origins[i] = foot
+            xs[i] = xs[i - 1] if i > 0 else (x0 if reachable else _perpendicular_float(u))
+            break
+        q, w = axes[i + 1]
+        normal, d = np.cross(u, w), q - p
+        if np.linalg.norm(normal) > TOLERANCE:  # skew or intersecting axes
+            x, uw = _unit_float(normal), u @ w
+            origins[i] = p + ((d @ u - (d @ w) * uw) / (1 - uw ** 2)) * u
+            xs[i] = -x if (q - origins[i]) @ x < -TOLERANCE else x
+        else:  # parallel: the normal through where the previous x meets this axis (d_i = 0)
+            origins[i] = foot
+            across = (q - foot) - ((q - foot) @ u) * u
+            if np.linalg.norm(across) < TOLERANCE:
+                xs[i] = xs[i - 1] if i > 0 else (x0 if reachable else _perpendicular_float(u))
+            else:
+                xs[i] = _unit_float(across)
+        foot = origins[i] + ((q - origins[i]) @ xs[i]) * xs[i]
+    frames = []
+    for i in range(n):
+        z = axes[i][1]
+        F = np.eye(4)
+        F[:3, 0], F[:3, 1], F[:3, 2], F[:3, 3] = xs[i], np.cross(z, xs[i]), z, origins[i]
+        frames.append(F)
+    frame0 = np.eye(4) if reachable else frames[0]
+    rows, previous = [], frame0
+    for i in range(n):
+        z_prev, x_prev, o_prev = previous[:3, 2], previous[:3, 0], previous[:3, 3]
+        z, x, o = frames[i][:3, 2], frames[i][:3, 0], frames[i][:3, 3]
+        a = (o - o_prev) @ x_prev
+        rows.append((a, (o - o_prev - a * x_prev) @ z, math.atan2(np.cross(z_prev, z) @ x_prev, z_prev @ z),
+                     math.atan2(np.cross(x_prev, x) @ z, x_prev @ x)))
+        previous = frames[i]
+    return rows, frames, frame0
 
 
 MESH_FILES = (".stl", ".dae", ".obj")  # what meshcat loads
@@ -740,7 +897,7 @@ def urdf_visual_parts(source: str | os.PathLike, base: str | None = None, tip: s
     for link_name, pose in poses.items():
         node = node_of.get(link_name, 0)
         frame = frames[node - 1] if node else frame0
-        in_frame = np.array((frame.inv() * pose).evalf(), dtype=float)
+        in_frame = np.linalg.inv(np.array(frame, dtype=float)) @ np.array(pose, dtype=float)
         for k, visual in enumerate(links[link_name].visuals, start=1):
             where, placed = f"link {link_name!r} visual {k}", in_frame @ _placement(visual.origin)
             name = f"{link_name} visual {k}"
@@ -971,8 +1128,9 @@ def _rational(value: sp.Expr) -> sp.Expr:
 def _modified_dh_transform(a, d, alpha, theta) -> sp.Matrix:
     """Rx(alpha) Tx(a) Rz(theta) Tz(d), exactly."""
     Rx, Rz = sp.eye(4), sp.eye(4)
-    Rx[1:3, 1:3] = sp.Matrix([[sp.cos(alpha), -sp.sin(alpha)], [sp.sin(alpha), sp.cos(alpha)]])
-    Rz[0:2, 0:2] = sp.Matrix([[sp.cos(theta), -sp.sin(theta)], [sp.sin(theta), sp.cos(theta)]])
+    (ca, sa), (ct, st) = angle_cos_sin(alpha), angle_cos_sin(theta)
+    Rx[1:3, 1:3] = sp.Matrix([[ca, -sa], [sa, ca]])
+    Rz[0:2, 0:2] = sp.Matrix([[ct, -st], [st, ct]])
     Tx, Tz = sp.eye(4), sp.eye(4)
     Tx[0, 3], Tz[2, 3] = a, d
     return Rx * Tx * Rz * Tz

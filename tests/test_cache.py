@@ -127,7 +127,7 @@ def nested(depth):
     (["sym", "({ extern int system(const char*); system(\"touch MARKER\"); 0; })"], "not one the package writes"),
     (["sym", "qd9"], r"a G entry in symbols \['qd9'\]; G depends only on q"),
     (nested(300), "deeper than 200"),
-    (["int", "9" * 4300], "at most 100 digits"),
+    (["int", "9" * 4300], "at most 1000 digits"),
     (["rat", "1", "0"], "denominator 0"),
     (["pow", ["sym", "q1"], ["int", "1000000000"]], "not a rational of at most 64"),
     (["cos"], "arguments"),
@@ -150,7 +150,7 @@ def test_forged_canonical_terms_are_refused(tmp_path):
     robot = planar_2link()
     load_or_derive(robot, directory=tmp_path)
     path = cache_path(robot, "canonical", tmp_path)
-    for bad in ([[[0] * 8, 1, 0]], [[[0] * 3, 1, 1]], [[[99] * 8, 1, 1]], [[[0] * 8, "1" * 200, 1]]):
+    for bad in ([[[0] * 8, 1, 0]], [[[0] * 3, 1, 1]], [[[99] * 8, 1, 1]], [[[0] * 8, "1" * 2000, 1]]):
         forged(path, lambda d: d["content"]["G"].__setitem__(0, bad))
         with pytest.raises(ModelFileError):
             load_model(path, robot=robot)

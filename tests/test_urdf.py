@@ -2,6 +2,7 @@
 and untrusted files refused with errors that name the joint or link (the oracle checks against
 Pinocchio on robots no one here wrote: tests/test_urdf_oracle.py)."""
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -126,10 +127,7 @@ PLANTED = '<!DOCTYPE robot [<!ENTITY a "aaaaaaaaaa"><!ENTITY b "&a;&a;&a;&a;&a;&
     (urdf(link("base"), joint("j1", "base", "a", kind="floating"), link("a", "1")), "joint 'j1' is a floating joint"),
     (urdf(link("base"), joint("j1", "base", "a", extra='<mimic joint="j0"/>'), link("a", "1")), "joint 'j1' is a mimic"),
     (urdf(link("base"), joint("j1", "base", "a", kind="ball"), link("a", "1")), "joint 'j1': type 'ball' is not"),
-    (urdf(link("base"), joint("j1", "base", "a", axis="1 1 0"), link("a", "1")), "joint 'j1': axis 1 1 0 is not along"),
-    (urdf(link("base"), joint("j1", "base", "a", rpy="0.5 0 0"), link("a", "1")),
-     "joint 'j1' origin rpy\\[0\\]: 0.5 rad is not a multiple of pi/12"),
-    (urdf(link("base"), joint("j1", "base", "a", rpy="1.6 0 0"), link("a", "1")), "1.6 rad is not a multiple"),
+    (urdf(link("base"), joint("j1", "base", "a", axis="0 0 0"), link("a", "1")), "joint 'j1': axis 0 0 0 has no direction"),
     (urdf(link("base"), joint("j1", "base", "a", xyz="0 0 abc"), link("a", "1")), "joint 'j1' origin xyz\\[2\\]"),
     (urdf(link("base"), joint("j1", "base", "a", xyz="0 0"), link("a", "1")), "joint 'j1' origin xyz: expected 3"),
     (urdf(link("base"), joint("j1", "base", "a"), link("a", "-1")), "link 'a' inertial mass: -1 kg is negative"),
@@ -151,8 +149,10 @@ def test_bad_or_hostile_urdfs_are_refused_with_the_joint_or_link_named(text, mes
 
 
 @pytest.mark.parametrize("text, value", [("1.57079632679", sp.pi / 2), ("1.5708", sp.pi / 2), ("-3.14159", -sp.pi),
-                                         ("0.7853981633974483", sp.pi / 4), ("0.785398", sp.pi / 4), ("0", 0)])
+                                         ("0.7853981633974483", sp.pi / 4), ("0.785398", sp.pi / 4), ("0", 0),
+                                         ("0.5", sp.Rational(1, 2)), ("1.6", sp.Rational(8, 5)), ("0.7854", sp.Rational(3927, 5000))])
 def test_angles_are_multiples_of_pi_to_the_precision_the_file_prints(text, value):
+    """Else the file's own decimal: 0.5 and 1.6 are not pi/6 and pi/2, nor is 0.7854 (4 digits) pi/4."""
     name, links, joints, _ = read_urdf(urdf(link("base"), joint("j1", "base", "a", rpy=f"{text} 0 0"), link("a")))
     assert joints[0].rpy[0] == value
 
@@ -392,3 +392,72 @@ def test_the_bundled_ur5_is_a_whole_package_with_its_meshes():
     assert len(meshes) == 7 and all(path.parent.parent in m.parents and m.suffix == ".stl" for m in meshes)
     with pytest.raises(ValueError, match="name: no bundled URDF 'ur6'; there are \\['ur5'\\]"):
         bundled_urdf("ur6")
+
+
+LIMIT = '<limit lower="-3" upper="3" velocity="2" effort="50"/>'  # urdfdom (Pinocchio's parser) needs one
+TILTED = urdf(link("base"), link("a", "2", "0.1 0 0.2", inertia=(0.02, 0.001, 0, 0.025, 0.002, 0.015)),
+              link("b", "1.5", "0 0.1 0.3", rpy="0.2 0 0.1", inertia=(0.01, 0, 0, 0.012, 0, 0.005)),
+              link("c", "1", "0.05 0 0.1", inertia=(0.004, 0, 0, 0.004, 0, 0.002)),
+              link("d", "0.5", "0 0 0.05", inertia=(0.001, 0, 0, 0.001, 0, 0.0005)),
+              joint("j1", "base", "a", xyz="0 0 0.3", extra=LIMIT),
+              joint("j2", "a", "b", xyz="0.2 0 0.1", rpy="0.3 -0.2 0.5", axis="0 0.6 0.8", extra=LIMIT),
+              joint("j3", "b", "c", xyz="0.25 0.05 0", rpy="1.5707963268 0 0.7", axis="1 0 0", extra=LIMIT),
+              joint("j4", "c", "d", kind="prismatic", xyz="0 0 0.1", rpy="0 0.4 0", axis="0.3 0 1",
+                    extra='<limit lower="0" upper="0.2" velocity="1" effort="100"/>'), name="tilted")
+"""An arm whose frames turn by general angles (0.3 rad ...) about tilted axes (0 0.6 0.8), a slide
+along a tilted axis among them, and an inertial turned by its own rpy."""
+
+
+def test_frames_and_axes_at_general_angles_become_rotations_the_canonical_form_holds(rng):
+    """DH angles with rational cosines and sines (2 atan(t)), within 1e-15 of the file's frames:
+    the derived model has Lagrange = RNEA exactly and the file-only energies to rounding."""
+    from irb140.lagrange import lagrange_model
+    from irb140.robot import angle_cos_sin
+    from irb140.simulate import kinetic_energy
+    from irb140.urdf import urdf_energies, urdf_link_poses
+    from irb140.kinematics import forward_kinematics
+    robot = robot_from_urdf(TILTED)
+    angles = [angle for link in robot.links for angle in (link.alpha, link.theta_offset)]
+    assert any(angle.has(sp.atan) for angle in angles)
+    for angle in angles:
+        c, s = angle_cos_sin(angle)
+        assert c.is_Rational and s.is_Rational and c**2 + s**2 == 1  # exactly a rotation
+    model = derive(robot)
+    assert differing_entries(model, lagrange_model(robot)) == []
+    numeric = model.numeric()
+    for _ in range(5):
+        q, qd = rng.uniform(-1, 1, (2, 4))
+        T, V = urdf_energies(TILTED, q, qd)
+        assert abs(T - float(kinetic_energy(numeric, q, qd))) < 1e-13 * T
+        h = 1e-6
+        dV = [(urdf_energies(TILTED, q + h * e, qd)[1] - urdf_energies(TILTED, q - h * e, qd)[1]) / (2 * h)
+              for e in np.eye(4)]
+        assert np.abs(np.array(dV) - numeric.G(q)).max() < 1e-7
+        # the DH z axes are the file's joint axes, the slide's included, to the construction's precision
+        poses, frames = urdf_link_poses(TILTED, q), forward_kinematics(robot, q)
+        _, _, joints, _ = read_urdf(TILTED)
+        for i, joint in enumerate(j for j in joints if j.kind != "fixed"):
+            axis = poses[joint.child][:3, :3] @ np.array(joint.axis, dtype=float)
+            assert np.allclose(frames[i + 1][:3, 2], axis / np.linalg.norm(axis), atol=1e-14)
+
+
+def test_a_robot_at_general_angles_survives_a_model_file_and_a_urdf_round_trip(tmp_path, rng):
+    from irb140.cache import load_model, save_model
+    robot = robot_from_urdf(TILTED)
+    model = derive(robot)
+    back = load_model(save_model(model, tmp_path / "tilted.json"))
+    assert back.robot.links == robot.links and differing_entries(back, model) == []
+    again = derive(robot_from_urdf(to_urdf(robot))).numeric()
+    q, qd, qdd = rng.uniform(-1, 1, (3, 4, 30))
+    assert np.abs(again.tau(q, qd, qdd) - model.numeric().tau(q, qd, qdd)).max() < 1e-12
+
+
+def test_a_pi_over_4_twist_on_the_chain_is_a_rotation_the_canonical_form_holds():
+    """An elbow turned by pi/4 (exact in the file) gives a twist whose cosine sqrt(2)/2 no rational
+    holds: the float rewriting gives the rotation 2 atan(t) nearest it instead of refusing."""
+    text = urdf(link("base"), link("a", "1", "0 0 0.1", inertia=(0.01, 0, 0, 0.01, 0, 0.01)),
+                link("b", "1", "0.2 0 0", inertia=(0.01, 0, 0, 0.01, 0, 0.01)),
+                joint("j1", "base", "a"), joint("j2", "a", "b", xyz="0 0 0.3", rpy="0.7853981633974483 0 0"))
+    robot = robot_from_urdf(text)
+    assert robot.links[1].alpha.has(sp.atan) and abs(float(robot.links[1].alpha) - math.pi / 4) < 1e-15
+    assert derive(robot).G[0] == 0  # joint 1 is vertical

@@ -128,15 +128,17 @@ def test_the_panda_s_energies_from_its_file_equal_its_model_and_pinocchio_s(rng)
         assert abs(T - pin.computeKineticEnergy(model, data, configuration(model, q), qd)) < 1e-9 * T
 
 
-@pytest.mark.parametrize("source", ["scara", "stanford"])
-def test_prismatic_arms_match_pinocchio(source, rng):
-    """A SCARA written as URDF here (irb140.urdf.SCARA: a quill sliding down) and the Stanford arm
-    (classic DH, written out by to_urdf): M, C qd, G and tau against Pinocchio's own parser and
+@pytest.mark.parametrize("source", ["scara", "stanford", "tilted"])
+def test_prismatic_and_tilted_arms_match_pinocchio(source, rng):
+    """A SCARA written as URDF here (irb140.urdf.SCARA: a quill sliding down), the Stanford arm
+    (classic DH, written out by to_urdf) and an arm with frames at general angles about tilted axes
+    and a tilted slide (test_urdf.TILTED): M, C qd, G and tau against Pinocchio's own parser and
     algorithms, and the file-only energies against its computeKineticEnergy."""
     from test_prismatic import stanford
+    from test_urdf import TILTED
     from irb140.simulate import kinetic_energy
     from irb140.urdf import SCARA, urdf_energies
-    text = SCARA if source == "scara" else to_urdf(stanford())
+    text = {"scara": SCARA, "tilted": TILTED}.get(source) or to_urdf(stanford())
     robot = robot_from_urdf(text)
     numeric = derive(robot).numeric()
     peer = peer_model(text, robot.dof, text=True)
