@@ -463,18 +463,24 @@ def _default_tip(base: str, joints: list[UrdfJoint]) -> str:
             tip = link
 
 
-def _poses(base: str, joints: list[UrdfJoint]) -> dict[str, sp.Matrix]:
-    """Every link's pose in the base link's frame at q = 0 (links above the base are left out)."""
+def _walk(base: str, joints: list[UrdfJoint], start, step) -> dict:
+    """Every link's pose in the base link's frame, down the tree from ``start`` (the base's pose):
+    ``step(parent_pose, joint)`` is the child's (links above the base are left out)."""
     below: dict[str, list[UrdfJoint]] = {}
     for joint in joints:
         below.setdefault(joint.parent, []).append(joint)
-    poses, stack = {base: sp.eye(4)}, [base]
+    poses, stack = {base: start}, [base]
     while stack:
         parent = stack.pop()
         for joint in below.get(parent, []):
-            poses[joint.child] = poses[parent] * _transform(joint.xyz, joint.rpy)
+            poses[joint.child] = step(poses[parent], joint)
             stack.append(joint.child)
     return poses
+
+
+def _poses(base: str, joints: list[UrdfJoint]) -> dict[str, sp.Matrix]:
+    """Every link's pose in the base link's frame at q = 0, exactly."""
+    return _walk(base, joints, sp.eye(4), lambda pose, joint: pose * _transform(joint.xyz, joint.rpy))
 
 
 def _members(joints: list[UrdfJoint], chain: list[UrdfJoint]) -> list[list[str]]:
@@ -716,16 +722,8 @@ def _float_rewriting(base: str, joints: list[UrdfJoint], moving: list[UrdfJoint]
 
 def _float_poses(base: str, joints: list[UrdfJoint]) -> dict[str, np.ndarray]:
     """:func:`_poses` in floats (frames at any angle)."""
-    below: dict[str, list[UrdfJoint]] = {}
-    for joint in joints:
-        below.setdefault(joint.parent, []).append(joint)
-    poses, stack = {base: np.eye(4)}, [base]
-    while stack:
-        parent = stack.pop()
-        for joint in below.get(parent, []):
-            poses[joint.child] = poses[parent] @ _placement((*map(float, joint.xyz), *map(float, joint.rpy)))
-            stack.append(joint.child)
-    return poses
+    return _walk(base, joints, np.eye(4),
+                 lambda pose, joint: pose @ _placement((*map(float, joint.xyz), *map(float, joint.rpy))))
 
 
 def _length(value: float) -> sp.Expr:
@@ -999,18 +997,9 @@ def urdf_link_poses(source: str | os.PathLike, q: Sequence[float], base: str | N
     if angles.shape != (len(moving),):
         raise UrdfError(f"q: {angles.size} angles given; the chain from {base!r} has {len(moving)} moving joints")
     angle_of = dict(zip(moving, angles))
-    below: dict[str, list[UrdfJoint]] = {}
-    for joint in joints:
-        below.setdefault(joint.parent, []).append(joint)
-    poses, stack = {base: np.eye(4)}, [base]
-    while stack:
-        parent = stack.pop()
-        for joint in below.get(parent, []):
-            poses[joint.child] = poses[parent] @ joint_transform(
-                [float(x) for x in joint.xyz], [float(x) for x in joint.rpy], [float(x) for x in joint.axis],
-                float(angle_of.get(joint.name, 0.0)), prismatic=joint.kind == "prismatic")
-            stack.append(joint.child)
-    return poses
+    return _walk(base, joints, np.eye(4), lambda pose, joint: pose @ joint_transform(
+        [float(x) for x in joint.xyz], [float(x) for x in joint.rpy], [float(x) for x in joint.axis],
+        float(angle_of.get(joint.name, 0.0)), prismatic=joint.kind == "prismatic"))
 
 
 def urdf_energies(source: str | os.PathLike, q: Sequence[float], qd: Sequence[float], base: str | None = None,
