@@ -461,3 +461,26 @@ def test_a_pi_over_4_twist_on_the_chain_is_a_rotation_the_canonical_form_holds()
     robot = robot_from_urdf(text)
     assert robot.links[1].alpha.has(sp.atan) and abs(float(robot.links[1].alpha) - math.pi / 4) < 1e-15
     assert derive(robot).G[0] == 0  # joint 1 is vertical
+
+
+def test_a_urdf_arm_is_identified_and_simulated_like_the_irb140(rng):
+    """The rest of the package on a robot read from a file: identification recovers the UR5's base
+    parameters from noise-free torques (limits and speeds from its URDF), and a free swing of the
+    TILTED arm (slide included) keeps its energy."""
+    from irb140.identification import base_parameters, estimate, random_excitation, stacked_regressor, true_parameters
+    from irb140.simulate import forward_dynamics, kinetic_energy, potential_energy
+    from irb140.urdf import bundled_urdf
+    ur5 = robot_from_urdf(bundled_urdf("ur5"))
+    excitation = random_excitation(6, seed=4, limits=ur5.joint_limits, speed_limits=ur5.speed_limits)
+    trajectory = excitation.sample(60)
+    Y = stacked_regressor(ur5, trajectory)
+    base = base_parameters(Y)
+    torques = rnea(ur5, trajectory.q, trajectory.qd, trajectory.qdd)
+    found = estimate(Y, base, torques)
+    assert np.abs(found.values - base.mapping @ true_parameters(ur5)).max() < 1e-8 * np.abs(found.values).max()
+    robot = robot_from_urdf(TILTED)
+    numeric = derive(robot).numeric()
+    q0, qd0 = np.array([0.3, -0.4, 0.8, 0.05]), np.array([1.0, -0.5, 0.8, 0.2])
+    run = forward_dynamics(numeric, q0, qd0, 1.0)
+    energy = kinetic_energy(numeric, run.q, run.qd) + potential_energy(robot, run.q)
+    assert np.abs(energy - energy[0]).max() < 1e-7 * max(1.0, abs(energy[0]))
