@@ -103,14 +103,14 @@ def link_constants(robot: Robot, convert: Callable[[sp.Expr], Scalar],
         return 0 if value == 0 else (1 if value == 1 else convert(value))
 
     def constants(link) -> LinkConstants:
+        (cos_alpha, sin_alpha), (cos_offset, sin_offset) = angle_cos_sin(link.alpha), angle_cos_sin(link.theta_offset)
         extra = {}
         if barycentric:
             _, hx, hy, hz, xx, xy, xz, yy, yz, zz = (conv(x) for x in barycentric_parameters(link))
             extra = {"first_moment": [hx, hy, hz], "origin_inertia": [[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]}
         return LinkConstants(
             a=conv(link.a), d=conv(link.d),
-            cos_alpha=conv(angle_cos_sin(link.alpha)[0]), sin_alpha=conv(angle_cos_sin(link.alpha)[1]),
-            cos_offset=conv(angle_cos_sin(link.theta_offset)[0]), sin_offset=conv(angle_cos_sin(link.theta_offset)[1]),
+            cos_alpha=conv(cos_alpha), sin_alpha=conv(sin_alpha), cos_offset=conv(cos_offset), sin_offset=conv(sin_offset),
             has_offset=link.theta_offset != 0,
             prismatic=link.prismatic,
             mass=conv(link.mass),
