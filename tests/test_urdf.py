@@ -484,3 +484,15 @@ def test_a_urdf_arm_is_identified_and_simulated_like_the_irb140(rng):
     run = forward_dynamics(numeric, q0, qd0, 1.0)
     energy = kinetic_energy(numeric, run.q, run.qd) + potential_energy(robot, run.q)
     assert np.abs(energy - energy[0]).max() < 1e-7 * max(1.0, abs(energy[0]))
+
+
+def test_a_visual_on_an_arm_at_general_angles_rides_where_the_file_puts_it():
+    from irb140.kinematics import forward_kinematics
+    from irb140.urdf import _placement, urdf_link_poses, urdf_visual_parts
+    text = TILTED.replace('<link name="c">', '<link name="c"><visual><origin xyz="0.1 0 0" rpy="0 0.3 0"/>'
+                                              '<geometry><box size="0.1 0.02 0.02"/></geometry></visual>')
+    [(node, _, kind, size, placed)] = urdf_visual_parts(text)
+    robot, q = robot_from_urdf(text), np.array([0.2, -0.3, 0.5, 0.05])
+    drawn = forward_kinematics(robot, q)[node] @ placed
+    written = urdf_link_poses(text, q)["c"] @ _placement((0.1, 0, 0, 0, 0.3, 0))
+    assert (node, kind) == (3, "link") and np.abs(drawn - written).max() < 1e-14
