@@ -771,7 +771,10 @@ def run_mpi(robot: Robot, tasks: Sequence[Task], simplify: str, view, schedule: 
     else:
         tasks_to_send = list(tasks)
     direct = client_of(view)[:]
-    ranks = direct.apply_sync(_mpi_rank)
+    try:
+        ranks = direct.apply_sync(_mpi_rank)
+    except (ipp_error.EngineError, ipp_error.CompositeError) as error:  # a rank died before the run began
+        raise IncompleteDerivation(tasks, f"an MPI rank failed before the run began ({str(error).splitlines()[0]})") from None
     if sorted(ranks) != list(range(len(ranks))):
         raise ClusterError(f"the engines are not the ranks of one MPI job (ranks {ranks}); start them with mpi_cluster")
     async_result = direct.apply_async(mpi_master_worker, robot, tasks_to_send, simplify, schedule)

@@ -83,10 +83,13 @@ def test_ranks_outliving_a_killed_mpiexec_are_stopped_with_the_cluster():
     assert not [p for p in started if alive(p)]
 
 
-def test_a_dead_mpi_rank_ends_the_run_with_an_error():
+@pytest.mark.parametrize("delay", [0.0, 2.0])
+def test_a_dead_mpi_rank_ends_the_run_with_an_error(delay):
+    """Killed at once (before the ranks are asked who they are: seen in a CI run on a loaded machine)
+    or two seconds in, mid-run: the package's IncompleteDerivation either way, within seconds."""
     with parallel.mpi_cluster(2) as client:
         worker = client[:].apply_sync(os.getpid)[1]
-        threading.Timer(2.0, os.kill, (worker, signal.SIGKILL)).start()
+        threading.Timer(delay, os.kill, (worker, signal.SIGKILL)).start()
         start = time.monotonic()
         with pytest.raises(parallel.IncompleteDerivation, match="unfinished tasks"):
             derive(datasheet(), simplify="trigsimp", method="mpi", view=client, granularity="entries",
