@@ -772,11 +772,16 @@ def run_mpi(robot: Robot, tasks: Sequence[Task], simplify: str, view, schedule: 
         tasks_to_send = list(tasks)
     direct = client_of(view)[:]
     try:
-        ranks = direct.apply_sync(_mpi_rank)
+        answers = direct.apply_sync(_mpi_rank_and_size)
     except (ipp_error.EngineError, ipp_error.CompositeError) as error:  # a rank died before the run began
         raise IncompleteDerivation(tasks, f"an MPI rank failed before the run began ({str(error).splitlines()[0]})") from None
-    if sorted(ranks) != list(range(len(ranks))):
+    ranks, sizes = [rank for rank, _ in answers], {size for _, size in answers}
+    if len(sizes) != 1 or sorted(ranks) != sorted(set(ranks)) or not set(ranks) <= set(range(max(sizes))):
         raise ClusterError(f"the engines are not the ranks of one MPI job (ranks {ranks}); start them with mpi_cluster")
+    missing = sorted(set(range(sizes.pop())) - set(ranks))
+    if missing:  # the job has more ranks than answered: one died (its engine already unregistered)
+        raise IncompleteDerivation(tasks, f"MPI rank(s) {missing} stopped before the run began, and MPI cannot go "
+                                          "on without them")
     async_result = direct.apply_async(mpi_master_worker, robot, tasks_to_send, simplify, schedule)
     bar = progress_bar(len(tasks), f"mpi ({simplify})", enabled=progress)
     engines = set(direct.targets if isinstance(direct.targets, list) else client_of(view).ids)
@@ -816,6 +821,15 @@ def _mpi_rank():
     except ImportError:
         return -1
     return MPI.COMM_WORLD.Get_rank()
+
+
+def _mpi_rank_and_size():
+    """This engine's MPI rank and the size of its job ((-1, 0) where there is no MPI)."""
+    try:
+        from mpi4py import MPI
+    except ImportError:
+        return -1, 0
+    return MPI.COMM_WORLD.Get_rank(), MPI.COMM_WORLD.Get_size()
 
 __all__ = [
     "check_engine_count", "client_of", "Cluster", "cluster", "ClusterError", "engine_cap", "estimated_costs",

@@ -97,6 +97,14 @@ def test_a_dead_mpi_rank_ends_the_run_with_an_error(delay):
         assert time.monotonic() - start < 30
 
 
+def test_engines_that_are_not_one_mpi_job_are_refused():
+    """Plain engines (each its own MPI world of one rank 0) are no MPI job: said so, nothing runs."""
+    from irb140.tasks import task_list
+    with parallel.local_cluster(2) as client:
+        with pytest.raises(parallel.ClusterError, match=r"not the ranks of one MPI job \(ranks \[0, 0\]\)"):
+            parallel.run_mpi(paper(), task_list(6), "canonical", client)
+
+
 def test_engine_counts_are_checked_before_anything_starts():
     before = processes.descendants(os.getpid())
     with pytest.raises(ValueError, match=r"engines: 100 is more than this machine's cap .*pass its client as view="):
