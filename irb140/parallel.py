@@ -815,14 +815,6 @@ def run_mpi(robot: Robot, tasks: Sequence[Task], simplify: str, view, schedule: 
     return sorted(results, key=lambda r: order[r.task]), log
 
 
-def _mpi_rank():
-    try:
-        from mpi4py import MPI
-    except ImportError:
-        return -1
-    return MPI.COMM_WORLD.Get_rank()
-
-
 def _mpi_rank_and_size():
     """This engine's MPI rank and the size of its job ((-1, 0) where there is no MPI)."""
     try:

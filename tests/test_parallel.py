@@ -76,7 +76,7 @@ def test_mpi_master_sends_each_worker_its_share(mpi_engines):
     tasks = task_list(6, "columns")
     results, log = parallel.run_mpi(paper(), tasks, "canonical", mpi_engines, progress=False)
     assert [r.task for r in results] == tasks
-    assert sorted(mpi_engines[:].apply_sync(parallel._mpi_rank)) == [0, 1, 2]
+    assert sorted(rank for rank, _ in mpi_engines[:].apply_sync(parallel._mpi_rank_and_size)) == [0, 1, 2]
     # J_1 = columns 1-3 to rank 1, J_2 = columns 4-6 to rank 2; G and C qd shared out after them
     assert {log.assignments[f"M[{','.join(str(r) for r in range(j, 7))}; {j}]"] for j in (1, 2, 3)} == {1}
     assert {log.assignments[f"M[{','.join(str(r) for r in range(j, 7))}; {j}]"] for j in (4, 5, 6)} == {2}
