@@ -133,6 +133,62 @@ def test_the_lab_command_listens_on_loopback_and_allows_root_only_for_root(tmp_p
     assert ("--allow-root" in command) == (os.geteuid() == 0)
 
 
+def test_seeded_lessons_are_trusted_and_the_lab_names_its_course_once(tmp_path, monkeypatch):
+    import nbformat
+    from nbformat.sign import NotebookNotary
+    monkeypatch.setenv("JUPYTER_DATA_DIR", str(tmp_path / "data"))
+    monkeypatch.setenv("IRB140_EXCHANGE", str(tmp_path / "exchange"))
+    workspace = tmp_path / "lab"
+    lab.seed(workspace)
+    notary = NotebookNotary()
+    assert notary.check_signature(nbformat.read(workspace / LESSON, as_version=4))
+    config = workspace / "nbgrader_config.py"
+    assert "course_id = 'irb140'" in config.read_text() and str(tmp_path / "exchange") in config.read_text()
+    config.write_text("# the student's own\n")
+    lab.seed(workspace)
+    assert config.read_text() == "# the student's own\n"
+
+
+def test_the_students_lab_has_the_student_tools_only(tmp_path):
+    workspace = tmp_path / "lab"
+    lab.seed(workspace)
+    port = free_port()
+    jupyter = str(Path(sys.executable).parent / "jupyter")
+    env = lab.lab_environment({**os.environ, "HOME": str(tmp_path), "JUPYTER_DATA_DIR": str(tmp_path / "data"),
+                               "JUPYTER_RUNTIME_DIR": str(tmp_path / "runtime")})
+    server = subprocess.Popen([*lab.jupyter_command(workspace, jupyter, port=port, open_browser=False),
+                               "--ServerApp.token=student"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                              text=True, env=env, start_new_session=True)
+    log = []
+    try:
+        deadline = time.time() + 120
+        while time.time() < deadline:
+            line = server.stdout.readline()
+            log.append(line)
+            if "is running at" in line or "http://127.0.0.1" in line or server.poll() is not None:
+                break
+
+        def status(path: str) -> tuple[int, str]:
+            try:
+                with urllib.request.urlopen(f"http://127.0.0.1:{port}{path}?token=student", timeout=30) as answer:
+                    return answer.status, answer.read().decode()
+            except urllib.error.HTTPError as error:
+                return error.code, ""
+            except urllib.error.URLError:  # not listening yet
+                return 0, ""
+        code, page = wait_until(lambda: (lambda r: r if r[0] == 200 else None)(status("/lab")), deadline,
+                                "JupyterLab to answer")
+        disabled = json.loads(re.search(r'id="jupyter-config-data"[^>]*>(.*?)</script>', page, re.S).group(1))
+        assert {"@jupyter/nbgrader:create-assignment", "@jupyter/nbgrader:menu",
+                "@jupyter/nbgrader:course-list"} <= set(disabled["disabledExtensions"])
+        assert "@jupyter/nbgrader:assignment-list" not in disabled["disabledExtensions"]
+        assert status("/formgrader")[0] == 404  # the teacher's grading tools are not served
+    finally:
+        os.killpg(server.pid, signal.SIGTERM)
+        server.wait(60)
+    assert "No nbgrader_config.py file found" not in "".join(log) + server.stdout.read()
+
+
 def remaining_ms(deadline: float) -> float:
     """What is left until ``deadline`` (a time.time()) as a Playwright timeout, in milliseconds."""
     return max(1000.0, (deadline - time.time()) * 1000.0)
@@ -184,7 +240,7 @@ def test_a_student_runs_a_lesson_top_to_bottom_in_jupyterlab(tmp_path):
     port = free_port()
     jupyter = str(Path(sys.executable).parent / "jupyter")
     server = subprocess.Popen(lab.jupyter_command(workspace, jupyter, port=port, open_browser=False),
-                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env,
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=lab.lab_environment(env),
                               start_new_session=True)
     deadline = time.time() + 360
     try:
@@ -236,6 +292,9 @@ def student_session(page, base: str, token: str, deadline: float):
     """What a student does: Run All in lesson 01, a wrong answer, its feedback, the fix; then
     lesson 07's sliders after Run All."""
     code_cells = run_all(page, base, token, deadline)
+    menus = page.evaluate("[...document.querySelectorAll('.lm-MenuBar-item')].map(m => m.textContent.trim())")
+    assert "Nbgrader" not in menus and "Run" in menus, menus  # no teacher's menu in a student's lab
+    assert page.locator("text=Create Assignment").count() == 0
     errors = page.evaluate(f"{OUTPUTS}.filter(t => /Traceback|Error:/.test(t)).map(t => t.slice(0, 300))")
     assert errors == [], errors
     checks = page.evaluate(f"{OUTPUTS}.filter(t => t.includes('not done yet'))")

@@ -6,9 +6,14 @@
                                             the student's version in LAB/.backup/
 
 Seeding never overwrites a notebook that is already there, so a student's edits survive every
-``make lab``; the tracked lessons are never opened, so ``git status`` stays clean. JupyterLab
+``make lab``; the tracked lessons are never opened, so ``git status`` stays clean. The copies it
+makes are signed as trusted (they are the course's own lessons), and the lab gets a
+``nbgrader_config.py`` naming the course and its exchange (``$IRB140_EXCHANGE``, default the
+teacher's ``course/exchange`` in this clone), written once and then the student's. JupyterLab
 listens on 127.0.0.1 only and prints its URL with the token; ``--allow-root`` is added only when
-the user is root (JupyterLab refuses to start as root without it).
+the user is root (JupyterLab refuses to start as root without it); it loads
+``tools/student_jupyter/``, which turns nbgrader's teacher tools off (Create Assignment, Formgrader,
+the course list): students keep the assignment list and the Validate button.
 """
 
 from __future__ import annotations
@@ -21,6 +26,14 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 LESSONS = ROOT / "notebooks"
 DEFAULT_LAB = ROOT / "lab"
+STUDENT_JUPYTER = ROOT / "tools" / "student_jupyter"  # Jupyter settings of the students' lab
+COURSE_ID = "irb140"
+STUDENT_CONFIG = '''# Written once by `make lab`; yours to edit. Where this course's assignments come from and go to
+# (nbgrader fetch_assignment / submit, or the Assignment List): ask your teacher for the exchange.
+c = get_config()  # noqa: F821
+c.CourseDirectory.course_id = {course_id!r}
+c.Exchange.root = {exchange!r}
+'''
 
 
 def lesson_files() -> list[Path]:
@@ -56,10 +69,40 @@ def _create(target: Path, data: bytes):
         stream.write(data)
 
 
+def trust(paths: list[Path]) -> None:
+    """Sign copied lessons as trusted (``jupyter trust``): they are the course's own notebooks."""
+    import nbformat
+    from nbformat.sign import NotebookNotary
+    notary = NotebookNotary()
+    for path in paths:
+        notary.sign(nbformat.read(path, as_version=4))
+
+
+def write_student_config(lab: Path, exchange: str | None = None) -> Path | None:
+    """``lab/nbgrader_config.py`` for the student's nbgrader commands, when the lab has none yet
+    (never over the student's own); returns it when written."""
+    target = lab / "nbgrader_config.py"
+    exchange = exchange or os.environ.get("IRB140_EXCHANGE") or str(ROOT / "course" / "exchange")
+    try:
+        _create(target, STUDENT_CONFIG.format(course_id=COURSE_ID, exchange=exchange).encode())
+    except FileExistsError:
+        return None
+    return target
+
+
+def lab_environment(environ=None) -> dict:
+    """The environment JupyterLab runs in for students: their own settings, then ``tools/student_jupyter``
+    (nbgrader's teacher tools off) before the environment's."""
+    environ = dict(os.environ if environ is None else environ)
+    paths = [str(STUDENT_JUPYTER), *filter(None, environ.get("JUPYTER_CONFIG_PATH", "").split(os.pathsep))]
+    return {**environ, "JUPYTER_CONFIG_PATH": os.pathsep.join(paths)}
+
+
 def seed(lab: Path = DEFAULT_LAB, report=print) -> list[Path]:
-    """Copy into ``lab`` every lesson it does not have yet; returns what was copied. Whatever is
-    already at a lesson's name (the student's notebook, a link, a folder) is left as it is, and
-    ``report`` says why for what is not a notebook."""
+    """Copy into ``lab`` every lesson it does not have yet, signed as trusted, and the student's
+    ``nbgrader_config.py`` when it has none; returns what was copied. Whatever is already at a
+    lesson's name (the student's notebook, a link, a folder) is left as it is, and ``report``
+    says why for what is not a notebook."""
     lab = lab_folder(lab)
     copied = []
     for relative in lesson_files():
@@ -80,6 +123,8 @@ def seed(lab: Path = DEFAULT_LAB, report=print) -> list[Path]:
             continue
         _create(target, (LESSONS / relative).read_bytes())
         copied.append(target)
+    trust(copied)
+    write_student_config(lab)
     return copied
 
 
@@ -123,6 +168,7 @@ def reset(lesson: str, lab: Path = DEFAULT_LAB) -> Path:
     fresh.unlink(missing_ok=True)
     _create(fresh, (LESSONS / matches[0]).read_bytes())
     os.replace(fresh, target)  # replaces a link itself, never the file it points to
+    trust([target])
     return target
 
 
@@ -156,7 +202,7 @@ def main(argv: list[str]) -> int:
     jupyter = str(Path(sys.executable).parent / "jupyter")
     command = jupyter_command(lab, jupyter)
     print("starting:", " ".join(command), "(open the http://127.0.0.1:... URL with the token it prints)", flush=True)
-    os.execv(jupyter, command)
+    os.execve(jupyter, command, lab_environment())
 
 
 if __name__ == "__main__":
