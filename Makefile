@@ -11,7 +11,8 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.irb140-installed
 ORACLES := $(VENV)/.irb140-oracles
 
-.PHONY: setup oracles demo test unit lessons lab lab-reset solutions assignments autograde bench check-lock clean
+.PHONY: setup oracles demo test unit lessons lab lab-reset solutions assignments collect autograde grades \
+	return-feedback formgrader bench check-lock clean
 
 setup: $(STAMP)
 
@@ -43,23 +44,47 @@ unit: setup oracles
 lessons: setup
 	$(PY) -m pytest -q --nbval notebooks --nbval-sanitize-with notebooks/sanitize.cfg -p no:cacheprovider
 
-# JupyterLab on lab/, a git-ignored copy of the lessons (a student's edits are never overwritten)
+# JupyterLab on lab/, a git-ignored copy of the lessons (a student's edits are never overwritten);
+# EXCHANGE names the course's nbgrader exchange for the lab's nbgrader_config.py (written once)
 lab: setup
-	$(PY) tools/lab.py start lab
+	IRB140_EXCHANGE="$$EXCHANGE" $(PY) tools/lab.py start lab
 
 # LESSON reaches the script as one argument through the environment, never through the shell's parser
 lab-reset: setup
 	$(PY) tools/lab.py reset "$$LESSON" lab
 
-# the graded course (nbgrader) in course/: the student versions in course/release/, built by nbgrader's
-# generate_assignment from source notebooks made of the lessons and their answers
-assignments: setup
-	$(PY) tools/course.py release course
+# the graded course (nbgrader) in COURSE (default course/, git-ignored); its exchange is EXCHANGE
+# (default COURSE/exchange). COURSE and EXCHANGE reach the script through the environment, never the
+# shell's parser. FORCE=1 rebuilds source notebooks a teacher edited.
+COURSE ?= course
+export COURSE EXCHANGE FORCE
 
-# grade what students handed in (course/submitted/<student>/<lesson>/): scores in course/grades.csv,
-# nbgrader's feedback pages in course/feedback/
+# the student versions in COURSE/release/, built by nbgrader's generate_assignment from source notebooks
+# made of the lessons, their answers and rubrics, and released to the exchange
+assignments: setup
+	IRB140_EXCHANGE="$$EXCHANGE" IRB140_FORCE="$$FORCE" $(PY) tools/course.py release "$$COURSE"
+
+# what the students submitted, from the exchange into COURSE/submitted/<student>/<lesson>/
+collect: setup
+	$(PY) tools/course.py collect "$$COURSE"
+
+# grade COURSE/submitted/ apart from the students (a bubblewrap sandbox per answer): scores in
+# COURSE/grades.csv, each exercise and what was flagged in COURSE/grading/report.csv, nbgrader's feedback
+# pages in COURSE/feedback/
 autograde: setup
-	$(PY) tools/course.py autograde course
+	$(PY) tools/course.py autograde "$$COURSE"
+
+# COURSE/grades.csv again, with the marks given to the written answers in Formgrader
+grades: setup
+	$(PY) tools/course.py grades "$$COURSE"
+
+# the feedback pages back to the students through the exchange
+return-feedback: setup
+	$(PY) tools/course.py return "$$COURSE"
+
+# JupyterLab in COURSE with nbgrader's teacher tools: the written answers are marked in Formgrader
+formgrader: setup
+	$(PY) tools/course.py formgrader "$$COURSE"
 
 # the solved lessons in notebooks/solutions/, built from the lessons and notebooks/solutions/answers.py
 solutions: setup

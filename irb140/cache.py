@@ -177,8 +177,31 @@ def expr_from_json(node, symbols: dict, depth: int = 0):
     return _FUNCTIONS[head](inner[0])
 
 
-def _terms_from_json(value, generators: int) -> list[tuple[tuple[int, ...], int, int]]:
-    """Canonical-form terms (exponents, numerator, denominator), checked before they reach a ring."""
+def terms_from_json(value, generators: int) -> list[tuple[tuple[int, ...], int, int]]:
+    """Canonical-form terms (exponents, numerator, denominator) read from untrusted JSON data, checked
+    before they reach a ring.
+
+    Parameters
+    ----------
+    value : object
+        What ``json.loads`` gave: a list of ``[exponents, numerator, denominator]``.
+    generators : int
+        How many exponents each term must have (the ring's generators).
+
+    Returns
+    -------
+    list of (tuple of int, int, int)
+
+    Raises
+    ------
+    ModelFileError
+        For anything else.
+
+    Examples
+    --------
+    >>> terms_from_json([[[1, 0], 3, 2]], 2)
+    [((1, 0), 3, 2)]
+    """
     if not isinstance(value, list):
         raise ModelFileError("canonical entry is not a list of terms")
     terms = []
@@ -423,7 +446,7 @@ def _model_from_content(robot: Robot, content: dict) -> DynamicsModel:
         trig = robot.ring()
 
         def read(value, quantity):
-            terms = _terms_from_json(value, trig.generators)
+            terms = terms_from_json(value, trig.generators)
             _check_canonical_terms(terms, n, quantity)
             return trig.from_terms(terms)
 
@@ -555,5 +578,5 @@ def load_or_derive(robot: Robot, simplify: str = "canonical", directory: str | o
 
 __all__ = [
     "ModelFileError", "cache_dir", "cache_path", "expr_from_json", "expr_to_json", "load_model",
-    "load_or_derive", "model_key", "save_model",
+    "load_or_derive", "model_key", "save_model", "terms_from_json",
 ]

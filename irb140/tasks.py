@@ -151,10 +151,39 @@ class TaskResult:
                                  self.prismatic))
         trig = self.ring()
         terms = {key: trig.to_terms(poly) for key, poly in self.entries.items()}
-        return (_canonical_result, (self.task, terms, self.seconds, self.dof, self.parameters, self.prismatic))
+        return (canonical_result, (self.task, terms, self.seconds, self.dof, self.parameters, self.prismatic))
 
 
-def _canonical_result(task, terms, seconds, dof, parameters, prismatic=()) -> TaskResult:
+def canonical_result(task: Task, terms: dict, seconds: float, dof: int, parameters: tuple = (),
+                     prismatic: tuple = ()) -> TaskResult:
+    """A canonical task result from plain terms (how one travels between processes).
+
+    Parameters
+    ----------
+    task : Task
+        The task.
+    terms : dict
+        Key -> (exponents, numerator, denominator) triples (:meth:`irb140.ring.TrigRing.to_terms`).
+    seconds : float
+        How long it took.
+    dof : int
+        The robot's joints.
+    parameters : tuple
+        Its symbolic parameters.
+    prismatic : tuple of bool
+        Which joints slide.
+
+    Returns
+    -------
+    TaskResult
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> result = run_task(planar_2link(), task_list(2)[2])
+    >>> canonical_result(*result.__reduce__()[1]).entries == result.entries
+    True
+    """
     trig = TrigRing(dof, parameters, prismatic)
     entries = {key: trig.from_terms(value) for key, value in terms.items()}
     return TaskResult(task, entries, seconds, "canonical", dof, parameters, prismatic)
@@ -406,6 +435,6 @@ def run_sequential(robot: Robot, tasks: Sequence[Task], simplify: str, progress:
     return results
 
 __all__ = [
-    "assemble", "GRANULARITIES", "LEVELS", "run_sequential", "run_task", "Task", "task_list", "TaskResult",
+    "assemble", "canonical_result", "GRANULARITIES", "LEVELS", "run_sequential", "run_task", "Task", "task_list", "TaskResult",
     "trigsimp_by_rates",
 ]

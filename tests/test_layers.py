@@ -10,14 +10,15 @@ from pathlib import Path
 PACKAGE = Path(__file__).resolve().parent.parent / "irb140"
 
 # bottom to top: plain helpers and plumbing, the robot and its arms, kinematics and dynamics, code,
-# the derivation and its runners, what uses a derived model, pictures, the checkers, the study, the
-# command line. A subpackage's modules are named "study.bench"; the package itself ("study") is its
+# the derivation and its runners, what uses a derived model, pictures, the study, the course (the
+# checkers read the stored study), the command line. A subpackage's modules are named "study.bench"; the package itself ("study") is its
 # __init__.
 LAYERS = ["__init__", "files", "symbols", "ring", "progress", "processes", "meshcat_server", "study.performance", "robot", "kinematics",
           "arms", "drives", "urdf", "trajectory", "rnea", "native", "codegen", "dynamics_model", "lagrange", "tasks", "parallel",
           "derivation", "cache", "verify", "regressor", "identification", "simulate", "plots", "viz",
-          "exercises.feedback", *(f"exercises.lesson{n:02d}" for n in range(1, 13)), "exercises",
-          "study.measure", "study.report", "study.figures", "study.peers", "study.bench", "study", "__main__"]
+          "study.measure", "study.report", "study.figures", "study.peers", "study.bench", "study",
+          "exercises._runner", "exercises.feedback", "exercises.graded", *(f"exercises.lesson{n:02d}" for n in range(1, 13)),
+          "exercises.sandbox", "exercises.similarity", "exercises.grading", "exercises.autograde", "exercises", "__main__"]
 
 
 def module_name(path: Path) -> str:
@@ -95,9 +96,14 @@ def test_a_subpackage_module_sees_its_relative_imports():
     assert {"parallel", "cache", "study.performance", "study.report"} <= found
 
 
+# the grading sandbox's runner loads nothing of the package until an exercise needs it (so that
+# running it loads no checker and none of the code the student is writing)
+LAZY = {"exercises._runner"}
+
+
 def test_the_packages_own_imports_are_at_the_top_of_each_module():
     inside = [f"{path.relative_to(PACKAGE.parent)}:{line} imports {module}" for path in package_modules()
-              for line, module in own_imports(path, inside_functions_only=True)]
+              if module_name(path) not in LAZY for line, module in own_imports(path, inside_functions_only=True)]
     assert not inside, "move these to the top of their module:\n" + "\n".join(sorted(set(inside)))
 
 

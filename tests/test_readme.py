@@ -18,3 +18,17 @@ def test_the_readme_table_is_what_bench_report_prints_from_the_stored_results():
 
 def test_the_readme_points_at_nothing_outside_the_repository():
     assert "../shared" not in (ROOT / "README.md").read_text()
+
+
+def test_the_readme_states_the_gradings_points_and_bounds_as_the_code_has_them():
+    from irb140.exercises.grading import exercises
+    from irb140.exercises.sandbox import Limits
+    from irb140.exercises.similarity import COPY
+    readme = (ROOT / "README.md").read_text()
+    catalogue = exercises()
+    stated = (f"the RNEA {catalogue['rnea'].points:g}, M(q) by Algorithm 1 {catalogue['mass_matrix'].points:g}, "
+              f"a pendulum by hand {catalogue['pendulum'].points:g}, …; "
+              f"{sum(e.points for e in catalogue.values()):g} in all")
+    assert stated in " ".join(readme.split()), stated
+    assert f"memory ({Limits().memory_bytes >> 30} GB)" in readme
+    assert f"{COPY:.0%} of the syntax tree".replace("%", " %") in readme

@@ -14,28 +14,23 @@ from __future__ import annotations
 
 import copy
 import json
-import re
 import sys
 from pathlib import Path
+
+from irb140.exercises.grading import answer_blocks
 
 ROOT = Path(__file__).resolve().parent.parent
 LESSONS = ROOT / "notebooks"
 SOLUTIONS = LESSONS / "solutions"
 ANSWERS = SOLUTIONS / "answers.py"
-BLOCK = re.compile(r"^# %% (\w+)\s*$", re.M)
 
 
 def read_answers(path: Path = ANSWERS) -> dict[str, str]:
     """The answer blocks of ``answers.py``, by name (the text between one ``# %% name`` line and the next)."""
-    text = path.read_text()
-    marks = list(BLOCK.finditer(text))
-    blocks = {}
-    for mark, following in zip(marks, marks[1:] + [None]):
-        name = mark.group(1)
-        if name in blocks:
-            raise ValueError(f"{path}: the answer {name!r} appears twice")
-        blocks[name] = text[mark.end():following.start() if following else len(text)].strip("\n") + "\n"
-    return blocks
+    try:
+        return answer_blocks(path.read_text())
+    except ValueError as error:
+        raise ValueError(f"{path}: {error}") from None
 
 
 def exercise_cells(notebook: dict) -> list[tuple[int, str]]:

@@ -10,6 +10,11 @@ The rules every checker follows live here: references are computed before the st
 is called, and it receives copies (arrays read-only); it runs within :data:`TIME_LIMIT_S`; its
 answer must be real numbers of the asked shape; and where writing a piece of the package is the
 exercise, a profile hook refuses a function that lets that piece do the work.
+
+In class a checker runs in the student's kernel: it gives feedback, and a line of the notebook can
+change what it shows. Grading runs the same checker in the grader's process on the student's
+answer running in a sandbox (:mod:`irb140.exercises.grading`), where the student's code can reach
+neither the references nor the verdict.
 """
 
 from __future__ import annotations
@@ -22,13 +27,11 @@ import re
 import signal
 import sys
 import threading
-import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
-from IPython.display import display
 
 from ..kinematics import link_rotation, link_translation, LinkConstants
 
@@ -75,15 +78,15 @@ class Feedback:
         printer.text(str(self))
 
     def _repr_html_(self) -> str:
-        """The same text for JupyterLab: the status as a coloured badge, numbers never broken
-        across lines (nbval compares the plain text, which stays as it was)."""
+        """The same text for JupyterLab: the status as a coloured badge, numbers (not the digits of a
+        name such as q2 or log10) never broken across lines."""
         colour = {CORRECT: "#1a7f37", WRONG: "#b35900", NOT_DONE: "#57606a"}[self.status]
-        words = html.escape(self.message)
-        words = re.sub(r"(-?\d+(?:\.\d+)?(?:e[+-]?\d+)?(?:\s(?:N m|kg m\^2|mm|m|W|J|s|deg))?)",
+        words = html.escape(self.message, quote=False)  # text, not an attribute: quotes stay quotes
+        words = re.sub(r"(?<![\w.])(-?\d+(?:\.\d+)?(?:e[+-]?\d+)?(?:\s(?:N m|kg m\^2|mm|m|W|J|s|deg))?)",
                        r'<span style="white-space:nowrap">\1</span>', words)
         return (f'<div style="font-family:sans-serif;line-height:1.5"><span style="background:{colour};color:white;'
                 f'padding:1px 6px;border-radius:3px;white-space:nowrap">{self.status}</span> '
-                f"<b>{html.escape(self.exercise)}</b>: {words}</div>")
+                f"<b>{html.escape(self.exercise, quote=False)}</b>: {words}</div>")
 
     __repr__ = __str__
 
@@ -160,7 +163,7 @@ def own(*modules: str) -> frozenset:
     missing = [str(path) for path in files if not path.is_file()]
     if missing:
         raise ValueError(f"own: no such module in the package: {missing}")
-    return frozenset(map(str, files)) | frozenset(str(path) for path in _CHECKERS.glob("*.py"))
+    return frozenset(map(str, files)) | frozenset(str(path) for path in _CHECKERS.glob("*.py") if path.name != "_runner.py")
 
 
 def own_function(module: str, *names: str) -> frozenset:
@@ -257,7 +260,7 @@ def time_limit(seconds: float):
         return
 
     def expire(signum, frame):
-        raise TimeUp
+        raise TimeUp(seconds)
 
     previous = signal.signal(signal.SIGALRM, expire)
     signal.setitimer(signal.ITIMER_REAL, seconds)
@@ -355,13 +358,18 @@ def call_student(function: Callable | None, *args, forbidden: frozenset = frozen
     if not callable(function):
         raise Wrong(f"expected a function, got {type(function).__name__}")
     copies = [student_copy(a) for a in args]
+    remote = getattr(function, "watched_call", None)  # a graded answer in its sandbox, which bounds its own time
     try:
-        with time_limit(TIME_LIMIT_S):
-            value, seen = watched_call(function, copies, forbidden)
+        if remote is not None:
+            value, seen = remote(copies, forbidden)
+        else:
+            with time_limit(TIME_LIMIT_S):
+                value, seen = watched_call(function, copies, forbidden)
     except NotImplementedError:
         raise NotDone from None
-    except TimeUp:
-        raise Wrong(f"your function did not return within {TIME_LIMIT_S:.0f} s (an endless loop?); the check "
+    except TimeUp as stopped:
+        limit = stopped.args[0] if stopped.args else TIME_LIMIT_S  # a sandbox says what it allowed
+        raise Wrong(f"your function did not return within {limit:.0f} s (an endless loop?); the check "
                      "stopped it") from None
     if seen:
         raise Wrong(f"your function let the package's own {seen[0]} do the work; this exercise is to write "
@@ -567,7 +575,8 @@ def diagnose(answer: np.ndarray, mistakes: dict[str, np.ndarray], tolerance: flo
 
 
 def compare(exercise: str, answer: np.ndarray, expected: np.ndarray, tolerance: float, where: Callable[[tuple], str],
-             unit: str, mistakes: dict[str, np.ndarray] | None = None, what_right: str = "") -> Feedback:
+             unit: str, mistakes: dict[str, np.ndarray] | None = None, what_right: str = "",
+             relative: bool = False) -> Feedback:
     """Correct, or the worst entry named by ``where(index)``, its error and the mistake if recognised.
 
     Parameters
@@ -586,6 +595,9 @@ def compare(exercise: str, answer: np.ndarray, expected: np.ndarray, tolerance: 
         Sentence -> the values that mistake gives (:func:`diagnose`).
     what_right : str
         Words said before the difference when it is correct.
+    relative : bool
+        The tolerance is a share of each expected value (for values of very different sizes) rather
+        than one difference for all.
 
     Returns
     -------
@@ -598,14 +610,20 @@ def compare(exercise: str, answer: np.ndarray, expected: np.ndarray, tolerance: 
     [not yet right] torques: joint 2 is 2 N m, expected 2.5 N m (off by 0.5 N m; 1 of 2 values off).
     """
     error = np.abs(answer - expected)
-    worst = float(np.max(error, initial=0.0))
-    if worst <= tolerance:
+    bound = tolerance * np.abs(expected) if relative else np.full(error.shape, tolerance)
+    if not np.any(error > bound):
+        if relative:
+            share = float(np.max(error / np.maximum(np.abs(expected), 1e-300), initial=0.0))
+            return Feedback(exercise, CORRECT, f"{what_right}largest relative difference {share:.1e} "
+                                               f"(tolerance {tolerance:.0e} of each value)", share, tolerance)
+        worst = float(np.max(error, initial=0.0))
         return Feedback(exercise, CORRECT, f"{what_right}largest difference {worst:.1e}{unit} "
                                            f"(tolerance {tolerance:.0e}{unit})", worst, tolerance)
-    index = np.unravel_index(int(np.argmax(error)), error.shape)
+    index = np.unravel_index(int(np.argmax(error - bound)), error.shape)
+    worst = float(error[index])
     shown, wanted = distinguishing_digits(float(answer[index]), float(expected[index]))
     message = (f"{where(index)} is {shown}{unit}, expected {wanted}{unit} "
-               f"(off by {worst:.3g}{unit}; {int(np.sum(error > tolerance))} of {error.size} values off)."
+               f"(off by {worst:.3g}{unit}; {int(np.sum(error > bound))} of {error.size} values off)."
                + diagnose(answer, mistakes or {}, max(tolerance, 1e-9)))
     return Feedback(exercise, WRONG, message, worst, tolerance)
 
@@ -658,8 +676,9 @@ def transposed_rotation(T: np.ndarray) -> np.ndarray:
     return out
 
 
-def random_states(n: int, count: int = 3, seed: int = 2):
-    """Random joint states in [-1.5, 1.5], with a fixed seed: the same states for every student.
+def random_states(n: int, count: int = 3, seed: int = 2, rng: np.random.Generator | None = None):
+    """Random joint states in [-1.5, 1.5]: with a fixed seed, the same states for every student
+    (what the lesson's check uses); from ``rng`` when grading draws them.
 
     Parameters
     ----------
@@ -668,7 +687,9 @@ def random_states(n: int, count: int = 3, seed: int = 2):
     count : int
         How many states.
     seed : int
-        The seed.
+        The seed, when ``rng`` is None.
+    rng : numpy.random.Generator, optional
+        Where to draw them from instead.
 
     Returns
     -------
@@ -680,45 +701,9 @@ def random_states(n: int, count: int = 3, seed: int = 2):
     >>> len(random_states(6, count=2)), random_states(6)[0][0].shape
     (2, (6,))
     """
-    rng = np.random.default_rng(seed)
+    rng = rng if rng is not None else np.random.default_rng(seed)
     return [tuple(rng.uniform(-1.5, 1.5, n) for _ in range(3)) for _ in range(count)]
 
-
-def grade(check: Callable, *arguments, points: float = 1.0, **options) -> float:
-    """The points an answer earns, for an autograded cell of the graded course (nbgrader, ``tools/course.py``).
-
-    Runs ``check(*arguments, **options)``, shows its feedback, and returns ``points`` when the
-    answer is correct, else 0.0. That value ends the cell, and nbgrader reads it as the cell's
-    (partial) credit. Warnings raised by the student's code are kept out of the cell's stderr,
-    which nbgrader would count as a failed test.
-
-    Parameters
-    ----------
-    check : callable
-        A lesson's checker.
-    *arguments
-        What the checker takes (the student's answer first).
-    points : float
-        The cell's points.
-    **options
-        Passed to the checker.
-
-    Returns
-    -------
-    float
-
-    Examples
-    --------
-    >>> from irb140.exercises import check_critical_path_bound
-    >>> grade(check_critical_path_bound, 2.0, [3.0, 1.0, 1.0, 1.0], points=2)  # doctest: +ELLIPSIS
-    [correct] critical-path bound: ...
-    2.0
-    """
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        feedback = check(*arguments, **options)
-    display(feedback)
-    return float(points) if feedback.passed else 0.0
 
 __all__ = [
     "CORRECT",
@@ -739,7 +724,6 @@ __all__ = [
     "dh_matrix",
     "diagnose",
     "distinguishing_digits",
-    "grade",
     "matches",
     "own",
     "own_function",

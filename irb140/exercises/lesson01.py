@@ -15,12 +15,19 @@ from ..kinematics import forward_kinematics
 from ..robot import Robot, robot_from_rows
 from .feedback import (Feedback, WRITE_KINEMATICS, call_student, checked_array, compare, dh_matrix, run_check,
                        transposed_rotation)
+from .graded import Exercise
 
 DH_SAMPLES = [(0.07, 0.352, -np.pi / 2, 0.4), (0.36, 0.0, 0.0, -1.1), (0.0, 0.38, np.pi / 2, 2.0),
               (0.2, -0.1, 0.7, 0.3)]
 
 
-def check_dh_transform(dh_transform: Callable | None) -> Feedback:
+def _random_rows(rng: np.random.Generator, count: int) -> list[tuple[float, float, float, float]]:
+    """DH rows (a, d, alpha, theta) drawn for a hidden test: lengths within 0.5 m, angles any."""
+    return [(round(float(rng.uniform(-0.5, 0.5)), 4), round(float(rng.uniform(-0.5, 0.5)), 4),
+             float(rng.uniform(-np.pi, np.pi)), float(rng.uniform(-np.pi, np.pi))) for _ in range(count)]
+
+
+def check_dh_transform(dh_transform: Callable | None, rng: np.random.Generator | None = None) -> Feedback:
     """Lesson 01: ``dh_transform(a, d, alpha, theta)`` -> the 4x4 classic-DH transform
     Rot_z(theta) Trans_z(d) Trans_x(a) Rot_x(alpha) (the convention of Table I), as numbers.
 
@@ -28,6 +35,8 @@ def check_dh_transform(dh_transform: Callable | None) -> Feedback:
     ----------
     dh_transform : callable or None
         The student's function (None: the stub is not filled in yet).
+    rng : numpy.random.Generator, optional
+        Draw four rows from it instead of the lesson's (grading's hidden test).
 
     Returns
     -------
@@ -41,9 +50,10 @@ def check_dh_transform(dh_transform: Callable | None) -> Feedback:
     'not done'
     """
     exercise = "classic DH transform"
+    samples = DH_SAMPLES if rng is None else _random_rows(rng, 4)
 
     def body():
-        for a, d, alpha, theta in DH_SAMPLES:
+        for a, d, alpha, theta in samples:
             expected = dh_matrix(a, d, alpha, theta)
             answer = checked_array(call_student(dh_transform, a, d, alpha, theta, forbidden=WRITE_KINEMATICS), (4, 4),
                             f"dh_transform{(a, d, alpha, theta)}")
@@ -55,12 +65,12 @@ def check_dh_transform(dh_transform: Callable | None) -> Feedback:
                 "a transposed rotation block (R^T instead of R)": transposed_rotation(expected),
                 "swapping a and d": dh_matrix(d, a, alpha, theta),
             }
-            row = f"row (a, d, alpha, theta) = ({a}, {d}, {alpha:.3f}, {theta})"
+            row = f"row (a, d, alpha, theta) = ({a:g}, {d:g}, {alpha:.3f}, {theta:.3g})"
             result = compare(exercise, answer, expected, 1e-9, lambda i: f"entry T[{i[0]}, {i[1]}] for {row}", "",
                               mistakes)
             if not result.passed:
                 return result
-        return replace(result, message=f"all {len(DH_SAMPLES)} rows agree; " + result.message)
+        return replace(result, message=f"all {len(samples)} rows agree; " + result.message)
     return run_check(exercise, "Build the four elementary transforms Rot_z(theta), Trans_z(d), Trans_x(a), "
                           "Rot_x(alpha) as 4x4 arrays and multiply them in that order.", body)
 
@@ -86,7 +96,8 @@ def _chain(rows, q, convention="classic", order="forward", offsets=True) -> np.n
     return T
 
 
-def check_forward_kinematics(forward_kinematics_function: Callable | None, rows=THREE_LINK_ROWS) -> Feedback:
+def check_forward_kinematics(forward_kinematics_function: Callable | None, rows=THREE_LINK_ROWS,
+                             rng: np.random.Generator | None = None) -> Feedback:
     """Lesson 01: ``forward_kinematics_function(rows, q)`` -> the 4x4 pose of the last frame,
     T_03 = T_01 T_12 T_23, for DH ``rows`` (a, d, alpha, theta_offset) and joint angles ``q``
     (theta_i = q_i + theta_offset_i). Compared with :func:`irb140.kinematics.forward_kinematics`.
@@ -97,6 +108,8 @@ def check_forward_kinematics(forward_kinematics_function: Callable | None, rows=
         The student's function.
     rows : sequence of rows
         The DH rows it is checked on (the IRB 140's first three by default).
+    rng : numpy.random.Generator, optional
+        Draw three rows and four poses from it instead (grading's hidden test).
 
     Returns
     -------
@@ -110,10 +123,14 @@ def check_forward_kinematics(forward_kinematics_function: Callable | None, rows=
     'not done'
     """
     exercise = "forward kinematics of a 3-link arm"
+    samples = FK_SAMPLES
+    if rng is not None:
+        rows = _random_rows(rng, 3)
+        samples = [tuple(float(x) for x in rng.uniform(-np.pi, np.pi, 3)) for _ in range(4)]
     robot = _three_link_robot(rows)
 
     def body():
-        for q in FK_SAMPLES:
+        for q in samples:
             expected = forward_kinematics(robot, np.array(q))[-1]
             answer = checked_array(call_student(forward_kinematics_function, rows, list(q), forbidden=WRITE_KINEMATICS), (4, 4),
                             f"the pose at q = {q}")
@@ -124,13 +141,25 @@ def check_forward_kinematics(forward_kinematics_function: Callable | None, rows=
                 "treating q as degrees": _chain(rows, np.radians(q)),
             }
             name = {(r, 3): f"position {'xyz'[r]} of frame 3" for r in range(3)}
+            shown = [round(x, 3) for x in q]
             result = compare(exercise, answer, expected, 1e-9,
-                              lambda i: f"{name.get(tuple(i), f'entry T_03[{i[0]}, {i[1]}]')} at q = {q}", "",
+                              lambda i: f"{name.get(tuple(i), f'entry T_03[{i[0]}, {i[1]}]')} at q = {shown}", "",
                               mistakes)
             if not result.passed:
                 return result
-        return replace(result, message=f"all {len(FK_SAMPLES)} poses agree; " + result.message)
+        return replace(result, message=f"all {len(samples)} poses agree; " + result.message)
     return run_check(exercise, "Multiply your dh_transform of each row from the base out; each row adds its own offset to its joint angle.",
                 body)
 
-__all__ = ["DH_SAMPLES", "check_dh_transform", "THREE_LINK_ROWS", "FK_SAMPLES", "check_forward_kinematics"]
+EXERCISES = (
+    Exercise("dh_transform", 2, ("dh_transform",), forbidden=WRITE_KINEMATICS, hidden="four DH rows drawn at random",
+             check=lambda answers, inputs, rng: check_dh_transform(answers.get("dh_transform"), rng=rng)),
+    Exercise("forward_kinematics", 2, ("flange_pose",), forbidden=WRITE_KINEMATICS,
+             inputs=lambda rng: {"THREE_LINK_ROWS": THREE_LINK_ROWS},
+             hidden="three DH rows and four poses drawn at random",
+             check=lambda answers, inputs, rng: check_forward_kinematics(answers.get("flange_pose"), rng=rng)),
+)
+"""The checked exercises of lesson 01, as grading runs them (:class:`irb140.exercises.graded.Exercise`)."""
+
+__all__ = ["DH_SAMPLES", "EXERCISES", "check_dh_transform", "THREE_LINK_ROWS", "FK_SAMPLES",
+           "check_forward_kinematics"]

@@ -14,8 +14,9 @@ import numpy as np
 
 from ..arms import datasheet
 from ..rnea import rnea
-from ..robot import Robot, robot_from_rows
+from ..robot import payload, Robot, robot_from_rows, with_payload
 from .feedback import call_student, checked_array, compare, Feedback, random_states, run_check, WRITE_RNEA
+from .graded import Exercise
 
 
 def _without_parallel_axis(robot: Robot) -> Callable:
@@ -65,7 +66,8 @@ def _modified_reading(robot: Robot) -> Robot:
                                physical=False)
 
 
-def check_rnea(rnea_function: Callable | None, robot: Robot | None = None) -> Feedback:
+def check_rnea(rnea_function: Callable | None, robot: Robot | None = None,
+               rng: np.random.Generator | None = None) -> Feedback:
     """Lesson 02: ``rnea_function(robot, q, qd, qdd)`` -> the joint torques (n,) of the classic-DH
     RNEA (outward: velocities and accelerations; inward: forces and moments), for one state.
 
@@ -78,7 +80,9 @@ def check_rnea(rnea_function: Callable | None, robot: Robot | None = None) -> Fe
     rnea_function : callable or None
         The student's function.
     robot : Robot, optional
-        The arm it is checked on (default the datasheet IRB 140).
+        The arm it is checked on (default the first three links of the datasheet IRB 140).
+    rng : numpy.random.Generator, optional
+        Draw the states from it instead of the lesson's (grading's hidden test).
 
     Returns
     -------
@@ -101,7 +105,7 @@ def check_rnea(rnea_function: Callable | None, robot: Robot | None = None) -> Fe
 
     def body():
         result = None
-        for q, qd, qdd in random_states(n):
+        for q, qd, qdd in random_states(n, rng=rng):
             for part, state in (("gravity part (qd = qdd = 0)", (q, zero, zero)),
                                 ("acceleration part (qd = 0)", (q, zero, qdd)),
                                 ("velocity part (Coriolis and centrifugal terms)", (q, qd, zero)),
@@ -130,7 +134,8 @@ def _three_link_robot_with_masses() -> Robot:
     return arm.first_links(3, name="IRB 140, first three links")
 
 
-def check_pendulum_torque(pendulum_torque: Callable | None, mass: float = 2.0, length: float = 0.5) -> Feedback:
+def check_pendulum_torque(pendulum_torque: Callable | None, mass: float = 2.0, length: float = 0.5,
+                          rng: np.random.Generator | None = None) -> Feedback:
     """Lesson 02: ``pendulum_torque(m, l, q, qdd, g)`` -> the torque of a point mass m at distance
     l on a horizontal-axis joint (q = 0 horizontal), by hand: m l^2 qdd + m g l cos q.
     Compared with the RNEA on a one-link robot (the closed form the recursion must reproduce).
@@ -143,6 +148,8 @@ def check_pendulum_torque(pendulum_torque: Callable | None, mass: float = 2.0, l
         m (kg).
     length : float
         l (m).
+    rng : numpy.random.Generator, optional
+        Draw m, l, g and the states from it instead (grading's hidden test).
 
     Returns
     -------
@@ -157,10 +164,13 @@ def check_pendulum_torque(pendulum_torque: Callable | None, mass: float = 2.0, l
     """
     exercise = "single pendulum by hand"
     g = 9.81
-    robot = robot_from_rows("pendulum", [[length, 0, 0, 0]], [mass], [[0, 0, 0]], [[0, 0, 0]],
-                            gravity=[0, -g, 0], physical=False)
     angles = np.array([0.0, 0.6, -1.0, 2.5])
     accelerations = np.array([0.0, 1.5, -2.0, 0.7])
+    if rng is not None:
+        mass, length, g = (round(float(x), 3) for x in (rng.uniform(0.5, 10), rng.uniform(0.1, 1.5), rng.uniform(1.5, 25)))
+        angles, accelerations = rng.uniform(-np.pi, np.pi, 4).round(3), rng.uniform(-3, 3, 4).round(3)
+    robot = robot_from_rows("pendulum", [[length, 0, 0, 0]], [mass], [[0, 0, 0]], [[0, 0, 0]],
+                            gravity=[0, -g, 0], physical=False)
 
     def body():
         expected = rnea(robot, angles[None, :], np.zeros((1, 4)), accelerations[None, :])[0]
@@ -176,4 +186,22 @@ def check_pendulum_torque(pendulum_torque: Callable | None, mass: float = 2.0, l
     return run_check(exercise, "Newton's second law about the joint: inertia m l^2 times qdd, plus the weight's moment.",
                 body)
 
-__all__ = ["origin_inertia_robot", "check_rnea", "check_pendulum_torque"]
+
+def _loaded_arm(rng: np.random.Generator) -> Robot:
+    """The whole datasheet arm with a payload of drawn mass and offset: an arm the student never saw."""
+    return with_payload(datasheet(), payload(round(float(rng.uniform(1, 6)), 2),
+                                             com=[round(float(x), 3) for x in rng.uniform(-0.05, 0.1, 3)]))
+
+
+EXERCISES = (
+    Exercise("pendulum", 1, ("pendulum_torque",), forbidden=WRITE_RNEA, hidden="a mass, length, gravity and states "
+             "drawn at random", check=lambda answers, inputs, rng: check_pendulum_torque(
+                 answers.get("pendulum_torque"), rng=rng)),
+    Exercise("rnea", 5, ("my_rnea",), forbidden=WRITE_RNEA,
+             hidden="the whole six-joint datasheet arm with a payload of drawn mass and offset, at drawn states",
+             check=lambda answers, inputs, rng: check_rnea(answers.get("my_rnea"), None if rng is None else
+                                                           _loaded_arm(rng), rng=rng)),
+)
+"""The checked exercises of lesson 02, as grading runs them (:class:`irb140.exercises.graded.Exercise`)."""
+
+__all__ = ["EXERCISES", "origin_inertia_robot", "check_rnea", "check_pendulum_torque"]

@@ -11,12 +11,14 @@ from typing import Callable
 
 import numpy as np
 
-from ..arms import datasheet
+from ..arms import datasheet, planar_2link
 from ..rnea import rnea
 from ..robot import Robot
 from .feedback import call_student, checked_array, compare, Feedback, random_states, run_check, USE_RNEA, Wrong
+from .graded import Exercise
 
-def check_mass_matrix(mass_matrix: Callable | None, robot: Robot | None = None) -> Feedback:
+def check_mass_matrix(mass_matrix: Callable | None, robot: Robot | None = None,
+                      rng: np.random.Generator | None = None) -> Feedback:
     """Lesson 03: ``mass_matrix(robot, q, qd)`` -> M(q) (n x n) from n RNEA calls, column j with
     qdd = e_j, qd = 0 and gravity 0 (Algorithm 1, lines 3-9, with the slips fixed). The state's
     ``qd`` is passed on purpose: the paper's loop leaves it in, and M must not depend on it.
@@ -27,6 +29,8 @@ def check_mass_matrix(mass_matrix: Callable | None, robot: Robot | None = None) 
         The student's function.
     robot : Robot, optional
         The arm it is checked on (default the datasheet IRB 140).
+    rng : numpy.random.Generator, optional
+        Draw the states from it instead of the lesson's (grading's hidden test).
 
     Returns
     -------
@@ -46,7 +50,7 @@ def check_mass_matrix(mass_matrix: Callable | None, robot: Robot | None = None) 
 
     def body():
         result = answer = None
-        for q, qd, _ in random_states(n, 2, seed=3):
+        for q, qd, _ in random_states(n, 2, seed=3, rng=rng):
             expected = np.column_stack([rnea(robot, q, zero, np.eye(n)[j], no_gravity) for j in range(n)])
             answer = checked_array(call_student(mass_matrix, robot, q, qd, forbidden=USE_RNEA), (n, n), "M(q)")
             mistakes = {
@@ -68,7 +72,8 @@ def check_mass_matrix(mass_matrix: Callable | None, robot: Robot | None = None) 
                 body)
 
 
-def check_gravity_and_coriolis(gravity_and_coriolis: Callable | None, robot: Robot | None = None) -> Feedback:
+def check_gravity_and_coriolis(gravity_and_coriolis: Callable | None, robot: Robot | None = None,
+                               rng: np.random.Generator | None = None) -> Feedback:
     """Lesson 03: ``gravity_and_coriolis(robot, q, qd)`` -> (G(q), C(q, qd) qd), two vectors (n,):
     G with qd = qdd = 0 and the robot's gravity; C qd with qdd = 0 and gravity 0 (Algorithm 1,
     lines 11-18, with the paper's third slip fixed: its gravity loop keeps qd symbolic).
@@ -79,6 +84,8 @@ def check_gravity_and_coriolis(gravity_and_coriolis: Callable | None, robot: Rob
         The student's function.
     robot : Robot, optional
         The arm it is checked on (default the datasheet IRB 140).
+    rng : numpy.random.Generator, optional
+        Draw the states from it instead of the lesson's (grading's hidden test).
 
     Returns
     -------
@@ -98,7 +105,7 @@ def check_gravity_and_coriolis(gravity_and_coriolis: Callable | None, robot: Rob
 
     def body():
         result = None
-        for q, qd, _ in random_states(n, 2, seed=4):
+        for q, qd, _ in random_states(n, 2, seed=4, rng=rng):
             expected_G, expected_C = rnea(robot, q, zero, zero), rnea(robot, q, qd, zero, np.zeros(3))
             answer = call_student(gravity_and_coriolis, robot, q, qd, forbidden=USE_RNEA)
             if not isinstance(answer, (tuple, list)) or len(answer) != 2:
@@ -119,4 +126,15 @@ def check_gravity_and_coriolis(gravity_and_coriolis: Callable | None, robot: Rob
     return run_check(exercise, "G is the torque with no motion at all; C qd the torque with the velocities, but "
                           "no acceleration and no gravity.", body)
 
-__all__ = ["check_mass_matrix", "check_gravity_and_coriolis"]
+EXERCISES = (
+    Exercise("mass_matrix", 3, ("mass_matrix",), forbidden=USE_RNEA, hidden="the planar two-link arm at drawn states",
+             check=lambda answers, inputs, rng: check_mass_matrix(answers.get("mass_matrix"),
+                                                                  None if rng is None else planar_2link(), rng=rng)),
+    Exercise("gravity_and_coriolis", 3, ("gravity_and_coriolis",), forbidden=USE_RNEA,
+             hidden="the planar two-link arm at drawn states",
+             check=lambda answers, inputs, rng: check_gravity_and_coriolis(
+                 answers.get("gravity_and_coriolis"), None if rng is None else planar_2link(), rng=rng)),
+)
+"""The checked exercises of lesson 03, as grading runs them (:class:`irb140.exercises.graded.Exercise`)."""
+
+__all__ = ["EXERCISES", "check_mass_matrix", "check_gravity_and_coriolis"]

@@ -6,6 +6,7 @@ checker follows.
 
 from __future__ import annotations
 
+import collections
 import numbers
 from typing import Callable, Sequence
 
@@ -13,6 +14,7 @@ import numpy as np
 
 from ..parallel import paper_partition
 from .feedback import call_student, CORRECT, Feedback, NotDone, own, run_check, WRONG, Wrong
+from .graded import Exercise
 
 def _indices(answer, where: str) -> list[list[int]]:
     """A list with one list of whole-number column indices per worker; floats (which int() would
@@ -39,6 +41,9 @@ def _partition_problem(answer: list[list[int]], count: int, processes: int, wher
     if len(answer) != workers:
         return f"{where} has {len(answer)} parts; there are {workers} workers (rank 0 is the master)"
     flat = sorted(x for part in answer for x in part)
+    if len(flat) > 2 * count + 10:
+        return f"{where} holds {len(flat)} indices for {count} columns"
+    counts = collections.Counter(flat)
     if flat and min(flat) >= 1 and max(flat) == count:
         return f"{where} = {answer} counts columns from 1; Python indexes from 0"
     missing = sorted(set(range(count)) - set(flat))
@@ -46,7 +51,7 @@ def _partition_problem(answer: list[list[int]], count: int, processes: int, wher
         paper = [list(range((p - 1) * count // processes, p * count // processes)) for p in range(1, processes)]
         hint = " That is the paper's J_p, which divides by numProcs." if answer == paper else ""
         return f"{where} = {answer} assigns columns {missing} to nobody.{hint}"
-    repeated = sorted({x for x in flat if flat.count(x) > 1})
+    repeated = sorted(x for x, times in counts.items() if times > 1)
     if repeated or max(flat, default=-1) >= count:
         return f"{where} = {answer} gives columns {repeated or [max(flat)]} to more than one worker or to no column"
     if [x for part in answer for x in part] != list(range(count)):
@@ -59,7 +64,7 @@ def _partition_problem(answer: list[list[int]], count: int, processes: int, wher
     return None
 
 
-def check_partition(partition: Callable | None) -> Feedback:
+def check_partition(partition: Callable | None, rng: np.random.Generator | None = None) -> Feedback:
     """Lesson 05: ``partition(count, processes)`` -> one list of 0-based column indices per worker
     p = 1 .. processes - 1: the corrected J_p, worker p taking the columns (p - 1) count // W ..
     p count // W - 1 (W = processes - 1 workers: divide by the workers, not numProcs).
@@ -68,6 +73,8 @@ def check_partition(partition: Callable | None) -> Feedback:
     ----------
     partition : callable or None
         The student's function.
+    rng : numpy.random.Generator, optional
+        Draw six (count, processes) cases from it instead of the lesson's (grading's hidden test).
 
     Returns
     -------
@@ -82,6 +89,8 @@ def check_partition(partition: Callable | None) -> Feedback:
     """
     exercise = "corrected J_p partition"
     cases = [(6, 2), (6, 3), (6, 4), (6, 5), (8, 3), (6, 7)]
+    if rng is not None:
+        cases = [(int(rng.integers(1, 40)), int(rng.integers(2, 13))) for _ in range(6)]
 
     def body():
         for count, processes in cases:
@@ -134,4 +143,14 @@ def check_partition_by_hand(five: Sequence | None, seven: Sequence | None) -> Fe
     return run_check(exercise, "Workers are ranks 1 .. numProcs - 1; share the 6 columns among them in "
                           "contiguous blocks by the corrected J_p.", body)
 
-__all__ = ["check_partition", "check_partition_by_hand"]
+EXERCISES = (
+    Exercise("partition", 2, ("partition",), forbidden=own("parallel"),
+             hidden="six column counts and numbers of processes drawn at random",
+             check=lambda answers, inputs, rng: check_partition(answers.get("partition"), rng=rng)),
+    Exercise("partition_by_hand", 1, ("five", "seven"), by_hand=True,
+             check=lambda answers, inputs, rng: check_partition_by_hand(answers.get("five"),
+                                                                        answers.get("seven"))),
+)
+"""The checked exercises of lesson 05, as grading runs them (:class:`irb140.exercises.graded.Exercise`)."""
+
+__all__ = ["EXERCISES", "check_partition", "check_partition_by_hand"]

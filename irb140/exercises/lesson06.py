@@ -14,22 +14,32 @@ import numpy as np
 from ..simulate import inverse_dynamics
 from ..trajectory import Trajectory
 from .feedback import call_student, checked_array, compare, Feedback, own, run_check, Wrong
+from .graded import Exercise
 
-def _sample_motion(samples: int = 201):
-    t = np.linspace(0.0, 2.0, samples)
-    rng = np.random.default_rng(6)
-    tau = np.array([a * np.sin(w * t + p) for a, w, p in rng.uniform(0.5, 3.0, (3, 3))]) * 20
-    qd = np.array([a * np.cos(w * t + p) for a, w, p in rng.uniform(0.5, 3.0, (3, 3))])
+
+def _sample_motion(rng: np.random.Generator | None = None):
+    """Torques and rates of a few joints along a time grid: the lesson's (3 joints, 201 samples over
+    2 s), or drawn (2 to 7 joints, another grid) for grading's hidden test."""
+    joints, samples, duration = 3, 201, 2.0
+    if rng is None:
+        rng = np.random.default_rng(6)
+    else:
+        joints, samples, duration = int(rng.integers(2, 8)), int(rng.integers(50, 400)), float(rng.uniform(0.5, 5))
+    t = np.linspace(0.0, duration, samples)
+    tau = np.array([a * np.sin(w * t + p) for a, w, p in rng.uniform(0.5, 3.0, (joints, 3))]) * 20
+    qd = np.array([a * np.cos(w * t + p) for a, w, p in rng.uniform(0.5, 3.0, (joints, 3))])
     return t, tau, qd
 
 
-def check_power(joint_power: Callable | None) -> Feedback:
+def check_power(joint_power: Callable | None, rng: np.random.Generator | None = None) -> Feedback:
     """Lesson 06: ``joint_power(tau, qd)`` -> (P per joint (n, N), total P (N,)), P_i = tau_i qd_i, W.
 
     Parameters
     ----------
     joint_power : callable or None
         The student's function.
+    rng : numpy.random.Generator, optional
+        Draw the joints and the time grid from it instead (grading's hidden test).
 
     Returns
     -------
@@ -43,7 +53,7 @@ def check_power(joint_power: Callable | None) -> Feedback:
     [correct] joint and total power: per joint and total agree; largest difference 0.0e+00 W (tolerance 1e-09 W)
     """
     exercise = "joint and total power"
-    t, tau, qd = _sample_motion()
+    t, tau, qd = _sample_motion(rng)
 
     def body():
         answer = call_student(joint_power, tau, qd, forbidden=own("simulate"))
@@ -63,7 +73,7 @@ def check_power(joint_power: Callable | None) -> Feedback:
                           "axis of the arrays is that?).", body)
 
 
-def check_energy(energies: Callable | None) -> Feedback:
+def check_energy(energies: Callable | None, rng: np.random.Generator | None = None) -> Feedback:
     """Lesson 06: ``energies(t, power)`` -> (net energy (N,), drawn energy (N,)), both cumulative
     from 0 J by the trapezoidal rule: net = integral of the total power; drawn = integral of the sum
     of each joint's positive power (a drive cannot recover energy).
@@ -72,6 +82,8 @@ def check_energy(energies: Callable | None) -> Feedback:
     ----------
     energies : callable or None
         The student's function.
+    rng : numpy.random.Generator, optional
+        Draw the joints and the time grid from it instead (grading's hidden test).
 
     Returns
     -------
@@ -85,7 +97,7 @@ def check_energy(energies: Callable | None) -> Feedback:
     'not done'
     """
     exercise = "net and drawn energy"
-    t, tau, qd = _sample_motion()
+    t, tau, qd = _sample_motion(rng)
     power = tau * qd
     zeros = np.zeros((tau.shape[0], t.size))
     reference = inverse_dynamics(_Power(tau), Trajectory(t, zeros, qd, zeros))
@@ -126,4 +138,14 @@ class _Power:
     def tau(self, q, qd, qdd):
         return self.torque
 
-__all__ = ["check_power", "check_energy"]
+EXERCISES = (
+    Exercise("power", 1, ("joint_power",), forbidden=own("simulate"),
+             hidden="2 to 7 joints' torques and rates on a drawn time grid",
+             check=lambda answers, inputs, rng: check_power(answers.get("joint_power"), rng=rng)),
+    Exercise("energy", 2, ("energies",), forbidden=own("simulate"),
+             hidden="2 to 7 joints' power on a drawn time grid",
+             check=lambda answers, inputs, rng: check_energy(answers.get("energies"), rng=rng)),
+)
+"""The checked exercises of lesson 06, as grading runs them (:class:`irb140.exercises.graded.Exercise`)."""
+
+__all__ = ["EXERCISES", "check_power", "check_energy"]

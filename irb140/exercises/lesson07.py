@@ -15,6 +15,7 @@ from ..kinematics import forward_kinematics
 from ..robot import Robot
 from .feedback import (CORRECT, Feedback, NotDone, WRONG, call_student, checked_array, compare, random_states,
                        run_check)
+from .graded import Exercise
 
 TOOL_TARGET = (0.45, 0.25, 0.60)
 """A flange position (m, base frame) within the datasheet IRB 140's reach."""
@@ -79,8 +80,9 @@ def check_pose_at_target(q: Sequence[float] | None, target=TOOL_TARGET, robot: R
                           "forward_kinematics(robot, q)[-1][:3, 3] - target).", body)
 
 
-def check_tool_tip(tool_tip: Callable | None, length: float = 0.1, robot: Robot | None = None) -> Feedback:
-    """Lesson 07: ``tool_tip(q)`` -> the tip (3,) of a tool of ``length`` m along the flange's z axis,
+def check_tool_tip(tool_tip: Callable | None, length: float = 0.1, robot: Robot | None = None,
+                   rng: np.random.Generator | None = None) -> Feedback:
+    """Lesson 07: ``tool_tip(q, length=0.1)`` -> the tip (3,) of a tool of ``length`` m along the flange's z axis,
     in the base frame: p_6 + length * z_6 from the flange pose T_06.
 
     Parameters
@@ -88,9 +90,12 @@ def check_tool_tip(tool_tip: Callable | None, length: float = 0.1, robot: Robot 
     tool_tip : callable or None
         The student's function.
     length : float
-        The tool's length (m).
+        The tool's default length (m): two calls leave it out, one passes 0.25 m.
     robot : Robot, optional
         The arm (default the datasheet IRB 140).
+    rng : numpy.random.Generator, optional
+        Draw the poses and the tool's lengths from it (passed as ``tool_tip(q, length)``): grading's
+        hidden test.
 
     Returns
     -------
@@ -105,17 +110,22 @@ def check_tool_tip(tool_tip: Callable | None, length: float = 0.1, robot: Robot 
     """
     exercise = "tool tip position"
     robot = robot or datasheet()
+    # the tool's length as each call passes it: the default twice and another length once, or drawn ones
+    lengths = [None, None, 0.25] if rng is None else [round(float(x), 3) for x in rng.uniform(0.05, 0.4, 3)]
 
     def body():
         result = None
-        for q, _, _ in random_states(robot.dof, 3, seed=7):
+        for (q, _, _), given in zip(random_states(robot.dof, 3, seed=7, rng=rng), lengths):
+            tool = length if given is None else given
             T = forward_kinematics(robot, q)[-1]
-            expected = T[:3, 3] + length * T[:3, 2]
-            answer = checked_array(call_student(tool_tip, q), (3,), "the tool tip")
-            mistakes = {"adding the tool along the base's z axis instead of the flange's": T[:3, 3] + [0, 0, length],
-                        "using the flange's x axis (column 0) instead of z (column 2)": T[:3, 3] + length * T[:3, 0],
+            expected = T[:3, 3] + tool * T[:3, 2]
+            answer = checked_array(call_student(tool_tip, q, *([] if given is None else [given])), (3,),
+                                   f"the tool tip (length {tool} m)")
+            mistakes = {"adding the tool along the base's z axis instead of the flange's": T[:3, 3] + [0, 0, tool],
+                        "using the flange's x axis (column 0) instead of z (column 2)": T[:3, 3] + tool * T[:3, 0],
                         "using row 2 of the rotation (z_0 in flange coordinates) instead of column 2":
-                            T[:3, 3] + length * T[2, :3]}
+                            T[:3, 3] + tool * T[2, :3],
+                        f"a tool of {length} m whatever the length asked": T[:3, 3] + length * T[:3, 2]}
             result = compare(exercise, answer, expected, 1e-9,
                               lambda i: f"{'xyz'[i[0]]} of the tip at q = {np.round(q, 2).tolist()}", " m", mistakes)
             if not result.passed:
@@ -124,4 +134,47 @@ def check_tool_tip(tool_tip: Callable | None, length: float = 0.1, robot: Robot 
     return run_check(exercise, "The flange pose is forward_kinematics(robot, q)[-1]; its z axis is one column of "
                           "its rotation.", body)
 
-__all__ = ["TOOL_TARGET", "check_pose_at_target", "check_tool_tip"]
+def reachable_target(robot: Robot, rng: np.random.Generator) -> tuple[float, float, float]:
+    """A flange position the arm reaches, drawn for grading's hidden test: the flange of a pose drawn
+    within the IRB 140's axis ranges, away from their ends, with the wrist bent by 0.5 rad (as the
+    lesson's hint bends it), at least 0.3 m from the base's axis.
+
+    Parameters
+    ----------
+    robot : Robot
+        The arm.
+    rng : numpy.random.Generator
+        Where to draw it from.
+
+    Returns
+    -------
+    (float, float, float)
+        m, base frame, rounded to the millimetre.
+
+    Examples
+    --------
+    >>> x, y, z = reachable_target(datasheet(), np.random.default_rng(1))
+    >>> 0.3 <= float(np.hypot(x, y)) < 0.9
+    True
+    """
+    while True:
+        q = np.array([rng.uniform(-2.0, 2.0), rng.uniform(-0.5, 0.8), rng.uniform(-1.0, 0.5), 0.0, 0.5, 0.0])
+        flange = forward_kinematics(robot, q)[-1][:3, 3]
+        if np.hypot(flange[0], flange[1]) >= 0.3:
+            return tuple(round(float(x), 3) for x in flange)
+
+
+EXERCISES = (
+    Exercise("pose_at_target", 2, ("q_target",), inert=("viewer", "viewer_paper"),
+             inputs=lambda rng: {"robot": datasheet(),
+                                 "TOOL_TARGET": TOOL_TARGET if rng is None else reachable_target(datasheet(), rng)},
+             hidden="another reachable target in TOOL_TARGET",
+             check=lambda answers, inputs, rng: check_pose_at_target(answers.get("q_target"),
+                                                                     inputs["TOOL_TARGET"])),
+    Exercise("tool_tip", 2, ("tool_tip",), inputs=lambda rng: {"robot": datasheet()},
+             hidden="three drawn poses, and a tool of drawn length passed as tool_tip(q, length)",
+             check=lambda answers, inputs, rng: check_tool_tip(answers.get("tool_tip"), rng=rng)),
+)
+"""The checked exercises of lesson 07, as grading runs them (:class:`irb140.exercises.graded.Exercise`)."""
+
+__all__ = ["EXERCISES", "TOOL_TARGET", "check_pose_at_target", "check_tool_tip", "reachable_target"]

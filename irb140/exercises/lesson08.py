@@ -11,7 +11,9 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from ..study.report import load_report, stored_results
 from .feedback import call_student, checked_array, compare, Feedback, NotDone, own, run_check, Wrong
+from .graded import Exercise
 
 def check_growth_fit(fit_exponential: Callable | None, n: Sequence[float], seconds: Sequence[float]) -> Feedback:
     """Lesson 08: ``fit_exponential(n, seconds)`` -> (A, b) of the least-squares fit
@@ -55,8 +57,8 @@ def check_growth_fit(fit_exponential: Callable | None, n: Sequence[float], secon
         mistakes = {"taking the log10 slope as the base itself (b = 10**slope)": [10 ** intercept, slope],
                     "np.exp of a log10 slope (mixing logarithm bases)": [np.exp(intercept), np.exp(slope)],
                     "a straight-line fit of the seconds themselves": [linear_intercept, linear_slope]}
-        return compare(exercise, answer, expected, 1e-6 * float(np.max(np.abs(expected))),
-                        lambda i: ("A", "b")[i[0]], "", mistakes, f"seconds = {expected[0]:.3g} x {expected[1]:.3f}^n; ")
+        return compare(exercise, answer, expected, 1e-6, lambda i: ("A", "b")[i[0]], "", mistakes,
+                       f"seconds = {expected[0]:.3g} x {expected[1]:.3f}^n; ", relative=True)
     return run_check(exercise, "A straight line through (n, log seconds) by np.polyfit; then undo the logarithm "
                           "for A and b.", body)
 
@@ -101,4 +103,71 @@ def check_critical_path_bound(bound: float | None, task_seconds: Sequence[float]
     return run_check(exercise, "The work is the sum of the task times; no schedule finishes before its largest "
                           "task.", body)
 
-__all__ = ["check_growth_fit", "check_critical_path_bound"]
+def stored_growth_points(level: str = "canonical", floor_s: float = 0.01) -> tuple[list[int], list[float]]:
+    """The stored growth study's (n, seconds) at one level (``results/bench.json``), the times below
+    ``floor_s`` left out (milliseconds are noise, not growth): the data of exercise 1.
+
+    Parameters
+    ----------
+    level : str
+        The simplification level.
+    floor_s : float
+        The smallest time kept (s).
+
+    Returns
+    -------
+    (list of int, list of float)
+
+    Examples
+    --------
+    >>> n, seconds = stored_growth_points()
+    >>> len(n) == len(seconds) >= 3 and min(seconds) > 0.01
+    True
+    """
+    report = load_report(stored_results("bench.json"), require=("growth",))
+    points = [e for e in report["growth"]["levels"][level] if "seconds" in e and e["seconds"] > floor_s]
+    return [e["n"] for e in points], [e["seconds"] for e in points]
+
+
+def stored_task_seconds() -> list[float]:
+    """The stored times of the ``trigsimp`` tasks (``results/bench.json``): the data of exercise 2.
+
+    Returns
+    -------
+    list of float
+        s.
+
+    Examples
+    --------
+    >>> len(stored_task_seconds()) > 10
+    True
+    """
+    return load_report(stored_results("bench.json"), require=("parallel",))["parallel"]["trigsimp_tasks"]["task_seconds"]
+
+
+def _growth_data(rng: np.random.Generator) -> tuple[list[int], list[float]]:
+    """Times of a law A b^n with a few per cent of noise, drawn for grading's hidden test."""
+    n = list(range(int(rng.integers(2, 5)), int(rng.integers(8, 12))))
+    A, b = float(rng.uniform(1e-4, 1e-2)), float(rng.uniform(1.3, 4.0))
+    return n, [round(A * b**k * float(rng.uniform(0.9, 1.1)), 6) for k in n]
+
+
+def _check_growth(answers: dict, inputs: dict, rng) -> Feedback:
+    n, seconds = stored_growth_points() if rng is None else _growth_data(rng)
+    return check_growth_fit(answers.get("fit_exponential"), n, seconds)
+
+
+EXERCISES = (
+    Exercise("growth_fit", 2, ("fit_exponential",), forbidden=own("study/performance"), check=_check_growth,
+             hidden="times of a drawn law A b^n with noise"),
+    Exercise("critical_path", 1, ("bound",),
+             inputs=lambda rng: {"task_seconds": stored_task_seconds() if rng is None else
+                                 [round(float(x), 3) for x in rng.exponential(2.0, int(rng.integers(5, 60)))]},
+             hidden="other task times in task_seconds",
+             check=lambda answers, inputs, rng: check_critical_path_bound(answers.get("bound"),
+                                                                          inputs["task_seconds"])),
+)
+"""The checked exercises of lesson 08, as grading runs them (:class:`irb140.exercises.graded.Exercise`)."""
+
+__all__ = ["EXERCISES", "check_growth_fit", "check_critical_path_bound", "stored_growth_points",
+           "stored_task_seconds"]

@@ -10,19 +10,27 @@ from typing import Callable
 
 import numpy as np
 
+from ..arms import datasheet
 from .feedback import call_student, checked_array, compare, Feedback, NotDone, own, real_array, run_check, Wrong
+from .graded import Exercise
 
-def _identification_data(seed: int = 9):
-    """A small identification problem: a base regressor (rows sample by sample) and torques."""
-    rng = np.random.default_rng(seed)
+
+def _identification_data(seed: int = 9, rng: np.random.Generator | None = None, joints: int | None = None):
+    """A small identification problem: a regressor (n, p, N) and the torques (n, N) it gives for
+    parameters beta, with noise; the lesson's sizes, or drawn ones for grading's hidden test."""
     n, samples, p = 3, 40, 5
+    if rng is None:
+        rng = np.random.default_rng(seed)
+    else:
+        n, samples, p = int(rng.integers(2, 7)), int(rng.integers(20, 80)), int(rng.integers(3, 12))
+    n = joints or n
     Y3 = rng.normal(size=(n, p, samples))
     beta = rng.uniform(-2, 2, p)
     tau = np.einsum("ipk,p->ik", Y3, beta) + rng.normal(0, 0.01, (n, samples))
     return Y3, beta, tau
 
 
-def check_stacked_regressor(stack: Callable | None) -> Feedback:
+def check_stacked_regressor(stack: Callable | None, rng: np.random.Generator | None = None) -> Feedback:
     """Lesson 09: ``stack(Y)`` turns the regressor of N samples, shape (n, p, N), into one matrix
     (n N, p) whose rows go sample by sample (all n joints of sample 1, then of sample 2, ...), the
     order in which ``tau.T.reshape(-1)`` stacks the torques.
@@ -31,6 +39,8 @@ def check_stacked_regressor(stack: Callable | None) -> Feedback:
     ----------
     stack : callable or None
         The student's function.
+    rng : numpy.random.Generator, optional
+        Draw the regressor's sizes and values from it instead (grading's hidden test).
 
     Returns
     -------
@@ -44,7 +54,7 @@ def check_stacked_regressor(stack: Callable | None) -> Feedback:
     [correct] stacked regressor: rows sample by sample; largest difference 0.0e+00 (tolerance 1e-12)
     """
     exercise = "stacked regressor"
-    Y3, _, _ = _identification_data()
+    Y3, _, _ = _identification_data(rng=rng)
     n, p, samples = Y3.shape
 
     def body():
@@ -147,4 +157,36 @@ def check_prediction(predicted: np.ndarray | None, Yb_validation: np.ndarray, be
     return run_check(exercise, "Multiply the base regressor by the estimate, then undo the stacking: rows go "
                           "sample by sample.", body)
 
-__all__ = ["check_stacked_regressor", "check_least_squares", "check_prediction"]
+def _stacked(seed: int, rng: np.random.Generator | None, joints: int | None = None):
+    """A stacked base regressor (n N, r) with rows sample by sample, its torques (n, N) and parameters."""
+    Y3, beta, tau = _identification_data(seed, rng, joints)
+    return np.moveaxis(Y3, 2, 0).reshape(-1, Y3.shape[1]), tau, beta
+
+
+def _least_squares_inputs(rng: np.random.Generator | None) -> dict:
+    Yb, measured, _ = _stacked(9, rng)
+    return {"Yb": Yb, "measured": measured}
+
+
+def _prediction_inputs(rng: np.random.Generator | None) -> dict:
+    robot = datasheet()
+    Yb_validation, _, beta_hat = _stacked(19, rng, joints=robot.dof)
+    return {"Yb_validation": Yb_validation, "beta_hat": beta_hat, "robot": robot}
+
+
+EXERCISES = (
+    Exercise("stacked_regressor", 2, ("stack",), forbidden=own("identification"),
+             hidden="a regressor of drawn joints, parameters and samples",
+             check=lambda answers, inputs, rng: check_stacked_regressor(answers.get("stack"), rng=rng)),
+    Exercise("least_squares", 2, ("beta",), forbidden=own("identification"), inputs=_least_squares_inputs,
+             hidden="another regressor and torques in Yb and measured",
+             check=lambda answers, inputs, rng: check_least_squares(answers.get("beta"), inputs["Yb"],
+                                                                    inputs["measured"])),
+    Exercise("prediction", 1, ("predicted",), forbidden=own("identification"), inputs=_prediction_inputs,
+             hidden="another regressor and estimate in Yb_validation and beta_hat",
+             check=lambda answers, inputs, rng: check_prediction(answers.get("predicted"), inputs["Yb_validation"],
+                                                                 inputs["beta_hat"], inputs["robot"].dof)),
+)
+"""The checked exercises of lesson 09, as grading runs them (:class:`irb140.exercises.graded.Exercise`)."""
+
+__all__ = ["EXERCISES", "check_stacked_regressor", "check_least_squares", "check_prediction"]

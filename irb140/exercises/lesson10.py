@@ -15,11 +15,13 @@ from ..drives import drive_train
 from ..kinematics import geometric_jacobian, wrench_torques
 from ..robot import Robot
 from .feedback import call_student, checked_array, compare, Feedback, own_function, run_check
+from .graded import Exercise
 
 HOLDING_POSES = [(0.0, 0.0, 0.0, 0.0, 0.0, 0.0), (0.3, -0.8, 0.4, 0.2, 0.9, 0.0), (-1.0, 0.5, -1.2, 0.0, -0.4, 1.0)]
 
 
-def check_holding_torque(holding_torque: Callable | None, mass: float = 6.0, robot: Robot | None = None) -> Feedback:
+def check_holding_torque(holding_torque: Callable | None, mass: float = 6.0, robot: Robot | None = None,
+                         rng: np.random.Generator | None = None) -> Feedback:
     """Lesson 10: ``holding_torque(q)`` -> the joint torques (n,) that hold a point load of ``mass``
     kg at the flange still, tau = J^T F with F = -m g the force the arm exerts on the load (up).
 
@@ -31,6 +33,8 @@ def check_holding_torque(holding_torque: Callable | None, mass: float = 6.0, rob
         The load (kg).
     robot : Robot, optional
         The arm (default the datasheet IRB 140).
+    rng : numpy.random.Generator, optional
+        Draw three poses from it instead of the lesson's (grading's hidden test).
 
     Returns
     -------
@@ -46,10 +50,12 @@ def check_holding_torque(holding_torque: Callable | None, mass: float = 6.0, rob
     exercise = "holding torque of a load"
     robot = robot or datasheet()
     _, gravity = robot.numeric()
+    poses = HOLDING_POSES if rng is None else [tuple(float(x) for x in rng.uniform(-1.5, 1.5, robot.dof))
+                                              for _ in range(3)]
 
     def body():
         result = None
-        for q in HOLDING_POSES:
+        for q in poses:
             J = geometric_jacobian(robot, np.array(q))
             expected = wrench_torques(robot, np.array(q), -mass * gravity)
             answer = checked_array(call_student(holding_torque, np.array(q), forbidden=own_function("kinematics", "wrench_torques")),
@@ -60,7 +66,7 @@ def check_holding_torque(holding_torque: Callable | None, mass: float = 6.0, rob
                         J[3:].T @ (-mass * gravity),
                         "g = 1 (the mass alone as the force)": expected / np.linalg.norm(gravity)}
             result = compare(exercise, answer, expected, 1e-9,
-                              lambda i: f"joint {i[0] + 1} at q = {list(q)}", " N m", mistakes)
+                              lambda i: f"joint {i[0] + 1} at q = {[round(x, 3) for x in q]}", " N m", mistakes)
             if not result.passed:
                 return result
         return result
@@ -68,7 +74,7 @@ def check_holding_torque(holding_torque: Callable | None, mass: float = 6.0, rob
                           "rows of J belong to a force?", body)
 
 
-def check_friction_power(friction_power: Callable | None, drives=None) -> Feedback:
+def check_friction_power(friction_power: Callable | None, drives=None, rng: np.random.Generator | None = None) -> Feedback:
     """Lesson 10: ``friction_power(qd)`` -> the power friction takes from the joints, summed, at each
     sample (N,): sum_i F_i(qd_i) qd_i >= 0, with F from ``drives.friction``.
 
@@ -78,6 +84,8 @@ def check_friction_power(friction_power: Callable | None, drives=None) -> Feedba
         The student's function.
     drives : DriveTrain, optional
         The drives (default the lesson's).
+    rng : numpy.random.Generator, optional
+        Draw the rates from it instead (grading's hidden test).
 
     Returns
     -------
@@ -92,8 +100,12 @@ def check_friction_power(friction_power: Callable | None, drives=None) -> Feedba
     """
     exercise = "power lost to friction"
     drives = drives or drive_train(3, viscous=[4.0, 2.0, 1.0], coulomb=[2.0, 1.0, 0.5])
-    rng = np.random.default_rng(10)
-    qd = rng.uniform(-2, 2, (drives.dof, 50))
+    samples = 50
+    if rng is None:
+        rng = np.random.default_rng(10)
+    else:
+        samples = int(rng.integers(20, 80))
+    qd = rng.uniform(-2, 2, (drives.dof, samples))
 
     def body():
         F = drives.friction(qd)
@@ -106,4 +118,24 @@ def check_friction_power(friction_power: Callable | None, drives=None) -> Feedba
                         f"never negative (smallest {expected.min():.3f} W); ")
     return run_check(exercise, "Multiply each joint's friction by its rate, then add the joints.", body)
 
-__all__ = ["HOLDING_POSES", "check_holding_torque", "check_friction_power"]
+def _drawn_drives(rng: np.random.Generator):
+    """Three drives of drawn viscous and Coulomb friction: the `small` of grading's hidden test."""
+    return drive_train(3, viscous=[round(float(x), 2) for x in rng.uniform(0.5, 6, 3)],
+                       coulomb=[round(float(x), 2) for x in rng.uniform(0.2, 3, 3)])
+
+
+EXERCISES = (
+    Exercise("holding_torque", 2, ("holding_torque",), forbidden=own_function("kinematics", "wrench_torques"),
+             inputs=lambda rng: {"robot": datasheet(), "gravity": datasheet().numeric()[1]},
+             hidden="three poses drawn at random",
+             check=lambda answers, inputs, rng: check_holding_torque(answers.get("holding_torque"), rng=rng)),
+    Exercise("friction_power", 1, ("friction_power",),
+             inputs=lambda rng: {"small": drive_train(3, viscous=[4.0, 2.0, 1.0], coulomb=[2.0, 1.0, 0.5])
+                                 if rng is None else _drawn_drives(rng)},
+             hidden="drives of drawn friction in small, and drawn rates",
+             check=lambda answers, inputs, rng: check_friction_power(answers.get("friction_power"),
+                                                                     inputs["small"], rng=rng)),
+)
+"""The checked exercises of lesson 10, as grading runs them (:class:`irb140.exercises.graded.Exercise`)."""
+
+__all__ = ["EXERCISES", "HOLDING_POSES", "check_holding_torque", "check_friction_power"]

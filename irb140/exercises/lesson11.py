@@ -7,6 +7,7 @@ student's function, so it is their law that is checked, on states they never saw
 
 from __future__ import annotations
 
+import functools
 from typing import Callable
 
 import numpy as np
@@ -14,6 +15,7 @@ import numpy as np
 from ..arms import datasheet
 from ..cache import load_or_derive
 from .feedback import call_student, checked_array, compare, Feedback, own_function, random_states, run_check
+from .graded import Exercise
 
 GAINS = (np.array([400.0, 300.0, 250.0, 80.0, 60.0, 40.0]), np.array([40.0, 30.0, 25.0, 8.0, 6.0, 4.0]))
 """Kp and Kd of the checks, one per joint (different per joint: a law must not mix them up)."""
@@ -23,15 +25,24 @@ _LAWS = own_function("simulate", "computed_torque", "feedforward", "fixed_step",
                      "tracking_error")
 
 
+@functools.lru_cache(maxsize=1)
 def _model_functions():
     """The datasheet IRB 140 and its model's G(q), M(q) and C(q, qd) qd (the NumPy functions of its
-    derived model: what the lesson's laws use, and code the student's law may call)."""
+    derived model: what the lesson's laws use, and code the student's law may call). Made once:
+    grading hands the same functions' counterparts to the student's law in its sandbox."""
     robot = datasheet()
     numeric = load_or_derive(robot).numeric()
     return robot, numeric.G, numeric.M, numeric.Cqd
 
 
-def check_pd_gravity(pd_gravity: Callable | None) -> Feedback:
+def _gains(rng: np.random.Generator | None) -> tuple[np.ndarray, np.ndarray]:
+    if rng is None:
+        return GAINS
+    kp = rng.uniform(20, 500, 6).round(1)
+    return kp, (2 * np.sqrt(kp) * rng.uniform(0.5, 1.5, 6)).round(2)
+
+
+def check_pd_gravity(pd_gravity: Callable | None, rng: np.random.Generator | None = None) -> Feedback:
     """Lesson 11: ``pd_gravity(q, qd, q_goal, kp, kd, gravity)`` -> tau = Kp (q_goal - q) - Kd qd + G(q),
     the PD law with gravity compensation for holding ``q_goal`` (``kp``, ``kd``: one gain per joint;
     ``gravity(q)``: the model's G).
@@ -40,6 +51,8 @@ def check_pd_gravity(pd_gravity: Callable | None) -> Feedback:
     ----------
     pd_gravity : callable or None
         The student's function.
+    rng : numpy.random.Generator, optional
+        Draw the gains, states and errors from it instead of the lesson's (grading's hidden test).
 
     Returns
     -------
@@ -54,9 +67,9 @@ def check_pd_gravity(pd_gravity: Callable | None) -> Feedback:
     """
     exercise = "PD with gravity compensation"
     robot, gravity, _, _ = _model_functions()
-    kp, kd = GAINS
-    states = random_states(robot.dof, count=3, seed=11)
-    goal = np.deg2rad([10.0, -20.0, 30.0, 0.0, 45.0, -10.0])
+    kp, kd = _gains(rng)
+    states = random_states(robot.dof, count=3, seed=11, rng=rng)
+    goal = np.deg2rad([10.0, -20.0, 30.0, 0.0, 45.0, -10.0]) if rng is None else rng.uniform(-1.0, 1.0, 6)
     references = [(q, qd, kp * (goal - q) - kd * qd + gravity(q), gravity(q)) for q, qd, _ in states]
 
     def body():
@@ -76,7 +89,7 @@ def check_pd_gravity(pd_gravity: Callable | None) -> Feedback:
                           "the spring has no weight to hold: Kp (q_goal - q) - Kd qd + G(q).", body)
 
 
-def check_computed_torque(computed_torque_law: Callable | None) -> Feedback:
+def check_computed_torque(computed_torque_law: Callable | None, rng: np.random.Generator | None = None) -> Feedback:
     """Lesson 11: ``computed_torque_law(q, qd, q_d, qd_d, qdd_d, kp, kd, M, Cqd, G)`` -> tau =
     M(q) (qdd_d + Kd (qd_d - qd) + Kp (q_d - q)) + Cqd(q, qd) + G(q), the computed-torque law
     (``M``, ``Cqd``, ``G``: the model's functions).
@@ -85,6 +98,8 @@ def check_computed_torque(computed_torque_law: Callable | None) -> Feedback:
     ----------
     computed_torque_law : callable or None
         The student's function.
+    rng : numpy.random.Generator, optional
+        Draw the gains, states and errors from it instead of the lesson's (grading's hidden test).
 
     Returns
     -------
@@ -99,9 +114,9 @@ def check_computed_torque(computed_torque_law: Callable | None) -> Feedback:
     """
     exercise = "computed-torque law"
     robot, gravity, mass_matrix, coriolis = _model_functions()
-    kp, kd = GAINS
-    desired = random_states(robot.dof, count=3, seed=12)
-    actual = random_states(robot.dof, count=3, seed=13)
+    kp, kd = _gains(rng)
+    desired = random_states(robot.dof, count=3, seed=12, rng=rng)
+    actual = random_states(robot.dof, count=3, seed=13, rng=rng)
     references = []
     for (q_d, qd_d, qdd_d), (q, qd, _) in zip(desired, actual):
         M, Cqd, G = mass_matrix(q), coriolis(q, qd), gravity(q)
@@ -126,7 +141,7 @@ def check_computed_torque(computed_torque_law: Callable | None) -> Feedback:
                           "plus the PD correction, through M(q), then add C qd and G.", body)
 
 
-def check_rms_error(rms_error: Callable | None) -> Feedback:
+def check_rms_error(rms_error: Callable | None, rng: np.random.Generator | None = None) -> Feedback:
     """Lesson 11: ``rms_error(q, q_desired)`` -> the rms tracking error (rad), sqrt of the mean over
     the samples of |q - q_desired|^2 (the squared error summed over the joints), for q of shape (n, N).
 
@@ -134,6 +149,8 @@ def check_rms_error(rms_error: Callable | None) -> Feedback:
     ----------
     rms_error : callable or None
         The student's function.
+    rng : numpy.random.Generator, optional
+        Draw the gains, states and errors from it instead of the lesson's (grading's hidden test).
 
     Returns
     -------
@@ -147,9 +164,13 @@ def check_rms_error(rms_error: Callable | None) -> Feedback:
     True
     """
     exercise = "rms tracking error"
-    rng = np.random.default_rng(14)
-    q_desired = rng.uniform(-1.0, 1.0, (6, 400))
-    q = q_desired + rng.normal(0.0, 1e-3, (6, 400)) * np.arange(1, 7)[:, None]
+    joints, samples = 6, 400
+    if rng is None:
+        rng = np.random.default_rng(14)
+    else:
+        joints, samples = int(rng.integers(2, 8)), int(rng.integers(50, 600))
+    q_desired = rng.uniform(-1.0, 1.0, (joints, samples))
+    q = q_desired + rng.normal(0.0, 1e-3, (joints, samples)) * np.arange(1, joints + 1)[:, None]
     error = q - q_desired
     expected = float(np.sqrt(np.mean(np.sum(error ** 2, axis=0))))
     mistakes = {"the mean of the squares without the square root": np.mean(np.sum(error ** 2, axis=0)),
@@ -167,4 +188,23 @@ def check_rms_error(rms_error: Callable | None) -> Feedback:
                           "the samples, then take the square root.", body)
 
 
-__all__ = ["check_computed_torque", "check_pd_gravity", "check_rms_error", "GAINS"]
+def _model_recipes() -> dict:
+    """The model's functions, built in the sandbox from the same robot (name -> (recipe, the grader's own))."""
+    robot, gravity, mass_matrix, coriolis = _model_functions()
+    return {"G": (("model", robot, "G"), gravity), "M": (("model", robot, "M"), mass_matrix),
+            "Cqd": (("model", robot, "Cqd"), coriolis)}
+
+
+EXERCISES = (
+    Exercise("pd_gravity", 2, ("pd_gravity",), forbidden=_LAWS, recipes=_model_recipes,
+             hidden="drawn gains, goal and states",
+             check=lambda answers, inputs, rng: check_pd_gravity(answers.get("pd_gravity"), rng=rng)),
+    Exercise("computed_torque_law", 3, ("computed_torque_law",), forbidden=_LAWS, recipes=_model_recipes,
+             hidden="drawn gains and states",
+             check=lambda answers, inputs, rng: check_computed_torque(answers.get("computed_torque_law"), rng=rng)),
+    Exercise("rms_error", 1, ("rms_error",), forbidden=_LAWS, hidden="errors of drawn joints and samples",
+             check=lambda answers, inputs, rng: check_rms_error(answers.get("rms_error"), rng=rng)),
+)
+"""The checked exercises of lesson 11, as grading runs them (:class:`irb140.exercises.graded.Exercise`)."""
+
+__all__ = ["EXERCISES", "check_computed_torque", "check_pd_gravity", "check_rms_error", "GAINS"]

@@ -14,6 +14,7 @@ import numpy as np
 
 from ..urdf import joint_transform
 from .feedback import call_student, checked_array, compare, Feedback, own, run_check, transposed_rotation
+from .graded import Exercise
 
 # (xyz, rpy, axis, q): a UR5 joint as its file writes it, then general ones (any rpy, a tilted axis)
 JOINT_SAMPLES = [((0.0, 0.13585, 0.0), (0.0, 1.57079632679, 0.0), (0.0, 1.0, 0.0), 0.7),
@@ -77,7 +78,37 @@ def _xyz_rpy_motion(xyz, rpy, axis, q, order: str) -> np.ndarray:
     return xyz_order @ motion
 
 
-def check_joint_transform(joint_transform_of: Callable | None) -> Feedback:
+def _floats(values, digits: int) -> tuple:
+    return tuple(round(float(x), digits) for x in values)
+
+
+def _drawn_joints(rng: np.random.Generator) -> list:
+    """Three URDF joints (xyz, rpy, axis, q) drawn for grading's hidden test: any origin and turn, a
+    unit axis in any direction."""
+    joints = []
+    for _ in range(3):
+        axis = rng.normal(size=3)
+        joints.append((_floats(rng.uniform(-0.5, 0.5, 3), 4), _floats(rng.uniform(-np.pi, np.pi, 3), 4),
+                       _floats(axis / np.linalg.norm(axis), 6), round(float(rng.uniform(-np.pi, np.pi)), 4)))
+    return joints
+
+
+def _drawn_inertials(rng: np.random.Generator) -> list:
+    """Three URDF inertials (mass, xyz, rpy, inertia) drawn for grading's hidden test: principal
+    moments that a real body can have (each at most the sum of the other two), turned at random."""
+    inertials = []
+    for _ in range(3):
+        a, b = rng.uniform(0.001, 0.05, 2)
+        principal = np.array([a, b, rng.uniform(abs(a - b), a + b)])
+        turn = _rotation(rng.uniform(-np.pi, np.pi, 3))
+        inertia = turn @ np.diag(principal) @ turn.T
+        inertials.append((round(float(rng.uniform(0.5, 10)), 3), _floats(rng.uniform(-0.2, 0.2, 3), 4),
+                          _floats(rng.uniform(-np.pi, np.pi, 3), 4),
+                          tuple(_floats(row, 17) for row in (inertia + inertia.T) / 2)))
+    return inertials
+
+
+def check_joint_transform(joint_transform_of: Callable | None, rng: np.random.Generator | None = None) -> Feedback:
     """Lesson 12: ``joint_transform(xyz, rpy, axis, q)`` -> the 4x4 transform of a URDF joint from
     its parent link to its child link, ``Trans(xyz) Rz(yaw) Ry(pitch) Rx(roll) Rot(axis, q)``
     (:func:`irb140.urdf.joint_transform`).
@@ -86,6 +117,8 @@ def check_joint_transform(joint_transform_of: Callable | None) -> Feedback:
     ----------
     joint_transform_of : callable or None
         The student's function.
+    rng : numpy.random.Generator, optional
+        Draw three joints from it instead of the lesson's (grading's hidden test).
 
     Returns
     -------
@@ -100,7 +133,8 @@ def check_joint_transform(joint_transform_of: Callable | None) -> Feedback:
     """
     exercise = "a URDF joint's transform"
     references = []
-    for xyz, rpy, axis, q in JOINT_SAMPLES:
+    samples = JOINT_SAMPLES if rng is None else _drawn_joints(rng)
+    for xyz, rpy, axis, q in samples:
         expected = joint_transform(xyz, rpy, axis, q)
         references.append(((xyz, rpy, axis, q), expected, {
             "Rx(roll) Ry(pitch) Rz(yaw) (URDF's rpy turns about the fixed axes: R = Rz(yaw) Ry(pitch) Rx(roll))":
@@ -122,13 +156,13 @@ def check_joint_transform(joint_transform_of: Callable | None) -> Feedback:
                              mistakes)
             if not result.passed:
                 return result
-        return replace(result, message=f"all {len(JOINT_SAMPLES)} joints agree; " + result.message)
+        return replace(result, message=f"all {len(samples)} joints agree; " + result.message)
     return run_check(exercise, "Three factors, in this order: the translation xyz, the rotation of rpy "
                           "(Rz(yaw) @ Ry(pitch) @ Rx(roll)), then the joint's turn by q about its axis "
                           "(Rodrigues: I + sin q K + (1 - cos q) K @ K with K the axis' cross-product matrix).", body)
 
 
-def check_inertia_at_origin(inertia_at_origin_of: Callable | None) -> Feedback:
+def check_inertia_at_origin(inertia_at_origin_of: Callable | None, rng: np.random.Generator | None = None) -> Feedback:
     """Lesson 12: ``inertia_at_origin(mass, xyz, rpy, inertia)`` -> the inertia of a URDF
     ``<inertial>`` about the link frame's origin in the link's axes (:func:`inertia_at_origin`).
 
@@ -136,6 +170,8 @@ def check_inertia_at_origin(inertia_at_origin_of: Callable | None) -> Feedback:
     ----------
     inertia_at_origin_of : callable or None
         The student's function.
+    rng : numpy.random.Generator, optional
+        Draw three inertials from it instead of the lesson's (grading's hidden test).
 
     Returns
     -------
@@ -150,7 +186,8 @@ def check_inertia_at_origin(inertia_at_origin_of: Callable | None) -> Feedback:
     """
     exercise = "an inertial about the link origin"
     references = []
-    for mass, xyz, rpy, inertia in INERTIAL_SAMPLES:
+    samples = INERTIAL_SAMPLES if rng is None else _drawn_inertials(rng)
+    for mass, xyz, rpy, inertia in samples:
         R, c, I = _rotation(rpy), np.array(xyz), np.array(inertia, dtype=float)
         shift = mass * ((c @ c) * np.eye(3) - np.outer(c, c))
         references.append(((mass, xyz, rpy, inertia), inertia_at_origin(mass, xyz, rpy, inertia), {
@@ -172,10 +209,20 @@ def check_inertia_at_origin(inertia_at_origin_of: Callable | None) -> Feedback:
                              " kg m^2", mistakes)
             if not result.passed:
                 return result
-        return replace(result, message=f"all {len(INERTIAL_SAMPLES)} inertials agree; " + result.message)
+        return replace(result, message=f"all {len(samples)} inertials agree; " + result.message)
     return run_check(exercise, "Turn the inertia into the link's axes first (R I R^T, R from rpy as in exercise 1), "
                           "then move it from the centre of mass to the origin: + m (|c|^2 E - c c^T), c = xyz.", body)
 
 
-__all__ = ["check_inertia_at_origin", "check_joint_transform", "inertia_at_origin", "INERTIAL_SAMPLES",
+EXERCISES = (
+    Exercise("joint_transform", 3, ("joint_transform",), forbidden=_URDF_READER,
+             hidden="three joints of drawn origins, turns and axes",
+             check=lambda answers, inputs, rng: check_joint_transform(answers.get("joint_transform"), rng=rng)),
+    Exercise("inertia_at_origin", 2, ("inertia_at_origin",), forbidden=_URDF_READER,
+             hidden="three inertials of drawn masses, origins and inertias",
+             check=lambda answers, inputs, rng: check_inertia_at_origin(answers.get("inertia_at_origin"), rng=rng)),
+)
+"""The checked exercises of lesson 12, as grading runs them (:class:`irb140.exercises.graded.Exercise`)."""
+
+__all__ = ["EXERCISES", "check_inertia_at_origin", "check_joint_transform", "inertia_at_origin", "INERTIAL_SAMPLES",
            "JOINT_SAMPLES"]
