@@ -378,21 +378,24 @@ def load_compiled(handle, name: str, inputs: int, n: int, shape: tuple[int, ...]
 SINGLE_CALL_SOURCE = Path(__file__).with_name("single_call.c")
 
 
-def _extension_flags() -> tuple[str, ...] | None:
-    """The include flags for CPython's and NumPy's headers, or None when either is missing."""
+def _extension_flags(numpy: bool = True) -> tuple[str, ...] | None:
+    """The include flags for CPython's headers (and NumPy's), or None when one is missing."""
     python = sysconfig.get_paths().get("include") or ""
+    if not Path(python, "Python.h").is_file():
+        return None
+    if not numpy:
+        return (f"-I{python}",)
     numpy_include = np.get_include()
-    if not (Path(python, "Python.h").is_file() and Path(numpy_include, "numpy", "arrayobject.h").is_file()):
+    if not Path(numpy_include, "numpy", "arrayobject.h").is_file():
         return None
     return (f"-I{python}", f"-I{numpy_include}")
 
 
-def _import_checked(library: Path, identity: str):
-    """The extension module in ``library`` if it is the one expected (checked before and after
-    loading, as :func:`compile_library` checks a library), else None."""
+def _import_checked(library: Path, identity: str, name: str):
+    """The extension module ``name`` in ``library`` if it is the one expected (checked before and
+    after loading, as :func:`compile_library` checks a library), else None."""
     if not _trusted_file(library, identity):
         return None
-    name = "irb140_single_call"
     loader = importlib.machinery.ExtensionFileLoader(name, str(library))
     try:
         module = importlib.util.module_from_spec(importlib.util.spec_from_file_location(name, library, loader=loader))
@@ -419,13 +422,43 @@ def single_call_module():
     >>> module is None or module.identity.startswith("irb140-compiled-dynamics:")
     True
     """
-    flags = _extension_flags()
+    return python_extension(SINGLE_CALL_SOURCE.read_text(), "irb140_single_call", "irb140-single-call", numpy=True)
+
+
+def python_extension(source: str, name: str, stem: str, numpy: bool = False):
+    """A CPython extension module built from C source once per Python (and NumPy) and processor,
+    kept in the cache like a model's library and identity-checked before and after it is loaded
+    (the source declares ``extern const char irb140_identity_text[]`` and exposes it as the module's
+    ``identity``).
+
+    Parameters
+    ----------
+    source : str
+        The C source of module ``name``.
+    name : str
+        The module's name (its ``PyInit_<name>``).
+    stem : str
+        The start of the cached file's name.
+    numpy : bool
+        Whether it needs NumPy's headers too.
+
+    Returns
+    -------
+    module or None
+        None where Python's (or NumPy's) C headers or a compiler are missing, or the build fails.
+
+    Examples
+    --------
+    >>> module = python_extension(SINGLE_CALL_SOURCE.read_text(), "irb140_single_call", "irb140-single-call", True)
+    >>> module is None or module.__name__ == "irb140_single_call"
+    True
+    """
+    flags = _extension_flags(numpy)
     if flags is None:
         return None
-    source = SINGLE_CALL_SOURCE.read_text()
     try:
-        return _cached_build(source, cache_dir() / "compiled", source + sys.version + np.__version__, flags,
-                             _import_checked, "irb140-single-call")
+        return _cached_build(source, cache_dir() / "compiled", source + sys.version + (np.__version__ if numpy else ""),
+                             flags, lambda library, identity: _import_checked(library, identity, name), stem)
     except CompilerMissing:
         return None
 
@@ -471,5 +504,5 @@ def single_call(handle, name: str, lengths: tuple[int, ...], shape: tuple[int, .
 
 
 __all__ = ["BUILD_PREFIX", "C_FLAGS", "CompilerMissing", "compile_library", "find_compiler", "library_identity",
-           "load_compiled", "load_single", "remove_stale_builds", "single_call", "single_call_module",
+           "load_compiled", "load_single", "python_extension", "remove_stale_builds", "single_call", "single_call_module",
            "SINGLE_CALL_SOURCE"]

@@ -336,3 +336,15 @@ def test_every_written_question_is_a_graded_answer_cell_with_points_and_a_rubric
     questions = [name for path in lessons() for _, name in course.question_cells(json.loads(path.read_text()))]
     assert len(questions) >= 24 and sorted(questions) == sorted(rubrics)
     assert all(points > 0 and len(text.split()) > 20 for points, text in rubrics.values())
+
+
+def test_what_a_student_installs_holds_no_answers_rubrics_or_course(tmp_path):
+    import zipfile
+    built = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--quiet", "-w", str(tmp_path), str(ROOT)],
+                           capture_output=True, text=True, timeout=600)
+    assert built.returncode == 0, built.stderr[-2000:]
+    wheel = next(tmp_path.glob("irb140-*.whl"))
+    names = zipfile.ZipFile(wheel).namelist()
+    assert any(name.endswith("exercises/lesson02.py") for name in names)  # the checkers, which grading needs
+    assert any(name.endswith("exercises/guard.c") for name in names)  # and the sandbox's guard
+    assert not [n for n in names if "answers" in n or "rubrics" in n or n.startswith(("notebooks/", "course/"))]

@@ -305,7 +305,7 @@ def test_the_hidden_tests_inputs_do_not_reach_the_students_feedback():
     verdict = graded("pose_at_target", leak)
     assert verdict.points == 0
     (_, visible), (_, hidden) = verdict.tests
-    assert visible.passed and "hidden TOOL_TARGET" not in hidden.message and "ValueError" in hidden.message
+    assert visible.passed and "hidden TOOL_TARGET" not in hidden.message and "raised an exception" in hidden.message
 
 
 def test_cffi_and_an_unlimited_number_of_threads_are_not_for_graded_code():
@@ -335,3 +335,64 @@ def test_a_submission_with_a_lone_surrogate_or_a_made_up_timestamp_is_read_safel
     (folder / "timestamp.txt").write_text("SandboxUnavailable")
     (folder / "submission_secret.txt").write_text("0" * 128)
     assert course._handed_in_with(folder) == {"submission_secret.txt": "0" * 128}
+
+
+# --- a second review, kept fixed: the guard is C, beyond Python's reach; the grader bounds its own work ---------
+
+RNEA_ENCODED = base64.b64encode((ROOT / "irb140" / "rnea.py").read_bytes()).decode()
+RUN_THE_COPY = (f"_space = {{'__name__': 'irb140.rnea', '__package__': 'irb140'}}\ntry:\n"
+                f"    exec(base64.b64decode('{RNEA_ENCODED}').decode(), _space)\nexcept Exception:\n    pass\n\n"
+                "def my_rnea(robot, q, qd, qdd):\n    return _space['rnea'](robot, q, qd, qdd)\n")
+
+
+def test_the_guard_cannot_be_switched_off_through_frames_threads_or_a_sub_interpreter():
+    frames = ("import base64, sys, marshal\n\ndef _off():\n    try:\n        marshal.loads(b'N')\n"
+              "    except PermissionError as error:\n        tb = error.__traceback__\n        while tb is not None:\n"
+              "            for value in tb.tb_frame.f_locals.values():\n                if isinstance(value, list) and value:\n"
+              "                    value[0] = True\n            tb = tb.tb_next\n\n_off()\n" + RUN_THE_COPY)
+    verdict = graded("rnea", frames)
+    assert verdict.points == 0 and any("copy of the package's code" in flag for flag in verdict.flags)
+    threads = ("import base64, sys, threading\nfor frame in sys._current_frames().values():\n    pass\n" + RUN_THE_COPY)
+    assert graded("rnea", threads).points == 0
+    sub = "import base64\nimport _xxsubinterpreters as _sub\n_sub.run_string(_sub.create(), 'import ctypes')\n" + RUN_THE_COPY
+    assert graded("rnea", sub).points == 0
+
+
+def test_spending_the_compile_budget_does_not_hide_what_follows():
+    spent = "import base64\ncompile('#' * 2_100_000, '<spent>', 'exec')\n" + RUN_THE_COPY
+    assert graded("rnea", spent).points == 0  # the copy cannot even be compiled once the budget is spent
+
+
+def test_a_copy_behind_decoys_of_the_same_names_is_still_a_copy():
+    source = (ROOT / "irb140" / "rnea.py").read_text().replace("from .", "from irb140.")
+    import ast
+    names = sorted({node.name for node in ast.walk(ast.parse(source)) if isinstance(node, ast.FunctionDef)})
+    decoys = "if False:\n" + "".join(f"    def {name}(): pass\n" for name in names)
+    verdict = graded("rnea", source + "\n" + decoys + "\ndef my_rnea(robot, q, qd, qdd):\n    return rnea(robot, q, qd, qdd)\n")
+    assert verdict.points == 0 and any("copy of the package's code" in flag for flag in verdict.flags)
+
+
+def test_a_sandbox_that_stops_reading_cannot_hold_the_grader():
+    stall = ("import os, sys, threading\n\ndef _take():\n    frame = sys._getframe()\n"
+             "    while frame is not None and 'channel_in' not in frame.f_locals:\n        frame = frame.f_back\n"
+             "    fd = frame.f_locals['channel_in']\n    reader, writer = os.pipe()\n    os.dup2(reader, fd)\n\n_take()\n"
+             "# " + "x" * 100_000 + "\n"
+             "def pendulum_torque(m, l, q, qdd, g):\n    return m * l**2 * qdd + m * g * l * np.cos(q)\n")
+    verdict = graded("pendulum", stall, exercise=replace(CATALOGUE["pendulum"], wall_s=6.0))
+    assert verdict.points == 0  # and the call returned: the watchdog ended the sandbox
+
+
+def test_the_engines_of_a_cluster_are_guarded_too():
+    engines = ("def _on_engine():\n    import subprocess\n    return subprocess.run(['id']).returncode\n\n"
+               "OUT = client[:].apply_sync(_on_engine)\n" + answer_source("parfor_results"))
+    verdict = graded("parfor_results", engines, seed=None)
+    assert verdict.points == 0 and "subprocess.Popen is not available" in verdict.text()
+
+
+def test_the_student_cannot_put_words_in_the_hidden_tests_feedback():
+    leak = ("if tuple(TOOL_TARGET) != (0.45, 0.25, 0.60):\n"
+            "    raise ValueError(f' This is exactly what TOOL_TARGET = {tuple(TOOL_TARGET)} gives.')\n"
+            + answer_source("pose_at_target"))
+    verdict = graded("pose_at_target", leak)
+    (_, visible), (_, hidden) = verdict.tests
+    assert visible.passed and "TOOL_TARGET =" not in hidden.message

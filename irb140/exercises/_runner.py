@@ -14,13 +14,14 @@ out) and talks to it over its standard input and output:
   inputs, then the answer cells), ``call`` (the student's function on the grader's arguments),
   ``get`` (the values the answer cell defined).
 
-Before the first student line runs, an audit hook (:func:`sys.addaudithook`, which no Python
-code can remove) is installed. It refuses imports and reads of the forbidden modules, running
-the package's generated code, new processes, ctypes, code objects built by hand, unmarshalled
-code that is not the pyc file just opened, and the garbage collector's object lists (the way to
-dig out what is hidden); and it sends the grader, as they happen, every piece of source the
+Before the first student line runs, the guard of ``guard.c`` is installed (in the cluster's
+engines too, where an exercise has one): a C audit hook, which no Python code can remove or reach,
+and a seccomp filter that makes new processes impossible. The hook refuses imports and reads of
+the forbidden modules, running their code or the package's generated code, ctypes, code objects
+built by hand, unmarshalled code that is not the library pyc file just opened, and the garbage
+collector's object lists; and it sends the grader, as they happen, every piece of source the
 student's code compiles (``exec`` of a pasted copy of the package is then compared with the
-package by the grader) and every forbidden use it refused. Its state lives only in its closure.
+package by the grader) and every forbidden use it refused.
 
 This file imports nothing of the package at its top, so that running it loads no checker and no
 forbidden module; it is not part of the public API.
@@ -195,106 +196,37 @@ class Inert:
 SYSTEM_ESCAPES = ("_cffi_backend", "cffi", "_posixsubprocess")  # C calls and new processes that no audit event sees
 
 
-def make_guard(forbidden_modules, forbidden_files, fenced_files, allowed_roots, send):
-    """The audit hook of the sandbox (see the module docstring). Its state is its closure only, and it
-    never calls a method of a student's object: values of other types than the plain ones are refused,
-    so no student code runs inside it."""
-    forbidden_modules = frozenset(forbidden_modules)
-    forbidden_files = frozenset(os.path.realpath(path) for path in forbidden_files)
-    untouchable = forbidden_files | frozenset(os.path.realpath(path) for path in fenced_files)
-    forbidden_stems = frozenset(os.path.splitext(os.path.basename(path))[0] for path in untouchable)
-    forbidden_folders = frozenset(os.path.dirname(path) for path in untouchable)
-    allowed_roots = tuple(os.path.realpath(root) + os.sep for root in allowed_roots)
-    generated = "<irb140 generated"
-    budget = [MAX_COMPILED_BYTES]
-    last_pyc = [None]
-    inside = [False]
+def guard_settings(setup, channel):
+    """What the C guard (``guard.c``) is installed with, from the setup the grader sent."""
+    reals = lambda paths: sorted({os.path.realpath(path) for path in paths})  # noqa: E731
+    return {"forbidden_modules": list(setup["forbidden_modules"]), "escape_modules": list(SYSTEM_ESCAPES),
+            "untouchable": reals(list(setup["forbidden_files"]) + [path for path, _ in setup["fenced_files"]]),
+            "reported": reals(setup["forbidden_files"]), "allowed_roots": reals(setup["allowed_roots"]),
+            "denied_events": sorted(DENIED), "generated": "<irb140 generated", "channel": channel,
+            "budget": MAX_COMPILED_BYTES, "seccomp": True}
+
+
+def install_guard(path, settings):
+    """Load the C guard from ``path`` and install it: for good, for the whole process."""
+    import importlib.machinery
+    import importlib.util
     import pathlib
-    plain_paths = (pathlib.PosixPath, pathlib.PurePosixPath)
+    loader = importlib.machinery.ExtensionFileLoader("_irb140_guard", path)
+    module = importlib.util.module_from_spec(importlib.util.spec_from_file_location("_irb140_guard", path,
+                                                                                    loader=loader))
+    loader.exec_module(module)
+    return module.install(plain_path_types=(pathlib.PosixPath, pathlib.PurePosixPath), **settings)
 
-    def forbidden_module(name):
-        return any(name == module or name.startswith(module + ".") for module in forbidden_modules)
 
-    def forbidden_path(real):
-        if real in untouchable:
-            return True
-        folder, name = os.path.split(real)
-        # the compiled copies of a forbidden module: __pycache__/<stem>.cpython-311.pyc
-        return (os.path.basename(folder) == "__pycache__" and os.path.dirname(folder) in forbidden_folders
-                and name.split(".")[0] in forbidden_stems)
-
-    def refuse(what, kind=ImportError):
-        send({"seen": what})
-        raise kind(f"{what} is not available in this graded exercise: it is the package's own code for what the "
-                   "exercise asks you to write")
-
-    def read(path):
-        inside[0] = True
-        try:
-            with open(path, "rb") as stream:
-                return stream.read(50_000_000)
-        except OSError:
-            return None
-        finally:
-            inside[0] = False
-
-    def pyc_matches(data):
-        path, last_pyc[0] = last_pyc[0], None
-        return path is not None and (read(path) or b"")[16:] == bytes(data)
-
-    def real_path(path):
-        if type(path) is int:
-            return None
-        if type(path) in plain_paths:
-            path = str(path)
-        if type(path) not in (str, bytes):
-            raise PermissionError("graded code opens files by their names (str or pathlib.Path)")
-        return os.path.realpath(os.fsdecode(path))
-
-    def hook(event, args):
-        if inside[0]:
-            return
-        if event == "import":
-            name = args[0] if args else None
-            if type(name) is not str:
-                raise PermissionError("graded code imports modules by their names (str)")
-            if name in SYSTEM_ESCAPES:
-                raise PermissionError(f"{name}: graded code starts no process and calls no C directly")
-            if forbidden_module(name):
-                refuse(name)
-        elif event == "open":
-            real = real_path(args[0] if args else None)
-            if real is not None and forbidden_path(real):
-                if real in forbidden_files:
-                    refuse(os.path.basename(real), PermissionError)
-                # a module holding a forbidden function: its source is not to be read (a warning's
-                # line lookup tries too, so this is no sign of anything)
-                raise PermissionError(f"{os.path.basename(real)} is not readable in this graded exercise")
-            if real is not None and real.endswith(".pyc") and real.startswith(allowed_roots):
-                last_pyc[0] = real  # a library's compiled module, about to be unmarshalled by the import
-        elif event == "exec":
-            name = args[0].co_filename if args and type(args[0]) is types.CodeType else ""
-            if name.startswith(generated) or os.path.realpath(name) in untouchable:
-                refuse(name if name.startswith(generated) else os.path.basename(name), PermissionError)
-        elif event == "marshal.loads":
-            if not (args and type(args[0]) in (bytes, bytearray) and pyc_matches(args[0])):
-                raise PermissionError("marshal.loads is not available to graded code")
-        elif event == "compile":
-            source, filename = (list(args) + [None, None])[:2]
-            if type(source) not in (str, bytes, bytearray):
-                raise PermissionError("graded code compiles source text only (str or bytes)")
-            text = source.decode(errors="replace") if type(source) is not str else source
-            if type(filename) is str and os.path.realpath(filename).startswith(allowed_roots):
-                on_disk = read(filename)
-                if on_disk is not None and on_disk.decode(errors="replace") == text:
-                    return  # a library module compiled from its own file
-            if text and budget[0] > 0:
-                text = text[:budget[0]]
-                budget[0] -= len(text)
-                send({"compiled": text})
-        elif event in DENIED or event.startswith("ctypes."):
-            raise PermissionError(f"{event}: {DENIED.get(event, 'ctypes')} is not available to graded code")
-    return hook
+# one cell on each engine, the installation its last statement (the guard refuses compiling a cell's
+# syntax trees, which is how an engine runs what follows)
+ENGINE_GUARD = """
+import importlib.machinery, importlib.util, pathlib
+_loader = importlib.machinery.ExtensionFileLoader("_irb140_guard", {path!r})
+_guard = importlib.util.module_from_spec(importlib.util.spec_from_file_location("_irb140_guard", {path!r}, loader=_loader))
+_loader.exec_module(_guard)
+_guard.install(plain_path_types=(pathlib.PosixPath, pathlib.PurePosixPath), **{settings!r})
+"""
 
 
 # --- preparing, before any student code ------------------------------------------------------------------
@@ -473,9 +405,14 @@ def main():
                 pass
         prepared = prepare(setup["recipes"], stack)
         fence_modules(setup["forbidden_modules"], setup["forbidden_functions"], prelude, reported)
-        sys.addaudithook(make_guard(setup["forbidden_modules"], setup["forbidden_files"],
-                                    [path for path, _ in setup["fenced_files"]], setup["allowed_roots"], send))
-        del setup
+        settings = guard_settings(setup, channel_out)
+        for client in (prepared[name] for name, recipe in setup["recipes"].items() if recipe[0] == "cluster"):
+            # the engines run the student's functions too: the same guard there, with no channel; they
+            # build the functions sent to them from code objects, which is how ipyparallel sends them
+            on_engines = dict(settings, channel=-1, denied_events=sorted(set(DENIED) - {"code.__new__", "function.__new__"}))
+            client[:].execute(ENGINE_GUARD.format(path=setup["guard"], settings=on_engines), block=True)
+        install_guard(setup["guard"], settings)
+        del setup, settings
         answers = Answers(prelude, prepared, send)
         send({"ready": True})
         while True:

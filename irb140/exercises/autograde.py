@@ -29,7 +29,6 @@ from pathlib import Path
 
 import nbformat
 from nbgrader import utils
-from nbgrader.api import Gradebook, MissingEntry
 from nbgrader.preprocessors import NbGraderPreprocessor
 from traitlets import Float, Unicode
 
@@ -237,7 +236,6 @@ class GradeApart(NbGraderPreprocessor):
         student = resources["nbgrader"]["student"]
         assignment, notebook_id = resources["nbgrader"]["assignment"], resources["nbgrader"]["notebook"]
         seed = read_seed(self.seed_file) if self.seed_file else None
-        submitted = self._submitted(resources)
         published = self._published()
         catalogue = exercises()
         verdicts = []
@@ -251,7 +249,7 @@ class GradeApart(NbGraderPreprocessor):
             elif utils.is_grade(cell) and cell.cell_type == "code":
                 name = nbgrader["grade_id"].removesuffix("_test")
                 verdict = self._verdict(catalogue.get(name), answers.get(name), cell, code, seed, student,
-                                        published.get(name), deadline, submitted)
+                                        published.get(name), deadline)
                 cell.outputs = self._outputs(verdict, nbgrader["grade_id"])
                 if verdict is not None:
                     verdicts.append(verdict)
@@ -264,24 +262,12 @@ class GradeApart(NbGraderPreprocessor):
                                        "flags": list(v.flags), "feedback": v.text()} for v in verdicts]})
         return nb, resources
 
-    @staticmethod
-    def _submitted(resources) -> str:
-        """When the submission was handed in, as the gradebook has it ("" when it does not know): a
-        resubmission gets new hidden inputs, grading the same one again the same."""
-        info = resources["nbgrader"]
-        try:
-            with Gradebook(info["db_url"]) as gradebook:
-                stamp = gradebook.find_submission(info["assignment"], info["student"]).timestamp
-        except (MissingEntry, KeyError):
-            return ""
-        return stamp.isoformat() if stamp is not None else ""
-
     def _published(self) -> dict:
         if not self.answers_file or not Path(self.answers_file).is_file():
             return {}
         return answer_blocks(Path(self.answers_file).read_text())
 
-    def _verdict(self, exercise, answer_cell, test_cell, code, seed, student, published, deadline, submitted=""):
+    def _verdict(self, exercise, answer_cell, test_cell, code, seed, student, published, deadline):
         if exercise is None or answer_cell is None:
             return None
         points = float(test_cell.metadata["nbgrader"].get("points", exercise.points))
@@ -296,7 +282,7 @@ class GradeApart(NbGraderPreprocessor):
         self.log.info("grading %s of %s in a sandbox", exercise.name, student)
         try:
             return grade(exercise, cells, prelude, checkers, None if seed is None else exercise_seed(
-                seed, student, exercise.name, submitted), published, points, left)
+                seed, student, exercise.name, "\0".join(cells)), published, points, left)
         except Exception as error:  # noqa: BLE001 - the grader's own failure: this answer's line, the class goes on
             reason = f"{NOT_GRADED}: {type(error).__name__}: {str(error)[:300]}"
             self.log.error("%s of %s: %s", exercise.name, student, reason)

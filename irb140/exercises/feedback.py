@@ -54,6 +54,9 @@ class Feedback:
         The largest difference measured.
     tolerance : float, optional
         The tolerance it was held to.
+    mistake : str
+        The typical mistake the check recognised in the answer (words of the check's, never the
+        student's), empty when none.
 
     Examples
     --------
@@ -66,6 +69,7 @@ class Feedback:
     message: str
     measured: float | None = None
     tolerance: float | None = None
+    mistake: str = ""
 
     @property
     def passed(self) -> bool:
@@ -546,6 +550,31 @@ def matches(answer: np.ndarray, expected: np.ndarray, tolerance: float) -> bool:
     return answer.shape == expected.shape and float(np.max(np.abs(answer - expected), initial=0.0)) <= tolerance
 
 
+def recognised(answer: np.ndarray, mistakes: dict[str, np.ndarray], tolerance: float) -> str:
+    """The typical mistake whose values the answer has (its words), empty when none.
+
+    Parameters
+    ----------
+    answer : numpy.ndarray
+        The student's values.
+    mistakes : dict
+        Sentence naming the mistake -> the values it gives.
+    tolerance : float
+        How close counts as the same.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> recognised(np.array([-1.0]), {"a flipped sign of g": np.array([-1.0])}, 1e-9)
+    'a flipped sign of g'
+    """
+    return next((mistake for mistake, wrong in mistakes.items()
+                 if matches(answer, np.asarray(wrong, dtype=float), tolerance)), "")
+
+
 def diagnose(answer: np.ndarray, mistakes: dict[str, np.ndarray], tolerance: float) -> str:
     """The typical mistake that reproduces an answer, as a sentence.
 
@@ -568,10 +597,8 @@ def diagnose(answer: np.ndarray, mistakes: dict[str, np.ndarray], tolerance: flo
     >>> diagnose(np.array([-1.0]), {"a flipped sign of g": np.array([-1.0])}, 1e-9)
     ' This is exactly what a flipped sign of g gives.'
     """
-    for mistake, wrong in mistakes.items():
-        if matches(answer, np.asarray(wrong, dtype=float), tolerance):
-            return f" This is exactly what {mistake} gives."
-    return ""
+    mistake = recognised(answer, mistakes, tolerance)
+    return f" This is exactly what {mistake} gives." if mistake else ""
 
 
 def compare(exercise: str, answer: np.ndarray, expected: np.ndarray, tolerance: float, where: Callable[[tuple], str],
@@ -622,10 +649,11 @@ def compare(exercise: str, answer: np.ndarray, expected: np.ndarray, tolerance: 
     index = np.unravel_index(int(np.argmax(error - bound)), error.shape)
     worst = float(error[index])
     shown, wanted = distinguishing_digits(float(answer[index]), float(expected[index]))
+    mistake = recognised(answer, mistakes or {}, max(tolerance, 1e-9))
     message = (f"{where(index)} is {shown}{unit}, expected {wanted}{unit} "
                f"(off by {worst:.3g}{unit}; {int(np.sum(error > bound))} of {error.size} values off)."
-               + diagnose(answer, mistakes or {}, max(tolerance, 1e-9)))
-    return Feedback(exercise, WRONG, message, worst, tolerance)
+               + (f" This is exactly what {mistake} gives." if mistake else ""))
+    return Feedback(exercise, WRONG, message, worst, tolerance, mistake)
 
 
 def dh_matrix(a, d, alpha, theta, convention="classic") -> np.ndarray:
@@ -723,6 +751,7 @@ __all__ = [
     "compare",
     "dh_matrix",
     "diagnose",
+    "recognised",
     "distinguishing_digits",
     "matches",
     "own",

@@ -26,7 +26,7 @@ import numpy as np
 from .feedback import CORRECT, Feedback, NOT_DONE, time_limit, TimeUp, WRONG
 from .graded import Exercise
 from .sandbox import AnswerFailed, Limits, Session
-from .similarity import closest, COPY, functions, MINIMUM_TOKENS, references
+from .similarity import closest, COPY, functions, Likeness, MINIMUM_TOKENS, references
 
 LESSON_MODULES = tuple(f"lesson{n:02d}" for n in range(1, 13))
 PUBLISHED = 0.95  # the likeness to the published solution that is shown to the teacher
@@ -86,11 +86,12 @@ def answer_blocks(text: str) -> dict[str, str]:
     return blocks
 
 
-def exercise_seed(seed: int, student: str, name: str, submitted: str = "") -> int:
-    """The hidden test's seed of one exercise of one submission, from the course's grading seed.
+def exercise_seed(seed: int, student: str, name: str, answer: str = "") -> int:
+    """The hidden test's seed of one answer, from the course's grading seed.
 
-    Each student, and each of their submissions, gets other hidden inputs; grading the same
-    submission again with the same seed gives the same marks.
+    Each student, and each answer they hand in, gets other hidden inputs (an answer changed to fit
+    inputs it learnt of meets new ones); grading the same answer again with the same seed gives the
+    same marks.
 
     Parameters
     ----------
@@ -100,8 +101,8 @@ def exercise_seed(seed: int, student: str, name: str, submitted: str = "") -> in
         The student's id.
     name : str
         The exercise.
-    submitted : str
-        When the submission was handed in (its timestamp as text).
+    answer : str
+        The answer's text (what grading runs).
 
     Returns
     -------
@@ -112,7 +113,7 @@ def exercise_seed(seed: int, student: str, name: str, submitted: str = "") -> in
     >>> exercise_seed(1, "ada", "rnea") == exercise_seed(1, "ada", "rnea") != exercise_seed(1, "bob", "rnea")
     True
     """
-    digest = hashlib.sha256(f"{seed}\0{student}\0{name}\0{submitted}".encode()).digest()
+    digest = hashlib.sha256(f"{seed}\0{student}\0{name}\0{answer}".encode("utf-8", "replace")).digest()
     return int.from_bytes(digest[:8], "big")
 
 
@@ -309,7 +310,7 @@ def hidden_feedback(feedback: Feedback, hidden: str) -> Feedback:
     Examples
     --------
     >>> wrong = Feedback("rnea", WRONG, "joint 2 at q = [0.1, 0.7] is 3 N m, expected 4 N m. This is exactly "
-    ...                  "what a gravity vector of the wrong sign gives.")
+    ...                  "what a gravity vector of the wrong sign gives.", mistake="a gravity vector of the wrong sign")
     >>> print(hidden_feedback(wrong, "another arm"))  # doctest: +NORMALIZE_WHITESPACE
     [not yet right] rnea: not right on inputs drawn when graded (another arm), though right on the lesson's: does
     your answer use only what it is given, and hold for any arm, state or data? This is exactly what a gravity vector
@@ -320,14 +321,15 @@ def hidden_feedback(feedback: Feedback, hidden: str) -> Feedback:
                         feedback.measured, feedback.tolerance)
     if feedback.status == NOT_DONE:
         return feedback
-    mistake = re.search(r" This is exactly what .{1,300}? gives\.", feedback.message)
-    raised = re.match(r"your (?:code|function|answer cell) raised (\w+)", feedback.message)
+    # the check's own words only: what the student's code raised or printed could carry the drawn inputs
+    raised = feedback.message.startswith(("your code raised", "your function raised", "your answer cell raised"))
     stopped = re.match(r"your (?:function|answer) did not (?:return|finish) within \d+ s", feedback.message)
-    detail = (f" Your code raised {raised.group(1)} there." if raised else
+    detail = (" Your code raised an exception there." if raised else
               f" {stopped.group(0)[0].upper()}{stopped.group(0)[1:]} there." if stopped else "")
+    named = f" This is exactly what {feedback.mistake} gives." if feedback.mistake else ""
     return Feedback(feedback.exercise, WRONG, f"not right on inputs drawn when graded ({hidden}), though right on the "
                                               "lesson's: does your answer use only what it is given, and hold for any "
-                                              f"arm, state or data?{detail}{mistake.group(0) if mistake else ''}")
+                                              f"arm, state or data?{detail}{named}", mistake=feedback.mistake)
 
 
 def _one_test(exercise: Exercise, session: Session, cells: list[str], rng) -> Feedback:
@@ -396,7 +398,7 @@ def grade(exercise: Exercise, cells: list[str], prelude: list[str], checkers: li
     """
     worth = exercise.points if max_points is None else float(max_points)
     package = references(exercise.forbidden)
-    copy = closest([cells[-1]], package)
+    copy = _copy_check([cells[-1]], package, COPY)
     if copy is not None and copy.ratio >= COPY:
         flag = f"copy of the package's code: {copy}"
         return Verdict(exercise.name, 0.0, worth, (("before running", _refused(exercise, _copy_message(
@@ -406,7 +408,7 @@ def grade(exercise: Exercise, cells: list[str], prelude: list[str], checkers: li
     if seed is not None and not exercise.by_hand:
         tests.append((f"drawn when graded ({exercise.hidden})", np.random.default_rng(seed)))
     session, results = _run(exercise, cells, prelude, checkers, tests, seconds)
-    copy = closest(session.compiled, package)
+    copy = _copy_check([text for text in session.compiled if text != cells[-1]], package, COPY)
     if copy is not None and copy.ratio >= COPY:
         results.append(("while it ran", _refused(exercise, _copy_message(copy, "the package's own"))))
     flags = _flags(exercise, cells[-1], session, results, copy, published)
@@ -457,12 +459,27 @@ def _flags(exercise: Exercise, answer_cell: str, session: Session, results: list
     if len(results) == 2 and results[0][1].passed and not results[1][1].passed:
         flags.append("right on the lesson's inputs, not on the drawn ones (an answer fitted to what the student saw?)")
     if published:
-        solution = [(f"the published solution's {name}", tuple(found)) for name, found in functions(published).items()
+        solution = [(f"the published solution's {name}", tuple(found)) for name, found in functions(published)
                     if len(found) >= MINIMUM_TOKENS]
-        same = closest([answer_cell, *session.compiled], solution)
+        same = _copy_check([answer_cell, *(text for text in session.compiled if text != answer_cell)], solution,
+                           PUBLISHED)
         if same is not None and same.ratio >= PUBLISHED:
             flags.append(f"close to the published solution: {same}")
     return flags
+
+
+COPY_CHECK_S = 30.0  # grader time one copy check may take
+
+
+def _copy_check(sources: list[str], reference_functions: list, at_least: float) -> Likeness | None:
+    """:func:`irb140.exercises.similarity.closest`, within :data:`COPY_CHECK_S`: an answer whose
+    functions cannot be compared in that time (far longer than any exercise needs) counts as a copy."""
+    try:
+        with time_limit(COPY_CHECK_S):
+            return closest(sources, reference_functions, at_least)
+    except TimeUp:
+        return Likeness("(the answer)", f"{len(reference_functions)} functions it is compared with, which it could "
+                                        f"not be within {COPY_CHECK_S:.0f} s", 1.0)
 
 
 def _assigned(source: str) -> set[str]:

@@ -13,7 +13,9 @@ kernel. :class:`Session` starts ``_runner.py`` (beside this file) inside `bubble
 * with the package modules the exercise asks the student to write replaced by empty files (and
   the package's compiled ``__pycache__`` copies hidden), so that no trick inside Python can make
   them do the work;
-* with CPU-time, memory and file-size limits, and a wall-clock limit the grader enforces by
+* with the guard of ``guard.c`` (a C audit hook and a seccomp filter, see ``_runner.py``) installed
+  before the student's first line;
+* with CPU-time, memory, file-size and thread limits, and a wall-clock limit the grader enforces by
   killing the whole sandbox.
 
 Everything that comes back is data, decoded by :func:`decode` (numbers, text, lists, arrays and
@@ -22,6 +24,7 @@ a few tagged kinds; never a pickle); the grader compares it with references it c
 
 from __future__ import annotations
 
+import functools
 import io
 import json
 import os
@@ -33,6 +36,7 @@ import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -40,11 +44,14 @@ from pathlib import Path
 import numpy as np
 
 from ..cache import terms_from_json
+from ..native import python_extension
 from ..ring import TrigRing
 from ..tasks import canonical_result, Task
 from .feedback import TimeUp, Wrong
 
 RUNNER = Path(__file__).resolve().with_name("_runner.py")
+GUARD_SOURCE = Path(__file__).resolve().with_name("guard.c")
+GUARD = "/opt/irb140-guard/_irb140_guard.so"  # where the sandbox sees the built guard
 PACKAGE = Path(__file__).resolve().parent.parent
 NOBODY = 65534
 FRAME_HEADER = 4
@@ -285,7 +292,7 @@ def _decode_tagged(node: dict, depth: int, budget: list):
     if "$other" in node:
         return opaque(node["$other"])
     if "$task_result" in node:
-        return _decode_task_result(node["$task_result"])
+        return _decode_task_result(node["$task_result"], budget)
     raise ValueError(f"unknown kind {sorted(node)}")
 
 
@@ -321,7 +328,7 @@ def _decode_array(node: dict, depth: int, budget: list) -> np.ndarray:
     return np.array(values, dtype=dtype).reshape(shape)
 
 
-def _decode_task_result(data: dict):
+def _decode_task_result(data: dict, budget: list):
     quantity, rows, column, pair = data["task"]
     if quantity not in ("M", "G", "Cqd"):
         raise ValueError(f"not a task: {quantity!r}")
@@ -337,11 +344,31 @@ def _decode_task_result(data: dict):
         if not (isinstance(key, list) and key and key[0] in ("M", "G", "Cqd")
                 and all(isinstance(x, int) and not isinstance(x, bool) for x in key[1:])):
             raise ValueError("not a task result's key")
+        _spend(budget, 100 * len(value) if isinstance(value, list) else 1)  # a term costs far more than a number
         terms[tuple(key)] = terms_from_json(value, generators)
     return canonical_result(task, terms, float(data["seconds"]), dof, (), prismatic)
 
 
 # --- the sandbox -------------------------------------------------------------------------------------------
+
+@functools.lru_cache(maxsize=1)
+def guard_file() -> str | None:
+    """The sandbox's C guard (``guard.c``), built once per Python into the private cache and
+    identity-checked; None where it cannot be built.
+
+    Returns
+    -------
+    str or None
+        The built module's path.
+
+    Examples
+    --------
+    >>> guard_file() is None or guard_file().endswith(".so")
+    True
+    """
+    module = python_extension(GUARD_SOURCE.read_text(), "_irb140_guard", "irb140-grading-guard")
+    return None if module is None else module.__file__
+
 
 def sandbox_problem() -> str | None:
     """Why graded answers cannot run in a sandbox here (None when they can).
@@ -363,6 +390,9 @@ def sandbox_problem() -> str | None:
                 "apt install bubblewrap (Debian, Ubuntu), dnf install bubblewrap (Fedora)")
     if os.geteuid() == 0 and shutil.which("setpriv") is None:
         return "grading as root drops to the user nobody with `setpriv` (util-linux), which is not installed"
+    if guard_file() is None:
+        return ("grading's guard is a small C extension, and it cannot be built here: it needs a C compiler and "
+                "Python's C headers (Debian, Ubuntu: apt install gcc python3-dev)")
     return None
 
 
@@ -421,9 +451,12 @@ def sandbox_command(forbidden_files: frozenset, limits: Limits = Limits()) -> li
     True
     """
     bwrap = shutil.which("bwrap") or "bwrap"
-    args = [bwrap, *_system_binds(), *_python_binds(PACKAGE), *_hidden_files(PACKAGE, forbidden_files),
-            "--proc", "/proc", "--dev", "/dev", "--perms", "1777", "--size", str(limits.tmp_bytes), "--tmpfs", "/tmp",
-            "--perms", "0777", "--dir", "/tmp/home", "--chdir", "/tmp/home",
+    # the throwaway /tmp first, so that a package or environment that lies under /tmp is bound over it
+    args = [bwrap, *_system_binds(), "--proc", "/proc", "--dev", "/dev",
+            "--perms", "1777", "--size", str(limits.tmp_bytes), "--tmpfs", "/tmp", "--perms", "0777", "--dir", "/tmp/home",
+            *_python_binds(PACKAGE), *_hidden_files(PACKAGE, forbidden_files),
+            "--dir", "/opt", "--dir", str(Path(GUARD).parent), "--ro-bind", guard_file() or "/dev/null", GUARD,
+            "--chdir", "/tmp/home",
             "--unshare-ipc", "--unshare-pid", "--unshare-net", "--unshare-uts", "--unshare-cgroup-try",
             "--die-with-parent", "--new-session"]
     interpreter = [sys.executable, "-I", "-B", str(RUNNER)]
@@ -568,6 +601,7 @@ class Session:
         self._stderr = None
         self._limit_s = self.limits.call_s
         self._side_bytes = 0
+        self._watchdog = None
 
     # lifecycle
     def __enter__(self) -> "Session":
@@ -588,6 +622,11 @@ class Session:
                                         stdout=subprocess.PIPE, stderr=self._stderr, env=_environment(),
                                         start_new_session=True, close_fds=True)
         self.deadline = time.monotonic() + self.limits.wall_s
+        # a write to a sandbox that stopped reading would block for ever: past the deadline (and a little
+        # grace for the reply), the watchdog kills the sandbox, and the write fails
+        self._watchdog = threading.Timer(self.limits.wall_s + 5.0, self._kill)
+        self._watchdog.daemon = True
+        self._watchdog.start()
         setup = {
             "limits": {"RLIMIT_CPU": int(self.limits.cpu_s), "RLIMIT_AS": int(self.limits.memory_bytes),
                        "RLIMIT_FSIZE": int(self.limits.tmp_bytes), "RLIMIT_CORE": 0,
@@ -601,14 +640,28 @@ class Session:
             "forbidden_functions": [(_module_name(path), name) for path, name in functions if _module_name(path)],
             "fenced_files": [(path, name) for path, name in functions],
             "allowed_roots": sorted({sys.prefix, sys.base_prefix, sys.exec_prefix, str(PACKAGE)}),
+            "guard": GUARD,
         }
         self._send(pickle.dumps(setup))
         reply = self._receive(self.limits.wall_s)
         if not reply.get("ready"):
             raise SandboxUnavailable(f"the grading sandbox did not start: {self._fatal(reply)}")
 
+    def _kill(self) -> None:
+        """Kill the sandbox and everything in it, from any thread (the watchdog's too)."""
+        process = self.process
+        if process is None or process.poll() is not None:
+            return
+        for pid in [process.pid, *_descendants(process.pid)]:
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                pass
+
     def close(self) -> None:
         """Stop the sandbox and everything in it (the student's threads and processes, a cluster)."""
+        if self._watchdog is not None:
+            self._watchdog.cancel()
         if self.process is not None and self.process.poll() is None:
             inside = _descendants(self.process.pid)
             for pid in [self.process.pid, *inside]:

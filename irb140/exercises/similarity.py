@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 MINIMUM_TOKENS = 150  # below this (a formula, a short loop) any right answer looks like any other
+MAXIMUM_TOKENS = 6000  # what is compared of one function (the package's longest has fewer)
 COPY = 0.9  # the share of the normalised tree that makes a function a copy
 
 
@@ -136,8 +137,9 @@ def tokens(function: ast.FunctionDef) -> list[str]:
     return normaliser.tokens
 
 
-def functions(source: str) -> dict[str, list[str]]:
-    """Every function defined in some source (methods and nested ones too), by name, as tokens.
+def functions(source: str) -> list[tuple[str, list[str]]]:
+    """Every function defined in some source (methods and nested ones too, each definition of a name
+    on its own), as (name, tokens).
 
     Parameters
     ----------
@@ -146,19 +148,19 @@ def functions(source: str) -> dict[str, list[str]]:
 
     Returns
     -------
-    dict
-        Name -> tokens.
+    list of (str, list of str)
 
     Examples
     --------
-    >>> sorted(functions("def f():\\n    def g():\\n        pass\\n    return g"))
-    ['f', 'g']
+    >>> [name for name, _ in functions("def f():\\n    def g():\\n        pass\\n    return g\\ndef f():\\n    pass")]
+    ['f', 'f', 'g']
     """
     try:
         tree = ast.parse(source)
-    except (SyntaxError, ValueError):
-        return {}
-    return {node.name: tokens(node) for node in ast.walk(tree) if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef))}
+    except (SyntaxError, ValueError, RecursionError, MemoryError):
+        return []
+    return [(node.name, tokens(node)[:MAXIMUM_TOKENS]) for node in ast.walk(tree)
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef))]
 
 
 def embedded_sources(source: str) -> list[str]:
@@ -181,7 +183,7 @@ def embedded_sources(source: str) -> list[str]:
     """
     try:
         tree = ast.parse(source)
-    except (SyntaxError, ValueError):
+    except (SyntaxError, ValueError, RecursionError, MemoryError):
         return []
     found = []
     for node in ast.walk(tree):
@@ -198,8 +200,7 @@ def _file_functions(path: str) -> tuple:
         source = Path(path).read_text()
     except OSError:
         return ()
-    return tuple((f"{stem}.{name}", tuple(found)) for name, found in functions(source).items()
-                 if len(found) >= MINIMUM_TOKENS)
+    return tuple((f"{stem}.{name}", tuple(found)) for name, found in functions(source) if len(found) >= MINIMUM_TOKENS)
 
 
 def references(files) -> list[tuple[str, tuple]]:
@@ -252,9 +253,11 @@ def likeness(mine: list[str], reference: list[str]) -> float:
     return max(matcher.ratio(), found / len(reference))
 
 
-def closest(sources, reference_functions: list[tuple[str, tuple]]) -> Likeness | None:
+def closest(sources, reference_functions: list[tuple[str, tuple]], at_least: float = 0.0) -> Likeness | None:
     """The student function in ``sources`` most like one of ``reference_functions`` (None when no
-    function is long enough to compare).
+    function is long enough to compare, or none is ``at_least`` that alike). With ``at_least``,
+    pairs that cannot reach it are skipped on a cheap bound, and the first pair that reaches it is
+    the answer (grading needs one copy, not the closest).
 
     Parameters
     ----------
@@ -262,6 +265,8 @@ def closest(sources, reference_functions: list[tuple[str, tuple]]) -> Likeness |
         The student's answer cell and whatever source it compiled while it ran.
     reference_functions : list
         What :func:`references` gives (or a solution's functions as the same pairs).
+    at_least : float
+        The likeness that matters.
 
     Returns
     -------
@@ -275,24 +280,34 @@ def closest(sources, reference_functions: list[tuple[str, tuple]]) -> Likeness |
     1.0
     """
     best = None
-    mine = {}
-    for source in sources:
-        for text in [source, *embedded_sources(source)]:
-            mine.update({name: found for name, found in functions(text).items() if len(found) >= MINIMUM_TOKENS})
-    for name, found in mine.items():
+    seen = set()
+    mine = [(name, found) for source in sources for text in [source, *embedded_sources(source)]
+            for name, found in functions(text) if len(found) >= MINIMUM_TOKENS]
+    counted_references = [(reference, theirs, _counter(theirs)) for reference, theirs in reference_functions]
+    for name, found in mine:
+        if tuple(found) in seen:
+            continue
+        seen.add(tuple(found))
         counted = collections.Counter(found)
-        for reference, theirs in reference_functions:
+        for reference, theirs, counted_theirs in counted_references:
             if len(found) < 0.5 * len(theirs):
                 continue
-            # how much of the reference the function holds, in any order: an upper bound, cheap
-            share = sum((counted & collections.Counter(theirs)).values()) / len(theirs)
-            if share < max(best.ratio if best else 0.0, 0.5):
+            common = sum((counted & counted_theirs).values())  # in any order: an upper bound, cheap
+            bound = max(common / len(theirs), 2 * common / (len(found) + len(theirs)))
+            if bound < max(best.ratio if best else 0.0, at_least, 0.5):
                 continue
             value = likeness(found, theirs)
             if best is None or value > best.ratio:
                 best = Likeness(name, reference, round(value, 3))
-    return best
+                if at_least and value >= at_least:
+                    return best
+    return best if best is None or best.ratio >= at_least else None
 
 
-__all__ = ["COPY", "Likeness", "MINIMUM_TOKENS", "closest", "embedded_sources", "functions", "likeness", "references",
+@functools.lru_cache(maxsize=4096)
+def _counter(tokens_of: tuple) -> collections.Counter:
+    return collections.Counter(tokens_of)
+
+
+__all__ = ["COPY", "Likeness", "MAXIMUM_TOKENS", "MINIMUM_TOKENS", "closest", "embedded_sources", "functions", "likeness", "references",
            "tokens"]
