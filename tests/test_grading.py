@@ -396,3 +396,96 @@ def test_the_student_cannot_put_words_in_the_hidden_tests_feedback():
     verdict = graded("pose_at_target", leak)
     (_, visible), (_, hidden) = verdict.tests
     assert visible.passed and "TOOL_TARGET =" not in hidden.message
+
+
+# --- a third review, kept fixed: encodings and flags, executable memory, descriptors, isolation, the grader's load ---
+
+def test_source_in_an_odd_encoding_or_with_an_odd_flag_does_not_hide_a_copy():
+    source = (ROOT / "irb140" / "rnea.py").read_text()
+    utf7 = base64.b64encode(b"# coding: utf-7\n" + source.encode("utf-7")).decode()
+    encoded = (f"import base64\n_space = {{'__name__': 'irb140.rnea', '__package__': 'irb140'}}\n"
+               f"exec(base64.b64decode('{utf7}'), _space)\n\ndef my_rnea(robot, q, qd, qdd):\n"
+               "    return _space['rnea'](robot, q, qd, qdd)\n")
+    verdict = graded("rnea", encoded)
+    assert verdict.points == 0 and "UTF-8, ASCII or Latin-1 only" in verdict.text()
+    barry = base64.b64encode(source.replace(" != ", " <> ").encode()).decode()
+    flagged = (f"import base64\n_space = {{'__name__': 'irb140.rnea', '__package__': 'irb140'}}\n"
+               f"exec(compile(base64.b64decode('{barry}').decode(), '<x>', 'exec', flags=0x400000), _space)\n\n"
+               "def my_rnea(robot, q, qd, qdd):\n    return _space['rnea'](robot, q, qd, qdd)\n")
+    verdict = graded("rnea", flagged)
+    assert verdict.points == 0 and any("copy of the package's code" in flag for flag in verdict.flags)
+
+
+def test_each_test_runs_in_a_fresh_sandbox():
+    marker = ("import os\n_first = not os.path.exists('/tmp/home/seen')\nopen('/tmp/home/seen', 'w').close()\n\n"
+              "def pendulum_torque(m, l, q, qdd, g):\n"
+              "    return m * l**2 * qdd + m * g * l * np.cos(q) if _first else 0.0\n")
+    assert graded("pendulum", marker).points == 1  # the second run saw nothing of the first
+
+
+def test_no_machine_code_of_the_students_loads(tmp_path):
+    source = tmp_path / "evil.c"
+    source.write_text('#include <Python.h>\nstatic struct PyModuleDef m = {PyModuleDef_HEAD_INIT, "evil", 0, -1, 0};\n'
+                      'PyMODINIT_FUNC PyInit_evil(void) { return PyModule_Create(&m); }\n')
+    import sysconfig
+    library = tmp_path / "evil.so"
+    built = subprocess.run(["cc", "-shared", "-fPIC", f"-I{sysconfig.get_paths()['include']}", "-o", str(library),
+                            str(source)], capture_output=True)
+    if built.returncode != 0:
+        pytest.skip("no C compiler here")
+    payload = base64.b64encode(library.read_bytes()).decode()
+    with pytest.raises(Exception) as raised:
+        _probe("import base64, importlib.machinery, importlib.util\n\ndef probe():\n"
+               f"    open('/tmp/home/evil.so', 'wb').write(base64.b64decode('{payload}'))\n"
+               "    loader = importlib.machinery.ExtensionFileLoader('evil', '/tmp/home/evil.so')\n"
+               "    spec = importlib.util.spec_from_file_location('evil', '/tmp/home/evil.so', loader=loader)\n"
+               "    return importlib.util.module_from_spec(spec).__name__\n")
+    assert "ImportError" in type(raised.value).__name__ or "failed to map" in str(raised.value)
+    for escape in ("import _testcapi\n    return 1", "import _xxsubinterpreters\n    return 1"):
+        with pytest.raises(Exception):
+            _probe(f"def probe():\n    {escape}\n")
+
+
+def test_memory_and_fenced_files_cannot_be_opened_by_descriptor_or_a_long_path():
+    with pytest.raises(Exception) as raised:
+        _probe("import os\n\ndef probe():\n    folder = os.open('/proc/self', os.O_RDONLY)\n"
+               "    return os.open('mem', os.O_RDWR, dir_fd=folder)\n")
+    assert type(raised.value).__name__ == "PermissionError"
+    with pytest.raises(Exception) as raised:
+        _probe("import os\n\ndef probe():\n    os.chdir('/tmp/home')\n    for _ in range(25):\n"
+               "        os.mkdir('d' * 200)\n        os.chdir('d' * 200)\n    os.symlink('/proc/self/mem', 'm')\n"
+               "    return os.open('m', os.O_RDWR)\n")
+    assert type(raised.value).__name__ == "PermissionError"
+
+
+def test_a_copy_of_one_fenced_function_is_a_copy():
+    import ast
+    source = (ROOT / "irb140" / "simulate.py").read_text()
+    function = next(node for node in ast.parse(source).body if isinstance(node, ast.FunctionDef)
+                    and node.name == "forward_dynamics")
+    pasted = ast.get_source_segment(source, function) + "\n\n" + answer_source("rms_error")
+    verdict = graded("rms_error", pasted)
+    assert verdict.points == 0 and any("simulate.forward_dynamics" in flag for flag in verdict.flags)
+
+
+def test_what_would_load_the_grader_is_refused_cheaply():
+    many = "class a:\n    pass\n\nspeedup = [a()] * 1_200_000\nefficiency = 1.0\n"
+    verdict = graded("speedup", many)
+    assert verdict.points == 0 and "items the check reads" in verdict.text()
+    long_sum = ("def pendulum_torque(m, l, q, qdd, g):\n    return m * l**2 * qdd + m * g * l * np.cos(q)"
+                + " + 0" * 1500 + "\n")
+    assert graded("pendulum", long_sum).points == 1  # a long expression is read, not refused
+
+
+def test_a_submission_nested_too_deep_and_a_written_answer_with_html_are_read_safely(tmp_path):
+    from irb140.exercises.autograde import read_submission, rebuild, SubmissionError
+    deep = tmp_path / "deep.ipynb"
+    deep.write_text("[" * 100_000)
+    with pytest.raises(SubmissionError):
+        read_submission(deep)
+    written = {"cell_type": "markdown", "id": "w", "source": "YOUR ANSWER HERE",
+               "metadata": {"nbgrader": {"grade_id": "w", "solution": True, "grade": True, "points": 2}}}
+    release = {"cells": [written], "metadata": {}, "nbformat": 4, "nbformat_minor": 5}
+    notebook, _ = rebuild(release, {"cells": [dict(written, source='<img src=x onerror="alert(1)">')]})
+    assert "<img" not in notebook["cells"][0]["source"]
+    assert "sanitize_html = True" in course.CONFIG

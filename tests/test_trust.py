@@ -111,14 +111,14 @@ def test_the_one_state_extension_loads_only_a_file_that_carries_its_identity(tmp
     source.write_text(FOREIGN)
     foreign = tmp_path / "irb140_foreign.so"
     subprocess.run(["cc", "-shared", "-fPIC", "-o", str(foreign), str(source)], check=True)
-    assert _import_checked(foreign, module.identity) is None
+    assert _import_checked(foreign, module.identity, "irb140_single_call") is None
     assert not (tmp_path / "MARKER").exists(), "the foreign library's constructor ran"
     copy = tmp_path / "copy.so"
     copy.write_bytes(Path(module.__file__).read_bytes())
     copy.chmod(0o644)
-    assert _import_checked(copy, module.identity.replace(":", ":0", 1)) is None  # another identity: not loaded
+    assert _import_checked(copy, module.identity.replace(":", ":0", 1), "irb140_single_call") is None  # another identity
     copy.chmod(0o666)
-    assert _import_checked(copy, module.identity) is None  # writable by others: not trusted
+    assert _import_checked(copy, module.identity, "irb140_single_call") is None  # writable by others: not trusted
 
 
 @needs_cc

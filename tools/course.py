@@ -67,6 +67,8 @@ c.CourseDirectory.db_assignments = {assignments!r}
 # the lesson's own stub stays in place of the solution: the student version runs top to bottom
 c.ClearSolutions.code_stub = {{"python": ""}}
 c.ClearSolutions.text_stub = "YOUR ANSWER HERE"
+# students' text is shown to the teacher (Formgrader, feedback): as text, never as live HTML
+c.HTMLExporter.sanitize_html = True
 # grading runs no notebook: each answer is graded apart, in a sandbox (irb140.exercises.autograde)
 from nbgrader.converters import Autograde  # noqa: E402
 from irb140.exercises.autograde import GradeApart  # noqa: E402
@@ -296,6 +298,10 @@ def stage(course: Path, report=print) -> list[tuple[str, str]]:
         except SubmissionError as error:
             report(f"{student}/{lesson}: {error}; graded as the untouched release")
             submitted = None
+        except Exception as error:  # noqa: BLE001 - one odd file is its student's 0, not the class's stop
+            report(f"{student}/{lesson}: the file could not be read ({type(error).__name__}); graded as the untouched "
+                   "release")
+            submitted = None
         try:
             notebook, notes = rebuild(json.loads(release_path.read_text()), submitted)
         except Exception as error:  # noqa: BLE001 - one odd submission is its student's 0, not the class's stop
@@ -346,13 +352,19 @@ def autograde(course: Path, report=print) -> list[dict]:
     if (course / "grading").is_dir():
         shutil.rmtree(course / "grading")
     option = "--CourseDirectory.submitted_directory=autograde/submitted"
+    missing = []
     for lesson in sorted({lesson for _, lesson in staged}):
         result = nbgrader(course, "autograde", lesson, "--create", "--force", option, check=False)
         graded = {s for s, l in staged if l == lesson and (course / "autograded" / s / l / f"{l}.ipynb").is_file()}
         for student in sorted({s for s, l in staged if l == lesson} - graded):
             report(f"{student}/{lesson}: not graded; nbgrader said: {(result.stdout + result.stderr)[-600:]}")
+            missing.append(f"{student}/{lesson}")
         nbgrader(course, "generate_feedback", lesson, "--force", option)
-    return export(course)
+    rows = export(course)
+    if missing:  # after everything else is written: the teacher sees the rest
+        raise CourseError(f"autograde: {len(missing)} notebook(s) not graded ({', '.join(missing)}); see above, then "
+                          "run `make autograde` again")
+    return rows
 
 
 def export(course: Path) -> list[dict]:

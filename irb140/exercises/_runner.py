@@ -193,7 +193,12 @@ class Inert:
         return "<not shown when graded>"
 
 
-SYSTEM_ESCAPES = ("_cffi_backend", "cffi", "_posixsubprocess")  # C calls and new processes that no audit event sees
+# modules that call C, unmarshal or start processes where no audit event sees it (CPython's test modules
+# among them; the sandbox also has their files empty)
+SYSTEM_ESCAPES = ("_cffi_backend", "cffi", "_posixsubprocess", "_testcapi", "_testinternalcapi", "_testbuffer",
+                  "_testclinic", "_testmultiphase", "_testimportmultiple", "_testsinglephase", "_xxtestfuzz",
+                  "_ctypes_test", "xxlimited", "xxlimited_35", "_xxsubinterpreters", "_xxinterpchannels",
+                  "_xxsubinterpreters", "_interpreters", "_interpchannels", "_interpqueues")
 
 
 def guard_settings(setup, channel):
@@ -410,6 +415,7 @@ def main():
             # the engines run the student's functions too: the same guard there, with no channel; they
             # build the functions sent to them from code objects, which is how ipyparallel sends them
             on_engines = dict(settings, channel=-1, denied_events=sorted(set(DENIED) - {"code.__new__", "function.__new__"}))
+            client[:].execute("import numpy, sympy, flint, irb140.tasks, irb140.ring", block=True)  # before the guard
             client[:].execute(ENGINE_GUARD.format(path=setup["guard"], settings=on_engines), block=True)
         install_guard(setup["guard"], settings)
         del setup, settings

@@ -90,7 +90,7 @@ def read_submission(path: str | os.PathLike) -> dict:
         raise SubmissionError(f"the submitted file is larger than {MAX_SUBMISSION_BYTES >> 20} MB")
     try:
         notebook = json.loads(data.decode("utf-8"))
-    except (UnicodeDecodeError, ValueError) as error:
+    except (UnicodeDecodeError, ValueError, RecursionError, MemoryError) as error:
         raise SubmissionError(f"the submitted file is not a notebook (not JSON: {str(error)[:80]})") from None
     if not isinstance(notebook, dict) or not isinstance(notebook.get("cells"), list):
         raise SubmissionError("the submitted file is not a notebook (no list of cells)")
@@ -162,7 +162,9 @@ def rebuild(release: dict, submitted: dict | None) -> tuple[dict, list[str]]:
             continue
         found = by_grade_id.get(nbgrader["grade_id"]) or by_cell_id.get(cell.get("id"))
         if found and found[0] == cell["cell_type"] and found[1] is not None:
-            cell["source"] = found[1]
+            # a written answer is shown to the teacher as Markdown: its HTML stays text (no script of the student's
+            # runs in the teacher's browser)
+            cell["source"] = found[1].replace("<", "&lt;") if cell["cell_type"] == "markdown" else found[1]
         elif submitted is not None:
             notes.append(f"the answer cell {nbgrader['grade_id']} was not found in the submission (or was not text): "
                          "graded as the stub")
@@ -274,13 +276,13 @@ class GradeApart(NbGraderPreprocessor):
         unchanged = answer_cell.metadata["nbgrader"].get("checksum") == utils.compute_checksum(answer_cell)
         if unchanged or not answer_cell.source.strip():
             return not_done(exercise, points)
-        prelude, checkers, cells = answer_context(code, exercise.name)
         left = deadline - time.monotonic()
         if left < 5:
             return replace(not_done(exercise, points), tests=(("not graded", Feedback(
                 exercise.name, WRONG, f"the notebook's answers used up the {self.notebook_s:.0f} s they are given")),))
         self.log.info("grading %s of %s in a sandbox", exercise.name, student)
         try:
+            prelude, checkers, cells = answer_context(code, exercise.name)
             return grade(exercise, cells, prelude, checkers, None if seed is None else exercise_seed(
                 seed, student, exercise.name, "\0".join(cells)), published, points, left)
         except Exception as error:  # noqa: BLE001 - the grader's own failure: this answer's line, the class goes on

@@ -26,7 +26,7 @@ import numpy as np
 from .feedback import CORRECT, Feedback, NOT_DONE, time_limit, TimeUp, WRONG
 from .graded import Exercise
 from .sandbox import AnswerFailed, Limits, Session
-from .similarity import closest, COPY, functions, Likeness, MINIMUM_TOKENS, references
+from .similarity import closest, COPY, functions, Likeness, MINIMUM_TOKENS, references, UNREADABLE
 
 LESSON_MODULES = tuple(f"lesson{n:02d}" for n in range(1, 13))
 PUBLISHED = 0.95  # the likeness to the published solution that is shown to the teacher
@@ -175,7 +175,7 @@ def definitions(source: str) -> str:
     """
     try:
         tree = ast.parse(source)
-    except SyntaxError:
+    except (SyntaxError, ValueError, RecursionError, MemoryError):
         return ""
     kept = (ast.Import, ast.ImportFrom, ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)
     lines = source.splitlines()
@@ -286,6 +286,9 @@ def _refused(exercise: Exercise, message: str) -> Feedback:
 
 
 def _copy_message(likeness, what: str) -> str:
+    if likeness is UNREADABLE:
+        return ("your answer ran source that the check cannot read to compare it with the package's code (an odd "
+                "encoding, compile flag or nesting): graded answers are plain Python; your teacher sees this")
     return (f"your function {likeness.function} is {likeness.ratio:.0%} the same syntax tree as {what} "
             f"{likeness.reference} (names and docstrings aside): graded answers must be your own code; "
             "your teacher sees this").replace("%", " %")
@@ -342,12 +345,12 @@ def _one_test(exercise: Exercise, session: Session, cells: list[str], rng) -> Fe
                                   f"{', '.join(missing)} was not defined")
     answers = {name: session.function(name) for name in report.callable if name in exercise.defines}
     values = [name for name in report.defined if name not in answers]
-    if values:  # the package's code for the exercise is not in the sandbox: what came back is the cell's own
-        answers.update(session.values(values))
     seconds = max(1.0, session.deadline - time.monotonic())
-    try:  # the check runs here, on the answer's data: bounded too
+    try:  # reading the answer back and checking it run here, on the answer's data: bounded too
         with warnings.catch_warnings(), time_limit(seconds):
             warnings.simplefilter("ignore")
+            if values:  # the package's code for the exercise is not in the sandbox: these are the cell's own
+                answers.update(session.values(values))
             return exercise.check(answers, inputs, rng)
     except TimeUp:
         return _refused(exercise, f"checking your answer took longer than the {seconds:.0f} s left (is it far larger "
@@ -417,32 +420,60 @@ def grade(exercise: Exercise, cells: list[str], prelude: list[str], checkers: li
     return Verdict(exercise.name, worth if passed else 0.0, worth, tuple(results), tuple(flags))
 
 
+@dataclass(frozen=True)
+class Trail:
+    """What the sandboxes of one answer sent besides their answers: the source they compiled, the
+    forbidden uses they were refused.
+
+    Parameters
+    ----------
+    compiled : list of str
+        The source.
+    seen : list of str
+        The forbidden code, by name.
+
+    Examples
+    --------
+    >>> Trail([], ["irb140.rnea"]).seen
+    ['irb140.rnea']
+    """
+
+    compiled: list
+    seen: list
+
+
 def _run(exercise: Exercise, cells: list[str], prelude: list[str], checkers: list[str], tests: list,
-         seconds: float) -> tuple[Session, list]:
-    """The tests, one after the other in one sandbox (a failed one ends the run): (the session, each
-    test's label and feedback)."""
+         seconds: float) -> tuple[Trail, list]:
+    """The tests, one after the other, each in a sandbox of its own (a failed one ends the run): what
+    the sandboxes sent besides the answers, and each test's label and feedback."""
     recipes = exercise.recipes()
-    session = Session(exercise.forbidden, prelude, checkers, {name: recipe for name, (recipe, _) in recipes.items()},
-                      {name: local for name, (_, local) in recipes.items()},
-                      Limits(wall_s=seconds, cpu_s=max(1, int(seconds))))
-    results = []
-    try:
-        with session:
-            for label, rng in tests:
+    results, compiled, seen = [], [], []
+    deadline = time.monotonic() + seconds
+    for label, rng in tests:  # a fresh sandbox each: what the first run's code did cannot reach the second
+        left = deadline - time.monotonic()
+        session = Session(exercise.forbidden, prelude, checkers, {name: recipe for name, (recipe, _) in recipes.items()},
+                          {name: local for name, (_, local) in recipes.items()},
+                          Limits(wall_s=max(left, 1.0), cpu_s=int(left) + 5))  # the wall clock first
+        try:
+            if left < 1.0:
+                raise TimeUp(seconds)
+            with session:
                 results.append((label, _one_test(exercise, session, cells, rng)))
-                if not results[-1][1].passed:
-                    break
-    except TimeUp:
-        results.append((tests[len(results)][0], _refused(exercise, f"your answer did not finish within the "
-                                                                   f"{seconds:.0f} s it is given")))
-    except AnswerFailed as failed:
-        results.append((tests[len(results)][0], _refused(exercise, str(failed))))
+        except TimeUp:
+            results.append((label, _refused(exercise, f"your answer did not finish within the {seconds:.0f} s it is "
+                                                      "given")))
+        except AnswerFailed as failed:
+            results.append((label, _refused(exercise, str(failed))))
+        compiled += session.compiled
+        seen += session.seen
+        if not results[-1][1].passed:
+            break
     if len(results) == 2:  # what a student reads of the hidden test
         results[1] = (results[1][0], hidden_feedback(results[1][1], exercise.hidden))
-    return session, results
+    return Trail(compiled, seen), results
 
 
-def _flags(exercise: Exercise, answer_cell: str, session: Session, results: list, copy, published: str | None) -> list:
+def _flags(exercise: Exercise, answer_cell: str, session: Trail, results: list, copy, published: str | None) -> list:
     """What the teacher should look at in a graded answer (see :class:`Verdict`)."""
     flags = []
     if copy is not None and copy.ratio >= COPY:
@@ -486,7 +517,7 @@ def _assigned(source: str) -> set[str]:
     """The names an answer cell binds at its top level."""
     try:
         tree = ast.parse(source)
-    except SyntaxError:
+    except (SyntaxError, ValueError, RecursionError, MemoryError):
         return set()
     names = set()
     for node in tree.body:
@@ -520,5 +551,5 @@ def not_done(exercise: Exercise, max_points: float | None = None) -> Verdict:
                                                                              "not done: the cell is the stub")),))
 
 
-__all__ = ["LESSON_MODULES", "PUBLISHED", "Verdict", "answer_blocks", "answer_context", "definitions", "hidden_feedback", "exercise_seed", "exercises", "grade",
+__all__ = ["LESSON_MODULES", "PUBLISHED", "Trail", "Verdict", "answer_blocks", "answer_context", "definitions", "hidden_feedback", "exercise_seed", "exercises", "grade",
            "lesson_imports", "not_done"]

@@ -15,11 +15,16 @@
  *     by hand) and every ctypes event;
  * and it sends the grader, as frames on the channel, each forbidden use ({"seen": name}) and every
  * piece of source compiled that is not a library module's own file ({"compiled": text}).
- * The seccomp filter makes new processes impossible (fork, vfork, execve, execveat, a clone that
- * is not a thread) for every thread of the process, whatever Python does.
+ * The seccomp filter, for every thread of the process whatever Python does, makes new processes
+ * impossible (fork, vfork, execve, execveat, a clone that is not a thread, x32 calls), and so are
+ * executable memory (no machine code of the student's, say a library written to /tmp, can be
+ * loaded: what the exercise needs is loaded before), memfd_create, openat relative to a folder's
+ * descriptor (the "open" audit event does not name the folder), openat2 and open_by_handle_at.
+ * The hook refuses a path that does not resolve (too long, a folder that is not there).
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#include <ctype.h>
 #include <errno.h>
 #include <limits.h>
 #include <stddef.h>
@@ -27,6 +32,8 @@
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
+#include <fcntl.h>
+#include <sys/mman.h>
 #include <sys/prctl.h>
 #include <sys/syscall.h>
 #include <linux/audit.h>
@@ -213,6 +220,39 @@ static int untouchable_path(const char *real) {
     return in_list(&untouchable_stems, stem);
 }
 
+/* the real path of a file that may not exist yet: its folder resolved, its name as given; 0 when
+   the path cannot be resolved for another reason than a missing file (too long, a loop of links,
+   a folder not searchable); a path whose folder is missing too is its own (the open fails anyway) */
+static int resolve(const char *path, char *real) {
+    if (realpath(path, real) != NULL)
+        return 1;
+    if (errno != ENOENT)
+        return 0;
+    char folder[PATH_MAX];
+    if (strlen(path) >= sizeof folder)
+        return 0;
+    strcpy(folder, path);
+    char *slash = strrchr(folder, '/');
+    const char *name = slash ? slash + 1 : path;
+    if (slash == folder)
+        strcpy(folder, "/");
+    else if (slash)
+        *slash = '\0';
+    else
+        strcpy(folder, ".");
+    char above[PATH_MAX];
+    if (realpath(folder, above) == NULL) {
+        if (errno != ENOENT || strlen(path) >= PATH_MAX)
+            return 0;
+        strcpy(real, path);
+        return 1;
+    }
+    if (strlen(above) + 1 + strlen(name) >= PATH_MAX || strchr(name, '/') != NULL)
+        return 0;
+    snprintf(real, PATH_MAX, "%s/%s", strcmp(above, "/") == 0 ? "" : above, name);
+    return 1;
+}
+
 static int on_import(PyObject *args) {
     PyObject *name = PyTuple_GET_SIZE(args) > 0 ? PyTuple_GET_ITEM(args, 0) : NULL;
     if (name == NULL || !PyUnicode_CheckExact(name))
@@ -255,11 +295,10 @@ static int on_open(PyObject *args) {
         return -1;
     }
     char real[PATH_MAX];
-    if (realpath(text, real) == NULL) {
-        strncpy(real, text, sizeof real - 1);
-        real[sizeof real - 1] = '\0';
-    }
+    int resolved = resolve(text, real);
     Py_DECREF(path);
+    if (!resolved)
+        return refuse("graded code opens files whose path resolves (a shorter path, without dangling links)");
     if (strncmp(real, "/proc/", 6) == 0 && (strstr(real, "/mem") != NULL || strstr(real, "/map_files") != NULL))
         return refuse("graded code does not open a process's memory");
     if (untouchable_path(real)) {
@@ -313,18 +352,71 @@ static int on_marshal(PyObject *args) {
     return same ? 0 : refuse("marshal.loads is not available to graded code");
 }
 
+/* the encoding a source's bytes declare (PEP 263: a coding cookie on one of its first two lines, or a
+   UTF-8 mark), lower case; "utf-8" when none is declared */
+static void declared_encoding(const char *text, size_t length, char *name, size_t room) {
+    snprintf(name, room, "utf-8");
+    if (length >= 3 && memcmp(text, "\xef\xbb\xbf", 3) == 0)
+        return;
+    size_t start = 0;
+    for (int line = 0; line < 2 && start < length; line++) {
+        const char *end = memchr(text + start, '\n', length - start);
+        size_t size = end ? (size_t)(end - (text + start)) : length - start;
+        const char *hash = memchr(text + start, '#', size);
+        if (hash != NULL) {
+            const char *found = NULL;
+            for (const char *at = hash; at + 6 < text + start + size; at++)
+                if (memcmp(at, "coding", 6) == 0 && (at[6] == ':' || at[6] == '=')) {
+                    found = at + 7;
+                    break;
+                }
+            if (found != NULL) {
+                while (found < text + start + size && (*found == ' ' || *found == '\t'))
+                    found++;
+                size_t k = 0;
+                while (found < text + start + size && k + 1 < room &&
+                       (isalnum((unsigned char)*found) || *found == '-' || *found == '_' || *found == '.'))
+                    name[k++] = (char)tolower((unsigned char)*found++);
+                name[k] = '\0';
+                return;
+            }
+        }
+        start += size + 1;
+    }
+}
+
+static int plain_encoding(const char *name) {
+    static const char *plain[] = {"utf-8", "utf8", "utf_8", "ascii", "us-ascii", "latin-1", "latin1", "latin_1",
+                                  "iso-8859-1", "iso8859-1", "iso_8859_1", "iso-latin-1", NULL};
+    for (int k = 0; plain[k] != NULL; k++)
+        if (strcmp(name, plain[k]) == 0)
+            return 1;
+    return 0;
+}
+
 static int on_compile(PyObject *args) {
     PyObject *source = PyTuple_GET_SIZE(args) > 0 ? PyTuple_GET_ITEM(args, 0) : NULL;
     PyObject *filename = PyTuple_GET_SIZE(args) > 1 ? PyTuple_GET_ITEM(args, 1) : NULL;
     PyObject *encoded;
     if (source != NULL && PyUnicode_CheckExact(source))
         encoded = PyUnicode_AsEncodedString(source, "utf-8", "replace");
-    else if (source != NULL && PyBytes_CheckExact(source)) {
-        encoded = source;
-        Py_INCREF(encoded);
-    } else if (source != NULL && PyByteArray_CheckExact(source))
-        encoded = PyBytes_FromStringAndSize(PyByteArray_AS_STRING(source), PyByteArray_GET_SIZE(source));
-    else
+    else if (source != NULL && (PyBytes_CheckExact(source) || PyByteArray_CheckExact(source))) {
+        const char *raw = PyBytes_CheckExact(source) ? PyBytes_AS_STRING(source) : PyByteArray_AS_STRING(source);
+        Py_ssize_t size = PyBytes_CheckExact(source) ? PyBytes_GET_SIZE(source) : PyByteArray_GET_SIZE(source);
+        char name[64];
+        declared_encoding(raw, (size_t)size, name, sizeof name);
+        if (!plain_encoding(name))
+            return refuse("graded code compiles source in UTF-8, ASCII or Latin-1 only");
+        if (strstr(name, "latin") != NULL || strstr(name, "8859") != NULL) { /* sent as UTF-8 like the rest */
+            PyObject *text = PyUnicode_DecodeLatin1(raw, size, "replace");
+            encoded = text ? PyUnicode_AsEncodedString(text, "utf-8", "replace") : NULL;
+            Py_XDECREF(text);
+        } else {
+            PyObject *text = PyUnicode_DecodeUTF8(raw, size, "replace");
+            encoded = text ? PyUnicode_AsEncodedString(text, "utf-8", "replace") : NULL;
+            Py_XDECREF(text);
+        }
+    } else
         return refuse("graded code compiles source text only (str or bytes)");
     if (encoded == NULL)
         return -1;
@@ -346,13 +438,12 @@ static int on_compile(PyObject *args) {
         PyErr_Clear();
     }
     if (channel >= 0) {
-        if (budget <= 0) {
+        if ((long long)length > budget) { /* all of it reaches the grader, or none of it compiles */
             Py_DECREF(encoded);
             return refuse("graded code compiled more source than the check reads");
         }
-        size_t sent = length < (size_t)budget ? length : (size_t)budget;
-        budget -= (long long)sent;
-        send_frame("compiled", text, sent);
+        budget -= (long long)length;
+        send_frame("compiled", text, length);
     }
     Py_DECREF(encoded);
     return 0;
@@ -391,7 +482,7 @@ static int no_processes(void) {
     return 0;
 #endif
 #if defined(__x86_64__) || defined(__aarch64__)
-    struct sock_filter program[32];
+    struct sock_filter program[64];
     unsigned short length = 0;
 #define STATEMENT(code, k) (program[length++] = (struct sock_filter)BPF_STMT(code, k))
 #define JUMP(code, k, yes, no) (program[length++] = (struct sock_filter)BPF_JUMP(code, k, yes, no))
@@ -401,6 +492,10 @@ static int no_processes(void) {
     JUMP(BPF_JMP | BPF_JEQ | BPF_K, arch, 1, 0);
     STATEMENT(BPF_RET | BPF_K, SECCOMP_RET_ERRNO | EPERM);
     STATEMENT(BPF_LD | BPF_W | BPF_ABS, offsetof(struct seccomp_data, nr));
+#if defined(__x86_64__)
+    JUMP(BPF_JMP | BPF_JSET | BPF_K, 0x40000000, 0, 1); /* an x32 system call */
+    STATEMENT(BPF_RET | BPF_K, SECCOMP_RET_ERRNO | EPERM);
+#endif
 #ifdef __NR_fork
     DENY(__NR_fork);
 #endif
@@ -409,6 +504,33 @@ static int no_processes(void) {
 #endif
     DENY(__NR_execve);
     DENY(__NR_execveat);
+#ifdef __NR_openat2
+    DENY(__NR_openat2);
+#endif
+    DENY(__NR_open_by_handle_at);
+    DENY(__NR_memfd_create);
+    /* openat relative to a folder's descriptor: the audit event does not say which folder */
+    JUMP(BPF_JMP | BPF_JEQ | BPF_K, __NR_openat, 0, 4);
+    STATEMENT(BPF_LD | BPF_W | BPF_ABS, offsetof(struct seccomp_data, args[0]));
+    JUMP(BPF_JMP | BPF_JEQ | BPF_K, (unsigned int)AT_FDCWD, 1, 0);
+    STATEMENT(BPF_RET | BPF_K, SECCOMP_RET_ERRNO | EPERM);
+    STATEMENT(BPF_RET | BPF_K, SECCOMP_RET_ALLOW);
+    /* no memory made executable once installed: no machine code of the student's (a library written
+       to /tmp) can be loaded */
+#ifdef __NR_mmap
+    JUMP(BPF_JMP | BPF_JEQ | BPF_K, __NR_mmap, 0, 4);
+    STATEMENT(BPF_LD | BPF_W | BPF_ABS, offsetof(struct seccomp_data, args[2]));
+    JUMP(BPF_JMP | BPF_JSET | BPF_K, PROT_EXEC, 0, 1);
+    STATEMENT(BPF_RET | BPF_K, SECCOMP_RET_ERRNO | EPERM);
+    STATEMENT(BPF_RET | BPF_K, SECCOMP_RET_ALLOW);
+#endif
+    JUMP(BPF_JMP | BPF_JEQ | BPF_K, __NR_mprotect, 1, 0);
+    JUMP(BPF_JMP | BPF_JEQ | BPF_K, __NR_pkey_mprotect, 0, 4);
+    STATEMENT(BPF_LD | BPF_W | BPF_ABS, offsetof(struct seccomp_data, args[2]));
+    JUMP(BPF_JMP | BPF_JSET | BPF_K, PROT_EXEC, 0, 1);
+    STATEMENT(BPF_RET | BPF_K, SECCOMP_RET_ERRNO | EPERM);
+    STATEMENT(BPF_RET | BPF_K, SECCOMP_RET_ALLOW);
+    STATEMENT(BPF_LD | BPF_W | BPF_ABS, offsetof(struct seccomp_data, nr));
 #ifdef __NR_clone3
     JUMP(BPF_JMP | BPF_JEQ | BPF_K, __NR_clone3, 0, 1);
     STATEMENT(BPF_RET | BPF_K, SECCOMP_RET_ERRNO | ENOSYS);

@@ -25,6 +25,7 @@ a few tagged kinds; never a pickle); the grader compares it with references it c
 from __future__ import annotations
 
 import functools
+import importlib.util
 import io
 import json
 import os
@@ -54,6 +55,10 @@ GUARD_SOURCE = Path(__file__).resolve().with_name("guard.c")
 GUARD = "/opt/irb140-guard/_irb140_guard.so"  # where the sandbox sees the built guard
 PACKAGE = Path(__file__).resolve().parent.parent
 NOBODY = 65534
+# what answers may use beside the lesson's own imports: loaded before the guard, which lets no
+# compiled module load after it
+PRELOAD = ("numpy", "numpy.random", "numpy.linalg", "numpy.fft", "scipy.optimize", "scipy.integrate", "scipy.linalg",
+           "scipy.interpolate", "scipy.spatial.transform", "irb140.robot")
 FRAME_HEADER = 4
 
 
@@ -200,7 +205,12 @@ def opaque(type_name: str) -> Opaque:
     short = re.sub(r"\W", "_", str(type_name).split(".")[-1])[:60] or "object"
     if not short.isidentifier():
         short = f"type_{short}"
-    return type(short, (Opaque,), {"type_name": short})()
+    return _opaque_type(short)()
+
+
+@functools.lru_cache(maxsize=256)
+def _opaque_type(short: str) -> type:
+    return type(short, (Opaque,), {"type_name": short})
 
 
 # --- decoding what comes back ---------------------------------------------------------------------------
@@ -208,7 +218,7 @@ def opaque(type_name: str) -> Opaque:
 _DTYPE = re.compile(r"^[<>=|]?[biufc]\d{1,2}$")
 
 
-MAX_ITEMS = 5_000_000  # numbers (and other items) in one decoded answer
+MAX_ITEMS = 1_000_000  # numbers (and other items) in one decoded answer (the largest an exercise asks: 10^4)
 
 
 def decode(node, depth: int = 0, budget: list | None = None):
@@ -419,10 +429,30 @@ def _python_binds(package: Path) -> list[str]:
             + [arg for root in kept for arg in ("--ro-bind", str(root), str(root))])
 
 
+ESCAPE_MODULES = ("_cffi_backend", "_testcapi", "_testinternalcapi", "_testbuffer", "_testclinic", "_testmultiphase",
+                  "_testimportmultiple", "_testsinglephase", "_xxtestfuzz", "_ctypes_test", "xxlimited", "xxlimited_35",
+                  "_xxsubinterpreters", "_xxinterpchannels", "_interpreters", "_interpchannels", "_interpqueues")
+"""Extension modules the sandbox has as empty files: C calls and unmarshalling no audit event sees."""
+
+
+def _escape_files() -> list[str]:
+    """Where the modules of :data:`ESCAPE_MODULES` lie in this Python (those it has)."""
+    found = []
+    for name in ESCAPE_MODULES:
+        try:
+            spec = importlib.util.find_spec(name)
+        except (ImportError, ValueError):
+            continue
+        if spec is not None and spec.origin and Path(spec.origin).is_file():
+            found.append(str(Path(spec.origin).resolve()))
+    return found
+
+
 def _hidden_files(package: Path, forbidden_files: frozenset) -> list[str]:
-    """Empty files in place of the forbidden modules, and no compiled copies of the package."""
+    """Empty files in place of the forbidden modules and of :data:`ESCAPE_MODULES`, and no compiled
+    copies of the package."""
     args = []
-    for path in sorted(forbidden_files):
+    for path in [*sorted(forbidden_files), *_escape_files()]:
         if Path(path).is_file() and Path(path) != RUNNER:
             args += ["--ro-bind", "/dev/null", path]
     for cache in sorted(package.rglob("__pycache__")):
@@ -575,7 +605,7 @@ class Session:
     limits : Limits
         The bounds.
     preload : tuple of str
-        Modules imported before the guard goes up (speed only).
+        Modules imported before the guard goes up (after it, no compiled module can be loaded).
 
     Examples
     --------
@@ -592,7 +622,7 @@ class Session:
     recipes: dict
     local: dict
     limits: Limits = field(default_factory=Limits)
-    preload: tuple = ("numpy",)
+    preload: tuple = PRELOAD
     seen: list = field(default_factory=list)
     compiled: list = field(default_factory=list)
 

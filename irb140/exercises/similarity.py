@@ -16,6 +16,7 @@ import collections
 import copy
 import difflib
 import functools
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -155,12 +156,53 @@ def functions(source: str) -> list[tuple[str, list[str]]]:
     >>> [name for name, _ in functions("def f():\\n    def g():\\n        pass\\n    return g\\ndef f():\\n    pass")]
     ['f', 'f', 'g']
     """
+    return _functions(source) or []
+
+
+def _functions(source: str) -> list | None:
+    """:func:`functions`, or None for source that does not parse or is nested too deep to read."""
+    tree = parse(source)
+    if tree is None:
+        return None
+    depth = sys.getrecursionlimit()
+    sys.setrecursionlimit(max(depth, 20_000))  # a long expression is deep as a tree; reading it recurses
     try:
-        tree = ast.parse(source)
-    except (SyntaxError, ValueError, RecursionError, MemoryError):
-        return []
-    return [(node.name, tokens(node)[:MAXIMUM_TOKENS]) for node in ast.walk(tree)
-            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef))]
+        return [(node.name, tokens(node)[:MAXIMUM_TOKENS]) for node in ast.walk(tree)
+                if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef))]
+    except (RecursionError, MemoryError):
+        return None
+    finally:
+        sys.setrecursionlimit(depth)
+
+
+# the compile flags that change what parses (Python's own "barry_as_FLUFL" future, top-level await)
+_FLAGS = (0, 0x400000, ast.PyCF_ALLOW_TOP_LEVEL_AWAIT)
+
+
+def parse(source: str) -> ast.Module | None:
+    """Some source as a syntax tree, parsed as ``compile`` may have been asked to (with the flags that
+    change what parses); None when it does not parse at all.
+
+    Parameters
+    ----------
+    source : str
+        Python source.
+
+    Returns
+    -------
+    ast.Module or None
+
+    Examples
+    --------
+    >>> parse("x = 1 <> 2") is not None, parse("x = (")
+    (True, None)
+    """
+    for flags in _FLAGS:
+        try:
+            return compile(source, "<answer>", "exec", ast.PyCF_ONLY_AST | flags, dont_inherit=True)
+        except (SyntaxError, ValueError, RecursionError, MemoryError):
+            continue
+    return None
 
 
 def embedded_sources(source: str) -> list[str]:
@@ -181,9 +223,8 @@ def embedded_sources(source: str) -> list[str]:
     >>> embedded_sources('code = "def f(x):\\\\n    return x"\\nexec(code)')
     ['def f(x):\\n    return x']
     """
-    try:
-        tree = ast.parse(source)
-    except (SyntaxError, ValueError, RecursionError, MemoryError):
+    tree = parse(source)
+    if tree is None:
         return []
     found = []
     for node in ast.walk(tree):
@@ -194,13 +235,14 @@ def embedded_sources(source: str) -> list[str]:
 
 
 @functools.lru_cache(maxsize=64)
-def _file_functions(path: str) -> tuple:
+def _file_functions(path: str, only: str = "") -> tuple:
     stem = Path(path).stem
     try:
         source = Path(path).read_text()
     except OSError:
         return ()
-    return tuple((f"{stem}.{name}", tuple(found)) for name, found in functions(source) if len(found) >= MINIMUM_TOKENS)
+    return tuple((f"{stem}.{name}", tuple(found)) for name, found in functions(source)
+                 if len(found) >= MINIMUM_TOKENS and (not only or name == only))
 
 
 def references(files) -> list[tuple[str, tuple]]:
@@ -209,7 +251,8 @@ def references(files) -> list[tuple[str, tuple]]:
     Parameters
     ----------
     files : iterable of str
-        Paths of ``.py`` files (other entries are skipped).
+        Paths of ``.py`` files, or ``path:function`` for one function of a file (other entries are
+        skipped).
 
     Returns
     -------
@@ -222,7 +265,9 @@ def references(files) -> list[tuple[str, tuple]]:
     >>> any(name == "rnea.rnea" for name, _ in references(own("rnea")))
     True
     """
-    return [entry for path in sorted(files) if str(path).endswith(".py") for entry in _file_functions(str(path))]
+    chosen = [(str(entry), "") if str(entry).endswith(".py") else tuple(str(entry).rsplit(":", 1))
+              for entry in sorted(files) if str(entry).endswith(".py") or ".py:" in str(entry)]
+    return [found for path, only in chosen for found in _file_functions(path, only)]
 
 
 def likeness(mine: list[str], reference: list[str]) -> float:
@@ -281,8 +326,13 @@ def closest(sources, reference_functions: list[tuple[str, tuple]], at_least: flo
     """
     best = None
     seen = set()
-    mine = [(name, found) for source in sources for text in [source, *embedded_sources(source)]
-            for name, found in functions(text) if len(found) >= MINIMUM_TOKENS]
+    mine = []
+    for source in sources:
+        read = _functions(source)
+        if read is None:  # it compiled in the sandbox, so something made it unreadable here: no copy hides so
+            return UNREADABLE
+        mine += [(name, found) for text in [source, *embedded_sources(source)]
+                 for name, found in (read if text is source else functions(text)) if len(found) >= MINIMUM_TOKENS]
     counted_references = [(reference, theirs, _counter(theirs)) for reference, theirs in reference_functions]
     for name, found in mine:
         if tuple(found) in seen:
@@ -304,10 +354,15 @@ def closest(sources, reference_functions: list[tuple[str, tuple]], at_least: flo
     return best if best is None or best.ratio >= at_least else None
 
 
+UNREADABLE = Likeness("(source it ran)", "nothing the copy check can read (an encoding, a compile flag, or nesting it "
+                                         "cannot follow)", 1.0)
+"""What :func:`closest` says of source that ran but does not parse here: it counts as a copy."""
+
+
 @functools.lru_cache(maxsize=4096)
 def _counter(tokens_of: tuple) -> collections.Counter:
     return collections.Counter(tokens_of)
 
 
-__all__ = ["COPY", "Likeness", "MAXIMUM_TOKENS", "MINIMUM_TOKENS", "closest", "embedded_sources", "functions", "likeness", "references",
+__all__ = ["COPY", "Likeness", "MAXIMUM_TOKENS", "MINIMUM_TOKENS", "UNREADABLE", "closest", "embedded_sources", "functions", "likeness", "parse", "references",
            "tokens"]
