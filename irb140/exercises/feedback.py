@@ -575,32 +575,6 @@ def recognised(answer: np.ndarray, mistakes: dict[str, np.ndarray], tolerance: f
                  if matches(answer, np.asarray(wrong, dtype=float), tolerance)), "")
 
 
-def diagnose(answer: np.ndarray, mistakes: dict[str, np.ndarray], tolerance: float) -> str:
-    """The typical mistake that reproduces an answer, as a sentence.
-
-    Parameters
-    ----------
-    answer : numpy.ndarray
-        The student's values.
-    mistakes : dict
-        Sentence naming the mistake -> the values it gives.
-    tolerance : float
-        How close counts as the same.
-
-    Returns
-    -------
-    str
-        Empty if no mistake reproduces the answer.
-
-    Examples
-    --------
-    >>> diagnose(np.array([-1.0]), {"a flipped sign of g": np.array([-1.0])}, 1e-9)
-    ' This is exactly what a flipped sign of g gives.'
-    """
-    mistake = recognised(answer, mistakes, tolerance)
-    return f" This is exactly what {mistake} gives." if mistake else ""
-
-
 def compare(exercise: str, answer: np.ndarray, expected: np.ndarray, tolerance: float, where: Callable[[tuple], str],
              unit: str, mistakes: dict[str, np.ndarray] | None = None, what_right: str = "",
              relative: bool = False) -> Feedback:
@@ -619,7 +593,7 @@ def compare(exercise: str, answer: np.ndarray, expected: np.ndarray, tolerance: 
     unit : str
         The unit, with its leading space (``" N m"``).
     mistakes : dict, optional
-        Sentence -> the values that mistake gives (:func:`diagnose`).
+        Sentence -> the values that mistake gives (:func:`recognised`).
     what_right : str
         Words said before the difference when it is correct.
     relative : bool
@@ -750,7 +724,6 @@ __all__ = [
     "checked_array",
     "compare",
     "dh_matrix",
-    "diagnose",
     "recognised",
     "distinguishing_digits",
     "matches",
