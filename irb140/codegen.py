@@ -30,6 +30,7 @@ import sympy as sp
 from sympy.printing.c import C99CodePrinter
 from sympy.printing.numpy import NumPyPrinter
 
+from .drives import solve_accel
 from .kinematics import check_joint_array, link_constants
 from .native import compile_library, CompilerMissing, load_compiled, load_single, single_call
 from .ring import TrigRing
@@ -530,6 +531,7 @@ static long accel_core(const double *restrict in, const double *restrict drive, 
     for (int i = 0; i < {2 * n}; ++i) state[i] = in[i];
     for (int i = {2 * n}; i < {3 * n}; ++i) state[i] = 0.0;
     long bad = M_single(in, M) + tau_single(state, bias);
+    for (int i = {2 * n}; i < {3 * n}; ++i) bad += !finite_bits(in[i]);  /* tau: read by no program above */
     if (bad) return bad;
     for (int i = 0; i < {n}; ++i) b[i] = in[{2 * n} + i] - bias[i];
     if (drive) {{
@@ -562,6 +564,7 @@ static long accel_core(const double *restrict in, const double *restrict drive, 
         for (int k = i + 1; k < {n}; ++k) s -= M[k * {n} + i] * out[k];
         out[i] = s / M[i * {n} + i];
     }}
+    for (int i = 0; i < {n}; ++i) if (!finite_bits(out[i])) return 1;  /* overflow: the checked route says so */
     return 0;
 }}
 
@@ -713,11 +716,7 @@ class NumericDynamics:
         q, qd, tau = (check_joint_array(a, self.dof, label) for a, label in ((q, "q"), (qd, "qd"), (tau, "tau")))
         if not (q.shape == qd.shape == tau.shape == (self.dof,)):
             raise ValueError(f"q, qd, tau: one state each, shape ({self.dof},); got {q.shape}, {qd.shape}, {tau.shape}")
-        try:
-            return np.linalg.solve(self.M(q), tau - self.Cqd(q, qd) - self.G(q))
-        except np.linalg.LinAlgError:
-            raise ValueError(f"M(q) is not positive definite at q = {q.round(4).tolist()}: no forward dynamics "
-                             "(a massless link needs rotor inertia, irb140.drives)") from None
+        return solve_accel(self.M(q), tau - self.Cqd(q, qd) - self.G(q), q)
 
     def rk4_step(self, q, qd, tau, step: float):
         """One classical Runge-Kutta step of ``step`` seconds from (q, qd) with ``tau`` held over it:

@@ -321,13 +321,56 @@ class DrivenDynamics:
         q, qd, tau = (check_joint_array(a, self.dof, label) for a, label in ((q, "q"), (qd, "qd"), (tau, "tau")))
         if not (q.shape == qd.shape == tau.shape == (self.dof,)):
             raise ValueError(f"q, qd, tau: one state each, shape ({self.dof},); got {q.shape}, {qd.shape}, {tau.shape}")
-        return np.linalg.solve(self.M(q), tau - self.Cqd(q, qd) - self.G(q) - self.F(qd))
+        return solve_accel(self.M(q), tau - self.Cqd(q, qd) - self.G(q) - self.F(qd), q)
 
     def rk4_step(self, q, qd, tau, step: float):
         """One Runge-Kutta step with the drives and the torque held, as
         :meth:`irb140.codegen.NumericDynamics.rk4_step`: the new (q, qd), or None without a compiled one."""
         out = self._compiled("rk4_driven", q, qd, tau, step)
         return None if out is None else (out[:self.dof], out[self.dof:])
+
+
+def solve_accel(mass, rhs, q) -> np.ndarray:
+    """Forward dynamics of one state, qdd = M(q)^-1 (tau - C qd - G [- F]), by NumPy's solve, with a
+    clear error where there is none: M(q) singular, or a right-hand side so large (|tau| near 1e308)
+    that qdd leaves the finite numbers. Every backend's checked route ends here, so each says the same.
+
+    Parameters
+    ----------
+    mass : (n, n) array
+        M(q), with the drives' reflected inertia where there are drives.
+    rhs : (n,) array
+        tau - C(q, qd) qd - G(q) [- F(qd)].
+    q : (n,) array
+        The state, named in the errors.
+
+    Returns
+    -------
+    (n,) array
+
+    Raises
+    ------
+    ValueError
+        Naming M(q) (not positive definite) or tau (an acceleration beyond the finite numbers).
+
+    Examples
+    --------
+    >>> solve_accel(np.diag([2.0, 4.0]), np.array([1.0, 1.0]), np.zeros(2)).tolist()
+    [0.5, 0.25]
+    >>> solve_accel(np.diag([1e-10, 1.0]), np.array([1e308, 0.0]), np.zeros(2))
+    Traceback (most recent call last):
+    ...
+    ValueError: tau: the acceleration it gives at q = [0.0, 0.0] overflows the finite numbers (largest |tau - C qd - G| 1e+308); give torques a drive can exert
+    """
+    try:
+        qdd = np.linalg.solve(mass, rhs)
+    except np.linalg.LinAlgError:
+        raise ValueError(f"M(q) is not positive definite at q = {q.round(4).tolist()}: no forward dynamics "
+                         "(a massless link needs rotor inertia, irb140.drives)") from None
+    if not np.all(np.isfinite(qdd)):
+        raise ValueError(f"tau: the acceleration it gives at q = {q.round(4).tolist()} overflows the finite numbers "
+                         f"(largest |tau - C qd - G| {np.max(np.abs(rhs)):.3g}); give torques a drive can exert")
+    return qdd
 
 
 def with_drives(numeric, drives: DriveTrain) -> DrivenDynamics:
@@ -460,4 +503,4 @@ def friction_columns(drives_scale: float, qd, qdd, tanh=np.tanh) -> Sequence:
 
 
 __all__ = ["DRIVE_NAMES", "Drive", "DriveTrain", "DrivenDynamics", "check_drive_train", "drive_number", "drive_symbols",
-           "drive_train", "friction_columns", "friction_features", "friction_law", "with_drives"]
+           "drive_train", "friction_columns", "friction_features", "friction_law", "solve_accel", "with_drives"]

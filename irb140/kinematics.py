@@ -685,6 +685,9 @@ def check_joint_array(values: Any, dof: int, name: str) -> np.ndarray:
     ...
     ValueError: q: expected shape (2,) or (2, samples), got (3,); one row per joint, samples along the last axis
     """
+    if np.ma.is_masked(values):  # np.asarray would use the masked values as if they were measured
+        raise ValueError(f"{name}: a masked array with masked entries; fill them (values.filled(x)) "
+                         "or pass only the samples you have")
     try:
         raw = np.asarray(values)
         complex_values = np.iscomplexobj(raw)

@@ -1,9 +1,11 @@
 /* A CPython extension that calls one of a model's compiled "name_single" functions on one state.
 
    ctypes costs about 0.5 us per call and 1.5 us per array pointer; this type takes the arrays
-   straight from the arguments (float64, 1-D, C-contiguous, of the expected length), packs them
+   straight from the arguments (exactly numpy.ndarray, native-endian aligned float64, 1-D,
+   C-contiguous, of the expected length), packs them
    on the stack, calls the function through its address and returns a new array, all in C.
-   Anything else (a list, a batch, another dtype, a bad input the C code reports) returns None,
+   Anything else (a list, a batch, a subclass such as a masked array, another dtype or byte order,
+   an unaligned view, a bad input the C code reports) returns None,
    and the Python caller takes its checked route, which says what is wrong.
 
    Built and loaded by irb140.native.single_call_module(), which checks the library's identity
@@ -19,6 +21,7 @@
 extern const char irb140_identity_text[];
 
 #define MAX_INPUTS 8
+#define MAX_PACKED 4096             /* doubles on the stack at most: 8 inputs of 512 */
 
 typedef long (*plain_function)(const double *, double *);
 typedef long (*step_function)(const double *, double, double *);
@@ -45,8 +48,10 @@ static PyObject *single_call(PyObject *callable, PyObject *const *args, size_t n
     for (int k = 0; k < self->inputs; ++k) {
         if (!PyArray_CheckExact(args[k])) Py_RETURN_NONE;
         PyArrayObject *array = (PyArrayObject *)args[k];
-        if (PyArray_TYPE(array) != NPY_DOUBLE || PyArray_NDIM(array) != 1
-            || PyArray_DIM(array, 0) != self->lengths[k] || !PyArray_IS_C_CONTIGUOUS(array)) Py_RETURN_NONE;
+        /* a byte-swapped or unaligned array holds float64 that memcpy would misread */
+        if (PyArray_TYPE(array) != NPY_DOUBLE || !PyArray_ISNOTSWAPPED(array) || !PyArray_ISALIGNED(array)
+            || PyArray_NDIM(array) != 1 || PyArray_DIM(array, 0) != self->lengths[k]
+            || !PyArray_IS_C_CONTIGUOUS(array)) Py_RETURN_NONE;
         memcpy(at, PyArray_DATA(array), (size_t)self->lengths[k] * sizeof(double));
         at += self->lengths[k];
     }
@@ -103,16 +108,18 @@ static PyObject *make(PyObject *module, PyObject *args) {
     self->packed = 0;
     for (Py_ssize_t k = 0; k < inputs; ++k) {
         self->lengths[k] = PyLong_AsSsize_t(PyTuple_GET_ITEM(lengths, k));
-        self->packed += self->lengths[k];
+        if (self->lengths[k] <= 0 || self->lengths[k] > MAX_PACKED) self->packed = MAX_PACKED + 1;
+        else self->packed += self->lengths[k];
     }
     self->scalar = scalar;
     self->out_ndim = (int)ndim;
     for (Py_ssize_t k = 0; k < ndim; ++k) self->out_dims[k] = PyLong_AsSsize_t(PyTuple_GET_ITEM(shape, k));
     Py_INCREF(owner);
     self->owner = owner;
-    if (PyErr_Occurred() || self->packed <= 0) {
+    if (PyErr_Occurred() || self->packed <= 0 || self->packed > MAX_PACKED) {
         Py_DECREF(self);
-        if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "make: input lengths must be positive");
+        if (!PyErr_Occurred())
+            PyErr_SetString(PyExc_ValueError, "make: input lengths must be positive, 4096 doubles in all at most");
         return NULL;
     }
     return (PyObject *)self;

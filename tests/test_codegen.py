@@ -130,3 +130,101 @@ def test_numeric_functions_evaluate_the_models_own_expressions(irb140_models, rn
     doubled = replace(model, Cqd=model.Cqd * 2, G=model.G * 2)
     np.testing.assert_allclose(doubled.numeric().Cqd(q, qd), 2 * model.numeric().Cqd(q, qd), rtol=1e-12)
     np.testing.assert_allclose(doubled.numeric("c").G(q), 2 * model.numeric().G(q), rtol=1e-12, atol=1e-12)
+
+
+def _array_kinds(a):
+    """(label, the values of ``a`` as that kind of array NumPy can make, whether it must be refused)."""
+    unaligned = np.frombuffer(bytearray(a.nbytes + 1), dtype=np.float64, offset=1, count=a.size)
+    unaligned[:] = a
+    read_only = a.copy()
+    read_only.flags.writeable = False
+
+    class Subclass(np.ndarray):
+        pass
+
+    class ArrayLike:
+        def __array__(self, dtype=None, copy=None):
+            return a.copy()
+
+    return [("native", a.copy(), False), ("big-endian", a.astype(">f8"), False),
+            ("byte-swapped view", a.byteswap().view(a.dtype.newbyteorder()), False),
+            ("unaligned", unaligned, False), ("strided", np.repeat(a, 2)[::2], False),
+            ("reversed", a[::-1].copy()[::-1], False), ("read-only", read_only, False),
+            ("subclass", a.copy().view(Subclass), False), ("unmasked masked array", np.ma.masked_array(a), False),
+            ("__array__ object", ArrayLike(), False), ("float32", a.astype(np.float32), False),
+            ("integers", np.round(a).astype(np.int64), False), ("list", a.tolist(), False),
+            ("masked entry", np.ma.masked_array(a, mask=np.arange(a.size) == 2), True),
+            ("0-d", np.array(a[0]), True), ("matrix", np.asmatrix(a), True)]
+
+
+def _reference_value(a):
+    """What a kind of array means: its values as native float64 (the refusals aside)."""
+    return np.asarray(a, dtype=np.float64).reshape(-1) if np.ndim(a) else a
+
+
+@pytest.mark.filterwarnings("ignore:the matrix subclass:PendingDeprecationWarning")
+def test_every_one_state_call_reads_each_kind_of_numpy_array_as_the_numpy_backend_does(irb140_models, rng):
+    """Byte order, alignment, strides, subclasses, masks, 0-d, read-only and __array__ objects: each
+    one-state call of the C backend (its extension, its ctypes route and its checked route) gives
+    the NumPy backend's answer or the same refusal, never a misread number (a big-endian array once
+    gave tau off by 5e234)."""
+    from irb140.drives import drive_train, with_drives
+    model = irb140_models["datasheet"]
+    compiled, reference = model.numeric(backend="c"), model.numeric()
+    drives = drive_train(6, viscous=0.5, coulomb=1.0, gear_ratio=50.0, rotor_inertia=1e-4)
+    driven_c, driven_numpy = with_drives(compiled, drives), with_drives(reference, drives)
+    q, qd, qdd = rng.uniform(-2.0, 2.0, (3, 6))
+    tau = reference.tau(q, qd, qdd)
+    h = 1e-3
+
+    def rk4(accel, q0, qd0, torque):  # the classical step from the NumPy backend's forward dynamics
+        k1q, k1v = qd0, accel(q0, qd0, torque)
+        k2q, k2v = qd0 + h / 2 * k1v, accel(q0 + h / 2 * k1q, qd0 + h / 2 * k1v, torque)
+        k3q, k3v = qd0 + h / 2 * k2v, accel(q0 + h / 2 * k2q, qd0 + h / 2 * k2v, torque)
+        k4q, k4v = qd0 + h * k3v, accel(q0 + h * k3q, qd0 + h * k3v, torque)
+        return (q0 + h / 6 * (k1q + 2 * k2q + 2 * k3q + k4q), qd0 + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v))
+
+    calls = {"tau": (3, lambda f, *x: f.tau(*x)), "M": (1, lambda f, *x: f.M(*x)), "G": (1, lambda f, *x: f.G(*x)),
+             "Cqd": (2, lambda f, *x: f.Cqd(*x)), "accel": (3, lambda f, *x: f.accel(*x)),
+             "driven accel": (3, None)}
+    for label, _, refused in _array_kinds(q):
+        for name, (count, call) in calls.items():
+            values = (q, qd, tau if "accel" in name else qdd)[:count]
+            # the kind under test in each argument place in turn, the others plain
+            for place in range(count):
+                args = list(values)
+                args[place] = next(kind for kind_label, kind, _ in _array_kinds(values[place]) if kind_label == label)
+                fast, slow = (driven_c, driven_numpy) if name == "driven accel" else (compiled, reference)
+                caller = (lambda f, *x: f.accel(*x)) if call is None else call
+                if refused:
+                    with pytest.raises(ValueError):
+                        caller(fast, *args)
+                    with pytest.raises(ValueError):
+                        caller(slow, *args)
+                    continue
+                want = caller(slow, *[_reference_value(a) for a in args])
+                got = caller(fast, *args)
+                assert type(got) is np.ndarray and got.dtype == np.float64, (label, name, place)
+                np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-10, err_msg=f"{label}: {name}, argument {place}")
+        if not refused:  # one Runge-Kutta step, with and without the drives, the kind in every argument
+            args = [next(kind for kind_label, kind, _ in _array_kinds(v) if kind_label == label) for v in (q, qd, tau)]
+            for fast, slow in ((compiled, reference), (driven_c, driven_numpy)):
+                step = fast.rk4_step(*args, h)
+                want = rk4(slow.accel, *[_reference_value(a) for a in args])
+                if step is not None:  # None: no compiled step for this input, the simulator's NumPy route takes it
+                    np.testing.assert_allclose(step[0], want[0], rtol=1e-10, atol=1e-12, err_msg=label)
+                    np.testing.assert_allclose(step[1], want[1], rtol=1e-10, atol=1e-10, err_msg=label)
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf, 1e308])
+def test_forward_dynamics_refuses_a_torque_beyond_the_finite_numbers_on_every_backend(irb140_models, bad):
+    """accel and the driven accel said NaN on the C backend where NumPy refused: one behaviour now."""
+    from irb140.drives import drive_train, with_drives
+    model = irb140_models["datasheet"]
+    tau = np.full(6, bad)
+    message = "tau: contains NaN or infinity" if not np.isfinite(bad) else "tau: the acceleration it gives"
+    for numeric in (model.numeric(backend="c"), model.numeric()):
+        for dynamics in (numeric, with_drives(numeric, drive_train(6, viscous=0.1))):
+            with pytest.raises(ValueError, match=message):
+                dynamics.accel(np.zeros(6), np.zeros(6), tau)
+            assert dynamics.rk4_step(np.zeros(6), np.zeros(6), tau, 1e-3) is None  # the checked route says why
