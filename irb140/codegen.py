@@ -31,6 +31,7 @@ from sympy.printing.c import C99CodePrinter
 from sympy.printing.numpy import NumPyPrinter
 
 from .drives import solve_accel
+from .horner import TermProgram, horner_program
 from .kinematics import check_joint_array, link_constants
 from .native import compile_library, CompilerMissing, load_compiled, load_single, single_call
 from .ring import TrigRing
@@ -227,13 +228,14 @@ def expression_program(expressions: Sequence[sp.Expr], q: Sequence[sp.Symbol], i
     return _optimise(inputs, [], rewritten, trig)
 
 
-def polynomial_program(trig: TrigRing, polynomials: Sequence, inputs=("q",)) -> Program:
-    """Straight-line code from canonical ring elements directly.
+def polynomial_program(trig: TrigRing, polynomials: Sequence, inputs=("q",)) -> TermProgram:
+    """Straight-line code from canonical ring elements directly, without SymPy.
 
-    The ring's generators s_i, c_i are the program's trigonometric symbols, so no cos/sin
-    expressions are built only to be rewritten back, and each entry is grouped by its monomials
-    in the rates before CSE (:func:`_grouped_by_rates`): the same function as
-    :func:`expression_program`'s of the same entries, in fewer operations.
+    The ring's generators s_i, c_i are the program's trigonometric names, the rates qd_i, qdd_i
+    (and a prismatic joint's q_i) its inputs; each entry is factored by the greedy multivariate
+    Horner scheme of :mod:`irb140.horner`, sub-polynomials shared between entries named once:
+    the numerical phase of Algorithm 1, generated in a fraction of the time SymPy's CSE took, in
+    fewer operations.
 
     Parameters
     ----------
@@ -246,7 +248,7 @@ def polynomial_program(trig: TrigRing, polynomials: Sequence, inputs=("q",)) -> 
 
     Returns
     -------
-    Program
+    TermProgram
 
     Examples
     --------
@@ -259,26 +261,11 @@ def polynomial_program(trig: TrigRing, polynomials: Sequence, inputs=("q",)) -> 
     if trig.parameters:
         raise ValueError(f"code generation: parameters {[str(p) for p in trig.parameters][:5]} are symbols; "
                          "substitute numbers first (DynamicsModel.subs)")
-    pairs = _trig_symbols(trig.n)
-    q, qd, qdd = trig.symbols
-    generators = [s for _, s in pairs] + [c for c, _ in pairs] + list(qd) + list(qdd) + [q[i] for i in trig.prismatic]
-    return _optimise(inputs, [], [_grouped_by_rates(trig, poly, generators) for poly in polynomials], pairs)
-
-
-def _grouped_by_rates(trig: TrigRing, poly, generators: Sequence[sp.Symbol]) -> sp.Expr:
-    """A ring element as the sum, over its monomials in the rates (qd_j qd_k, qdd_j), of that
-    monomial times its polynomial in the c_i, s_i: the same function as the expanded sum, with the
-    rates multiplied once per monomial instead of once per term (C qd of the IRB 140: 2,365
-    operations after CSE instead of 3,685)."""
-    trig_count = 2 * trig.n
-    groups: dict = {}
-    for exponents, coefficient in trig.terms(poly):
-        rates = tuple(exponents[trig_count:])
-        term = sp.Mul(sp.Rational(coefficient.numerator, coefficient.denominator),
-                      *[x if e == 1 else x**e for x, e in zip(generators[:trig_count], exponents[:trig_count]) if e])
-        groups.setdefault(rates, []).append(term)
-    return sp.Add(*[sp.Mul(*[x if e == 1 else x**e for x, e in zip(generators[trig_count:], rates) if e]) * sp.Add(*terms)
-                    for rates, terms in groups.items()])
+    n = trig.n
+    names = ([f"s{i + 1}" for i in range(n)] + [f"c{i + 1}" for i in range(n)] + [f"qd{i + 1}" for i in range(n)]
+             + [f"qdd{i + 1}" for i in range(n)] + [f"q{i + 1}" for i in trig.prismatic])
+    pairs = tuple((f"c{i + 1}", f"s{i + 1}") for i in range(n))
+    return horner_program([dict(trig.terms(poly)) for poly in polynomials], names, tuple(inputs), pairs)
 
 
 def check_symbols(program: Program, n: int):
@@ -325,7 +312,7 @@ def check_symbols(program: Program, n: int):
                          f"{', '.join(program.inputs)} for {n} joints; refusing to generate code from them")
 
 
-def numpy_source(name: str, program: Program, n: int, shape: tuple[int, ...]) -> str:
+def numpy_source(name: str, program: Program | TermProgram, n: int, shape: tuple[int, ...]) -> str:
     """Python source of a function ``name(*inputs)`` returning an array of ``shape + batch``.
 
     Parameters
@@ -356,6 +343,8 @@ def numpy_source(name: str, program: Program, n: int, shape: tuple[int, ...]) ->
         return out
     <BLANKLINE>
     """
+    if isinstance(program, TermProgram):
+        return _numpy_text(name, program, n, shape)
     check_symbols(program, n)
     printer = NumPyPrinter({"fully_qualified_modules": True})
     lines = [f"def {name}({', '.join(program.inputs)}):"]
@@ -375,6 +364,59 @@ def numpy_source(name: str, program: Program, n: int, shape: tuple[int, ...]) ->
         lines.append(f"    out[{', '.join(map(str, position))}] = {printer.doprint(expr)}")
     lines.append("    return out")
     return "\n".join(lines) + "\n"
+
+
+def _numpy_text(name: str, program: TermProgram, n: int, shape: tuple[int, ...]) -> str:
+    """:func:`numpy_source` of a :class:`~irb140.horner.TermProgram`, whose text is already Python."""
+    lines = [f"def {name}({', '.join(program.inputs)}):"]
+    for argument in program.inputs:
+        lines.append(f"    {', '.join(f'{argument}{i + 1}' for i in range(n))}, = {argument}")
+    for i, (c, s) in enumerate(program.trig):
+        lines += [f"    {c} = numpy.cos(q{i + 1})"] * (c in program.used)
+        lines += [f"    {s} = numpy.sin(q{i + 1})"] * (s in program.used)
+    definitions, outputs = _inlined(program)
+    lines += [f"    {symbol} = {text}" for symbol, text in definitions]
+    lines.append(f"    out = numpy.empty({shape!r} + numpy.shape(q1))")
+    for position, text in zip(np.ndindex(*shape), outputs):
+        lines.append(f"    out[{', '.join(map(str, position))}] = {text}")
+    lines.append("    return out")
+    return "\n".join(lines) + "\n"
+
+
+_NAME = re.compile(r"\bx\d+\b")
+INLINE_DEPTH = 24  # parentheses at most: Python's parser refuses about 200
+
+
+def _inlined(program: TermProgram) -> tuple[list, list]:
+    """A term program's definitions and outputs with each name used once written into its one
+    user: NumPy keeps a whole array per name, and thousands of them outgrow the CPU cache
+    (C qd of the IRB 140 ran at 0.35 M samples/s so, 0.6 M with the single uses inlined)."""
+    uses: dict = {}
+    for text in [text for _, text in program.definitions] + list(program.outputs):
+        for used in _NAME.findall(text):
+            uses[used] = uses.get(used, 0) + 1
+    pending: dict = {}  # name -> (its text, its depth of parentheses): written into its user
+    kept = []
+
+    def expanded(text: str) -> tuple[str, int]:
+        depth = 0
+
+        def inline(match):
+            nonlocal depth
+            if match.group() not in pending:
+                return match.group()
+            inner, inner_depth = pending.pop(match.group())
+            depth = max(depth, inner_depth + 1)
+            return f"({inner})"
+        return _NAME.sub(inline, text), depth
+
+    for symbol, text in program.definitions:
+        text, depth = expanded(text)
+        if uses.get(symbol) == 1 and symbol not in program.outputs and depth < INLINE_DEPTH:
+            pending[symbol] = (text, depth)
+        else:
+            kept.append((symbol, text))
+    return kept, [expanded(text)[0] for text in program.outputs]
 
 
 def compile_source(source: str, name: str) -> Callable:
@@ -422,7 +464,7 @@ static inline int finite_bits(double x) {
 """
 
 
-def c_source(name: str, program: Program, n: int, shape: tuple[int, ...]) -> str:
+def c_source(name: str, program: Program | TermProgram, n: int, shape: tuple[int, ...]) -> str:
     """C source of ``long name(const double *q, ..., double *out, long count)`` for a program.
 
     Arrays are (joint, sample) in C order: element (j, k) of a batch of ``count`` samples is at
@@ -456,10 +498,12 @@ def c_source(name: str, program: Program, n: int, shape: tuple[int, ...]) -> str
     >>> source.splitlines()[0]
     'long f(const double *restrict q, double *restrict out, long count) {'
     """
-    check_symbols(program, n)
+    term_program = isinstance(program, TermProgram)
+    if not term_program:
+        check_symbols(program, n)
     printer = C99CodePrinter()
     arguments = ", ".join(f"const double *restrict {a}" for a in program.inputs)
-    used = program.used_symbols
+    used = program.used if term_program else program.used_symbols
     trig = [(i, str(symbol), function) for i, (c, s) in enumerate(program.trig)
             for symbol, function in ((c, "cos"), (s, "sin")) if symbol in used]
     finite = " && ".join(f"finite_bits({argument}[{i} * count + k])" for argument in program.inputs for i in range(n))
@@ -482,10 +526,13 @@ def c_source(name: str, program: Program, n: int, shape: tuple[int, ...]) -> str
             if f"{argument}{i + 1}" in used_names:
                 lines.append(f"            const double {argument}{i + 1} = {argument}[{i} * count + k];")
     lines += [f"            const double {symbol} = {symbol}_[b];" for _, symbol, _ in trig]
+    def printed(expr) -> str:  # a term program's text is already C
+        return expr if term_program else printer.doprint(sp.sympify(expr).evalf(17))
+
     for symbol, expr in program.definitions:
-        lines.append(f"            const double {symbol} = {printer.doprint(sp.sympify(expr).evalf(17))};")
+        lines.append(f"            const double {symbol} = {printed(expr)};")
     for index, expr in enumerate(program.outputs):
-        lines.append(f"            out[{index} * count + k] = {printer.doprint(sp.sympify(expr).evalf(17))};")
+        lines.append(f"            out[{index} * count + k] = {printed(expr)};")
     lines += ["        }", "    }", "    return bad;", "}", ""]
     pointers = ", ".join(f"in + {k * n}" for k in range(len(program.inputs)))
     lines += [f"long {name}_single(const double *restrict in, double *restrict out) {{",
@@ -777,12 +824,12 @@ def model_programs(model) -> dict:
 # the generator's code as this process loaded it: a file edited on disk while a kernel runs must not
 # give the old code's library the new code's name (read once, at import)
 _GENERATOR_DIGEST = hashlib.sha256(b"".join(path.read_bytes() for path in (
-    Path(__file__), Path(__file__).with_name("native.py")))).hexdigest()
+    Path(__file__), Path(__file__).with_name("native.py"), Path(__file__).with_name("horner.py")))).hexdigest()
 
 
 def model_fingerprint(model) -> str:
     """What a model's compiled library is, without generating it: a hash of the generator's own
-    code (this module and :mod:`irb140.native`), the robot (every parameter), the level and the
+    code (this module, :mod:`irb140.horner` and :mod:`irb140.native`), the robot (every parameter), the level and the
     model's terms (or expressions). Two models with one fingerprint give the same C source."""
     digest = hashlib.sha256()
     digest.update(_GENERATOR_DIGEST.encode())

@@ -228,3 +228,29 @@ def test_forward_dynamics_refuses_a_torque_beyond_the_finite_numbers_on_every_ba
             with pytest.raises(ValueError, match=message):
                 dynamics.accel(np.zeros(6), np.zeros(6), tau)
             assert dynamics.rk4_step(np.zeros(6), np.zeros(6), tau, 1e-3) is None  # the checked route says why
+
+
+@pytest.mark.parametrize("which", ["random 4", "random 5 modified", "stanford (prismatic)"])
+def test_horner_programs_equal_their_terms_summed_one_by_one(which, rng):
+    """The factored program of each entry (M, C qd, G) is the same polynomial as its canonical
+    terms summed one by one, in far fewer operations than the terms written out."""
+    from fractions import Fraction
+    from irb140.arms import random_chain
+    from irb140.codegen import compile_source, numpy_source, polynomial_program
+    from irb140.derivation import derive
+    from test_prismatic import stanford
+    robot = {"random 4": lambda: random_chain(4, seed=3), "random 5 modified": lambda: random_chain(5, seed=8, convention="modified"),
+             "stanford (prismatic)": stanford}[which]()
+    model = derive(robot, count_ops=False)
+    trig, n = model.robot.ring(), model.dof
+    entries = sorted(model.polynomials, key=str)
+    program = polynomial_program(trig, [model.polynomials[key] for key in entries], inputs=("q", "qd", "qdd"))
+    function = compile_source(numpy_source("f", program, n, (len(entries),)), "f")
+    q, qd, qdd = rng.uniform(-1.5, 1.5, (3, n))
+    generators = np.concatenate([np.sin(q), np.cos(q), qd, qdd, q[list(trig.prismatic)]])
+    summed = [sum(float(c) * np.prod(generators ** np.array(e)) for e, c in trig.terms(model.polynomials[key]))
+              for key in entries]
+    np.testing.assert_allclose(function(q, qd, qdd), summed, rtol=1e-11, atol=1e-11)
+    written_out = sum(sum(e) + 1 for key in entries for e, c in trig.terms(model.polynomials[key]))
+    assert program.operation_count < written_out / 2
+    assert all(isinstance(c, Fraction) for key in entries for _, c in trig.terms(model.polynomials[key]))

@@ -1,0 +1,198 @@
+"""Straight-line code from a canonical model's terms, without SymPy: multivariate Horner factoring
+with shared sub-polynomials.
+
+A canonical entry of M, C qd or G is a sum of rational multiples of monomials in the generators
+s_i, c_i, qd_i, qdd_i (lesson 03). Evaluated as written it costs a multiplication per factor of
+every term. Factoring out the generator that occurs in the most terms, p = v * p_v + p_rest,
+and doing so again inside each part (a greedy multivariate Horner scheme), costs one
+multiplication per factoring instead; a part that occurs again, in the same entry or another
+(M's entries share much), is named once and reused. For the IRB 140 this gives 2,659 operations
+for M, C qd and G together where SymPy's common-subexpression elimination on the same terms gave
+2,976, and for a 7-joint Panda 18,001 where it gave 37,866, in about a tenth of a second and two
+seconds instead of 1 s and 37 s: code generation was the cost of a first numeric function, not
+the derivation (issue 32).
+
+The program is text in the common subset of Python and C (names, float literals, ``*``, ``+`` and
+unary ``-``) built only from numbers and exponents, so no name from elsewhere can reach it.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Iterable, Sequence
+
+SUM_CHUNK = 64  # terms per named partial sum: a long sum on one line is too deep for Python's compiler
+
+
+@dataclass(frozen=True)
+class TermProgram:
+    """Straight-line code: ``definitions`` (name, expression text) in order, then ``outputs``.
+
+    Parameters
+    ----------
+    inputs : tuple of str
+        The argument names (``"q"``, ``"qd"``, ...), each a vector of joint values.
+    definitions : tuple of (str, str)
+        Each name defined once, from inputs, trigonometric names and earlier definitions.
+    outputs : tuple of str
+        The results: a name or a number.
+    trig : tuple of (str, str)
+        The names (c_i, s_i) standing for joint i's cosine and sine.
+    used : frozenset of str
+        The input and trigonometric names the program reads.
+    arithmetic : int
+        Multiplications, additions and negations in the definitions.
+
+    Examples
+    --------
+    >>> program = horner_program([{(1, 1): Fraction(1), (1, 0): Fraction(2)}], ["s1", "c1"], ("q",),
+    ...                          (("c1", "s1"),))
+    >>> program.definitions
+    (('x0', '2.0 + c1'), ('x1', 's1*x0'))
+    >>> program.operation_count  # two, and one sine and one cosine
+    4
+    """
+
+    inputs: tuple[str, ...]
+    definitions: tuple[tuple[str, str], ...]
+    outputs: tuple[str, ...]
+    trig: tuple[tuple[str, str], ...]
+    used: frozenset
+    arithmetic: int
+
+    @property
+    def operation_count(self) -> int:
+        """Operations, one per cosine or sine of a joint angle included (as ``Program`` counts them)."""
+        return self.arithmetic + sum(1 for pair in self.trig for name in pair if name in self.used)
+
+
+def horner_program(polynomials: Sequence[dict], names: Sequence[str], inputs: tuple[str, ...],
+                   trig: tuple[tuple[str, str], ...]) -> TermProgram:
+    """A :class:`TermProgram` for polynomials given as {exponents: Fraction} over the generators ``names``.
+
+    Parameters
+    ----------
+    polynomials : sequence of dict
+        One per output: exponent tuple (one per generator) -> rational coefficient.
+    names : sequence of str
+        The variable each generator is in the program (``s1``, ``c1``, ``qd1``, ``q3`` ...).
+    inputs : tuple of str
+        The program's arguments.
+    trig : tuple of (str, str)
+        The (cosine, sine) names of each joint.
+
+    Returns
+    -------
+    TermProgram
+
+    Raises
+    ------
+    ValueError
+        For a coefficient beyond the range of a double.
+
+    Examples
+    --------
+    The same sub-polynomial in two outputs is computed once:
+
+    >>> program = horner_program([{(1, 1): Fraction(1, 2)}, {(1, 1): Fraction(1, 2)}], ["s1", "c1"], ("q",),
+    ...                          (("c1", "s1"),))
+    >>> program.outputs
+    ('x1', 'x1')
+    """
+    emitter = _Emitter(list(names))
+    outputs = tuple(emitter.polynomial(dict(p)) if p else "0.0" for p in polynomials)
+    return TermProgram(inputs, tuple(emitter.definitions), outputs, trig, frozenset(emitter.used), emitter.operations)
+
+
+class _Emitter:
+    """Builds the definitions; remembers every sub-polynomial and monomial it has named."""
+
+    def __init__(self, names: list[str]):
+        self.names = names
+        self.definitions: list[tuple[str, str]] = []
+        self.named: dict = {}
+        self.used: set[str] = set()
+        self.operations = 0
+
+    def define(self, text: str, operations: int) -> str:
+        if text in self.named:
+            return self.named[text]
+        name = f"x{len(self.definitions)}"
+        self.definitions.append((name, text))
+        self.named[text] = name
+        self.operations += operations
+        return name
+
+    def polynomial(self, terms: dict) -> str:
+        key = frozenset(terms.items())
+        if key not in self.named:
+            self.named[key] = self._factored(terms)
+        return self.named[key]
+
+    def _factored(self, terms: dict) -> str:
+        if len(terms) == 1:
+            ((exponents, coefficient),) = terms.items()
+            return self.term(exponents, coefficient)
+        counts = Counter(i for exponents in terms for i, power in enumerate(exponents) if power)
+        # the generator in the most terms (the lowest index among equals, so that the text is reproducible)
+        variable, occurrences = max(counts.items(), key=lambda item: (item[1], -item[0]), default=(None, 0))
+        if occurrences <= 1:  # no generator shared: a plain sum, in named chunks
+            return self.sum([self.term(e, c) for e, c in sorted(terms.items())])
+        inner, rest = {}, {}
+        for exponents, coefficient in terms.items():
+            if exponents[variable]:
+                lowered = list(exponents)
+                lowered[variable] -= 1
+                inner[tuple(lowered)] = coefficient
+            else:
+                rest[exponents] = coefficient
+        self.used.add(self.names[variable])
+        product = f"{self.names[variable]}*{self.polynomial(inner)}"
+        if not rest:
+            return self.define(product, 1)
+        return self.define(f"{product} + {self.polynomial(rest)}", 2)
+
+    def sum(self, parts: list[str]) -> str:
+        while len(parts) > SUM_CHUNK:
+            parts = [self.define(" + ".join(parts[k:k + SUM_CHUNK]), len(parts[k:k + SUM_CHUNK]) - 1)
+                     for k in range(0, len(parts), SUM_CHUNK)]
+        return parts[0] if len(parts) == 1 else self.define(" + ".join(parts), len(parts) - 1)
+
+    def term(self, exponents: Iterable[int], coefficient: Fraction) -> str:
+        exponents = tuple(exponents)
+        value = _literal(coefficient)
+        if not any(exponents):
+            return value
+        monomial = self.monomial(exponents)
+        if coefficient == 1:
+            return monomial
+        if coefficient == -1:
+            return self.define(f"-{monomial}", 1)
+        return self.define(f"{value}*{monomial}", 1)
+
+    def monomial(self, exponents: tuple[int, ...]) -> str:
+        key = ("monomial", exponents)
+        if key not in self.named:
+            last = max(i for i, power in enumerate(exponents) if power)
+            self.used.add(self.names[last])
+            if sum(exponents) == 1:
+                self.named[key] = self.names[last]
+            else:
+                lowered = list(exponents)
+                lowered[last] -= 1
+                self.named[key] = self.define(f"{self.monomial(tuple(lowered))}*{self.names[last]}", 1)
+        return self.named[key]
+
+
+def _literal(coefficient: Fraction) -> str:
+    """The nearest double as text both Python and C read back exactly."""
+    try:
+        value = float(coefficient)
+    except OverflowError:
+        raise ValueError(f"code generation: the coefficient {coefficient} is beyond the range of a double") from None
+    return repr(value)
+
+
+__all__ = ["horner_program", "TermProgram"]
