@@ -3,30 +3,37 @@
 
 from __future__ import annotations
 
-import argparse
-import math
-import os
 import sys
-import tempfile
-import time
-from pathlib import Path
 
-from . import __version__
-from .arms import arte, datasheet, gazebo_irb140, panda, paper, rtb_irb140
-from .cache import load_or_derive, save_model
-from .derivation import DerivationTooLong, derive
-from .files import write_json
-from .plots import paper_figures
-from .progress import progress_bar
-from .simulate import inverse_dynamics
-from .study.bench import bench_all, bench_derive, bench_numeric, bench_parallel, STAGES
-from .study.report import measured_markdown, ReportError
-from .tasks import LEVELS
-from .trajectory import demo_trajectory
-from .urdf import robot_from_urdf, to_urdf, UrdfError
-from .verify import check_model
-from .meshcat_server import ViewerError
-from .viz import has_datasheet_geometry, silhouette_parts, Viewer
+INTERRUPTED = 130  # the shell's code for a command ended by Ctrl-C (128 + SIGINT)
+
+try:  # loading the package takes a second or two: a Ctrl-C then ends as one during a command does
+    import argparse
+    import math
+    import os
+    import tempfile
+    import time
+    from pathlib import Path
+
+    from . import __version__
+    from .arms import arte, datasheet, gazebo_irb140, panda, paper, rtb_irb140
+    from .cache import load_or_derive, save_model
+    from .derivation import DerivationTooLong, derive
+    from .files import write_json
+    from .plots import paper_figures
+    from .progress import progress_bar
+    from .simulate import inverse_dynamics
+    from .study.bench import bench_all, bench_derive, bench_numeric, bench_parallel, STAGES
+    from .study.report import measured_markdown, ReportError
+    from .tasks import LEVELS
+    from .trajectory import demo_trajectory
+    from .urdf import robot_from_urdf, to_urdf, UrdfError
+    from .verify import check_model
+    from .meshcat_server import ViewerError
+    from .viz import has_datasheet_geometry, silhouette_parts, Viewer
+except KeyboardInterrupt:
+    print("interrupted", file=sys.stderr)
+    sys.exit(INTERRUPTED)
 
 MODELS = {"paper": paper, "datasheet": datasheet}  # the demo's two IRB 140 models
 # every parameter set `derive --model` accepts: the IRB 140 models, the published sets, the Panda
@@ -295,6 +302,16 @@ def command_bench(args) -> int:
 
 
 def main(argv=None) -> int:
+    """Run one command; a Ctrl-C at any point (the options parsed or not) prints "interrupted" and
+    returns 130, with no traceback."""
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return INTERRUPTED
+
+
+def _main(argv) -> int:
     prog = "irb140" if os.path.basename(sys.argv[0]) == "irb140" else "python -m irb140"  # the console script, or -m
     parser = OneLineParser(prog=prog, description=__doc__, formatter_class=HelpWithDefaults)
     parser.add_argument("--version", action="version", version=__version__)
@@ -351,9 +368,6 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.run(args)
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return 130
     except (UsageError, DerivationTooLong, ReportError, UrdfError, OSError) as error:  # what the user can fix: one line
         print(f"{prog} {args.command}: error: {error}", file=sys.stderr)
         return 2

@@ -32,6 +32,7 @@ Simplification levels:
 from __future__ import annotations
 
 import contextlib
+import math
 import time
 import warnings
 
@@ -92,7 +93,7 @@ def estimated_seconds(robot: Robot, simplify: str) -> float:
     Returns
     -------
     float
-        Seconds.
+        Seconds; infinity where the law passes any double (about 600 joints and more).
 
     Raises
     ------
@@ -114,7 +115,10 @@ def estimated_seconds(robot: Robot, simplify: str) -> float:
         terms = derive(robot, "canonical", count_ops=False).sizes["terms"]
         return canonical + SECONDS_PER_TERM[simplify] * terms
     factor, base = GROWTH_LAWS[simplify]
-    return factor * base ** robot.dof
+    try:
+        return factor * base ** robot.dof
+    except OverflowError:  # beyond any double (3.3^600): longer than anything can run
+        return math.inf
 
 
 def _check_derivable(robot: Robot, simplify: str):
@@ -133,6 +137,10 @@ def _check_derivable(robot: Robot, simplify: str):
 
 
 def _human(seconds: float) -> str:
+    if seconds == math.inf:
+        return "more years than a double counts"
+    if seconds > 1000 * 365.25 * 86400:
+        return f"{seconds / (365.25 * 86400):.1e} years"
     if seconds < 120:
         return f"{seconds:.0f} s"
     if seconds < 7200:

@@ -21,18 +21,25 @@ each DH angle becomes the rotation ``2 atan(t)``, t rational, nearest it (within
 its cosine and sine are rational, so the canonical form holds it exactly), each length the
 rational of its double, checked to rebuild every joint frame to ``REBUILD_TOLERANCE``: the model
 is then exact for a robot within double precision of the file's. A floating or planar joint, a
-mimic joint or a closed loop is refused with an error that names the joint.
+mimic joint, a closed loop or a cycle of joints is refused with an error that names the joints.
 
 **Untrusted input.** The XML is parsed by ``defusedxml`` (no entity expansion, no external
-entities or DTDs: a "billion laughs" file is refused, not expanded), the file must be under
-``MAX_BYTES`` and hold at most ``MAX_ELEMENTS`` links and joints, and every number goes through
-:func:`irb140.robot.exact` (text never reaches ``sympify``). No other file is read.
+entities or DTDs: a "billion laughs" file is refused, not expanded) in the encoding its XML
+declaration names (UTF-8 by default; a file not valid in it is refused), the file must be under
+``MAX_BYTES`` and hold at most ``MAX_ELEMENTS`` links and joints, and every number is read as
+urdfdom (Pinocchio's and ROS's parser) reads it, a C decimal with an optional exponent in ASCII
+digits, then exactly by :func:`irb140.robot.exact` (text never reaches ``sympify``): ``pi``,
+``1/2``, other digits or a no-break space are refused with the field named, not read as numbers
+urdfdom would not see. Lengths beyond ``MAX_LENGTH`` (10^6 m), limits with lower > upper or a
+negative velocity or effort, two joints of one name and joint axes shorter than ``MIN_AXIS`` are
+refused too. A mesh file is read only from inside the folders named (:func:`urdf_visual_parts`).
 
-**Out.** :func:`to_urdf` writes a robot as one URDF link per DH frame and one joint per DH row:
-the row's fixed part as the joint's ``origin``, the axis ``0 0 1``, the centre of mass and inertia
-as the link's ``inertial``, the robot's ranges, speeds and torques as ``limit`` (a torque it
-does not state as ``UNRATED_EFFORT``, marked as no rating) and a drive train's friction as
-``dynamics``. Reading it back gives the same dynamics.
+**Out.** :func:`to_urdf` (:mod:`irb140.urdf_writer`, re-exported here) writes a robot as one URDF
+link per DH frame and one joint per DH row: the row's fixed part as the joint's ``origin``, the
+axis ``0 0 1``, the centre of mass and inertia as the link's ``inertial``, the robot's ranges,
+speeds and torques as ``limit`` (a torque it does not state as ``UNRATED_EFFORT``, marked as no
+rating) and a drive train's friction as ``dynamics``, built with ElementTree from names and
+numbers it checks first. Reading it back gives the same dynamics.
 
 **Plausibility.** :func:`robot_from_urdf` warns (:class:`irb140.plausibility.ImplausibleInertiaWarning`)
 about a link whose radius of gyration exceeds the reach of its own meshes and shapes, which no
@@ -44,21 +51,18 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import warnings
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
 from typing import Any, Sequence
-from xml.sax.saxutils import escape
 
 import numpy as np
 import sympy as sp
 from defusedxml import ElementTree
 from defusedxml.common import DefusedXmlException
 
-from . import __version__
-from .drives import check_drive_train
-from .files import atomic_open
 from .plausibility import (
     MESH_TOLERANCE,
     Drawing,
@@ -70,27 +74,17 @@ from .plausibility import (
     shape_reach,
     stl_vertices,
 )
-from .robot import angle_cos_sin, canonical_angle, exact, Robot, robot_from_rows, to_modified
+from .robot import canonical_angle, exact, Robot, robot_from_rows
+from .urdf_writer import MAX_LENGTH, modified_dh_transform, to_urdf, UNRATED_EFFORT, UrdfError
 
 MAX_BYTES = 5_000_000  # a URDF of an arm is tens of kB; its meshes are separate files
 MAX_ELEMENTS = 1000  # links and joints, each
+MIN_AXIS = 1e-9  # a joint axis shorter than this gives no direction that doubles can normalise reliably
+_SPACE = " \t\n\r\f\v"  # ASCII white space: what C's strtod skips; a no-break space is no separator to urdfdom
+_DECIMAL = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")  # strtod's decimals, ASCII digits
 MOVING = ("revolute", "continuous", "prismatic")
 REFUSED = {"floating": "a floating joint (a free base)",
            "planar": "a planar joint", "mimic": "a mimic joint (it follows another joint)"}
-
-
-class UrdfError(ValueError):
-    """A URDF that cannot be read as a serial arm; the message names the file, joint or link and the fix.
-
-    A ``ValueError``; nothing is built when it is raised.
-
-    Examples
-    --------
-    >>> robot_from_urdf(PENDULUM.replace('type="revolute"', 'type="floating"'), tip="rod")
-    Traceback (most recent call last):
-    ...
-    irb140.urdf.UrdfError: joint 'swing': a floating joint (a free base) on the chain from 'base' to 'rod'; this version reads arms of revolute, continuous and prismatic joints (joints off the chain are held at zero)
-    """
 
 
 @dataclass(frozen=True)
@@ -112,7 +106,8 @@ class UrdfJoint:
     axis : tuple of sympy.Expr
         Its axis in its frame: a unit vector where it is a coordinate axis, else as written.
     lower, upper, velocity, effort : float or None
-        Its ``limit`` (rad, rad/s, N m); None where the file gives none.
+        Its ``limit`` (rad, rad/s, N m); None where the file gives none. Checked: lower <= upper,
+        velocity and effort >= 0.
 
     Examples
     --------
@@ -198,14 +193,38 @@ class UrdfVisual:
 
 
 def _number(text: str | None, where: str, default: str | None = None) -> sp.Expr:
+    """A number of the file, exactly, read as urdfdom reads it: a decimal with an optional exponent
+    (``-0.5``, ``1.``, ``.25``, ``3e-4``) in ASCII digits, with ASCII white space around it; not
+    ``pi``, ``1/2``, ``nan``, ``0x1p3``, other digits or a no-break space."""
     if text is None:
         if default is None:
             raise UrdfError(f"{where}: missing; give a number")
         text = default
+    stripped = text.strip(_SPACE)
+    if not _DECIMAL.fullmatch(stripped):
+        raise UrdfError(f"{where}: cannot read {text!r} as a number; URDF readers (urdfdom) read decimals such as "
+                        "0.352, -1.5e-3 or 2 in ASCII digits, not pi, fractions, units or other digits: write the "
+                        "decimal")
     try:
-        return exact(text.strip(), where)
+        return exact(stripped, where)
     except ValueError as error:
         raise UrdfError(str(error)) from None
+
+
+def _words(text: str) -> list[str]:
+    """The numbers of a list attribute (``xyz="0 0 1"``), split at ASCII white space only."""
+    stripped = text.strip(_SPACE)
+    return re.split(f"[{_SPACE}]+", stripped) if stripped else []
+
+
+def _bounded(values: Sequence[sp.Expr], where: str) -> tuple:
+    """Lengths within ``MAX_LENGTH``: a centre of mass or origin 1e200 m out is a slip (of units, or
+    an attack), and would drive the dynamics to infinity."""
+    for k, value in enumerate(values):
+        if abs(float(value)) > MAX_LENGTH:
+            raise UrdfError(f"{where}[{k}]: {float(value):g} m is beyond {MAX_LENGTH:g} m, which no robot reaches (its "
+                            "dynamics would overflow); check the units")
+    return tuple(values)
 
 
 def _angle_of(text: str, where: str) -> sp.Expr:
@@ -217,7 +236,7 @@ def _angle_of(text: str, where: str) -> sp.Expr:
     value = float(_number(text, where))
     if value == 0:
         return sp.Integer(0)
-    mantissa = text.strip().lower().split("e")[0].lstrip("+-")
+    mantissa = text.strip(_SPACE).lower().split("e")[0].lstrip("+-")
     decimals = len(mantissa.split(".")[1]) if "." in mantissa else 0
     digits = len(mantissa.replace(".", "").lstrip("0"))
     twelfths = round(value / (math.pi / 12))
@@ -233,7 +252,7 @@ def _is_general(angle: sp.Expr) -> bool:
 
 
 def _triple(text: str | None, where: str, default: str) -> list[str]:
-    parts = (text if text is not None else default).split()
+    parts = _words(text if text is not None else default)
     if len(parts) != 3:
         raise UrdfError(f"{where}: expected 3 numbers, got {text!r}")
     return parts
@@ -256,15 +275,16 @@ def _origin(element, where: str) -> tuple[tuple, tuple]:
     origin = element.find("origin")
     xyz = _triple(None if origin is None else origin.get("xyz"), f"{where} origin xyz", "0 0 0")
     rpy = _triple(None if origin is None else origin.get("rpy"), f"{where} origin rpy", "0 0 0")
-    return (tuple(_number(v, f"{where} origin xyz[{k}]") for k, v in enumerate(xyz)),
+    return (_bounded([_number(v, f"{where} origin xyz[{k}]") for k, v in enumerate(xyz)], f"{where} origin xyz"),
             tuple(_angle_of(v, f"{where} origin rpy[{k}]") for k, v in enumerate(rpy)))
 
 
-def _floats(text: str | None, where: str, count: int, default: str) -> tuple[float, ...]:
-    parts = (text if text is not None else default).split()
+def _floats(text: str | None, where: str, count: int, default: str, bounded: bool = False) -> tuple[float, ...]:
+    parts = _words(text if text is not None else default)
     if len(parts) != count:
         raise UrdfError(f"{where}: expected {count} numbers, got {text!r}")
-    return tuple(float(_number(v, f"{where}[{k}]")) for k, v in enumerate(parts))
+    values = [_number(v, f"{where}[{k}]") for k, v in enumerate(parts)]
+    return tuple(float(v) for v in (_bounded(values, where) if bounded else values))
 
 
 def _visuals(element, where: str) -> tuple:
@@ -274,7 +294,7 @@ def _visuals(element, where: str) -> tuple:
 def _shape(visual, here: str) -> UrdfVisual:
     """One ``<visual>`` (or ``<collision>``): its origin and geometry, checked."""
     origin = visual.find("origin")
-    placed = (_floats(None if origin is None else origin.get("xyz"), f"{here} origin xyz", 3, "0 0 0")
+    placed = (_floats(None if origin is None else origin.get("xyz"), f"{here} origin xyz", 3, "0 0 0", bounded=True)
               + _floats(None if origin is None else origin.get("rpy"), f"{here} origin rpy", 3, "0 0 0"))
     geometry = visual.find("geometry")
     shape = None if geometry is None or len(geometry) == 0 else geometry[0]
@@ -283,14 +303,14 @@ def _shape(visual, here: str) -> UrdfVisual:
     if shape.tag == "mesh":
         if not shape.get("filename"):
             raise UrdfError(f"{here}: <mesh> without a filename")
-        size = _floats(shape.get("scale"), f"{here} mesh scale", 3, "1 1 1")
+        size = _floats(shape.get("scale"), f"{here} mesh scale", 3, "1 1 1", bounded=True)
     elif shape.tag == "box":
-        size = _floats(shape.get("size"), f"{here} box size", 3, "")
+        size = _floats(shape.get("size"), f"{here} box size", 3, "", bounded=True)
     elif shape.tag == "cylinder":
-        size = (_floats(shape.get("radius"), f"{here} cylinder radius", 1, "")
-                + _floats(shape.get("length"), f"{here} cylinder length", 1, ""))
+        size = (_floats(shape.get("radius"), f"{here} cylinder radius", 1, "", bounded=True)
+                + _floats(shape.get("length"), f"{here} cylinder length", 1, "", bounded=True))
     else:
-        size = _floats(shape.get("radius"), f"{here} sphere radius", 1, "")
+        size = _floats(shape.get("radius"), f"{here} sphere radius", 1, "", bounded=True)
     if any(not (math.isfinite(x) and x > 0) for x in size):
         raise UrdfError(f"{here}: sizes must be positive, got {size}")
     return UrdfVisual(shape.tag, size, shape.get("filename") or "", placed)
@@ -348,6 +368,8 @@ def _link(element) -> UrdfLink:
 def _joint(element) -> UrdfJoint:
     name, kind = element.get("name"), element.get("type")
     where = f"joint {name!r}"
+    if not name:
+        raise UrdfError("a <joint> without a name; give each joint a name")
     if kind not in MOVING + ("fixed",) + tuple(REFUSED):
         raise UrdfError(f"{where}: type {kind!r} is not a URDF joint type (revolute, continuous, prismatic, fixed, "
                         "floating, planar)")
@@ -357,23 +379,47 @@ def _joint(element) -> UrdfJoint:
     if parent is None or child is None or not parent.get("link") or not child.get("link"):
         raise UrdfError(f"{where}: needs <parent link=...> and <child link=...>")
     xyz, rpy = _origin(element, where)
+    return UrdfJoint(name, kind, parent.get("link"), child.get("link"), xyz, rpy, _axis(element, where, kind),
+                     **_limits(element, where, kind))
+
+
+def _axis(element, where: str, kind: str) -> tuple:
+    """A joint's ``axis``: a unit vector where it is a coordinate axis, else as written; a moving
+    joint's must have a length from ``MIN_AXIS`` to ``MAX_LENGTH`` (1e-300 1e-300 1e-300 is no
+    direction doubles can normalise)."""
     axis_element = element.find("axis")
     axis = tuple(_number(v, f"{where} axis[{k}]") for k, v in enumerate(
         _triple(None if axis_element is None else axis_element.get("xyz"), f"{where} axis", "1 0 0")))
-    if kind in MOVING:
-        nonzero = [k for k, v in enumerate(axis) if v != 0]
-        if not nonzero:
-            raise UrdfError(f"{where}: axis 0 0 0 has no direction; give the joint's axis, e.g. <axis xyz=\"0 0 1\"/>")
-        if len(nonzero) == 1:
-            axis = tuple(sp.sign(v) for v in axis)  # a unit vector, whatever length the file wrote
+    if kind not in MOVING:
+        return axis  # a fixed joint's axis moves nothing
+    nonzero = [k for k, v in enumerate(axis) if v != 0]
+    if not nonzero:
+        raise UrdfError(f"{where}: axis 0 0 0 has no direction; give the joint's axis, e.g. <axis xyz=\"0 0 1\"/>")
+    length = math.hypot(*(float(v) for v in axis))  # hypot: no underflow to 0 nor overflow to inf
+    if not MIN_AXIS <= length <= MAX_LENGTH:
+        raise UrdfError(f"{where} axis: its length {length:.3g} is outside [{MIN_AXIS:g}, {MAX_LENGTH:g}]; give the "
+                        "joint's axis as a unit vector, e.g. <axis xyz=\"0 0 1\"/>")
+    return tuple(sp.sign(v) for v in axis) if len(nonzero) == 1 else axis  # a coordinate axis: a unit vector
+
+
+def _limits(element, where: str, kind: str) -> dict[str, float | None]:
+    """A joint's ``limit`` (None where not given; a continuous joint has no range): lower <= upper,
+    velocity and effort >= 0 (0 is URDF's "unknown"), else refused with the field named."""
     limit = element.find("limit")
     values = {}
     for key in ("lower", "upper", "velocity", "effort"):
         text = None if limit is None else limit.get(key)
         values[key] = None if text is None else float(_number(text, f"{where} limit {key}"))
+    for key, unit in (("velocity", "rad/s or m/s"), ("effort", "N m or N")):
+        if values[key] is not None and values[key] < 0:
+            raise UrdfError(f"{where} limit {key}: {values[key]:g} is negative; give the joint's {key} limit in {unit} "
+                            "(>= 0; 0 means unknown)")
     if kind == "continuous":
         values["lower"] = values["upper"] = None
-    return UrdfJoint(name, kind, parent.get("link"), child.get("link"), xyz, rpy, axis, **values)
+    elif values["lower"] is not None and values["upper"] is not None and values["lower"] > values["upper"]:
+        raise UrdfError(f"{where} limit: lower {values['lower']:g} is above upper {values['upper']:g}; give lower <= "
+                        "upper (swapped?)")
+    return values
 
 
 def read_urdf(source: str | os.PathLike) -> tuple[str, dict[str, UrdfLink], list[UrdfJoint]]:
@@ -392,7 +438,8 @@ def read_urdf(source: str | os.PathLike) -> tuple[str, dict[str, UrdfLink], list
     Raises
     ------
     UrdfError
-        Naming the file, link or joint: too large, not XML, entities, a missing or bad field.
+        Naming the file, link or joint: too large, not XML, not valid in its declared encoding,
+        entities, a missing or bad field, two joints of one name, a cycle of joints.
 
     Examples
     --------
@@ -400,23 +447,7 @@ def read_urdf(source: str | os.PathLike) -> tuple[str, dict[str, UrdfLink], list
     >>> name, sorted(links), [joint.kind for joint in joints]
     ('pendulum', ['base', 'rod'], ['revolute'])
     """
-    if isinstance(source, str) and source.lstrip().startswith("<"):
-        text, label = source, "URDF text"
-    else:
-        path = Path(source)
-        if not path.is_file():
-            raise UrdfError(f"{path}: no such file; give the path of a .urdf file, or its text")
-        if path.stat().st_size > MAX_BYTES:
-            raise UrdfError(f"{path}: {path.stat().st_size} bytes, more than the {MAX_BYTES} a robot description needs")
-        text, label = path.read_text(errors="replace"), str(path)
-    if len(text.encode()) > MAX_BYTES:
-        raise UrdfError(f"{label}: more than {MAX_BYTES} bytes, more than a robot description needs")
-    try:
-        root = ElementTree.fromstring(text, forbid_dtd=True)
-    except DefusedXmlException as error:
-        raise UrdfError(f"{label}: refused ({type(error).__name__}): a URDF needs no DTD or entities") from None
-    except ElementTree.ParseError as error:
-        raise UrdfError(f"{label}: not well-formed XML ({error})") from None
+    root, label = _document(source)
     if root.tag != "robot":
         raise UrdfError(f"{label}: the root element is <{root.tag}>, not <robot>")
     link_elements, joint_elements = root.findall("link"), root.findall("joint")
@@ -429,23 +460,89 @@ def read_urdf(source: str | os.PathLike) -> tuple[str, dict[str, UrdfLink], list
         if element.get("name") in links:
             raise UrdfError(f"{label}: link {element.get('name')!r} is defined twice")
         links[element.get("name")] = _link(element)
-    joints = [_joint(element) for element in joint_elements]
-    for joint in joints:
-        for end in (joint.parent, joint.child):
-            if end not in links:
-                raise UrdfError(f"joint {joint.name!r}: link {end!r} is not defined in the file")
-    children = {}
-    for joint in joints:
-        if joint.child in children:
-            raise UrdfError(f"link {joint.child!r} is the child of two joints ({children[joint.child]!r}, {joint.name!r}): "
-                            "a closed loop, which URDF cannot describe; this reader follows trees only")
-        children[joint.child] = joint.name
+    joints = _tree([_joint(element) for element in joint_elements], links)
     stated = root.find("irb140")
     gravity = None
     if stated is not None and stated.get("gravity") is not None:
         gravity = tuple(_number(v, f"<irb140 gravity>[{k}]") for k, v in enumerate(
             _triple(stated.get("gravity"), "<irb140 gravity>", "0 0 -9.81")))
     return root.get("name") or "URDF robot", links, joints, gravity
+
+
+def _document(source: str | os.PathLike) -> tuple[Any, str]:
+    """The parsed XML of a file (its bytes, in the encoding its declaration names) or of URDF text,
+    and the label errors name it by."""
+    if isinstance(source, str) and source.lstrip().startswith("<"):
+        try:
+            size, label = len(source.encode("utf-8")), "URDF text"
+        except UnicodeEncodeError as error:  # a lone surrogate, which no file can hold
+            raise UrdfError(f"URDF text: not valid Unicode ({error.reason} at character {error.start})") from None
+        document = source  # characters already: read as they are, whatever encoding a declaration names
+    else:
+        path = Path(source)
+        if not path.is_file():
+            raise UrdfError(f"{path}: no such file; give the path of a .urdf file, or its text")
+        if path.stat().st_size > MAX_BYTES:
+            raise UrdfError(f"{path}: {path.stat().st_size} bytes, more than the {MAX_BYTES} a robot description needs")
+        document, label = path.read_bytes(), str(path)
+        size = len(document)
+        # expat decodes the bytes as the XML declaration (or a UTF-16 byte-order mark) says; UTF-8 if neither
+        if re.match(rb"(\xff\xfe|\xfe\xff)|(\xef\xbb\xbf)?\s*<\?xml[^>]*\bencoding\s*=", document) is None:
+            _utf8(document, label)
+    if size > MAX_BYTES:
+        raise UrdfError(f"{label}: more than {MAX_BYTES} bytes, more than a robot description needs")
+    try:
+        return ElementTree.fromstring(document, forbid_dtd=True), label
+    except DefusedXmlException as error:
+        raise UrdfError(f"{label}: refused ({type(error).__name__}): a URDF needs no DTD or entities") from None
+    except ElementTree.ParseError as error:
+        raise UrdfError(f"{label}: not well-formed XML, or not valid in the encoding its XML declaration names "
+                        f"({error})") from None
+
+
+def _utf8(data: bytes, label: str):
+    """A file that declares no encoding must be UTF-8 (XML's default): a Latin-1 name is refused,
+    not turned into U+FFFD."""
+    try:
+        data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise UrdfError(f"{label}: not UTF-8 (byte 0x{data[error.start]:02x} at offset {error.start}) and its XML "
+                        "declaration names no other encoding; save it as UTF-8, or declare its encoding, e.g. "
+                        "<?xml version=\"1.0\" encoding=\"ISO-8859-1\"?>") from None
+
+
+def _tree(joints: list[UrdfJoint], links: dict) -> list[UrdfJoint]:
+    """The joints checked to form a tree of the links: one name each, both ends defined, one parent
+    per link and no cycle (which would send every walk down the tree round it for ever)."""
+    names: dict[str, UrdfJoint] = {}
+    for joint in joints:
+        if joint.name in names:
+            raise UrdfError(f"joint {joint.name!r} is defined twice (from {names[joint.name].parent!r} to "
+                            f"{names[joint.name].child!r} and from {joint.parent!r} to {joint.child!r}); give each joint "
+                            "its own name")
+        names[joint.name] = joint
+        for end in (joint.parent, joint.child):
+            if end not in links:
+                raise UrdfError(f"joint {joint.name!r}: link {end!r} is not defined in the file")
+    above: dict[str, UrdfJoint] = {}
+    for joint in joints:
+        if joint.child in above:
+            raise UrdfError(f"link {joint.child!r} is the child of two joints ({above[joint.child].name!r}, "
+                            f"{joint.name!r}): a closed loop, which URDF cannot describe; this reader follows trees only")
+        above[joint.child] = joint
+    rooted: set[str] = set()  # links whose chain of parents ends at a root
+    for start in above:
+        path: dict[str, int] = {}
+        link = start
+        while link in above and link not in rooted:
+            if link in path:
+                cycle = list(path)[path[link]:]
+                raise UrdfError("joints " + " -> ".join(repr(above[name].name) for name in reversed(cycle))
+                                + f" form a cycle (link {link!r} hangs below itself); URDF describes a tree: remove one")
+            path[link] = len(path)
+            link = above[link].parent
+        rooted.update(path)
+    return joints
 
 
 def _chain(links: dict, joints: list[UrdfJoint], base: str | None, tip: str | None) -> tuple[str, list[UrdfJoint]]:
@@ -485,13 +582,10 @@ def _default_tip(base: str, joints: list[UrdfJoint]) -> str:
     below: dict[str, list[UrdfJoint]] = {}
     for joint in joints:
         below.setdefault(joint.parent, []).append(joint)
-
-    def moves(link: str) -> bool:
-        return any(j.kind in MOVING or moves(j.child) for j in below.get(link, []))
-
+    moves = _moving_below(joints)
     link, tip = base, None
     while True:
-        onward = [j for j in below.get(link, []) if j.kind in MOVING or moves(j.child)]
+        onward = [j for j in below.get(link, []) if j.kind in MOVING or j.child in moves]
         if not onward:
             return tip or link
         if len(onward) > 1:
@@ -501,6 +595,19 @@ def _default_tip(base: str, joints: list[UrdfJoint]) -> str:
         link = joint.child
         if joint.kind in MOVING:
             tip = link
+
+
+def _moving_below(joints: list[UrdfJoint]) -> set[str]:
+    """The links with a moving joint somewhere below them, found up from each moving joint (a loop,
+    not a recursion: 600 fixed joints above one revolute are no deeper than Python allows)."""
+    above = {joint.child: joint for joint in joints}
+    found: set[str] = set()
+    for joint in joints:
+        link = joint.parent if joint.kind in MOVING else None
+        while link is not None and link not in found:
+            found.add(link)
+            link = above[link].parent if link in above else None
+    return found
 
 
 def _walk(base: str, joints: list[UrdfJoint], start, step) -> dict:
@@ -673,7 +780,7 @@ def robot_from_urdf(source: str | os.PathLike, base: str | None = None, tip: str
     ------
     UrdfError
         Naming the joint or link: see :func:`read_urdf`, and floating, planar or mimic joints,
-        a joint axis of length 0, a base or tip not in one chain.
+        a joint axis of length 0 or below ``MIN_AXIS``, a base or tip not in one chain.
 
     Examples
     --------
@@ -736,7 +843,7 @@ def _rewritten(links: dict, joints: list[UrdfJoint], base: str | None, tip: str 
         rows, frames, frame0 = _modified_dh(axes)
         if all(canonical_angle(angle) for row in rows for angle in row[2:]):
             for i, (frame, row) in enumerate(zip(frames, rows)):  # the rows must rebuild the frames exactly
-                rebuilt = (frames[i - 1] if i else frame0) * _modified_dh_transform(*row)
+                rebuilt = (frames[i - 1] if i else frame0) * modified_dh_transform(*row)
                 if sp.simplify(rebuilt - frame) != sp.zeros(4, 4):
                     raise UrdfError(f"joint {moving[i].name!r}: the DH rewriting does not reproduce its frame; "
                                     "please report this")
@@ -761,7 +868,7 @@ def _float_rewriting(base: str, joints: list[UrdfJoint], moving: list[UrdfJoint]
     rows_f, frames, frame0 = _modified_dh_float(axes)
     rows = [(_length(a), _length(d), _exact_angle(alpha), _exact_angle(theta)) for a, d, alpha, theta in rows_f]
     for i, (frame, row) in enumerate(zip(frames, rows)):
-        rebuilt = (frames[i - 1] if i else frame0) @ np.array(_modified_dh_transform(*row).evalf(), dtype=float)
+        rebuilt = (frames[i - 1] if i else frame0) @ np.array(modified_dh_transform(*row).evalf(), dtype=float)
         if np.abs(rebuilt - frame).max() > REBUILD_TOLERANCE:
             raise UrdfError(f"joint {moving[i].name!r}: the DH rewriting does not reproduce its frame (off by "
                             f"{np.abs(rebuilt - frame).max():.1e}); please report this")
@@ -857,27 +964,61 @@ MESH_FILES = (".stl", ".dae", ".obj")  # what meshcat loads
 MAX_MESH_BYTES = 50_000_000
 
 
-def _mesh_path(filename: str, where: str, urdf_file: Path | None, package_dirs: Sequence) -> Path:
-    """The file a mesh names, found only inside the folders the user named or gave: ``package://P/...``
-    in a folder named P above the URDF file or among ``package_dirs`` (or P inside one of them), a
-    relative path from the URDF file, inside its ROS package (the nearest folder above it with a
-    ``package.xml``; else the URDF's own folder)."""
-    folders = [Path(folder) for folder in package_dirs]
+def _folders(package_dirs: Any) -> list[Path]:
+    """``package_dirs`` checked: a list (or tuple) of existing folders. One path is refused, not
+    read as the list of its characters (each a folder, ``/`` among them)."""
+    if isinstance(package_dirs, (str, bytes, os.PathLike)) or not isinstance(package_dirs, (list, tuple)):
+        raise UrdfError(f"package_dirs: expected a list of folders, got {type(package_dirs).__name__} {package_dirs!r}; "
+                        "for one folder write package_dirs=[folder]")
+    folders = []
+    for k, folder in enumerate(package_dirs):
+        name = os.fspath(folder) if isinstance(folder, (str, os.PathLike)) else None
+        if not isinstance(name, str) or not name:
+            raise UrdfError(f"package_dirs[{k}]: expected a folder's path, got {folder!r} (an empty name would be the "
+                            "current folder: name it)")
+        if not Path(name).is_dir():
+            raise UrdfError(f"package_dirs[{k}]: {name!r} is not a folder; give folders that hold the URDF's packages "
+                            "or meshes")
+        folders.append(Path(name))
+    return folders
+
+
+def _package_folders(package: str, urdf_file: Path | None, folders: Sequence[Path]) -> list[tuple[Path, Path]]:
+    """Where ``package://<package>/`` may point, each with the folder it must stay inside: a folder
+    of that name among ``folders`` or inside one of them (the caller named it), or a folder of that
+    name above the URDF file that holds a ``package.xml`` (a ROS package; a mere ancestor of that
+    name is none). An empty name, ``.`` or ``..`` names no package."""
+    if package in ("", ".", ".."):
+        return []
+    found = [(folder, folder) for folder in folders if folder.name == package]
+    found += [(folder / package, folder) for folder in folders]
+    found += [(parent, parent) for parent in (urdf_file.parents if urdf_file else [])
+              if parent.name == package and (parent / "package.xml").is_file()]
+    return found
+
+
+def _mesh_path(filename: str, where: str, urdf_file: Path | None, folders: Sequence[Path]) -> Path:
+    """The file a mesh names, found only inside the folders the user named or gave (checked by
+    :func:`_folders`): ``package://P/...`` in a package P (:func:`_package_folders`), ``file://``, an
+    absolute or a relative path inside the URDF file's ROS package (the nearest folder above it
+    with a ``package.xml``; else the URDF's own folder) or ``folders``; other schemes are not read.
+    Each is judged by where its path resolves (links followed) before the file is looked at, and
+    every refusal reads the same, so that the error tells nothing of files outside."""
     own = [] if urdf_file is None else [next((parent for parent in urdf_file.parents if (parent / "package.xml").is_file()),
                                              urdf_file.parent)]
     if filename.startswith("package://"):
         package, _, rest = filename[len("package://"):].partition("/")
-        roots = [f for f in folders if f.name == package] + [f / package for f in folders]
-        roots += [parent for parent in (urdf_file.parents if urdf_file else []) if parent.name == package]
-        candidates, allowed = [root / rest for root in roots], roots
-    elif "://" in filename or os.path.isabs(filename):
-        candidates, allowed = [Path(filename.split("://", 1)[-1])], own + folders
+        candidates = [(root / rest, (inside,)) for root, inside in _package_folders(package, urdf_file, folders)]
+    elif filename.startswith("file://") or os.path.isabs(filename):
+        candidates = [(Path(filename.removeprefix("file://")), [*own, *folders])]
+    elif "://" in filename:
+        candidates = []
     else:  # relative to the URDF file (or to a folder given, for URDF text)
-        candidates = [urdf_file.parent / filename] if urdf_file else [folder / filename for folder in folders]
-        allowed = own + folders
-    for candidate in candidates:
+        candidates = ([(urdf_file.parent / filename, [*own, *folders])] if urdf_file
+                      else [(folder / filename, folders) for folder in folders])
+    for candidate, allowed in candidates:
         resolved = candidate.resolve()
-        if resolved.is_file() and any(root.resolve() in resolved.parents for root in allowed):
+        if any(resolved.is_relative_to(root.resolve()) for root in allowed) and resolved.is_file():
             if resolved.suffix.lower() not in MESH_FILES:
                 raise UrdfError(f"{where}: mesh {filename!r} is a {resolved.suffix or 'suffixless'} file; the viewer "
                                 f"loads {', '.join(MESH_FILES)}")
@@ -886,7 +1027,8 @@ def _mesh_path(filename: str, where: str, urdf_file: Path | None, package_dirs: 
             return resolved
     raise UrdfError(f"{where}: mesh {filename!r} not found in the URDF's folders"
                     + (f" or in package_dirs={[str(f) for f in folders]}" if folders else "")
-                    + "; give the folder that holds it with package_dirs=[...]")
+                    + "; give the folder that holds it with package_dirs=[...] (package:// names a folder with a "
+                      "package.xml above the URDF, or one in or among package_dirs)")
 
 
 def _placement(origin: Sequence[float]) -> np.ndarray:
@@ -908,8 +1050,11 @@ def urdf_visual_parts(source: str | os.PathLike, base: str | None = None, tip: s
     frame of :func:`robot_from_urdf`'s robot), so that ``Viewer(robot, parts=...)`` draws the arm
     as its URDF shows it: meshes (``kind="mesh"``, size = (file, scale)) and boxes, cylinders
     and spheres (``kind="link"``). A mesh file is read only from inside the folders named: the
-    URDF file's package (``package://P/...`` resolves to a folder named P above it; a relative path
-    stays inside the folder with the ``package.xml``) and ``package_dirs``.
+    URDF file's package (``package://P/...`` resolves to a folder named P above it that holds a
+    ``package.xml``, never to a mere ancestor of that name, nor ``package:///`` to ``/``; a relative
+    or absolute path stays inside the folder with the ``package.xml``) and ``package_dirs``
+    (``package://P/...`` also to a folder P among or inside them). A mesh refused reads the same
+    whether or not the file exists.
 
     Parameters
     ----------
@@ -917,8 +1062,9 @@ def urdf_visual_parts(source: str | os.PathLike, base: str | None = None, tip: s
         The URDF file (or its text, when every mesh is found through ``package_dirs``).
     base, tip : str, optional
         As for :func:`robot_from_urdf`.
-    package_dirs : sequence of paths
-        Folders that hold the URDF's packages or meshes.
+    package_dirs : list of paths
+        Folders that hold the URDF's packages or meshes (a list, even of one: a single path is
+        refused).
 
     Returns
     -------
@@ -934,8 +1080,9 @@ def urdf_visual_parts(source: str | os.PathLike, base: str | None = None, tip: s
     >>> [(node, kind) for node, _, kind, _, _ in urdf_visual_parts(PENDULUM)]
     [(1, 'link')]
     """
+    folders = _folders(package_dirs)
     robot_name, links, joints, _ = read_urdf(source)
-    urdf_file = None if isinstance(source, str) and source.lstrip().startswith("<") else Path(source).resolve()
+    urdf_file = _urdf_file(source)
     chain, poses, moving, rows, frames, frame0 = _rewritten(links, joints, base, tip)
     node_of = {name: k for k, names in enumerate(_members(joints, chain), start=1) for name in names}
     to_cylinder_axis = _placement((0, 0, 0, math.pi / 2, 0, 0))  # meshcat's cylinders lie along y, URDF's along z
@@ -948,7 +1095,7 @@ def urdf_visual_parts(source: str | os.PathLike, base: str | None = None, tip: s
             where, placed = f"link {link_name!r} visual {k}", in_frame @ _placement(visual.origin)
             name = f"{link_name} visual {k}"
             if visual.kind == "mesh":
-                path = _mesh_path(visual.filename, where, urdf_file, package_dirs)
+                path = _mesh_path(visual.filename, where, urdf_file, folders)
                 parts.append((node, name, "mesh", (str(path), visual.size), placed))
             elif visual.kind == "cylinder":
                 radius, length = visual.size
@@ -963,7 +1110,7 @@ def _urdf_file(source) -> Path | None:
 
 
 def _drawing(name: str, shapes: Sequence[UrdfVisual], unread: int, centre: np.ndarray, where: str,
-             urdf_file: Path | None, package_dirs: Sequence, meshes: dict) -> Drawing:
+             urdf_file: Path | None, folders: Sequence[Path], meshes: dict) -> Drawing:
     """How far a link's visual or collision drawing reaches from its centre of mass: exact for a box,
     cylinder or sphere, the farthest vertex of an STL mesh found in the URDF's folders; a mesh not
     found, refused, of another format or without vertices is named as unread (then the drawing bounds
@@ -976,7 +1123,7 @@ def _drawing(name: str, shapes: Sequence[UrdfVisual], unread: int, centre: np.nd
             shape_reaches.append(shape_reach(centre, shape.kind, shape.size, placement))
             continue
         try:
-            path = _mesh_path(shape.filename, where, urdf_file, package_dirs)
+            path = _mesh_path(shape.filename, where, urdf_file, folders)
         except UrdfError as error:  # not found in the folders allowed, of a format the viewer does not load, too large
             reasons.append(f"{name} {str(error).split(': ', 1)[1]}")
             continue
@@ -994,7 +1141,7 @@ def _drawing(name: str, shapes: Sequence[UrdfVisual], unread: int, centre: np.nd
 
 
 def _inertial_checks(links: dict, joints: list[UrdfJoint], chain: list[UrdfJoint], urdf_file: Path | None,
-                     package_dirs: Sequence, tolerance: float = MESH_TOLERANCE) -> list[InertialCheck]:
+                     folders: Sequence[Path], tolerance: float = MESH_TOLERANCE) -> list[InertialCheck]:
     """:func:`inertial_checks` of the links the chain's moving bodies are made of."""
     checks, meshes = [], {}
     for name in (name for names in _members(joints, chain) for name in names):
@@ -1004,9 +1151,9 @@ def _inertial_checks(links: dict, joints: list[UrdfJoint], chain: list[UrdfJoint
             continue
         centre = np.array([float(x) for x in link.com])
         where = f"link {name!r}"
-        drawings = [_drawing("visual", link.visuals, 0, centre, where, urdf_file, package_dirs, meshes),
+        drawings = [_drawing("visual", link.visuals, 0, centre, where, urdf_file, folders, meshes),
                     _drawing("collision", link.collisions, link.unread_collisions, centre, where, urdf_file,
-                             package_dirs, meshes)]
+                             folders, meshes)]
         checks.append(inertial_check(name, mass, largest_moment(np.array(link.inertia.evalf().tolist(), dtype=float)),
                                      drawings, tolerance))
     return checks
@@ -1034,7 +1181,7 @@ def inertial_checks(source: str | os.PathLike, base: str | None = None, tip: str
         A URDF file, or its text (whose meshes are then found only through ``package_dirs``).
     base, tip : str, optional
         As for :func:`robot_from_urdf`.
-    package_dirs : sequence of paths
+    package_dirs : list of paths
         Further folders that hold the URDF's meshes (as :func:`urdf_visual_parts`).
     tolerance : float
         How far k may exceed a reach that is a mesh vertex, as a fraction (default
@@ -1052,9 +1199,10 @@ def inertial_checks(source: str | os.PathLike, base: str | None = None, tip: str
     ...  for c in inertial_checks(PENDULUM)]
     [('rod', 0.292, 0.5004, 'its visual shapes', True)]
     """
+    folders = _folders(package_dirs)
     _, links, joints, _ = read_urdf(source)
     _, chain = _chain(links, joints, base, tip)
-    return _inertial_checks(links, joints, chain, _urdf_file(source), package_dirs, tolerance)
+    return _inertial_checks(links, joints, chain, _urdf_file(source), folders, tolerance)
 
 
 def implausible_inertials(source: str | os.PathLike, base: str | None = None, tip: str | None = None,
@@ -1126,6 +1274,22 @@ def joint_transform(xyz: Sequence[float], rpy: Sequence[float], axis: Sequence[f
     return _placement((*map(float, xyz), *map(float, rpy))) @ motion
 
 
+def _finite_values(values: Any, where: str, what: str) -> np.ndarray:
+    """Numbers of a caller (q, qd, gravity) as a flat float array, each finite, or an error naming
+    the field: NaN or infinity would give NaN energies and poses, silently."""
+    try:
+        array = np.asarray(values)
+        if array.dtype.kind not in "iuf" and array.dtype != object:
+            raise TypeError
+        array = array.astype(float).reshape(-1)
+    except (TypeError, ValueError):
+        raise UrdfError(f"{where}: expected real numbers ({what}), got {values!r}") from None
+    bad = np.flatnonzero(~np.isfinite(array))
+    if bad.size:
+        raise UrdfError(f"{where}[{bad[0]}]: {array[bad[0]]} is not a finite number; give finite {what}")
+    return array
+
+
 def urdf_link_poses(source: str | os.PathLike, q: Sequence[float], base: str | None = None,
                     tip: str | None = None) -> dict[str, np.ndarray]:
     """Every link's pose in the base link's frame, chaining the file's own joint transforms.
@@ -1151,7 +1315,7 @@ def urdf_link_poses(source: str | os.PathLike, q: Sequence[float], base: str | N
     Raises
     ------
     UrdfError
-        As :func:`robot_from_urdf`, or ``q`` of the wrong length.
+        As :func:`robot_from_urdf`, or ``q`` of the wrong length or not finite.
 
     Examples
     --------
@@ -1161,7 +1325,7 @@ def urdf_link_poses(source: str | os.PathLike, q: Sequence[float], base: str | N
     _, links, joints, _ = read_urdf(source)
     base, chain = _chain(links, joints, base, tip)
     moving = [joint.name for joint in chain if joint.kind in MOVING]
-    angles = np.asarray(q, dtype=float).reshape(-1)
+    angles = _finite_values(q, "q", "angles")
     if angles.shape != (len(moving),):
         raise UrdfError(f"q: {angles.size} angles given; the chain from {base!r} has {len(moving)} moving joints")
     angle_of = dict(zip(moving, angles))
@@ -1198,6 +1362,11 @@ def urdf_energies(source: str | os.PathLike, q: Sequence[float], qd: Sequence[fl
     (float, float)
         T and V (J); V is zero when every centre of mass is at the base origin's height.
 
+    Raises
+    ------
+    UrdfError
+        As :func:`urdf_link_poses`, or ``qd`` or ``gravity`` of the wrong length or not finite.
+
     Examples
     --------
     >>> T, V = urdf_energies(PENDULUM, [0.0], [2.0])  # 2 kg, centre 0.5 m out, I_zz 0.17 about it
@@ -1207,11 +1376,13 @@ def urdf_energies(source: str | os.PathLike, q: Sequence[float], qd: Sequence[fl
     _, links, joints, stated = read_urdf(source)
     base, chain = _chain(links, joints, base, tip)
     poses = urdf_link_poses(source, q, base, tip)
-    rates = np.asarray(qd, dtype=float).reshape(-1)
+    rates = _finite_values(qd, "qd", "rates")
     moving = [joint for joint in chain if joint.kind in MOVING]
     if rates.shape != (len(moving),):
         raise UrdfError(f"qd: {rates.size} rates given; the chain from {base!r} has {len(moving)} moving joints")
-    g = np.array([float(x) for x in (gravity if gravity is not None else (stated or (0.0, 0.0, -9.81)))])
+    g = _finite_values(gravity if gravity is not None else (stated or (0.0, 0.0, -9.81)), "gravity", "components")
+    if g.shape != (3,):
+        raise UrdfError(f"gravity: {g.size} components given; give 3 (m/s^2, in the base link's frame)")
     axes = []  # (origin, axis) of each moving joint, in the base frame
     for joint in moving:
         frame = poses[joint.child]  # the joint frame turned or slid by q: same axis, a point on it
@@ -1282,17 +1453,6 @@ def _rational(value: sp.Expr) -> sp.Expr:
     return value if value.is_Rational else sp.Rational(repr(float(value)))
 
 
-def _modified_dh_transform(a, d, alpha, theta) -> sp.Matrix:
-    """Rx(alpha) Tx(a) Rz(theta) Tz(d), exactly."""
-    Rx, Rz = sp.eye(4), sp.eye(4)
-    (ca, sa), (ct, st) = angle_cos_sin(alpha), angle_cos_sin(theta)
-    Rx[1:3, 1:3] = sp.Matrix([[ca, -sa], [sa, ca]])
-    Rz[0:2, 0:2] = sp.Matrix([[ct, -st], [st, ct]])
-    Tx, Tz = sp.eye(4), sp.eye(4)
-    Tx[0, 3], Tz[2, 3] = a, d
-    return Rx * Tx * Rz * Tz
-
-
 PENDULUM = """<robot name="pendulum">
   <link name="base"/>
   <joint name="swing" type="revolute">
@@ -1347,162 +1507,6 @@ SCARA = """<robot name="scara">
 """A SCARA arm (two turns, a quill that slides down, a wrist), for examples and tests of a
 prismatic joint: ``robot_from_urdf(SCARA)``."""
 
-def _decimal(value: sp.Expr) -> str:
-    """An exact number as URDF text: its exact decimal where it has one (89159/1000000 -> 0.089159),
-    else the nearest double's shortest text."""
-    value = sp.nsimplify(value) if not value.is_Rational else value
-    if value.is_Rational:
-        p, q = int(value.p), int(value.q)
-        twos = fives = 0
-        while q % 2 == 0:
-            q, twos = q // 2, twos + 1
-        while q % 5 == 0:
-            q, fives = q // 5, fives + 1
-        if q == 1:
-            digits = max(twos, fives)
-            scaled = abs(p) * 10 ** digits // int(value.q)
-            text = str(scaled).rjust(digits + 1, "0")
-            text = (text[:-digits] + "." + text[-digits:]).rstrip("0").rstrip(".") if digits else text
-            return ("-" if p < 0 else "") + text
-    return repr(float(value))
-
-
-def _rpy(R: sp.Matrix) -> tuple[float, float, float]:
-    """URDF's (roll, pitch, yaw) of a rotation, R = Rz(yaw) Ry(pitch) Rx(roll)."""
-    R = np.array(R.evalf(30).tolist(), dtype=float)
-    if abs(R[2, 0]) < 1 - 1e-12:
-        return math.atan2(R[2, 1], R[2, 2]), -math.asin(R[2, 0]), math.atan2(R[1, 0], R[0, 0])
-    pitch = -math.copysign(math.pi / 2, R[2, 0])  # gimbal lock: roll and yaw turn about one axis
-    return 0.0, pitch, math.atan2(-R[0, 1], R[1, 1])
-
-
-UNRATED_EFFORT = 1e6  # N m (N on a slide): written where a robot states no torque limit, read back as none
-
-
-def _limit_attributes(robot: Robot, joint: int) -> list[str]:
-    """A joint's ``limit`` attributes. URDF requires effort and velocity: an unknown velocity is
-    written 0 (unknown); an unknown effort ``UNRATED_EFFORT``, since Gazebo reads effort 0 as "no
-    torque allowed" and would hold the joint limp."""
-    attributes = []
-    if robot.joint_limits is not None:
-        low, high = robot.joint_limits[joint]
-        attributes += [f'lower="{low!r}"', f'upper="{high!r}"']
-    attributes.append(f'velocity="{robot.speed_limits[joint]!r}"' if robot.speed_limits is not None else 'velocity="0"')
-    attributes.append(f'effort="{robot.effort_limits[joint]!r}"' if robot.effort_limits is not None
-                      else f'effort="{UNRATED_EFFORT!r}"')
-    return attributes
-
-
-def _visual_xml(part, frame_shift: np.ndarray) -> str:
-    """One scene part (in the form of :func:`irb140.viz.visual_parts`) as a URDF ``<visual>`` of the
-    link of its frame; ``frame_shift`` takes the part from the robot's frame into the written one."""
-    node, name, kind, size, local = part
-    placed = frame_shift @ np.asarray(local, dtype=float)
-    if kind == "mesh":
-        geometry = f'<mesh filename="{escape(str(size[0]))}" scale="{" ".join(repr(float(x)) for x in size[1])}"/>'
-    elif np.ndim(size) == 0:
-        geometry = f'<sphere radius="{float(size)!r}"/>'
-    elif len(size) == 3:
-        geometry = f'<box size="{" ".join(repr(float(x)) for x in size)}"/>'
-    else:  # the viewer's cylinders lie along y, URDF's along z
-        placed = placed @ _placement((0, 0, 0, -math.pi / 2, 0, 0))
-        geometry = f'<cylinder radius="{float(size[1])!r}" length="{float(size[0])!r}"/>'
-    xyz = " ".join(repr(float(x) + 0.0) for x in placed[:3, 3])
-    rpy = " ".join(repr(a + 0.0) for a in _rpy(sp.Matrix(placed[:3, :3])))
-    return (f'    <visual name="{escape(name, {chr(34): "&quot;"})}"><origin xyz="{xyz}" rpy="{rpy}"/>'
-            f'<geometry>{geometry}</geometry><material name="{kind}"/></visual>')
-
-
-def to_urdf(robot: Robot, path: str | os.PathLike | None = None, drives: Any = None, parts: Sequence | None = None) -> str:
-    """The robot as URDF (module text): one link per DH frame, one revolute or prismatic joint per row.
-
-    A classic-DH robot is written in its modified form (:func:`irb140.robot.to_modified`: the same
-    dynamics). Ranges, speeds and torques go to ``limit`` (URDF requires effort and velocity: an
-    unknown speed is written 0, an unknown torque ``UNRATED_EFFORT``, 10^6 N m, with a comment that
-    it is no rating, since Gazebo reads an effort of 0 as "no torque allowed"; a robot without
-    ranges gets ``continuous`` joints); a drive train's
-    friction to ``dynamics`` (``damping`` = F_v, ``friction`` = F_c). URDF has no field for the reflected rotor inertia N^2 I_m: it is written as a comment, and reading
-    the file back gives the rigid-body robot.
-
-    Parameters
-    ----------
-    robot : Robot
-        A numeric robot.
-    path : path, optional
-        Also write the file there (atomically).
-    drives : DriveTrain, optional
-        Friction to write.
-    parts : list, optional
-        Scene parts to write as ``<visual>`` geometry, in the form of :func:`irb140.viz.visual_parts`
-        and in the robot's own frames: ``silhouette_parts(datasheet())`` exports the IRB 140's
-        housings as boxes and cylinders (triads are left out).
-
-    Returns
-    -------
-    str
-        The URDF text.
-
-    Examples
-    --------
-    >>> from irb140.arms import planar_2link
-    >>> text = to_urdf(planar_2link())
-    >>> back = robot_from_urdf(text)
-    >>> [link.mass for link in back.links], back.gravity
-    ([1, 1], (0, -981/100, 0))
-    """
-    if robot.is_symbolic:
-        raise ValueError(f"robot {robot.name!r} has symbolic parameters; URDF needs numbers: substitute them first")
-    if drives is not None:
-        drives = check_drive_train(drives, robot.dof, f"robot {robot.name!r}")
-    modified = robot if robot.convention == "modified" else to_modified(robot)
-    lines = ['<?xml version="1.0"?>', f"<!-- {robot.name}, written by irb140 {__version__} (modified DH frames); "
-             f"gravity in the base frame: {' '.join(_decimal(g) for g in robot.gravity)} m/s^2 -->",
-             f'<robot name="{escape(robot.name, {chr(34): "&quot;"})}">', '  <link name="base"/>']
-    lines.append(f'  <irb140 gravity="{" ".join(_decimal(g) for g in robot.gravity)}"/>  '
-                 "<!-- URDF has no gravity; other readers ignore this element and assume 0 0 -9.81 -->")
-    # a part drawn in classic frame i sits in modified frame i moved by X_i = Tx(a_i) Rx(alpha_i)
-    # (Tx and Rx commute, so X_i is the modified row (a_i, 0, alpha_i, 0))
-    shifts = [np.eye(4)] + [np.eye(4) if robot.convention == "modified" else
-                            np.array(_modified_dh_transform(link.a, 0, link.alpha, 0).evalf(), dtype=float)
-                            for link in robot.links]
-    visuals = {i: [_visual_xml(part, shifts[part[0]]) for part in (parts or []) if part[0] == i and part[2] != "triad"]
-               for i in range(robot.dof + 1)}
-    if visuals[0]:
-        lines[lines.index('  <link name="base"/>')] = '  <link name="base">\n' + "\n".join(visuals[0]) + "\n  </link>"
-    parent = "base"
-    for i, link in enumerate(modified.links, start=1):
-        row = _modified_dh_transform(link.a, link.d, link.alpha, link.theta_offset)  # the joint's origin at q = 0
-        R, xyz = row[:3, :3], tuple(row[:3, 3])
-        kind = "prismatic" if link.prismatic else "revolute" if robot.joint_limits is not None else "continuous"
-        lines += [f'  <joint name="joint{i}" type="{kind}">', f'    <parent link="{parent}"/>',
-                  f'    <child link="link{i}"/>',
-                  f'    <origin xyz="{" ".join(_decimal(x) for x in xyz)}" rpy="{" ".join(repr(a + 0.0) for a in _rpy(R))}"/>',
-                  '    <axis xyz="0 0 1"/>']
-        if (robot.joint_limits is not None or robot.speed_limits is not None or robot.effort_limits is not None
-                or link.prismatic):  # URDF requires a limit on a prismatic joint
-            lines.append("    <limit " + " ".join(_limit_attributes(robot, i - 1)) + "/>"
-                         + ("" if robot.effort_limits is not None else
-                            f"  <!-- effort {UNRATED_EFFORT!r}: not a rating; the robot states no torque limit "
-                            "(URDF requires one, and Gazebo reads 0 as no torque at all) -->"))
-        if drives is not None:
-            drive = drives.drives[i - 1]
-            lines.append(f'    <dynamics damping="{drive.viscous!r}" friction="{drive.coulomb!r}"/>'
-                         f"  <!-- reflected rotor inertia N^2 I_m = {drive.reflected_inertia!r} kg m^2 -->")
-        I = link.inertia
-        lines += ["  </joint>", f'  <link name="link{i}">', "    <inertial>",
-                  f'      <origin xyz="{" ".join(_decimal(x) for x in link.com)}" rpy="0 0 0"/>',
-                  f'      <mass value="{_decimal(link.mass)}"/>',
-                  f'      <inertia ixx="{_decimal(I[0][0])}" ixy="{_decimal(I[0][1])}" ixz="{_decimal(I[0][2])}" '
-                  f'iyy="{_decimal(I[1][1])}" iyz="{_decimal(I[1][2])}" izz="{_decimal(I[2][2])}"/>',
-                  "    </inertial>", *visuals[i], "  </link>"]
-        parent = f"link{i}"
-    text = "\n".join(lines + ["</robot>", ""])
-    if path is not None:
-        with atomic_open(path) as handle:
-            handle.write(text)
-    return text
-
-
-__all__ = ["BUNDLED", "bundled_urdf", "implausible_inertials", "inertial_checks", "joint_transform", "MAX_BYTES", "MAX_ELEMENTS", "MAX_MESH_BYTES", "MESH_FILES",
+__all__ = ["BUNDLED", "bundled_urdf", "implausible_inertials", "inertial_checks", "joint_transform", "MAX_BYTES", "MAX_ELEMENTS", "MAX_LENGTH", "MAX_MESH_BYTES", "MESH_FILES", "MIN_AXIS",
            "PENDULUM", "read_urdf", "SCARA", "UNRATED_EFFORT", "robot_from_urdf", "to_urdf", "urdf_energies", "urdf_link_poses", "urdf_visual_parts",
            "UrdfError", "UrdfJoint", "UrdfLink", "UrdfVisual"]

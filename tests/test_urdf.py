@@ -3,6 +3,7 @@ and untrusted files refused with errors that name the joint or link (the oracle 
 Pinocchio on robots no one here wrote: tests/test_urdf_oracle.py)."""
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -720,3 +721,292 @@ def test_an_unknown_torque_goes_out_as_a_large_effort_marked_as_no_rating():
     written = to_urdf(pendulum)
     assert [float(limit.get("effort")) for limit in ElementTree.fromstring(written).iter("limit")] == [50.0]
     assert "not a rating" not in written
+
+
+# --- hostile files, hostile robots: what is read, what is written, and the command line on both ------
+
+def _package(tmp_path):
+    """outer/secret.stl beside a ROS package outer/mypkg (package.xml, urdf/, meshes/arm.stl)."""
+    package = tmp_path / "outer" / "mypkg"
+    (package / "urdf").mkdir(parents=True)
+    (package / "meshes").mkdir()
+    (package / "meshes" / "arm.stl").write_text(STL)
+    (package / "package.xml").write_text("<package><name>mypkg</name></package>")
+    (tmp_path / "outer" / "secret.stl").write_text(STL)
+    return package
+
+
+def _refusal(call):
+    with pytest.raises(UrdfError) as caught:
+        call()
+    return str(caught.value)
+
+
+@pytest.mark.parametrize("name", ["package:///{outer}/secret.stl", "package://outer/secret.stl",
+                                  "package://mypkg/../secret.stl", "package://../secret.stl", "../../secret.stl",
+                                  "file://{outer}/secret.stl", "{outer}/secret.stl", "http://{outer}/secret.stl"])
+def test_no_mesh_name_reads_a_file_outside_the_urdf_s_package_and_the_refusal_does_not_say_if_it_exists(tmp_path, name):
+    """An empty package name (package:///...), a package named like a folder above the URDF that
+    holds no package.xml, a .. out of the package, an absolute path or another scheme: each is
+    refused, with the message it gets for a file that is not there."""
+    from irb140.urdf import urdf_visual_parts
+    package = _package(tmp_path)
+    messages = []
+    for stem in ("secret", "missing"):
+        path = package / "urdf" / f"{stem}.urdf"
+        path.write_text(meshed(name.format(outer=tmp_path / "outer").replace("secret", stem)))
+        messages.append(_refusal(lambda: urdf_visual_parts(path)).replace(stem, "X"))
+    assert messages[0] == messages[1] and "not found" in messages[0]
+    # named by the caller, the same folder is read
+    path = package / "urdf" / "secret.urdf"
+    if name.startswith("package://outer/"):
+        assert urdf_visual_parts(path, package_dirs=[tmp_path / "outer"])[0][3][0] == str(tmp_path / "outer" / "secret.stl")
+
+
+@pytest.mark.parametrize("package_dirs", ["{tmp}", "/", b"/", "{path}", [""], ["{tmp}/nowhere"], [None]])
+def test_package_dirs_must_be_a_list_of_folders(tmp_path, package_dirs):
+    """One string was read as the folders of its characters, "/" among them, which let any absolute
+    mesh name through; a Path was a TypeError; an empty name is the current folder."""
+    from irb140.urdf import inertial_checks, urdf_visual_parts
+    secret = tmp_path / "secret.stl"
+    secret.write_text(STL)
+    if isinstance(package_dirs, list):
+        given = [item.format(tmp=tmp_path) if isinstance(item, str) else item for item in package_dirs]
+    else:
+        given = {"{tmp}": str(tmp_path), "{path}": tmp_path}.get(package_dirs, package_dirs)
+    for call in (urdf_visual_parts, inertial_checks):
+        assert re.match(r"package_dirs(\[0\])?: ", _refusal(lambda: call(meshed(str(secret)), package_dirs=given)))
+
+
+@pytest.mark.parametrize("name, field", [("tab\there", "robot name"), ("two\nlines", "robot name"), ("bell\x07", "robot name"),
+                                         ("", "robot name: empty"), ("del\x7f", "robot name")])
+def test_to_urdf_refuses_a_name_it_would_not_read_back_unchanged(name, field):
+    from dataclasses import replace
+    assert field in _refusal(lambda: to_urdf(replace(planar_2link(), name=name)))
+
+
+LAMP = (1, "lamp", "link", 0.05, np.eye(4))
+
+
+@pytest.mark.parametrize("part, message", [
+    ((9, *LAMP[1:]), r"parts\[0\] \(lamp\): frame 9 is not a frame of the robot \(0..2\)"),
+    ((-1, *LAMP[1:]), r"frame -1 is not a frame"),
+    ((1, "lamp", "link", float("nan"), np.eye(4)), r"parts\[0\] \(lamp\) size: nan is not a finite number"),
+    ((1, "lamp", "link", (0.1, float("inf"), 0.1), np.eye(4)), r"size\[1\]: inf is not a finite number"),
+    ((1, "lamp", "link", (0.1, -0.2), np.eye(4)), r"size\[1\]: -0.2 must be positive"),
+    ((1, "lamp", "link", 0.05, 2 * np.eye(4)), r"not a rigid motion"),
+    ((1, "lamp", "link", 0.05, np.diag([1.0, 1.0, 1.0, float("nan")])), r"finite 4x4"),
+    ((1, "la\nmp", "link", 0.05, np.eye(4)), r"parts\[0\] name: .* control character"),
+    ((1, "lamp", "mesh", ("arm\x00.stl", (1, 1, 1)), np.eye(4)), r"mesh file name"),
+    ((1, "lamp", "mesh", ("arm.stl", (1, float("nan"), 1)), np.eye(4)), r"mesh scale\[1\]: nan"),
+    ((1, "lamp"), r"parts\[0\]: expected \(frame, name, kind, size, transform\)"),
+])
+def test_to_urdf_refuses_a_part_it_cannot_write_instead_of_dropping_it_or_writing_nan(part, message):
+    with pytest.raises(UrdfError, match=message):
+        to_urdf(planar_2link(), parts=[part])
+
+
+HOSTILE_NAMES = ["a--b", 'x--> <!DOCTYPE robot [<!ENTITY e SYSTEM "file:///etc/passwd">]><robot name="&e;">',
+                 "quote \" apostrophe ' <tag> & ampersand", "Bras à ressort, 机器人 🤖", "-", "ends with -"]
+
+
+@pytest.mark.parametrize("name", HOSTILE_NAMES)
+def test_any_name_goes_out_as_data_well_formed_and_comes_back_unchanged(tmp_path, name):
+    """A robot name or mesh file name is an attribute ElementTree escapes, never markup: the file
+    is well-formed for a strict parser, holds no DOCTYPE or entity, and reads back with the same
+    names (the file ASCII: other characters as references)."""
+    from dataclasses import replace
+    from xml.etree import ElementTree
+    from irb140.urdf import urdf_visual_parts
+    (tmp_path / "meshes").mkdir()
+    mesh = f'{name.replace("/", "|")}.stl'
+    (tmp_path / "meshes" / mesh).write_text(STL)
+    robot = replace(planar_2link(), name=name)
+    path = tmp_path / "arm.urdf"
+    text = to_urdf(robot, path, parts=[(1, name, "mesh", (f"meshes/{mesh}", (1.0, 1.0, 1.0)), np.eye(4))])
+    assert text.isascii() and path.read_bytes() == text.encode("ascii")
+    root = ElementTree.fromstring(text)  # the standard library's parser: any stray markup is an error
+    assert "<!DOCTYPE" not in text and "<!ENTITY" not in text and "&e;" not in text.replace("&amp;e;", "")
+    assert root.get("name") == name and [v.get("name") for v in root.iter("visual")] == [name]
+    assert read_urdf(path)[0] == name and robot_from_urdf(path).name == name
+    [(_, _, kind, (found, _), _)] = urdf_visual_parts(path)
+    assert kind == "mesh" and Path(found) == tmp_path / "meshes" / mesh
+
+
+def test_two_joints_of_one_name_are_refused():
+    """Read before, the fixed joint's 3 kg were lost and the fixed joint turned by q."""
+    text = urdf(link("base"), joint("j1", "base", "a", xyz="0 0 0.3"), link("a", "1", xyz="0.1 0 0"),
+                joint("j1", "a", "tool", kind="fixed", xyz="0.5 0 0"), link("tool", "3"))
+    with pytest.raises(UrdfError, match=r"joint 'j1' is defined twice \(from 'base' to 'a' and from 'a' to 'tool'\)"):
+        robot_from_urdf(text)
+    assert robot_from_urdf(text.replace('joint name="j1" type="fixed"', 'joint name="weld" type="fixed"')).links[0].mass == 4
+
+
+@pytest.mark.parametrize("limit, message", [
+    ('<limit lower="1" upper="-1" velocity="2" effort="50"/>', r"joint 'j1' limit: lower 1 is above upper -1"),
+    ('<limit lower="-1" upper="1" velocity="-2" effort="50"/>', r"joint 'j1' limit velocity: -2 is negative"),
+    ('<limit lower="-1" upper="1" velocity="2" effort="-50"/>', r"joint 'j1' limit effort: -50 is negative"),
+])
+def test_a_limit_that_cannot_be_is_refused_not_read_as_no_limit(limit, message):
+    text = urdf(link("base"), joint("j1", "base", "a", extra=limit), link("a", "1", xyz="0.1 0 0"))
+    with pytest.raises(UrdfError, match=message):
+        robot_from_urdf(text)
+    sane = robot_from_urdf(text.replace("-", ""))  # the same magnitudes, in order
+    assert sane.dof == 1
+
+
+@pytest.mark.parametrize("where, field", [("com", r"link 'a' inertial origin xyz\[0\]"),
+                                          ("joint", r"joint 'j1' origin xyz\[0\]"),
+                                          ("visual", r"link 'a' visual 1 origin xyz\[0\]")])
+def test_a_length_beyond_a_thousand_km_is_refused_with_the_reason(where, field):
+    """1e200 m was accepted and the RNEA then returned inf; 1e5 m (generous) is still read."""
+    visual = '<visual><origin xyz="{x} 0 0"/><geometry><sphere radius="0.1"/></geometry></visual>'
+    for x, refused in (("1e200", True), ("-2e6", True), ("1e5", False)):
+        text = urdf(link("base"), joint("j1", "base", "a", xyz=f"{x} 0 0" if where == "joint" else "0 0 0.1"),
+                    link("a", "1", xyz=f"{x} 0 0" if where == "com" else "0.1 0 0"))
+        if where == "visual":
+            text = text.replace("</link></robot>", visual.format(x=x) + "</link></robot>")
+        if refused:
+            with pytest.raises(UrdfError, match=field + r": .* m is beyond 1e\+06 m, which no robot reaches"):
+                robot_from_urdf(text)
+        else:
+            assert robot_from_urdf(text).dof == 1
+
+
+@pytest.mark.parametrize("text", ["pi", "3.14159/2", "1/2", "\u0660.\u0665", "０.５", "0.5\u00a0", "\u00a00.5", "nan",
+                                  "inf", "-Infinity", "0x1p-1", "1,5", "1_0", "5e", "e5", "+-1", "0.5kg", "", " "])
+def test_numbers_urdfdom_does_not_read_are_refused_with_the_field_named(text):
+    """urdfdom (Pinocchio's and ROS's parser) reads C decimals in ASCII digits: pi, a fraction,
+    Arabic-Indic or full-width digits or a no-break space are no numbers to it (it drops the
+    inertial), so they are none here either."""
+    for field, file in ((r"link 'a' inertial mass", urdf(link("base"), joint("j1", "base", "a"), link("a", text))),
+                        (r"joint 'j1' origin rpy\[0\]", urdf(link("base"), joint("j1", "base", "a", rpy=f"{text} 0 0"),
+                                                            link("a", "1", xyz="0.1 0 0"))),
+                        (r"joint 'j1' limit upper", urdf(link("base"), joint("j1", "base", "a", extra=f'<limit lower="0" '
+                                                         f'upper="{text}" velocity="1" effort="1"/>'), link("a", "1")))):
+        if not text.strip() and "rpy" in field:
+            continue  # an empty or blank list attribute has no third number: refused as "expected 3 numbers"
+        with pytest.raises(UrdfError, match=field):
+            robot_from_urdf(file)
+
+
+@pytest.mark.parametrize("text, value", [("0.5", sp.Rational(1, 2)), ("1.", 1), (".5", sp.Rational(1, 2)),
+                                         ("+5e-1", sp.Rational(1, 2)), ("5E-1", sp.Rational(1, 2)),
+                                         (" \t0.5\n ", sp.Rational(1, 2)), ("-0", 0), ("007", 7)])
+def test_numbers_urdfdom_reads_are_read_exactly(text, value):
+    name, links, joints, _ = read_urdf(urdf(link("base"), joint("j1", "base", "a"), link("a", text)))
+    assert links["a"].mass == value
+
+
+def test_a_file_is_read_in_the_encoding_its_declaration_names_or_refused(tmp_path):
+    """A Latin-1 name became U+FFFD; now a declared Latin-1 file is read as Latin-1, and one that
+    declares nothing must be UTF-8."""
+    name = "Bras à ressort"
+    declared, bare = tmp_path / "declared.urdf", tmp_path / "bare.urdf"
+    body = urdf(link("base"), joint("j1", "base", "a"), link("a", "1", xyz="0.1 0 0"), name=name)
+    declared.write_bytes(b'<?xml version="1.0" encoding="ISO-8859-1"?>\n' + body.encode("latin-1"))
+    bare.write_bytes(body.encode("latin-1"))
+    assert read_urdf(declared)[0] == name and robot_from_urdf(declared).name == name
+    with pytest.raises(UrdfError, match=r"bare.urdf: not UTF-8 \(byte 0xe0 at offset 18\) and its XML declaration names "
+                                        "no other encoding"):
+        read_urdf(bare)
+    utf8 = tmp_path / "utf8.urdf"
+    utf8.write_bytes(body.encode("utf-8"))
+    assert read_urdf(utf8)[0] == name
+    wrong = tmp_path / "wrong.urdf"  # declared UTF-8, written in Latin-1
+    wrong.write_bytes(b'<?xml version="1.0" encoding="UTF-8"?>\n' + body.encode("latin-1"))
+    with pytest.raises(UrdfError, match="not valid in the encoding its XML declaration names"):
+        read_urdf(wrong)
+
+
+@pytest.mark.parametrize("call, field", [
+    (lambda f: f(PENDULUM, [np.nan], [0.0]), r"q\[0\]: nan is not a finite number"),
+    (lambda f: f(PENDULUM, [0.0], [np.inf]), r"qd\[0\]: inf is not a finite number"),
+    (lambda f: f(PENDULUM, [0.0], [1.0], gravity=[0, 0, np.nan]), r"gravity\[2\]: nan is not a finite number"),
+    (lambda f: f(PENDULUM, [0.0], [1.0], gravity=[0, -np.inf, 0]), r"gravity\[1\]: -inf"),
+    (lambda f: f(PENDULUM, [0.0], [1.0], gravity=[0, 9.81]), r"gravity: 2 components given; give 3"),
+    (lambda f: f(PENDULUM, [1 + 2j], [1.0]), r"q: expected real numbers"),
+])
+def test_energies_and_poses_refuse_numbers_that_are_not_finite(call, field):
+    from irb140.urdf import urdf_energies, urdf_link_poses
+    with pytest.raises(UrdfError, match=field):
+        call(urdf_energies)
+    if "gravity" not in field:
+        with pytest.raises(UrdfError, match=field.replace("qd", "q")):
+            call(lambda source, q, qd, **_: urdf_link_poses(source, q if "qd" not in field else qd))
+
+
+LONG_LIMIT = '<limit lower="-1" upper="1" velocity="1" effort="1"/>'
+
+
+def _chain_urdf(moving, fixed=0):
+    """A chain of ``fixed`` fixed joints, then ``moving`` revolute ones."""
+    parts = [link("l0")]
+    for k in range(fixed):
+        parts += [joint(f"f{k}", f"l{k}", f"l{k + 1}", kind="fixed", xyz="0 0 0.001"), link(f"l{k + 1}")]
+    for k in range(fixed, fixed + moving):
+        parts += [joint(f"j{k}", f"l{k}", f"l{k + 1}", xyz="0 0 0.1", rpy="1.5707963268 0 0", extra=LONG_LIMIT),
+                  link(f"l{k + 1}", "1", xyz="0.05 0 0", inertia=(0.01, 0, 0, 0.01, 0, 0.01))]
+    return urdf(*parts, name="long")
+
+
+def _cli(tmp_path, text, *options):
+    import subprocess
+    import sys
+    (tmp_path / "arm.urdf").write_text(text)
+    return subprocess.run([sys.executable, "-m", "irb140", "derive", "--urdf", "arm.urdf", *options], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=60)  # a hang fails the test, it does not hold it
+
+
+CYCLE = urdf(link("X"), link("a", "1", xyz="0.1 0 0"), link("b", "1", xyz="0.1 0 0"),
+             joint("j1", "a", "b", extra=LONG_LIMIT), joint("j2", "b", "a", extra=LONG_LIMIT))
+
+
+@pytest.mark.parametrize("text, options, code, message", [
+    (CYCLE, ("--base", "a"), 2, r"joints 'j2' -> 'j1' form a cycle \(link 'b' hangs below itself\)"),
+    (CYCLE, (), 2, r"form a cycle"),
+    (_chain_urdf(1, fixed=600), (), 0, r"long: 1 joints"),
+    (urdf(link("base"), joint("j1", "base", "a", axis="1e-300 1e-300 1e-300"), link("a", "1", xyz="0.1 0 0")), (), 2,
+     r"joint 'j1' axis: its length 1.73e-300 is outside \[1e-09, 1e\+06\]"),
+    (_chain_urdf(600), (), 2, r"a 'canonical' derivation of 600 joints is estimated at about more years than a double "
+                              r"counts .*use fewer joints"),
+])
+def test_the_cli_answers_a_cycle_a_deep_tree_a_tiny_axis_and_a_huge_chain_at_once(tmp_path, text, options, code, message):
+    """A cycle hung past 60 s, 600 fixed joints were a RecursionError, an axis of 1e-300 a
+    TypeError, a 600-joint chain (3.3^600 > 1e308) an OverflowError from the time estimate: now each is one line
+    (or the derivation) within the timeout, no traceback."""
+    result = _cli(tmp_path, text, *options)
+    output = result.stdout + result.stderr
+    assert result.returncode == code and re.search(message, output) and "Traceback" not in output, output
+
+
+INTERRUPT_DURING_IMPORT = """
+import builtins, runpy, sys
+real = builtins.__import__
+def interrupted(name, *args, **kwargs):
+    if name == "urdf" or name.endswith(".urdf"):  # the package half loaded, as a Ctrl-C in its first second finds it
+        raise KeyboardInterrupt
+    return real(name, *args, **kwargs)
+builtins.__import__ = interrupted
+sys.argv = ["irb140", "derive", "--model", "paper"]
+runpy.run_module("irb140", run_name="__main__", alter_sys=True)
+"""
+
+
+def test_ctrl_c_ends_the_cli_with_interrupted_and_130_whenever_it_comes(tmp_path):
+    """While the package loads (a traceback before), and while a long URDF is read."""
+    import signal
+    import subprocess
+    import sys
+    import time
+    result = subprocess.run([sys.executable, "-c", INTERRUPT_DURING_IMPORT], capture_output=True, text=True, timeout=60)
+    assert (result.returncode, result.stderr) == (130, "interrupted\n"), result.stderr
+    (tmp_path / "arm.urdf").write_text(_chain_urdf(999))  # seconds of reading, then refused as too long to derive
+    process = subprocess.Popen([sys.executable, "-m", "irb140", "derive", "--urdf", "arm.urdf"], cwd=tmp_path,
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(1.0)
+    if process.poll() is not None:
+        pytest.skip("the command ended before the signal could reach it")
+    process.send_signal(signal.SIGINT)
+    _, stderr = process.communicate(timeout=60)
+    assert (process.returncode, stderr) == (130, "interrupted\n"), stderr

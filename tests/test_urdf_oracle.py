@@ -217,3 +217,100 @@ def test_the_panda_s_link_1_exceeds_its_collision_capsule_which_is_exact():
     assert link1.reach == pytest.approx(reach, rel=1e-12) and link1.radius_of_gyration == pytest.approx(k, rel=1e-12)
     assert 1 < link1.ratio < 1 + MESH_TOLERANCE and link1.ratio_allowed == 1 and "collision shapes" in link1.geometry
     assert [check.link for check in implausible_inertials(source, tip="panda_link8")] == ["panda_link1", "panda_link2"]
+
+
+def _geometry_size(geometry):
+    """A Pinocchio (hpp-fcl) shape's size in URDF's terms: a box's sides, a cylinder's (radius,
+    length), a sphere's radius."""
+    kind = type(geometry).__name__
+    if kind == "Box":
+        return ("box", tuple(2 * np.asarray(geometry.halfSide)))
+    if kind == "Cylinder":
+        return ("cylinder", (geometry.radius, 2 * geometry.halfLength))
+    return ("sphere", (geometry.radius,))
+
+
+def _hostile_planar():
+    from dataclasses import replace
+    return replace(planar_2link(), name='x--> <!DOCTYPE robot [<!ENTITY e SYSTEM "file:///etc/passwd">]> "a--b" & é')
+
+
+@pytest.mark.parametrize("make, silhouette", [(datasheet, True), (panda, False), (gazebo_irb140, False),
+                                              (_hostile_planar, False)])
+def test_every_written_file_is_one_model_to_pinocchio_and_to_the_package(make, silhouette, rng):
+    """to_urdf with parts and drives, read back by Pinocchio's parser (urdfdom) and by
+    robot_from_urdf: the same name; per joint, the mass, centre of mass and inertia written (to
+    Pinocchio) and, placed in the base frame at a random pose, the same body to both readers (the
+    package's own DH frames may turn differently); ranges, speeds, friction, M(q) and tau at
+    random states, and the same shapes at the same places."""
+    from irb140.drives import drive_train
+    from irb140.kinematics import forward_kinematics
+    from irb140.robot import to_modified
+    from irb140.urdf import _placement, read_urdf, UNRATED_EFFORT
+    from irb140.viz import silhouette_parts, visual_parts
+    robot = make()
+    parts = [p for p in (silhouette_parts(robot) if silhouette else visual_parts(robot)) if p[2] != "triad"]
+    drives = drive_train(robot.dof, viscous=rng.uniform(0.1, 5, robot.dof), coulomb=rng.uniform(0.1, 3, robot.dof))
+    text = to_urdf(robot, drives=drives, parts=parts)
+    peer, ours = pin.buildModelFromXML(text), robot_from_urdf(text)
+    data = peer.createData()
+    assert peer.name == ours.name == robot.name and peer.nv == ours.dof == robot.dof
+    written = to_modified(robot) if robot.convention == "classic" else robot
+    q = rng.uniform(-2, 2, robot.dof)
+    pin.forwardKinematics(peer, data, configuration(peer, q))
+    frames = forward_kinematics(ours, q)
+    for k, (link, back) in enumerate(zip(written.links, ours.links), start=1):
+        inertia = peer.inertias[k]
+        assert inertia.mass == float(link.mass) == float(back.mass)
+        np.testing.assert_allclose(inertia.lever, np.array(link.com, dtype=float), rtol=0, atol=1e-15)
+        np.testing.assert_allclose(inertia.inertia, np.array(link.inertia, dtype=float), rtol=0, atol=1e-15)
+        R, p = data.oMi[k].rotation, data.oMi[k].translation
+        R_ours, p_ours = frames[k][:3, :3], frames[k][:3, 3]
+        np.testing.assert_allclose(R_ours @ np.array(back.com, dtype=float) + p_ours, R @ inertia.lever + p, atol=1e-12)
+        np.testing.assert_allclose(R_ours @ np.array(back.inertia, dtype=float) @ R_ours.T, R @ inertia.inertia @ R.T,
+                                   atol=1e-12)
+    np.testing.assert_array_equal(peer.damping, [d.viscous for d in drives.drives])
+    np.testing.assert_array_equal(peer.friction, [d.coulomb for d in drives.drives])
+    if robot.speed_limits is not None:
+        np.testing.assert_array_equal(peer.velocityLimit, robot.speed_limits)
+        np.testing.assert_array_equal(peer.effortLimit, UNRATED_EFFORT)  # no torque stated: the marked stand-in
+        assert ours.speed_limits == robot.speed_limits and ours.effort_limits is None
+    if robot.joint_limits is not None:
+        np.testing.assert_array_equal(np.c_[peer.lowerPositionLimit, peer.upperPositionLimit], robot.joint_limits)
+        assert ours.joint_limits == robot.joint_limits
+    peer.gravity.linear = np.array([float(g) for g in robot.gravity])  # URDF has no gravity
+    for _ in range(5):
+        q, qd, qdd = rng.uniform(-2, 2, (3, robot.dof))
+        config = configuration(peer, q)
+        mass = pin.crba(peer, data, config)
+        theirs = np.triu(mass) + np.triu(mass, 1).T
+        mine = np.stack([rnea(ours, q, np.zeros(robot.dof), e, gravity=[0, 0, 0]) for e in np.eye(robot.dof)], 1)
+        assert np.abs(mine - theirs).max() <= 1e-12 * np.abs(theirs).max()
+        tau = pin.rnea(peer, data, config, qd, qdd)
+        assert np.abs(rnea(robot, q, qd, qdd) - tau).max() <= 1e-12 * np.abs(tau).max()
+    geometry = pin.GeometryModel()
+    pin.buildGeomFromUrdfString(peer, text, pin.GeometryType.VISUAL, geometry)
+    _, links, _, _ = read_urdf(text)
+    read = [(name, visual) for name, link in links.items() for visual in link.visuals]
+    assert geometry.ngeoms == len(read) == len(parts)
+    for shape, (name, visual) in zip(geometry.geometryObjects, read):
+        assert peer.frames[shape.parentFrame].name == name
+        kind, size = _geometry_size(shape.geometry)
+        assert kind == visual.kind and np.allclose(size, visual.size, rtol=1e-12, atol=0)
+        assert np.abs(shape.placement.homogeneous - _placement(visual.origin)).max() < 1e-12
+
+
+@pytest.mark.parametrize("text", ["0.5", "1.", ".5", "+5e-1", "5E-1", " 0.5", "pi", "1/2", "\u0660.\u0665", "0.5\u00a0",
+                                  "\u00a00.5", "nan", "inf", "0x1p-1"])
+def test_the_package_reads_a_number_exactly_where_urdfdom_does(text):
+    """urdfdom (inside Pinocchio) reads a C decimal in ASCII digits and drops the inertial of any
+    other mass; the package reads the same mass or refuses the file, naming the field."""
+    from irb140.urdf import UrdfError
+    file = to_urdf(planar_2link()).replace('<mass value="1"/>', f'<mass value="{text}"/>', 1)
+    read_by_urdfdom = pin.buildModelFromXML(file).inertias[1].mass != 0
+    try:
+        mass = float(robot_from_urdf(file).links[0].mass)
+    except UrdfError as error:
+        assert not read_by_urdfdom and "link 'link1' inertial mass: cannot read" in str(error)
+    else:
+        assert read_by_urdfdom and mass == pin.buildModelFromXML(file).inertias[1].mass
