@@ -20,6 +20,7 @@ import ctypes
 import hashlib
 import json
 import re
+import sys
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -390,7 +391,7 @@ INLINE_DEPTH = 24  # parentheses at most: Python's parser refuses about 200
 def _inlined(program: TermProgram) -> tuple[list, list]:
     """A term program's definitions and outputs with each name used once written into its one
     user: NumPy keeps a whole array per name, and thousands of them outgrow the CPU cache
-    (C qd of the IRB 140 ran at 0.35 M samples/s so, 0.6 M with the single uses inlined)."""
+    (C qd of the IRB 140: 0.35 M samples/s so, 0.49 M with the single uses inlined, on the same loaded machine)."""
     uses: dict = {}
     for text in [text for _, text in program.definitions] + list(program.outputs):
         for used in _NAME.findall(text):
@@ -652,6 +653,7 @@ long rk4_driven_single(const double *restrict in, double h, double *restrict out
 
 ARGUMENTS = {"M": ("q",), "G": ("q",), "Cqd": ("q", "qd"), "tau": ("q", "qd", "qdd")}
 CHUNK = 2048  # samples per NumPy evaluation of a large batch
+SAY_COMPILING_ABOVE = 10_000  # operations: the IRB 140's 3,200 compile in a few seconds, a Panda's 19,000 in tens
 
 
 @dataclass(frozen=True)
@@ -799,18 +801,22 @@ class NumericDynamics:
         return self.functions["C"](q, qd)
 
 
+def _canonical_entries(model) -> dict:
+    """name -> (the canonical polynomials of its outputs in order, inputs, output shape) for M, G, C qd."""
+    n, poly = model.dof, model.polynomials
+    return {"M": ([poly["M", max(i, j), min(i, j)] for i in range(n) for j in range(n)], ("q",), (n, n)),
+            "G": ([poly["G", i] for i in range(n)], ("q",), (n,)),
+            "Cqd": ([poly["Cqd", i] for i in range(n)], ("q", "qd"), (n,))}
+
+
 def model_programs(model) -> dict:
     """name -> (Program, output shape) of M, G, C qd (from the canonical terms when the model has
     them, else from its expressions) and tau (the RNEA's straight-line program)."""
     n = model.dof
     if model.polynomials is not None:  # canonical: from the terms themselves
-        trig, poly = model.robot.ring(), model.polynomials
-        programs = {
-            "M": (polynomial_program(trig, [poly["M", max(i, j), min(i, j)] for i in range(n) for j in range(n)]),
-                  (n, n)),
-            "G": (polynomial_program(trig, [poly["G", i] for i in range(n)]), (n,)),
-            "Cqd": (polynomial_program(trig, [poly["Cqd", i] for i in range(n)], inputs=("q", "qd")), (n,)),
-        }
+        trig = model.robot.ring()
+        programs = {name: (polynomial_program(trig, polynomials, inputs=inputs), shape)
+                    for name, (polynomials, inputs, shape) in _canonical_entries(model).items()}
     else:
         programs = {
             "M": (expression_program([model.M[i, j] for i in range(n) for j in range(n)], model.q), (n, n)),
@@ -819,6 +825,78 @@ def model_programs(model) -> dict:
         }
     programs["tau"] = (rnea_program(model.robot), (n,))
     return programs
+
+
+PART_OPERATIONS = 3_000  # per C function at most, where outputs allow: gcc's register allocation grows faster than
+# a function's length (a 7-joint Panda's C qd of 17,279 operations in one function: 25 s of one core at -O2; split by
+# entries, 7 s for its largest and 2-4 s for each other, which the cores share)
+
+
+def _output_parts(model, name: str) -> list[tuple[int, TermProgram]]:
+    """(first output, program) of consecutive outputs of ``name`` that together stay under
+    :data:`PART_OPERATIONS` (one output can be more): each its own function and translation unit."""
+    trig = model.robot.ring()
+    polynomials, inputs, _ = _canonical_entries(model)[name]
+    sizes = [polynomial_program(trig, [p], inputs=inputs).operation_count for p in polynomials]
+    groups, start = [], 0
+    for k in range(1, len(polynomials) + 1):
+        if k == len(polynomials) or sum(sizes[start:k + 1]) > PART_OPERATIONS:
+            groups.append((start, k))
+            start = k
+    return [(first, polynomial_program(trig, polynomials[first:end], inputs=inputs)) for first, end in groups]
+
+
+def c_units(model) -> tuple[list[str], dict]:
+    """The C translation units of a model's compiled backend, and the operations per function.
+
+    M, G and C qd each become one function, or, beyond :data:`PART_OPERATIONS`, a function per
+    group of outputs in its own unit (compiled in parallel by :func:`irb140.native.compile_library`)
+    called in turn by the function of the name; then tau (the RNEA), forward dynamics and RK4.
+
+    Parameters
+    ----------
+    model : DynamicsModel
+        A derived numeric model.
+
+    Returns
+    -------
+    (list of str, dict)
+        The units (the first holds the named functions) and name -> operations.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> from irb140.derivation import derive
+    >>> units, counts = c_units(derive(planar_2link()))
+    >>> len(units), sorted(counts)
+    (1, ['Cqd', 'G', 'M', 'tau'])
+    """
+    n = model.dof
+    programs = model_programs(model)
+    main, units, counts = [C_HEADER], [], {}
+    for name, (program, shape) in programs.items():
+        if not (isinstance(program, TermProgram) and program.operation_count > PART_OPERATIONS
+                and int(np.prod(shape)) > 1):
+            main.append(c_source(name, program, n, shape))
+            counts[name] = program.operation_count
+            continue
+        parts = _output_parts(model, name)
+        counts[name] = sum(part.operation_count for _, part in parts)
+        arguments = ", ".join(f"const double *restrict {a}" for a in program.inputs)
+        calls = []
+        for k, (first, part) in enumerate(parts):
+            units.append(C_HEADER + c_source(f"{name}__part{k}", part, n, (len(part.outputs),)))
+            main.append(f"long {name}__part{k}({arguments}, double *restrict out, long count);")
+            calls.append(f"{name}__part{k}({', '.join(program.inputs)}, out + {first} * count, count)")
+        pointers = ", ".join(f"in + {k * n}" for k in range(len(program.inputs)))
+        main += [f"long {name}({arguments}, double *restrict out, long count) {{",
+                 f"    long bad = {calls[0]};  /* every part checks the same inputs */",
+                 "    if (bad) return bad;"] + [f"    {call};" for call in calls[1:]] + [
+                 "    return 0;", "}", "",
+                 f"long {name}_single(const double *restrict in, double *restrict out) {{",
+                 f"    return {name}({pointers}, out, 1);", "}", ""]
+    main += [accel_source(n), _counts_source(counts)]
+    return ["\n".join(main)] + units, counts
 
 
 # the generator's code as this process loaded it: a file edited on disk while a kernel runs must not
@@ -895,13 +973,14 @@ def numeric_dynamics(model, backend: str = "numpy") -> NumericDynamics:
         counts: dict = {}
         generated: dict = {}
 
-        def source() -> str:  # called only when the library is not in the cache yet
-            programs = model_programs(model)
-            counts.update({name: program.operation_count for name, (program, _) in programs.items()})
-            generated["c"] = (C_HEADER + "\n" + "\n".join(c_source(name, program, n, shape)
-                                                          for name, (program, shape) in programs.items())
-                              + accel_source(n) + _counts_source(counts))
-            return generated["c"]
+        def source() -> list[str]:  # called only when the library is not in the cache yet
+            units, operations = c_units(model)
+            counts.update(operations)
+            if sum(counts.values()) > SAY_COMPILING_ABOVE:  # a compile of many seconds says what it is doing
+                print(f"irb140: compiling the C backend of {model.robot.name} ({sum(counts.values()):,} operations), "
+                      "once: the library is cached", file=sys.stderr, flush=True)
+            generated["c"] = "\n".join(units)
+            return units
         try:
             library = compile_library(source, key=model_fingerprint(model))  # opened and checked
         except CompilerMissing as error:
@@ -929,7 +1008,7 @@ def numeric_dynamics(model, backend: str = "numpy") -> NumericDynamics:
     return NumericDynamics(n, functions, sources, counts, "numpy", model)
 
 __all__ = [
-    "accel_source", "ARGUMENTS", "BACKENDS", "C_BLOCK", "C_HEADER", "c_source", "check_symbols", "CHUNK", "compile_source",
+    "accel_source", "ARGUMENTS", "BACKENDS", "C_BLOCK", "C_HEADER", "c_source", "c_units", "check_symbols", "CHUNK", "compile_source",
     "expression_program", "numeric_dynamics", "NumericDynamics", "numpy_source", "polynomial_program", "Program",
     "rnea_program",
     "SUM_CHUNK",

@@ -6,11 +6,12 @@ s_i, c_i, qd_i, qdd_i (lesson 03). Evaluated as written it costs a multiplicatio
 every term. Factoring out the generator that occurs in the most terms, p = v * p_v + p_rest,
 and doing so again inside each part (a greedy multivariate Horner scheme), costs one
 multiplication per factoring instead; a part that occurs again, in the same entry or another
-(M's entries share much), is named once and reused. For the IRB 140 this gives 2,659 operations
-for M, C qd and G together where SymPy's common-subexpression elimination on the same terms gave
-2,976, and for a 7-joint Panda 18,001 where it gave 37,866, in about a tenth of a second and two
-seconds instead of 1 s and 37 s: code generation was the cost of a first numeric function, not
-the derivation (issue 32).
+(M's entries share much), is named once and reused. Measured against SymPy's
+common-subexpression elimination on the same terms (the route before this one), operations for
+M, C qd and G: the IRB 140 379, 2,365 and 50 where it gave 568, 2,365 and 43; a 7-joint Panda
+1,200, 17,279 and 89 where it gave 6,371, 31,320 and 175; and ``numeric()`` in 0.25 s and 1.5-2 s
+instead of 1.3 s and 17 s, on the 2-core machine: code generation, not the derivation, was the
+cost of a first numeric function (issue 32).
 
 The program is text in the common subset of Python and C (names, float literals, ``*``, ``+`` and
 unary ``-``) built only from numbers and exponents, so no name from elsewhere can reach it.

@@ -25,7 +25,7 @@ import tempfile
 import threading
 import warnings
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -132,7 +132,8 @@ def _open_checked(library: Path, identity: str):
     return handle if says == identity.encode() else None
 
 
-def compile_library(source: str | Callable[[], str], directory: Path | None = None, key: str | None = None):
+def compile_library(source: str | Sequence[str] | Callable[[], str | Sequence[str]], directory: Path | None = None,
+                    key: str | None = None):
     """Build C source into a shared library once, cached, and open it after checking its identity.
 
     The cache key is a hash of source, flags, compiler and processor; ``key`` stands for the source
@@ -148,8 +149,9 @@ def compile_library(source: str | Callable[[], str], directory: Path | None = No
 
     Parameters
     ----------
-    source : str or callable
-        The C source, or a function returning it.
+    source : str, sequence of str, or callable
+        The C source (several translation units, compiled in parallel and linked, as a sequence),
+        or a function returning it.
     directory : pathlib.Path, optional
         The cache folder (default the model cache's ``native`` folder).
     key : str, optional
@@ -175,7 +177,7 @@ def compile_library(source: str | Callable[[], str], directory: Path | None = No
     return _cached_build(source, Path(directory or cache_dir() / "compiled"), key, (), _open_checked, "irb140")
 
 
-def _cached_build(source: str | Callable[[], str], directory: Path, key: str | None, flags: tuple[str, ...],
+def _cached_build(source: str | Sequence[str] | Callable, directory: Path, key: str | None, flags: tuple[str, ...],
                   opener: Callable, stem: str) -> Any:
     """What :func:`compile_library` does, for any kind of library: ``opener(path, identity)``
     opens a built file after checking it (None when it is not the one expected)."""
@@ -184,10 +186,12 @@ def _cached_build(source: str | Callable[[], str], directory: Path, key: str | N
         raise CompilerMissing("no C compiler found (set CC, or install gcc)")
     if key is None and callable(source):
         source = source()
-    identity = library_identity((source if key is None else key) + " ".join(flags), compiler)
+    identity = library_identity((_joined(source) if key is None else key) + " ".join(flags), compiler)
 
-    def full_source() -> str:
-        return (source() if callable(source) else source) + "\n" + _identity_source(identity)
+    def full_source() -> list[str]:
+        units = source() if callable(source) else source
+        units = [units] if isinstance(units, str) else list(units)
+        return [units[0] + "\n" + _identity_source(identity)] + units[1:]
 
     problem = private_folder_problem(directory)
     if problem is not None:
@@ -238,22 +242,65 @@ def remove_stale_builds(directory: Path):
                 shutil.rmtree(entry, ignore_errors=True)
 
 
-def _build(source: str, compiler: str, library: Path, identity: str, flags: tuple[str, ...], opener: Callable):
-    """Compile ``source`` into ``library``. Everything the build writes, the compiler's own
-    temporaries too (TMPDIR), stays in one work folder beside the library, named after this
-    process, so that a build killed at any point leaves nothing the next one does not remove."""
+def _joined(source) -> str:
+    """The text a source stands for in the cache key: one unit, or several one after the other."""
+    return source if isinstance(source, str) else "\n".join(source)
+
+
+def _compile_units(compiler: str, options: list[str], units: list[Path], built: Path, environment: dict):
+    """Compile translation units side by side (one process per core) and link them into ``built``:
+    a model's largest functions compile in parallel. Returns the first failure's messages, or None."""
+    if len(units) == 1:
+        result = subprocess.run([compiler, *options, "-o", str(built), str(units[0]), "-lm"],
+                                capture_output=True, text=True, env=environment)
+        return result.stderr.strip()[-500:] if result.returncode != 0 else None
+    objects = [unit.with_suffix(".o") for unit in units]
+    compile_only = [option for option in options if option != "-shared"]
+    pending = list(zip(units, objects))
+    running: list = []
+    failure = None
+    try:
+        while pending or running:
+            while pending and len(running) < max(1, os.cpu_count() or 1) and failure is None:
+                unit, target = pending.pop(0)
+                running.append(subprocess.Popen([compiler, *compile_only, "-c", "-o", str(target), str(unit)],
+                                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                                                env=environment))
+            if not running:
+                break
+            process = running.pop(0)
+            _, errors = process.communicate()
+            if process.returncode != 0 and failure is None:
+                failure = errors.strip()[-500:]
+    finally:  # interrupted: no compiler left running
+        for process in running:
+            process.kill()
+            process.wait()
+    if failure is not None:
+        return failure
+    result = subprocess.run([compiler, *options, "-o", str(built), *map(str, objects), "-lm"],
+                            capture_output=True, text=True, env=environment)
+    return result.stderr.strip()[-500:] if result.returncode != 0 else None
+
+
+def _build(source: list[str], compiler: str, library: Path, identity: str, flags: tuple[str, ...], opener: Callable):
+    """Compile the translation units ``source`` into ``library``. Everything the build writes, the
+    compiler's own temporaries too (TMPDIR), stays in one work folder beside the library, named
+    after this process, so that a build killed at any point leaves nothing the next one does not
+    remove."""
     remove_stale_builds(library.parent)
     with tempfile.TemporaryDirectory(dir=library.parent, prefix=f"{BUILD_PREFIX}{os.getpid()}.") as work:
-        source_file = Path(work) / "generated.c"
-        source_file.write_text(source)
+        units = []
+        for k, text in enumerate(source):
+            units.append(Path(work) / ("generated.c" if k == 0 else f"generated_{k}.c"))
+            units[-1].write_text(text)
         built = Path(work) / library.name
         environment = {**os.environ, "TMPDIR": work}
         errors = []
         for extra in (["-fopenmp"], []):
-            result = subprocess.run([compiler, *C_FLAGS, *flags, *extra, "-o", str(built), str(source_file), "-lm"],
-                                    capture_output=True, text=True, env=environment)
-            if result.returncode != 0:
-                errors.append(result.stderr.strip()[-500:])
+            failure = _compile_units(compiler, [*C_FLAGS, *flags, *extra], units, built, environment)
+            if failure is not None:
+                errors.append(failure)
                 continue
             if not built.is_file():
                 errors.append(f"{compiler} reported success but wrote no library")

@@ -254,3 +254,44 @@ def test_horner_programs_equal_their_terms_summed_one_by_one(which, rng):
     written_out = sum(sum(e) + 1 for key in entries for e, c in trig.terms(model.polynomials[key]))
     assert program.operation_count < written_out / 2
     assert all(isinstance(c, Fraction) for key in entries for _, c in trig.terms(model.polynomials[key]))
+
+
+def test_a_large_model_compiles_in_parts_that_together_equal_the_numpy_backend(monkeypatch, tmp_path, rng, capsys):
+    """Beyond PART_OPERATIONS a function's outputs are split over functions in their own
+    translation units, compiled side by side and called in turn: the same numbers, batch and one
+    state, as NumPy; and a compile that large says so on stderr."""
+    import irb140.codegen as codegen
+    from irb140.arms import random_chain
+    from irb140.derivation import derive
+    monkeypatch.setenv("IRB140_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setattr(codegen, "PART_OPERATIONS", 40)
+    monkeypatch.setattr(codegen, "SAY_COMPILING_ABOVE", 100)
+    model = derive(random_chain(4, seed=5), count_ops=False)
+    units, counts = codegen.c_units(model)
+    assert len(units) > 3 and counts["Cqd"] > 40
+    compiled, reference = model.numeric(backend="c"), model.numeric()
+    if compiled.backend != "c":
+        pytest.skip("no C compiler here")
+    assert "compiling the C backend" in capsys.readouterr().err
+    q, qd = rng.uniform(-2.0, 2.0, (2, 4, 300))
+    for name, args in (("M", (q,)), ("Cqd", (q, qd)), ("G", (q,))):
+        np.testing.assert_allclose(getattr(compiled, name)(*args), getattr(reference, name)(*args), rtol=1e-12, atol=1e-12)
+        one = [a[:, 7].copy() for a in args]
+        np.testing.assert_allclose(getattr(compiled, name)(*one), getattr(reference, name)(*one), rtol=1e-12, atol=1e-12)
+    with pytest.raises(ValueError, match="qd: contains NaN"):
+        compiled.Cqd(q, np.where(np.arange(300) == 5, np.nan, qd))
+
+
+def test_several_translation_units_are_compiled_side_by_side_into_one_checked_library(tmp_path):
+    import ctypes
+    from irb140.native import CompilerMissing, compile_library, find_compiler
+    if find_compiler() is None:
+        pytest.skip("no C compiler here")
+    library = compile_library(["long first(void) { return 1; }", "long second(void) { return 2; }",
+                               "long third(void) { return 3; }"], tmp_path)
+    for name, value in (("first", 1), ("second", 2), ("third", 3)):
+        getattr(library, name).restype = ctypes.c_long
+        assert getattr(library, name)() == value
+    with pytest.raises(CompilerMissing, match="(?s)could not build.*generated_1.c.*error"):
+        compile_library(["long fine(void) { return 1; }", "long broken(void) { return }"], tmp_path)
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".build.")]  # no work folder left behind
