@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
 import re
 import stat
@@ -90,11 +91,18 @@ def expr_to_json(expr: sp.Expr):
 
 # What a file may contain: names the package writes (joint symbols, the inertial-parameter and
 # length names of models.symbolic_robot), integers of at most MAX_DIGITS digits, exponents that
-# small, and trees at most MAX_DEPTH deep (the raw IRB 140 trees are 23 deep).
+# small, and trees at most MAX_DEPTH deep (the raw IRB 140 trees are 23 deep). Those bound each node,
+# not what the nodes become together: SymPy evaluates a power of a product with a number in it
+# when the code generator rebuilds the tree, and nested, each power multiplies the last one's digits
+# and degree, so that (3 (3 (3 (3 (3 q)^64)^64)^64)^64)^64 is a number of 5e8 digits, computed for
+# minutes. So every node's evaluated size is bounded too: its degree (in the symbols and the cos/sin
+# terms) and the digits of its largest number, as SymPy would make them.
 _NAME = re.compile(r"^(q|qd|qdd|m|mx|my|mz|XX|XY|XZ|YY|YZ|ZZ|a|d)([1-9][0-9]{0,2})$")
 MAX_DEPTH = 200
 MAX_DIGITS = 1000  # a URDF arm at general angles has coefficients of a few hundred digits
 MAX_EXPONENT = 64
+MAX_DEGREE = 1024  # evaluated; the package's models are of degree below 100
+MAX_EVALUATED_DIGITS = 4000  # evaluated; below the 4300 digits that Python (and so the code printer) writes out
 MAX_FILE_BYTES = 256 * 2**20
 
 
@@ -112,8 +120,9 @@ def expr_from_json(node, symbols: dict, depth: int = 0):
     """The SymPy expression a nested list stands for (the inverse of :func:`expr_to_json`).
 
     Only the node types :func:`expr_to_json` writes, the symbol names given, bounded integers and
-    exponents and trees at most ``MAX_DEPTH`` deep are accepted: the file is untrusted, and no
-    text ever reaches ``sympify``.
+    exponents, trees at most ``MAX_DEPTH`` deep and of bounded size once evaluated (degree at most
+    ``MAX_DEGREE``, numbers of at most ``MAX_EVALUATED_DIGITS`` digits: nested powers multiply
+    them) are accepted: the file is untrusted, and no text ever reaches ``sympify``.
 
     Parameters
     ----------
@@ -138,7 +147,24 @@ def expr_from_json(node, symbols: dict, depth: int = 0):
     >>> q1 = sp.Symbol("q1")
     >>> expr_from_json(["mul", ["int", "2"], ["cos", ["sym", "q1"]]], {"q1": q1})
     2*cos(q1)
+    >>> power = ["pow", ["mul", ["int", "3"], ["sym", "q1"]], ["int", "64"]]
+    >>> expr_from_json(["pow", ["mul", ["int", "3"], power], ["int", "64"]], {"q1": q1})
+    Traceback (most recent call last):
+    ...
+    irb140.cache.ModelFileError: expression of degree 4096 once evaluated (nested powers), more than 1024
     """
+    return _read_node(node, symbols, depth)[0]
+
+
+def _number_digits(number: sp.Rational) -> float:
+    """Decimal digits of a rational's larger part (log10, from the bit length: no text conversion)."""
+    return max(abs(number.p).bit_length(), number.q.bit_length()) * 0.30103
+
+
+def _read_node(node, symbols: dict, depth: int) -> tuple[sp.Expr, int, float]:
+    """:func:`expr_from_json`'s work: the expression, with bounds on its degree and its numbers' digits
+    once SymPy evaluates it (a sum: the largest of its terms'; a product: their sum; a power: its base's
+    times the exponent's numerator), refused past ``MAX_DEGREE`` or ``MAX_EVALUATED_DIGITS``."""
     if depth > MAX_DEPTH:
         raise ModelFileError(f"expression nested deeper than {MAX_DEPTH} levels")
     if not isinstance(node, list) or not node or not isinstance(node[0], str):
@@ -151,30 +177,41 @@ def expr_from_json(node, symbols: dict, depth: int = 0):
     if arity[head] is not None and len(args) != arity[head]:
         raise ModelFileError(f"expression node {head!r} with {len(args)} arguments (expected {arity[head]})")
     if head == "int":
-        return sp.Integer(_integer(args[0]))
+        number = sp.Integer(_integer(args[0]))
+        return number, 0, _number_digits(number)
     if head == "rat":
         numerator, denominator = _integer(args[0], "numerator"), _integer(args[1], "denominator")
         if denominator == 0:
             raise ModelFileError("a rational with denominator 0")
-        return sp.Rational(numerator, denominator)
+        number = sp.Rational(numerator, denominator)
+        return number, 0, _number_digits(number)
     if head == "pi":
-        return sp.pi
+        return sp.pi, 0, 0.0
     if head == "sym":
         name = args[0]
         if not isinstance(name, str) or not _NAME.match(name):
             raise ModelFileError(f"symbol name {str(name)[:60]!r} is not one the package writes")
-        return symbols.setdefault(name, sp.Symbol(name, real=True))
-    inner = [expr_from_json(a, symbols, depth + 1) for a in args]
+        return symbols.setdefault(name, sp.Symbol(name, real=True)), 1, 0.0
+    read = [_read_node(a, symbols, depth + 1) for a in args]
+    inner, degrees, digits = [r[0] for r in read], [r[1] for r in read], [r[2] for r in read]
     if head == "add":
-        return sp.Add(*inner, evaluate=False)
-    if head == "mul":
-        return sp.Mul(*inner, evaluate=False)
-    if head == "pow":
+        expr, degree, size = sp.Add(*inner, evaluate=False), max(degrees), max(digits) + math.log10(len(inner))
+    elif head == "mul":
+        expr, degree, size = sp.Mul(*inner, evaluate=False), sum(degrees), sum(digits)
+    elif head == "pow":
         exponent = inner[1]
         if not (exponent.is_Rational and abs(exponent.p) <= MAX_EXPONENT and exponent.q <= MAX_EXPONENT):
             raise ModelFileError(f"exponent {str(exponent)[:20]} is not a rational of at most {MAX_EXPONENT}")
-        return sp.Pow(inner[0], exponent, evaluate=False)
-    return _FUNCTIONS[head](inner[0])
+        expr, degree, size = (sp.Pow(inner[0], exponent, evaluate=False), degrees[0] * abs(exponent.p),
+                              digits[0] * abs(exponent.p))
+    else:  # cos, sin, atan: a term of degree 1, whatever its argument evaluates to
+        expr, degree, size = _FUNCTIONS[head](inner[0]), max(1, degrees[0]), digits[0]
+    if degree > MAX_DEGREE:
+        raise ModelFileError(f"expression of degree {degree} once evaluated (nested powers), more than {MAX_DEGREE}")
+    if size > MAX_EVALUATED_DIGITS:
+        raise ModelFileError(f"expression with a number of about {size:.0f} digits once evaluated (nested powers), more "
+                             f"than {MAX_EVALUATED_DIGITS}")
+    return expr, degree, size
 
 
 def terms_from_json(value, generators: int) -> list[tuple[tuple[int, ...], int, int]]:

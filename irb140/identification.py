@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .drives import drive_symbols, DriveTrain
-from .robot import check_real, parameter_values, Robot, whole_number
+from .robot import check_real, INERTIAL_NAMES, parameter_values, Robot, whole_number
 from .regressor import drive_parameters, numeric_regressor, regressor
 from .arms import IRB140_LIMITS, IRB140_SPEED_LIMITS
 from .trajectory import Trajectory
@@ -273,7 +273,7 @@ def base_parameters(Y: np.ndarray, tolerance: float = 1e-8) -> BaseParameters:
     Y : numpy.ndarray
         The stacked regressor (n N, p), from :func:`stacked_regressor`.
     tolerance : float
-        The relative pivot size below which a column is dependent.
+        The relative pivot size below which a column is dependent, in (0, 1).
 
     Returns
     -------
@@ -290,6 +290,9 @@ def base_parameters(Y: np.ndarray, tolerance: float = 1e-8) -> BaseParameters:
     """
     from scipy.linalg import qr  # SciPy's linear algebra: imported where used, as in simulate
 
+    check_real(tolerance, "tolerance")
+    if not 0 < tolerance < 1:  # 0 keeps rounding noise as parameters, 1 or more keeps none
+        raise ValueError(f"tolerance: {tolerance!r} must lie in (0, 1), a relative pivot size such as 1e-8")
     Y = _regressor_matrix(Y)
     _, R, order = qr(Y, mode="economic", pivoting=True)
     pivots = np.abs(np.diag(R))
@@ -460,7 +463,14 @@ def pseudo_inertia(link_parameters) -> np.ndarray:
     >>> [bool(np.linalg.eigvalsh(pseudo_inertia(p)).min() > 0) for p in (cube, impossible)]
     [True, False]
     """
-    m, mx, my, mz, xx, xy, xz, yy, yz, zz = (float(x) for x in link_parameters)
+    values = list(link_parameters)
+    if len(values) != 10:
+        raise ValueError(f"link_parameters: expected the 10 numbers {', '.join(INERTIAL_NAMES)}, got {len(values)}")
+    values = [float(check_real(x, f"link_parameters {name}")) for x, name in zip(values, INERTIAL_NAMES)]
+    bad = [name for x, name in zip(values, INERTIAL_NAMES) if not np.isfinite(x)]
+    if bad:
+        raise ValueError(f"link_parameters: NaN or infinity in {', '.join(bad)}; give finite numbers")
+    m, mx, my, mz, xx, xy, xz, yy, yz, zz = values
     inertia = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
     J = np.empty((4, 4))
     J[:3, :3] = np.trace(inertia) / 2 * np.eye(3) - inertia
@@ -591,9 +601,9 @@ def consistent_estimate(Y: np.ndarray, torques: np.ndarray, prior: np.ndarray, l
     drives : int
         The number of joints with drive parameters (3 each).
     prior_weight : float
-        The weight of the prior.
+        The weight of the prior, finite and >= 0 (0: the data alone).
     max_steps : int
-        At most this many evaluations.
+        At most this many evaluations, at least 1.
 
     Returns
     -------
@@ -612,6 +622,10 @@ def consistent_estimate(Y: np.ndarray, torques: np.ndarray, prior: np.ndarray, l
     """
     from scipy.optimize import least_squares  # SciPy: imported where used, as in simulate
 
+    check_real(prior_weight, "prior_weight")
+    if not (np.isfinite(prior_weight) and prior_weight >= 0):
+        raise ValueError(f"prior_weight: {prior_weight!r} must be a finite number >= 0 (0: the data alone)")
+    max_steps = whole_number(max_steps, "max_steps", 1, " of evaluations")
     Y = _regressor_matrix(Y)
     measured = _measured(torques, Y)
     prior = _finite(prior, "prior")

@@ -475,8 +475,46 @@ def numeric_constants(robot: Robot) -> list[LinkConstants]:
     return link_constants(robot, float)
 
 
+def kinematic_constants(robot: Robot) -> list[LinkConstants]:
+    """The link constants the frames need, as floats: the lengths and angles must be numbers; the
+    inertial parameters, on which no frame depends, may be symbols (:func:`irb140.robot.symbolic_robot`)
+    and are NaN here.
+
+    Parameters
+    ----------
+    robot : Robot
+        The arm.
+
+    Returns
+    -------
+    list of LinkConstants
+
+    Raises
+    ------
+    ValueError
+        Naming the symbols, when a length or an angle is one.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> from irb140.robot import symbolic_robot
+    >>> constants = kinematic_constants(symbolic_robot(planar_2link()))
+    >>> constants[0].a, bool(np.isnan(constants[0].mass))  # an exact 1 stays the integer 1
+    (1, True)
+    """
+    geometry = sorted({symbol.name for link in robot.links for value in (link.a, link.d, link.alpha, link.theta_offset)
+                       for symbol in sp.sympify(value).free_symbols})
+    if geometry:
+        raise ValueError(f"robot {robot.name!r}: its lengths or angles {', '.join(geometry[:6])} are symbols; frames and "
+                         "Jacobians are numeric: substitute numbers first (robot.subs({symbol: value}))")
+    return link_constants(robot, lambda value: float(value) if value.is_number else np.nan)
+
+
 def forward_kinematics(robot: Robot, q: Any) -> np.ndarray:
     """The pose of every frame, T_0i for i = 0..n (eq. 14's rotations and origins), numeric.
+
+    The inertial parameters do not enter: a robot with symbols for them is fine, one with symbolic
+    lengths or angles is refused (:func:`kinematic_constants`).
 
     Parameters
     ----------
@@ -496,7 +534,7 @@ def forward_kinematics(robot: Robot, q: Any) -> np.ndarray:
     array([2., 0., 0.])
     """
     q = check_joint_array(q, robot.dof, "q")
-    rotations, origins = frame_chain(robot, numeric_constants(robot), list(np.cos(q)), list(np.sin(q)), list(q))
+    rotations, origins = frame_chain(robot, kinematic_constants(robot), list(np.cos(q)), list(np.sin(q)), list(q))
     shape = q.shape[1:]
     out = np.zeros((robot.dof + 1, 4, 4) + shape)
     for k, (R, p) in enumerate(zip(rotations, origins)):
@@ -540,7 +578,9 @@ def geometric_jacobian(robot: Robot, q: Any, frame: int | None = None) -> np.nda
     frame ``frame``'s origin (joints beyond it: zero columns).
 
     Rows 0-2 are its linear velocity, rows 3-5 the angular velocity, both in the base frame.
-    Column j is (z_j x (p - o_j), z_j) for joint j's axis z_j through o_j.
+    Column j is (z_j x (p - o_j), z_j) for joint j's axis z_j through o_j. It depends on the geometry
+    only: a robot with symbolic inertial parameters has the same Jacobian as with numbers; symbolic
+    lengths or angles are refused, naming them.
 
     Parameters
     ----------
@@ -735,9 +775,105 @@ def check_joint_state(dof: int, q: Any, qd: Any, qdd: Any) -> tuple[np.ndarray, 
         raise ValueError(f"q, qd, qdd: shapes differ ({q.shape}, {qd.shape}, {qdd.shape}); give equal shapes")
     return q, qd, qdd
 
+
+def real_array(values: Any, name: str, wanted: str = "real numbers") -> np.ndarray:
+    """``values`` as a float array of real numbers, of any shape; text, None, booleans and complex
+    numbers are refused (a cast would read "400" as 400 and drop an imaginary part with only a warning).
+
+    Parameters
+    ----------
+    values : array_like
+        The numbers.
+    name : str
+        The argument named in the error.
+    wanted : str
+        What the argument should be, for the error.
+
+    Returns
+    -------
+    numpy.ndarray
+
+    Raises
+    ------
+    ValueError
+        Naming ``name`` and ``wanted``.
+
+    Examples
+    --------
+    >>> real_array([1, 2.5], "kp").tolist()
+    [1.0, 2.5]
+    >>> real_array(1 + 2j, "kp")
+    Traceback (most recent call last):
+    ...
+    ValueError: kp: (1+2j) is complex; give real numbers
+    """
+    def refused(before: str, after: str = "") -> ValueError:
+        shown = " ".join(repr(values).split())  # on one line, and short
+        return ValueError(f"{name}: {before}{shown if len(shown) <= 60 else shown[:57] + '...'}{after}")
+
+    if np.ma.is_masked(values):  # np.asarray would use the masked values
+        raise refused("a masked array with masked entries, ", f"; give {wanted}")
+    try:
+        raw = np.asarray(values)
+    except ValueError:  # ragged nesting
+        raise refused(f"expected {wanted}, got ") from None
+    items = raw.ravel().tolist() if raw.dtype.kind == "O" else []
+    if raw.dtype.kind == "c" or any(isinstance(x, (complex, np.complexfloating)) for x in items):
+        raise refused("", f" is complex; give {wanted}")
+    if raw.dtype.kind not in "iufO" or any(x is None or isinstance(x, (bool, np.bool_, str, bytes)) for x in items):
+        raise refused(f"expected {wanted}, got ")  # None would become NaN, True 1
+    try:
+        return raw.astype(float)
+    except (TypeError, ValueError):  # a symbol, any other object
+        raise refused(f"expected {wanted}, got ") from None
+
+
+def check_gains(values: Any, dof: int | None, name: str) -> float | np.ndarray:
+    """A control law's gain checked once: one real, finite number for every joint, or one per joint.
+
+    Signs are the law's business (a negative gain is a law that diverges, which the simulation
+    reports); what is checked is that the gain is a gain at all.
+
+    Parameters
+    ----------
+    values : number or array_like
+        The gain.
+    dof : int or None
+        The number of joints (None: any number of them).
+    name : str
+        The gain named in the error (``"kp"``, ``"kd"``, ...).
+
+    Returns
+    -------
+    float or numpy.ndarray
+        The number, or the array of one per joint.
+
+    Raises
+    ------
+    ValueError
+        Naming ``name``, for text, None, booleans, complex numbers, another count, NaN or infinity.
+
+    Examples
+    --------
+    >>> check_gains(400, 6, "kp")
+    400.0
+    >>> check_gains([1, 2, 3], 6, "kp")
+    Traceback (most recent call last):
+    ...
+    ValueError: kp: expected a number or 6 numbers, got 3
+    """
+    wanted = f"a number or {dof} numbers" if dof is not None else "a number or one per joint"
+    gains = real_array(values, name, wanted)
+    if gains.ndim > 1 or (gains.ndim == 1 and dof is not None and gains.size != dof):
+        raise ValueError(f"{name}: expected {wanted}, got {gains.size if gains.ndim == 1 else f'shape {gains.shape}'}")
+    if not np.all(np.isfinite(gains)):
+        raise ValueError(f"{name}: {gains.tolist()} holds NaN or infinity; give finite gains")
+    return float(gains) if gains.ndim == 0 else gains
+
 __all__ = [
-    "add", "centres_of_mass", "check_joint_array", "check_joint_state", "check_vector", "cross", "dh_transform",
-    "forward_kinematics", "forward_kinematics_symbolic", "frame_chain", "geometric_jacobian", "joint_offsets", "joint_trig",
-    "link_constants", "link_rotation", "link_translation", "LinkConstants", "matmul", "Matrix3", "matTvec",
-    "matvec", "numeric_constants", "Scalar", "Vector", "wrench_torques",
+    "add", "centres_of_mass", "check_gains", "check_joint_array", "check_joint_state", "check_vector", "cross",
+    "dh_transform", "forward_kinematics", "forward_kinematics_symbolic", "frame_chain", "geometric_jacobian",
+    "joint_offsets", "joint_trig", "kinematic_constants", "link_constants", "link_rotation", "link_translation",
+    "LinkConstants", "matmul", "Matrix3", "matTvec", "matvec", "numeric_constants", "real_array", "Scalar", "Vector",
+    "wrench_torques",
 ]

@@ -7,13 +7,17 @@ the net mechanical work, the integral of P (what the arm's kinetic plus potentia
 and the drawn energy, the integral of sum_i max(P_i, 0), for drives that cannot regenerate.
 
 Forward dynamics: qdd = M^-1 (tau - C qd - G), integrated with SciPy's ``solve_ivp``: a free swing
-under gravity, and computed-torque tracking of a path.
+under gravity, and computed-torque tracking of a path; or at a fixed step, as a control loop runs
+(:func:`fixed_step`), where a step beyond what the law's gains allow is warned about
+(:func:`held_loop_map`) and a run whose joints outrun any physical speed (:data:`SPEED_LIMIT`) is
+stopped, naming the law and the time.
 """
 
 from __future__ import annotations
 
 import csv
 import os
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -21,13 +25,17 @@ from typing import Callable
 import numpy as np
 
 from .files import atomic_open
-from .kinematics import centres_of_mass, check_joint_array
+from .kinematics import centres_of_mass, check_gains, check_joint_array, real_array
 from .robot import Robot
 from .rnea import rnea
 from .trajectory import JointPath, Trajectory
 
 UNITS = {"t": "s", "q": "rad", "qd": "rad/s", "qdd": "rad/s^2", "tau": "N m", "power": "W",
          "total_power": "W", "net_energy": "J", "drawn_energy": "J"}
+SPEED_LIMIT = 1e4
+"""The joint rate (rad/s, or m/s for a slide) past which a simulation is stopped as diverged: some
+95,000 rpm at the joint, where an industrial arm's fastest axis turns at about 10 rad/s and its motors
+at a few hundred before their gears."""
 
 
 @dataclass(frozen=True)
@@ -254,6 +262,150 @@ def accelerations(numeric, q, qd, tau) -> np.ndarray:
 INTEGRATORS = ("rk4", "semi-implicit-euler")
 
 
+def law_name(law) -> str:
+    """What an error calls a controller: its function's name, or its class's.
+
+    Parameters
+    ----------
+    law : callable or None
+        ``torque(t, q, qd)``; None for no torque.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> law_name(lambda t, q, qd: q), law_name(None)
+    ('the law <lambda>', 'the free motion (no torque)')
+    """
+    if law is None:
+        return "the free motion (no torque)"
+    return f"the law {getattr(law, '__qualname__', None) or type(law).__name__}"
+
+
+def _applied_torque(law, name: str, t: float, q, qd, n: int) -> np.ndarray:
+    """The law's torque at (t, q, qd): n real, finite numbers, or an error naming the law and the time."""
+    tau = law(t, q, qd)
+    if not (isinstance(tau, np.ndarray) and tau.dtype == np.float64):  # the common case without a copy
+        tau = real_array(tau, "torque", f"real torques (N m); {name} returned it at t = {t:.4f} s")
+    if tau.shape != (n,):
+        raise ValueError(f"torque: the controller returned shape {tau.shape} at t = {t:.4f} s; "
+                         f"return one torque per joint, shape ({n},) ({name})")
+    if not np.all(np.isfinite(tau)):
+        raise ValueError(f"torque: {name} returned {tau.tolist()} at t = {t:.4f} s (q = {np.round(q, 4).tolist()}, "
+                         f"qd = {np.round(qd, 4).tolist()}): NaN or infinity; a law must give finite torques")
+    return tau
+
+
+def _check_state(where: str, name: str, t: float, q, qd):
+    """Stop a run whose state left the finite numbers or whose joints outran :data:`SPEED_LIMIT`."""
+    if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
+        raise RuntimeError(f"{where}: the state left the finite numbers at t = {t:.4f} s under {name}; a diverging "
+                           "law, or a step too long for the gains or the model")
+    peak = float(np.max(np.abs(qd)))
+    if peak > SPEED_LIMIT:
+        raise RuntimeError(f"{where}: a joint reached {peak:.3g} rad/s at t = {t:.4f} s under {name}, beyond any "
+                           f"physical speed (|qd| <= {SPEED_LIMIT:g} rad/s); a diverging law, or a step too long for "
+                           "the gains or the model")
+
+
+def held_loop_map(Wp, Wd, step: float, method: str = "rk4") -> np.ndarray:
+    """The one-step map of a law's error (e, de) in :func:`fixed_step`, the torque held over the step.
+
+    The loop is linearised about its pose: the plant an inertia M (its gravity and rate terms,
+    which the laws' feedforward compensates, left out), the law a stiffness K and a damping D
+    (:meth:`PDLaw.gains_at`), so that the error's acceleration a = -Wp e - Wd de with Wp = M^-1 K,
+    Wd = M^-1 D is constant over a step. RK4 integrates that exactly, e' = e + h de + h^2/2 a,
+    de' = de + h a; semi-implicit Euler gives de' = de + h a, e' = e + h de'. The loop is stable
+    at step h when every eigenvalue of the map is at most 1 in modulus: for one joint with
+    kp = w^2, kd = 2 w (critical damping) that is h w < 1 with RK4 and h w < 2 (sqrt 2 - 1) = 0.83
+    with semi-implicit Euler (Jury's test: h kd < 2 and h kp < 2 kd; h kd < 2 and h^2 kp + 2 h kd
+    < 4), well inside RK4's own bound h |lambda| < 2.78 on the continuous loop, since the hold
+    makes the damping act like an explicit Euler step.
+
+    Parameters
+    ----------
+    Wp, Wd : array_like, (n, n)
+        M^-1 K (1/s^2) and M^-1 D (1/s).
+    step : float
+        The step (s).
+    method : {"rk4", "semi-implicit-euler"}
+
+    Returns
+    -------
+    numpy.ndarray, (2 n, 2 n)
+        (e, de) at the next step from (e, de) at this one.
+
+    Examples
+    --------
+    >>> radius = lambda h: max(abs(np.linalg.eigvals(held_loop_map([[100.0]], [[20.0]], h))))  # w = 10 rad/s
+    >>> [bool(radius(h) < 1) for h in (0.09, 0.11)]  # stable up to h w = 1
+    [True, False]
+    """
+    Wp, Wd = np.atleast_2d(np.asarray(Wp, dtype=float)), np.atleast_2d(np.asarray(Wd, dtype=float))
+    identity = np.eye(len(Wp))
+    c = 0.5 if method == "rk4" else 1.0  # the share of h^2 a in e': RK4's exact 1/2, Euler's 1 (the new rate)
+    return np.block([[identity - c * step ** 2 * Wp, step * identity - c * step ** 2 * Wd],
+                     [-step * Wp, identity - step * Wd]])
+
+
+def _run_growth(Wp, Wd, step: float, method: str, duration: float) -> float:
+    """log of the factor by which the held loop's map amplifies an error over ``duration``."""
+    radius = float(np.max(np.abs(np.linalg.eigvals(held_loop_map(Wp, Wd, step, method)))))
+    return duration / step * np.log(radius)
+
+
+def _step_warning(numeric, law, q, step: float, duration: float, method: str) -> str | None:
+    """Why ``step`` is too long for the law's gains on this model at q, or None (:func:`held_loop_map`).
+
+    The bound is the longest step at which the held loop, linearised at q, does not amplify an error
+    more than twice over the run: with damping, the step where the map's largest eigenvalue reaches
+    1 (a sliver beyond it, the shorter the run); an undamped mode gains energy from the held torque
+    at any step under RK4, slowly enough to be let pass while it stays below the doubling. None too
+    when the law has no ``gains_at``, the model no M, or the continuous loop itself is unstable (no
+    step helps a diverging law; the run stops on it, naming it)."""
+    if not (hasattr(law, "gains_at") and hasattr(numeric, "M")):
+        return None
+    K, D = law.gains_at(q)
+    try:
+        Wp, Wd = np.linalg.solve(numeric.M(q), K), np.linalg.solve(numeric.M(q), D)
+    except np.linalg.LinAlgError:  # a singular M: the first step says why, in the model's words
+        return None
+    n = len(q)
+    continuous = np.linalg.eigvals(np.block([[np.zeros((n, n)), np.eye(n)], [-Wp, -Wd]]))
+    if np.max(continuous.real) > 1e-9 * max(1.0, float(np.max(np.abs(continuous)))):
+        return None
+    growth = _run_growth(Wp, Wd, step, method, duration)
+    if growth <= np.log(2):
+        return None
+    low, high = 0.0, step  # bisection for the longest step within the doubling
+    for _ in range(60):
+        middle = (low + high) / 2
+        low, high = (middle, high) if _run_growth(Wp, Wd, middle, method, duration) <= np.log(2) else (low, middle)
+    return (f"fixed_step: the step {step:g} s is beyond the stability bound of {law_name(law)} held over each step "
+            f"({method}) on this model at q0, linearised: {low:.3g} s; over the {duration:g} s run the sampled loop "
+            f"would amplify an error {np.exp(min(growth, 690.0)):.3g} times; take a shorter step or lower the gains")
+
+
+def _advance(numeric, q, qd, tau, step: float, method: str, compiled_rk4) -> tuple[np.ndarray, np.ndarray]:
+    """One step of :func:`fixed_step` with the torque held."""
+    compiled = compiled_rk4 and compiled_rk4(q, qd, tau, step)
+    if compiled is not None:
+        return compiled
+    if method == "semi-implicit-euler":
+        qd = qd + step * accelerations(numeric, q, qd, tau)
+        return q + step * qd, qd
+    a1 = accelerations(numeric, q, qd, tau)
+    q2, qd2 = q + 0.5 * step * qd, qd + 0.5 * step * a1
+    a2 = accelerations(numeric, q2, qd2, tau)
+    q3, qd3 = q + 0.5 * step * qd2, qd + 0.5 * step * a2
+    a3 = accelerations(numeric, q3, qd3, tau)
+    q4, qd4 = q + step * qd3, qd + step * a3
+    a4 = accelerations(numeric, q4, qd4, tau)
+    return q + step / 6 * (qd + 2 * qd2 + 2 * qd3 + qd4), qd + step / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
+
+
 def fixed_step(numeric, q0, qd0, duration: float, step: float, torque: Callable | None = None,
                method: str = "rk4") -> Simulation:
     """Forward dynamics at a fixed step, as a control loop runs: at each step the torque is computed
@@ -264,6 +416,14 @@ def fixed_step(numeric, q0, qd0, duration: float, step: float, torque: Callable 
     a free swing's energy drift about 16 times). ``"semi-implicit-euler"`` (symplectic Euler, for
     teaching): qd += step qdd(q, qd), then q += step qd with the *new* rate; first order, but its
     energy error stays bounded instead of drifting.
+
+    A law with gains (:class:`PDLaw`, :class:`ComputedTorque`) held at a step beyond the stability
+    bound its gains imply on the model at q0 (:func:`held_loop_map`: the step past which the sampled
+    loop, linearised, would more than double an error over the run) gives a RuntimeWarning naming
+    the step and the bound; other laws are not analysed (:class:`irb140.control.Digital` adds a
+    delay, a task-space law acts through J). A run is stopped with a RuntimeError naming the law and the time when
+    its state leaves the finite numbers or a joint passes :data:`SPEED_LIMIT`; a law that returns
+    NaN, infinity or complex torques is refused (ValueError) with its name and the time.
 
     Parameters
     ----------
@@ -307,39 +467,24 @@ def fixed_step(numeric, q0, qd0, duration: float, step: float, torque: Callable 
         raise ValueError(f"step: {step} s is longer than the duration {duration} s")
     if steps > 10_000_000:
         raise ValueError(f"step: {steps} steps of {step} s; give a longer step or a shorter duration")
-    applied = torque or (lambda t, q, qd: np.zeros(n))
+    applied, name = torque or (lambda t, q, qd: np.zeros(n)), law_name(torque)
+    warning = _step_warning(numeric, torque, q, step, steps * step, method)
+    if warning:
+        warnings.warn(warning, RuntimeWarning, stacklevel=2)
     # the C backend does a whole RK4 step in one call (drives included)
     compiled_rk4 = getattr(numeric, "rk4_step", None) if method == "rk4" else None
     t = np.arange(steps + 1) * step
     qs, qds, taus = np.empty((n, steps + 1)), np.empty((n, steps + 1)), np.empty((n, steps + 1))
     for k in range(steps + 1):
         qs[:, k], qds[:, k] = q, qd
-        tau = np.asarray(applied(t[k], q, qd), dtype=float)
-        if tau.shape != (n,):
-            raise ValueError(f"torque: the controller returned shape {tau.shape} at t = {t[k]:.4f} s; "
-                             f"return one torque per joint, shape ({n},)")
-        taus[:, k] = tau
+        taus[:, k] = tau = _applied_torque(applied, name, t[k], q, qd, n)
         if k == steps:
             break
-        compiled = compiled_rk4 and compiled_rk4(q, qd, tau, step)
-        if compiled is not None:
-            q, qd = compiled
-        elif method == "rk4":
-            a1 = accelerations(numeric, q, qd, tau)
-            q2, qd2 = q + 0.5 * step * qd, qd + 0.5 * step * a1
-            a2 = accelerations(numeric, q2, qd2, tau)
-            q3, qd3 = q + 0.5 * step * qd2, qd + 0.5 * step * a2
-            a3 = accelerations(numeric, q3, qd3, tau)
-            q4, qd4 = q + step * qd3, qd + step * a3
-            a4 = accelerations(numeric, q4, qd4, tau)
-            q = q + step / 6 * (qd + 2 * qd2 + 2 * qd3 + qd4)
-            qd = qd + step / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
-        else:
-            qd = qd + step * accelerations(numeric, q, qd, tau)
-            q = q + step * qd
-        if not (np.isfinite(q).all() and np.isfinite(qd).all()):
-            raise RuntimeError(f"fixed-step {method}: the state left the finite numbers at t = {t[k + 1]:.4f} s; "
-                               "take a smaller step")
+        try:
+            q, qd = _advance(numeric, q, qd, tau, step, method, compiled_rk4)
+        except ValueError as error:  # an overflow within the step, or a pose the model cannot move
+            raise ValueError(f"{error} (in the step from t = {t[k]:.4f} s under {name})") from error
+        _check_state(f"fixed-step {method}", name, t[k + 1], q, qd)
     return Simulation(t, qs, qds, taus, f"{steps} fixed steps of {step} s ({method})")
 
 
@@ -367,6 +512,14 @@ def forward_dynamics(numeric, q0, qd0, duration: float, torque: Callable | None 
     Simulation
         ``t``, ``q``, ``qd`` at the reported times.
 
+    Raises
+    ------
+    ValueError
+        Naming the law and the time, for a torque of NaN, infinity or complex numbers.
+    RuntimeError
+        Naming the law and the time, when the state leaves the finite numbers or a joint passes
+        :data:`SPEED_LIMIT` (a diverging law).
+
     Examples
     --------
     >>> from irb140.arms import planar_2link
@@ -381,11 +534,16 @@ def forward_dynamics(numeric, q0, qd0, duration: float, torque: Callable | None 
     qd0 = check_joint_array(qd0, n, "qd0")
     if not (np.isfinite(duration) and duration > 0):
         raise ValueError(f"duration: {duration} s must be positive")
-    applied = torque or (lambda t, q, qd: np.zeros(n))
+    applied, name = torque or (lambda t, q, qd: np.zeros(n)), law_name(torque)
 
     def rhs(t, state):
         q, qd = state[:n], state[n:]
-        return np.concatenate([qd, accelerations(numeric, q, qd, applied(t, q, qd))])
+        _check_state("forward dynamics", name, t, q, qd)
+        tau = _applied_torque(applied, name, t, q, qd, n)
+        try:
+            return np.concatenate([qd, accelerations(numeric, q, qd, tau)])
+        except ValueError as error:  # an overflow, or a pose the model cannot move
+            raise ValueError(f"{error} (at t = {t:.4f} s under {name})") from error
 
     times = np.linspace(0.0, duration, int(round(duration * rate)) + 1)
     solution = solve_ivp(rhs, (0.0, duration), np.concatenate([q0, qd0]), method="DOP853", t_eval=times,
@@ -397,7 +555,12 @@ def forward_dynamics(numeric, q0, qd0, duration: float, torque: Callable | None 
     return Simulation(solution.t, q, qd, tau, solution.message)
 
 
-def computed_torque(numeric, path: JointPath, kp: float = 400.0, kd: float = 40.0):
+def _path_dof(path) -> int | None:
+    """The joints of a path, for its law's gains (None for a path that is not a :class:`JointPath`)."""
+    return np.shape(path.waypoints)[-1] if hasattr(path, "waypoints") else None
+
+
+def computed_torque(numeric, path: JointPath, kp: float = 400.0, kd: float = 40.0) -> "ComputedTorque":
     """The computed-torque law tau = M(q) (qdd_d + kd (qd_d - qd) + kp (q_d - q)) + C qd + G.
 
     F(qd) is added when ``numeric`` has drives. With a perfect model the error obeys
@@ -410,11 +573,11 @@ def computed_torque(numeric, path: JointPath, kp: float = 400.0, kd: float = 40.
     path : JointPath
         The desired motion.
     kp, kd : float or sequence
-        Gains (1/s^2, 1/s): one number, or one per joint.
+        Gains (1/s^2, 1/s): one real, finite number, or one per joint (checked here, naming the gain).
 
     Returns
     -------
-    callable
+    ComputedTorque
         ``torque(t, q, qd)`` for :func:`forward_dynamics` or :func:`fixed_step`.
 
     Examples
@@ -428,14 +591,55 @@ def computed_torque(numeric, path: JointPath, kp: float = 400.0, kd: float = 40.
     >>> law(0.0, np.zeros(2), np.zeros(2)).round(3).tolist()  # at rest on the path: the weight
     [19.62, 4.905]
     """
+    return ComputedTorque(numeric, path, kp, kd)
 
-    def torque(t, q, qd):
-        q_d, qd_d, qdd_d = path.evaluate(t)
-        command = qdd_d + kd * (qd_d - qd) + kp * (q_d - q)
-        tau = numeric.M(q) @ command + numeric.Cqd(q, qd) + numeric.G(q)
-        return tau + numeric.F(qd) if hasattr(numeric, "F") else tau
 
-    return torque
+@dataclass(frozen=True)
+class ComputedTorque:
+    """The law of :func:`computed_torque` as a value: ``law(t, q, qd)`` -> M(q) (qdd_d + kd (qd_d - qd)
+    + kp (q_d - q)) + C qd + G (+ F(qd) with drives), its gains checked once.
+
+    Parameters
+    ----------
+    numeric : NumericDynamics or DrivenDynamics
+        The controller's model.
+    path : JointPath
+        The desired motion.
+    kp, kd : float or numpy.ndarray
+        Gains (1/s^2, 1/s), one number or one per joint.
+
+    Examples
+    --------
+    >>> from irb140.arms import planar_2link
+    >>> from irb140.derivation import derive
+    >>> from irb140.trajectory import joint_path
+    >>> law = ComputedTorque(derive(planar_2link()).numeric(), joint_path([[0.0, 0.0], [0.0, 0.0]], [1.0], check=False),
+    ...                      [400.0, 100.0], 40.0)
+    >>> law.gains_at(np.zeros(2))[0].round(1).tolist()  # M(q) diag(kp)
+    [[1080.0, 85.0], [340.0, 35.0]]
+    """
+
+    numeric: object
+    path: JointPath
+    kp: float | np.ndarray
+    kd: float | np.ndarray
+
+    def __post_init__(self):
+        for name in ("kp", "kd"):
+            object.__setattr__(self, name, check_gains(getattr(self, name), _path_dof(self.path), name))
+
+    def __call__(self, t, q, qd):
+        q_d, qd_d, qdd_d = self.path.evaluate(t)
+        command = qdd_d + self.kd * (qd_d - qd) + self.kp * (q_d - q)
+        tau = self.numeric.M(q) @ command + self.numeric.Cqd(q, qd) + self.numeric.G(q)
+        return tau + self.numeric.F(qd) if hasattr(self.numeric, "F") else tau
+
+    def gains_at(self, q) -> tuple[np.ndarray, np.ndarray]:
+        """The feedback's stiffness and damping at pose q, M(q) diag(kp) and M(q) diag(kd) (N m/rad,
+        N m s/rad), what :func:`fixed_step` checks its step against."""
+        M = np.asarray(self.numeric.M(q), dtype=float)
+        n = len(M)
+        return M * np.broadcast_to(self.kp, (n,)), M * np.broadcast_to(self.kd, (n,))
 
 
 def pd_control(numeric, path: JointPath, kp, kd, gravity: bool = True):
@@ -451,7 +655,7 @@ def pd_control(numeric, path: JointPath, kp, kd, gravity: bool = True):
     path : JointPath
         The desired motion.
     kp, kd : float or sequence
-        Gains (N m/rad, N m s/rad): one number, or one per joint.
+        Gains (N m/rad, N m s/rad): one real, finite number, or one per joint (checked, naming the gain).
     gravity : bool
         Add G(q) (False: plain PD).
 
@@ -485,7 +689,7 @@ class PDLaw:
     path : JointPath
         The desired motion.
     kp, kd : float or numpy.ndarray
-        Gains (N m/rad, N m s/rad).
+        Gains (N m/rad, N m s/rad), one number or one per joint of the path.
     gravity : callable or None
         The model's G(q), or None for plain PD.
 
@@ -501,10 +705,20 @@ class PDLaw:
     kd: float | np.ndarray
     gravity: Callable | None = None
 
+    def __post_init__(self):
+        for name in ("kp", "kd"):
+            object.__setattr__(self, name, check_gains(getattr(self, name), _path_dof(self.path), name))
+
     def __call__(self, t, q, qd):
         q_d, qd_d, _ = self.path.evaluate(t)
         law = self.kp * (q_d - q) + self.kd * (qd_d - qd)
         return law + self.gravity(q) if self.gravity is not None else law
+
+    def gains_at(self, q) -> tuple[np.ndarray, np.ndarray]:
+        """The feedback's stiffness and damping, diag(kp) and diag(kd) (N m/rad, N m s/rad), what
+        :func:`fixed_step` checks its step against (G(q) is feedforward: it cancels the plant's)."""
+        n = len(q)
+        return np.diag(np.broadcast_to(self.kp, (n,))), np.diag(np.broadcast_to(self.kd, (n,)))
 
 
 def tracking_error(q, q_desired) -> float:
@@ -593,7 +807,7 @@ class RneaTorques:
 
 
 __all__ = [
-    "accelerations", "computed_torque", "feedforward", "fixed_step", "forward_dynamics", "INTEGRATORS",
-    "inverse_dynamics", "InverseDynamics", "kinetic_energy", "pd_control", "PDLaw", "tracking_error", "potential_energy", "RneaTorques", "Simulation",
-    "UNITS",
+    "accelerations", "computed_torque", "ComputedTorque", "feedforward", "fixed_step", "forward_dynamics",
+    "held_loop_map", "INTEGRATORS", "inverse_dynamics", "InverseDynamics", "kinetic_energy", "law_name", "pd_control",
+    "PDLaw", "tracking_error", "potential_energy", "RneaTorques", "Simulation", "SPEED_LIMIT", "UNITS",
 ]

@@ -26,7 +26,8 @@ from typing import Callable
 
 import numpy as np
 
-from .kinematics import check_vector, forward_kinematics, frame_chain, geometric_jacobian, numeric_constants
+from .kinematics import (check_gains, check_vector, forward_kinematics, frame_chain, geometric_jacobian, numeric_constants,
+                         real_array)
 from .robot import Robot
 
 SINGULAR_CONDITION = 1e12
@@ -211,7 +212,7 @@ def minimum_energy_rates(M, J, xd) -> np.ndarray:
 
 def _gain(value, name: str) -> np.ndarray:
     """A task-space gain: a number, three per-axis numbers, or a symmetric positive semi-definite 3 x 3."""
-    gain = np.asarray(value, dtype=float)
+    gain = real_array(value, name, "a non-negative number, three per axis, or a symmetric positive semi-definite 3 x 3")
     if gain.ndim == 0 or gain.shape == (3,):
         gain = np.diag(np.broadcast_to(gain, (3,)))
     if gain.shape != (3, 3) or not np.all(np.isfinite(gain)) or not np.allclose(gain, gain.T) or np.any(
@@ -473,9 +474,10 @@ def null_space_posture(mass: Callable, q_rest, stiffness, damping, projector: st
     q_rest = np.asarray(q_rest, dtype=float)
     if q_rest.ndim != 1 or not np.all(np.isfinite(q_rest)):
         raise ValueError(f"q_rest: expected a finite pose of shape (n,), got {q_rest!r}")
-    Kq, Dq = (np.broadcast_to(np.asarray(v, dtype=float), q_rest.shape) for v in (stiffness, damping))
+    Kq, Dq = (np.broadcast_to(check_gains(v, q_rest.size, name), q_rest.shape)
+              for v, name in ((stiffness, "stiffness"), (damping, "damping")))
     for gain, name in ((Kq, "stiffness"), (Dq, "damping")):
-        if not np.all(np.isfinite(gain)) or np.any(gain < 0):
+        if np.any(gain < 0):
             raise ValueError(f"{name}: the posture's gains must be non-negative, one or one per joint, got {gain!r}")
     if projector not in ("dynamic", "static"):
         raise ValueError(f"projector: {projector!r}; choose 'dynamic' (Khatib's, with M) or 'static' (I - J^+ J)")
@@ -529,8 +531,8 @@ def task_space_pd(gravity: Callable, x_goal, kp, kd, joint_damping=0.0, posture:
     """
     x_goal = check_vector(x_goal, 3, "x_goal")
     Kp, Kd = _gain(kp, "kp"), _gain(kd, "kd")
-    D = np.asarray(joint_damping, dtype=float)
-    if not np.all(np.isfinite(D)) or np.any(D < 0):
+    D = check_gains(joint_damping, None, "joint_damping")
+    if np.any(D < 0):
         raise ValueError(f"joint_damping: {joint_damping!r} must be non-negative (N m s/rad)")
     if posture is not None and not callable(posture):
         raise ValueError(f"posture: expected a function posture(q, qd, J), e.g. null_space_posture(...), "

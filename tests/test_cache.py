@@ -122,6 +122,13 @@ def nested(depth):
     return node
 
 
+def nested_powers(base, depth, factor=("int", "3")):
+    node = base
+    for _ in range(depth):
+        node = ["pow", ["mul", list(factor), node] if factor else node, ["int", "64"]]
+    return node
+
+
 @pytest.mark.parametrize("payload, message", [
     (["sym", "__import__('os').system('touch MARKER')"], "not one the package writes"),
     (["sym", "({ extern int system(const char*); system(\"touch MARKER\"); 0; })"], "not one the package writes"),
@@ -131,6 +138,10 @@ def nested(depth):
     (["rat", "1", "0"], "denominator 0"),
     (["pow", ["sym", "q1"], ["int", "1000000000"]], "not a rational of at most 64"),
     (["cos"], "arguments"),
+    # each node within the bounds, nested: (3 (3 (3 (3 (3)^64)^64)^64)^64)^64 has 5e8 digits, and
+    # (((cos q1)^64)^64)^64 is of degree 262144: numeric() computed the first for minutes
+    (nested_powers(["int", "3"], 5), "a number of about .* digits once evaluated"),
+    (nested_powers(["cos", ["sym", "q1"]], 3, factor=None), "degree 4096 once evaluated"),
 ])
 def test_forged_expressions_are_refused_with_a_warning_and_derived_again(tmp_path, monkeypatch, payload, message):
     monkeypatch.chdir(tmp_path)
@@ -306,3 +317,14 @@ def test_a_relative_xdg_cache_home_is_ignored(monkeypatch):
     assert cache_dir() == Path.home() / ".cache" / "irb140"
     monkeypatch.setenv("XDG_CACHE_HOME", "/somewhere/cache")
     assert cache_dir() == Path("/somewhere/cache/irb140")
+
+
+def test_the_bounds_on_evaluated_size_leave_the_packages_own_files_far_inside():
+    """A raw model of the IRB 140 is of degree 16 with numbers of 15 digits; a URDF arm at general
+    angles has numbers of a few hundred digits: the bounds sit well above both."""
+    from irb140.cache import _read_node, expr_to_json, MAX_DEGREE, MAX_EVALUATED_DIGITS
+    from irb140.arms import datasheet
+    model = derive(datasheet(), simplify="none", count_ops=False)
+    sizes = [_read_node(expr_to_json(entry), {}, 0)[1:] for entry in (*model.M, *model.Cqd, *model.G)]
+    assert 10 < max(degree for degree, _ in sizes) < MAX_DEGREE / 10
+    assert 5 < max(digits for _, digits in sizes) < MAX_EVALUATED_DIGITS / 10

@@ -193,3 +193,32 @@ def test_a_base_parameter_is_named_by_the_combination_it_is():
                 coefficient, name = (float(tokens[k + 1]), tokens[k + 2]) if tokens[k + 1] not in pi else (1.0, tokens[k + 1])
                 total += sign * coefficient * pi[name]
         assert total == pytest.approx(value, rel=1e-9, abs=1e-12)
+
+
+def test_the_fits_options_are_checked_naming_them_and_their_range():
+    """A tolerance outside (0, 1), a negative prior weight, no evaluations: refused before SciPy sees
+    them; and a NaN among a link's parameters is named, not turned into a NaN pseudo-inertia."""
+    from irb140.arms import planar_2link
+    from irb140.identification import pseudo_inertia
+    robot = planar_2link()
+    data = random_excitation(2, seed=0, limits=[(-1, 1), (-1, 1)], speed_limits=[2, 2]).sample(50)
+    Y = stacked_regressor(robot, data)
+    torques = (Y @ true_parameters(robot)).reshape(-1, 2).T
+    for tolerance in (-1, 0, 1, 2.0, float("nan"), "1e-8"):
+        with pytest.raises(ValueError, match="tolerance: .*(0, 1)|tolerance: expected a number"):
+            base_parameters(Y, tolerance=tolerance)
+    for weight in (-1, -1e-12, float("nan"), float("inf"), None):
+        with pytest.raises(ValueError, match="prior_weight: "):
+            consistent_estimate(Y, torques, true_parameters(robot), links=2, prior_weight=weight)
+    for steps in (0, -3, 2.5, "400"):
+        with pytest.raises(ValueError, match="max_steps: expected a whole number of evaluations >= 1"):
+            consistent_estimate(Y, torques, true_parameters(robot), links=2, max_steps=steps)
+    fit = consistent_estimate(Y, torques, true_parameters(robot), links=2, prior_weight=0.0, max_steps=1)
+    assert np.all(np.isfinite(fit.values))  # the limits themselves are allowed
+    cube = [1.0, 0, 0, 0, 1 / 600, 0, 0, 1 / 600, 0, 1 / 600]
+    with pytest.raises(ValueError, match="link_parameters: NaN or infinity in XX, ZZ"):
+        pseudo_inertia([1.0, 0, 0, 0, np.nan, 0, 0, 1 / 600, 0, np.inf])
+    with pytest.raises(ValueError, match="link_parameters: expected the 10 numbers m, mx, .*, got 9"):
+        pseudo_inertia(cube[:9])
+    with pytest.raises(ValueError, match="link_parameters m: expected a number"):
+        pseudo_inertia(["1.0", *cube[1:]])

@@ -305,3 +305,14 @@ def test_rotation_log_and_pose_error(rng):
     assert np.allclose(pose_error(T, T), 0.0)
     with pytest.raises(ValueError, match="not a rotation"):
         check_pose(np.diag([1.0, 1.0, -1.0, 1.0]))
+
+
+def test_the_jacobian_of_a_robot_with_symbolic_inertia_is_its_numeric_ones_and_symbolic_lengths_are_named(rng):
+    """The Jacobian depends on the geometry only: symbols for the masses and inertias change nothing;
+    symbols for the lengths are refused by name (a raw TypeError before)."""
+    from irb140.robot import symbolic_robot
+    for robot in (planar_2link(), datasheet()):
+        q = rng.uniform(-1, 1, robot.dof)
+        np.testing.assert_array_equal(geometric_jacobian(symbolic_robot(robot), q), geometric_jacobian(robot, q))
+    with pytest.raises(ValueError, match=r"lengths or angles a1, a2 are symbols; .*substitute numbers"):
+        geometric_jacobian(symbolic_robot(planar_2link(), lengths=True), [0.1, 0.2])

@@ -1,6 +1,7 @@
 """Simulation: torque along a path, power and energy identities, forward dynamics."""
 
 import csv
+import warnings
 from dataclasses import replace
 
 import numpy as np
@@ -310,3 +311,165 @@ def test_one_state_calls_from_several_threads_get_their_own_answers(irb140_model
     for state, answers in zip(states, results):
         expected = plain.tau(*state)
         assert max(np.max(np.abs(a - expected)) for a in answers) < 1e-9
+
+
+# --- control laws: gains checked once, a diverging law named with its time, a step beyond the held loop's bound
+
+def _joint_laws(numeric, path, gains):
+    from irb140.simulate import pd_control, PDLaw
+    kp, kd = gains.get("kp", 400.0), gains.get("kd", 40.0)
+    return {"computed_torque": lambda: computed_torque(numeric, path, kp, kd),
+            "pd_control": lambda: pd_control(numeric, path, kp, kd),
+            "PDLaw": lambda: PDLaw(path, kp, kd, None)}
+
+
+@pytest.mark.parametrize("gains, message", [
+    ({"kp": 1 + 2j}, r"kp: \(1\+2j\) is complex"),
+    ({"kd": np.full(6, 40.0 + 1e-3j)}, "kd: .* is complex"),
+    ({"kp": "400"}, "kp: expected a number or 6 numbers, got '400'"),
+    ({"kd": None}, "kd: expected a number or 6 numbers, got None"),
+    ({"kp": [1.0, 2.0, 3.0]}, "kp: expected a number or 6 numbers, got 3"),
+    ({"kp": np.ones((6, 6))}, r"kp: expected a number or 6 numbers, got shape \(6, 6\)"),
+    ({"kp": True}, "kp: expected a number or 6 numbers, got True"),
+    ({"kp": float("nan")}, "kp: .*NaN or infinity"),
+    ({"kd": [np.inf] * 6}, "kd: .*NaN or infinity"),
+])
+def test_every_joint_space_law_checks_its_gains_once_naming_them(datasheet_numeric, gains, message):
+    for name, make in _joint_laws(datasheet_numeric, demo_path(), gains).items():
+        with pytest.raises(ValueError, match=message):
+            make()
+
+
+def test_checked_gains_give_the_laws_their_torques(datasheet_numeric):
+    """One per joint or one for all, as lists or arrays: the same torque as the formula."""
+    path = demo_path()
+    q, qd = path.evaluate(0.3)[0] + 0.01, np.full(6, 0.1)
+    q_d, qd_d, qdd_d = path.evaluate(0.3)
+    kp, kd = [400.0, 300.0, 200.0, 100.0, 50.0, 25.0], 30
+    expected = (datasheet_numeric.M(q) @ (qdd_d + kd * (qd_d - qd) + np.array(kp) * (q_d - q))
+                + datasheet_numeric.Cqd(q, qd) + datasheet_numeric.G(q))
+    np.testing.assert_allclose(computed_torque(datasheet_numeric, path, kp, kd)(0.3, q, qd), expected, rtol=1e-12)
+    laws = _joint_laws(datasheet_numeric, path, {"kp": kp, "kd": kd})
+    np.testing.assert_allclose(laws["PDLaw"]()(0.3, q, qd), np.array(kp) * (q_d - q) + kd * (qd_d - qd), rtol=1e-12)
+
+
+def test_a_law_that_returns_nan_or_complex_torques_is_named_with_the_time(datasheet_numeric):
+    from irb140.simulate import fixed_step
+
+    def nan_later(t, q, qd):
+        return datasheet_numeric.G(q) * (np.nan if t >= 0.05 else 1.0)
+
+    def complex_torque(t, q, qd):
+        return datasheet_numeric.G(q) + 1e-3j
+    start = np.deg2rad([0, 30, -20, 10, 40, 0])
+    with pytest.raises(ValueError, match=r"torque: the law .*nan_later returned .* at t = 0\.0500 s .*NaN or infinity"):
+        fixed_step(datasheet_numeric, start, np.zeros(6), 0.1, 1e-3, nan_later)
+    with pytest.raises(ValueError, match=r"torque: the law .*nan_later returned .* at t = 0\.0[5-9]\d* s"):
+        forward_dynamics(datasheet_numeric, start, np.zeros(6), 0.1, nan_later)  # its first call past 0.05 s
+    for run in (lambda: fixed_step(datasheet_numeric, start, np.zeros(6), 0.1, 1e-3, complex_torque),
+                lambda: forward_dynamics(datasheet_numeric, start, np.zeros(6), 0.1, complex_torque)):
+        with pytest.raises(ValueError, match=r"torque: .* is complex; .*complex_torque returned it at t = 0\.0000 s"):
+            run()
+
+
+def test_a_diverging_law_is_stopped_naming_it_and_the_time(datasheet_numeric):
+    """Negative gains: the error grows as e^(20 t) on every joint, and no step helps, so the run is
+    stopped once a joint passes any physical speed, at about the time the growth rate predicts (the
+    arm's nonlinear terms at hundreds of rad/s, which the held torque compensates only at the samples,
+    bring it a little earlier)."""
+    from irb140.simulate import fixed_step, SPEED_LIMIT
+    path = joint_path([np.zeros(6), np.zeros(6)], [1.0], check=False)
+    diverging = computed_torque(datasheet_numeric, path, kp=-400.0, kd=0.0)
+    start = np.full(6, 1e-3)
+    with pytest.raises(RuntimeError, match=r"fixed-step rk4: a joint reached .* rad/s at t = .* under the law "
+                                           r"ComputedTorque") as stopped:
+        fixed_step(datasheet_numeric, start, np.zeros(6), 5.0, 1e-3, diverging)
+    t_stop = float(str(stopped.value).split("at t = ")[1].split(" s")[0])
+    # e(t) = 1e-3 cosh(20 t), so |de/dt| = 0.02 sinh(20 t) reaches the limit at about ln(2 SPEED_LIMIT / 0.02) / 20
+    assert t_stop == pytest.approx(np.log(2 * SPEED_LIMIT / 0.02) / 20, rel=0.25)
+    with pytest.raises(RuntimeError, match=r"forward dynamics: a joint reached .* under the law ComputedTorque"):
+        forward_dynamics(datasheet_numeric, start, np.zeros(6), 5.0, diverging)
+
+
+@pytest.mark.parametrize("method, bound", [("rk4", 1.0), ("semi-implicit-euler", 2 * (np.sqrt(2) - 1))])
+def test_the_held_loops_stability_bound_is_where_the_simulation_turns_unstable(method, bound):
+    """Computed torque on its own model (the error's dynamics e'' = -kp e - kd e', critically damped
+    at w = 50 rad/s) held over each step: the bound of held_loop_map, h w < 1 with RK4, < 0.83 with
+    semi-implicit Euler, separates the steps at which the simulated error dies out from those at which
+    it grows; only the latter are warned about."""
+    from irb140.arms import planar_2link
+    from irb140.derivation import derive
+    from irb140.simulate import fixed_step
+    numeric, omega, goal = derive(planar_2link()).numeric(), 50.0, np.array([0.3, -0.4])
+    law = computed_torque(numeric, joint_path([goal, goal], [1.0], check=False), kp=omega ** 2, kd=2 * omega)
+    start = goal + 0.05
+    step = 0.8 * bound / omega
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        inside = fixed_step(numeric, start, np.zeros(2), 60 * step, step, law, method=method)
+    assert np.abs(inside.q[:, -1] - goal).max() < 1e-3 * 0.05
+    step = 1.25 * bound / omega
+    with pytest.warns(RuntimeWarning, match=rf"the step {step:g} s is beyond the stability bound .*ComputedTorque.*"
+                                            rf"{method}") as warned:
+        outside = fixed_step(numeric, start, np.zeros(2), 6 * step, step, law, method=method)
+    assert np.abs(outside.q[:, -1] - goal).max() > 3 * 0.05  # in six steps
+    # the bound it names: where the map's eigenvalues reach 1, and a sliver more (an error doubled over the run)
+    named = float(str(warned[0].message).split("linearised: ")[1].split(" s;")[0])
+    assert bound / omega <= named < 1.1 * bound / omega
+
+
+def test_a_step_far_beyond_the_bound_is_warned_about_and_the_run_stopped(datasheet_numeric):
+    """The issue's cases: RK4 at 0.5 s with kp = 1e4 gave |q| of 9e7 rad with no word; semi-implicit
+    Euler at a huge step, with a law or without, likewise."""
+    from irb140.simulate import fixed_step
+    path = demo_path()
+    q0 = path.evaluate(0.0)[0]
+    stiff = computed_torque(datasheet_numeric, path, kp=1e4)
+    with pytest.warns(RuntimeWarning, match=r"the step 0.5 s is beyond the stability bound .* \(rk4\)"), \
+            pytest.raises(RuntimeError, match=r"a joint reached .* rad/s at t = 1.0000 s under the law ComputedTorque"):
+        fixed_step(datasheet_numeric, q0, np.zeros(6), 2.0, 0.5, stiff)
+    with pytest.warns(RuntimeWarning, match="the step 0.2 s is beyond .*semi-implicit-euler"), \
+            pytest.raises(RuntimeError, match="fixed-step semi-implicit-euler: a joint reached"):
+        fixed_step(datasheet_numeric, q0, np.zeros(6), 10.0, 0.2, computed_torque(datasheet_numeric, path),
+                   method="semi-implicit-euler")
+    with pytest.raises(RuntimeError, match=r"a joint reached .* under the free motion \(no torque\)"):
+        fixed_step(datasheet_numeric, q0, np.zeros(6), 10.0, 0.2, method="semi-implicit-euler")
+
+
+def test_the_lessons_laws_at_their_steps_raise_no_warning(datasheet_numeric):
+    """Lesson 11's runs: computed torque at w = 20 rad/s and PD with gravity tuned on the diagonal of
+    M, at 1 kHz and at 10 kHz (a short stretch of each: the check is made before the first step)."""
+    from irb140.simulate import fixed_step, pd_control
+    path = demo_path()
+    q0, qd0, _ = path.evaluate(0.0)
+    inertia = np.diag(datasheet_numeric.M(q0))
+    laws = [computed_torque(datasheet_numeric, path, kp=400.0, kd=40.0),
+            pd_control(datasheet_numeric, path, 400.0 * inertia, 40.0 * inertia),
+            pd_control(datasheet_numeric, path, 400.0 * inertia, 40.0 * inertia, gravity=False)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        for law in laws:
+            for step in (1e-3, 1e-4):
+                for method in ("rk4", "semi-implicit-euler"):
+                    fixed_step(datasheet_numeric, q0, qd0, 20 * step, step, law, method=method)
+
+
+def test_an_undamped_law_under_rk4_is_warned_about_once_the_held_torque_would_double_its_error():
+    """Without damping the continuous loop only oscillates, but the torque held over each step feeds
+    it energy under RK4 (semi-implicit Euler keeps it): a short run passes in silence, a long one is
+    warned about with the amplification the simulation then shows."""
+    from irb140.arms import planar_2link
+    from irb140.derivation import derive
+    from irb140.simulate import fixed_step, pd_control
+    numeric, goal = derive(planar_2link()).numeric(), np.array([0.3, 0.2])
+    law = pd_control(numeric, joint_path([goal, goal], [1.0], check=False), 250.0, 0.0)
+    start = goal + [0.0, 0.05]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        fixed_step(numeric, start, np.zeros(2), 0.1, 2e-3, law)
+        fixed_step(numeric, start, np.zeros(2), 2.0, 2e-3, law, method="semi-implicit-euler")
+    with pytest.warns(RuntimeWarning, match="over the 2 s run the sampled loop would amplify an error") as warned:
+        run = fixed_step(numeric, start, np.zeros(2), 2.0, 2e-3, law)
+    named = float(str(warned[0].message).split("amplify an error ")[1].split(" times")[0])
+    simulated = np.abs(run.q - goal[:, None])[:, -100:].max() / 0.05  # the last 0.2 s: the swing's amplitude
+    assert named > 2 and 0.5 < simulated / named < 2

@@ -226,6 +226,16 @@ def test_bad_input_names_the_field():
         null_space_posture(lambda q: np.eye(2), [0.0, 0.0], 1.0, 1.0, projector="khatib")
     with pytest.raises(ValueError, match="stiffness"):
         null_space_posture(lambda q: np.eye(2), [0.0, 0.0], [1.0, -1.0], 1.0)
+    for gain, message in (("100", "kp: expected a non-negative number"), (100.0 + 1j, r"kp: \(100\+1j\) is complex"),
+                          (None, "kp: expected"), ([1.0, 2.0], "kp: give a non-negative number")):
+        with pytest.raises(ValueError, match=message):  # "100" was read as 100, a complex gain a raw TypeError
+            task_space_pd(lambda q: q, [0, 0, 0], gain, 1.0)
+    with pytest.raises(ValueError, match="joint_damping: expected a number or one per joint, got '2'"):
+        task_space_pd(lambda q: q, [0, 0, 0], 1.0, 1.0, joint_damping="2")
+    with pytest.raises(ValueError, match="damping: expected a number or 2 numbers, got 3"):
+        null_space_posture(lambda q: np.eye(2), [0.0, 0.0], 1.0, [1.0, 1.0, 1.0])
+    with pytest.raises(ValueError, match="stiffness: expected a number or 2 numbers, got '5'"):
+        null_space_posture(lambda q: np.eye(2), [0.0, 0.0], "5", 1.0)
     with pytest.raises(ValueError, match="M: "):
         operational_inertia(np.ones((2, 3)), np.ones((1, 3)))
     with pytest.raises(ValueError, match="J: "):
