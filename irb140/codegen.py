@@ -33,12 +33,11 @@ from sympy.printing.numpy import NumPyPrinter
 
 from .drives import solve_accel
 from .horner import TermProgram, horner_program
-from .kinematics import check_joint_array, link_constants
+from .tape import rnea_program
+from .kinematics import check_joint_array
 from .native import compile_library, CompilerMissing, load_compiled, load_single, single_call
 from .ring import TrigRing
-from .robot import Robot
-from .rnea import rnea_generic
-from .symbols import joint_symbols, model_entries
+from .symbols import model_entries
 
 
 @dataclass(frozen=True)
@@ -142,53 +141,6 @@ def _in_dependency_order(steps):
             stack.extend((d, False) for d in sorted(by_symbol[symbol].free_symbols, key=str)
                          if d in by_symbol and d not in done)
     return ordered
-
-
-def rnea_program(robot: Robot, accelerations: bool = True, gravity: bool = True) -> Program:
-    """The RNEA (eqs. 14-22) on symbols as straight-line code for tau(q, qd, qdd).
-
-    Parameters
-    ----------
-    robot : Robot
-        A numeric robot.
-    accelerations : bool
-        Include qdd (False drops the inertial term).
-    gravity : bool
-        Include gravity. With ``accelerations=False, gravity=False`` the program computes
-        C(q, qd) qd, with inputs (q, qd).
-
-    Returns
-    -------
-    Program
-
-    Examples
-    --------
-    >>> from irb140.arms import planar_2link
-    >>> rnea_program(planar_2link()).inputs
-    ('q', 'qd', 'qdd')
-    """
-    n = robot.dof
-    q, qd, qdd = joint_symbols(n)
-    qd, qdd = list(qd), list(qdd) if accelerations else [0] * n
-    trig = _trig_symbols(n)
-    definitions: list = []
-
-    def name_each(vector):
-        named = []
-        for value in vector:
-            value = sp.sympify(value)
-            if value.is_Atom:
-                named.append(value)
-            else:
-                symbol = sp.Symbol(f"r{len(definitions)}")
-                definitions.append((symbol, value))
-                named.append(symbol)
-        return named
-
-    tau = rnea_generic(robot, link_constants(robot, lambda x: x), [c for c, _ in trig], [s for _, s in trig],
-                       qd, qdd, list(robot.gravity) if gravity else [0, 0, 0], keep=name_each, positions=list(q))
-    inputs = ("q", "qd", "qdd") if accelerations else ("q", "qd")
-    return _optimise(inputs, definitions, tau, trig)
 
 
 def expression_program(expressions: Sequence[sp.Expr], q: Sequence[sp.Symbol], inputs=("q",)) -> Program:
@@ -547,8 +499,8 @@ def accel_source(n: int) -> str:
 
     ``long accel_single(in, out)`` computes qdd = M(q)^-1 (tau - C(q, qd) qd - G(q)) for one
     state, with ``in`` = (q, qd, tau) one after the other. It uses the library's ``M_single``
-    and, for C qd + G, ``tau_single`` with qdd = 0 (the RNEA's straight-line program, a ninth of
-    the model's C qd polynomial for the IRB 140), and solves by a Cholesky factorisation M = L L^T (M is
+    and, for C qd + G, ``tau_single`` with qdd = 0 (the RNEA's straight-line program, about a fifth of
+    the operations of the model's C qd polynomial for the IRB 140), and solves by a Cholesky factorisation M = L L^T (M is
     symmetric positive definite for a physical arm); it returns the number of bad inputs, or -1
     when M(q) is not positive definite. ``rk4_single(in, h, out)`` is one Runge-Kutta step of
     ``h`` seconds with the torque held, from four such calls. ``accel_driven_single`` and
@@ -574,7 +526,7 @@ def accel_source(n: int) -> str:
     return f"""
 /* drive = NULL, or (N^2 I_m [n], F_v [n], F_c [n], v_s) */
 static long accel_core(const double *restrict in, const double *restrict drive, double *restrict out) {{
-    /* C qd + G by the RNEA program with qdd = 0: 9 times fewer operations than the model's C qd for the IRB 140 */
+    /* C qd + G by the RNEA program with qdd = 0: about a fifth of the operations of the model's C qd for the IRB 140 */
     double M[{n * n}], state[{3 * n}], bias[{n}], b[{n}];
     for (int i = 0; i < {2 * n}; ++i) state[i] = in[i];
     for (int i = {2 * n}; i < {3 * n}; ++i) state[i] = 0.0;
@@ -875,7 +827,8 @@ def c_units(model) -> tuple[list[str], dict]:
     programs = model_programs(model)
     main, units, counts = [C_HEADER], [], {}
     for name, (program, shape) in programs.items():
-        if not (isinstance(program, TermProgram) and program.operation_count > PART_OPERATIONS
+        # the model's own entries split by outputs; tau is one recursion, whose outputs share it all
+        if not (name != "tau" and isinstance(program, TermProgram) and program.operation_count > PART_OPERATIONS
                 and int(np.prod(shape)) > 1):
             main.append(c_source(name, program, n, shape))
             counts[name] = program.operation_count
@@ -901,13 +854,14 @@ def c_units(model) -> tuple[list[str], dict]:
 
 # the generator's code as this process loaded it: a file edited on disk while a kernel runs must not
 # give the old code's library the new code's name (read once, at import)
-_GENERATOR_DIGEST = hashlib.sha256(b"".join(path.read_bytes() for path in (
-    Path(__file__), Path(__file__).with_name("native.py"), Path(__file__).with_name("horner.py")))).hexdigest()
+_GENERATOR_DIGEST = hashlib.sha256(b"".join(Path(__file__).with_name(name).read_bytes() for name in (
+    "codegen.py", "native.py", "horner.py", "tape.py", "rnea.py", "kinematics.py"))).hexdigest()
 
 
 def model_fingerprint(model) -> str:
     """What a model's compiled library is, without generating it: a hash of the generator's own
-    code (this module, :mod:`irb140.horner` and :mod:`irb140.native`), the robot (every parameter), the level and the
+    code (this module, :mod:`irb140.horner`, :mod:`irb140.tape`, the RNEA it records and
+    :mod:`irb140.native`), the robot (every parameter), the level and the
     model's terms (or expressions). Two models with one fingerprint give the same C source."""
     digest = hashlib.sha256()
     digest.update(_GENERATOR_DIGEST.encode())

@@ -295,3 +295,20 @@ def test_several_translation_units_are_compiled_side_by_side_into_one_checked_li
     with pytest.raises(CompilerMissing, match="(?s)could not build.*generated_1.c.*error"):
         compile_library(["long fine(void) { return 1; }", "long broken(void) { return }"], tmp_path)
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".build.")]  # no work folder left behind
+
+
+@pytest.mark.parametrize("which", ["random 5 modified", "stanford (prismatic)", "datasheet"])
+def test_the_recorded_rnea_program_is_the_rnea_with_and_without_its_inertial_and_gravity_terms(which, rng):
+    """The tape records rnea_generic's own arithmetic: tau, and C qd (no qdd, no gravity), equal
+    the numeric RNEA for classic and modified DH, revolute and prismatic joints."""
+    from irb140.arms import datasheet, random_chain
+    from irb140.codegen import compile_source, numpy_source
+    from test_prismatic import stanford
+    robot = {"random 5 modified": lambda: random_chain(5, seed=8, convention="modified"), "stanford (prismatic)": stanford,
+             "datasheet": datasheet}[which]()
+    n = robot.dof
+    q, qd, qdd = rng.uniform(-1.5, 1.5, (3, n))
+    full = compile_source(numpy_source("tau", rnea_program(robot), n, (n,)), "tau")
+    np.testing.assert_allclose(full(q, qd, qdd), rnea(robot, q, qd, qdd), rtol=1e-12, atol=1e-12)
+    coriolis = compile_source(numpy_source("cqd", rnea_program(robot, accelerations=False, gravity=False), n, (n,)), "cqd")
+    np.testing.assert_allclose(coriolis(q, qd), rnea(robot, q, qd, np.zeros(n), gravity=[0, 0, 0]), rtol=1e-12, atol=1e-12)

@@ -14,7 +14,7 @@ PACKAGE = Path(__file__).resolve().parent.parent / "irb140"
 # checkers read the stored study), the command line. A subpackage's modules are named "study.bench"; the package itself ("study") is its
 # __init__.
 LAYERS = ["__init__", "files", "symbols", "ring", "progress", "processes", "meshcat_server", "study.performance", "robot", "kinematics",
-          "arms", "jacobians", "inverse_kinematics", "drives", "plausibility", "urdf_writer", "urdf", "trajectory", "rnea", "native", "horner", "codegen", "dynamics_model", "lagrange", "tasks", "parallel",
+          "arms", "jacobians", "inverse_kinematics", "drives", "plausibility", "urdf_writer", "urdf", "trajectory", "rnea", "native", "horner", "tape", "codegen", "dynamics_model", "lagrange", "tasks", "parallel",
           "derivation", "cache", "verify", "regressor", "identification", "simulate", "control", "task_space", "plots", "viz",
           "study.measure", "study.report", "study.stored", "study.figures", "study.peers", "study.bench", "study",
           "exercises._runner", "exercises.feedback", "exercises.graded", *sorted(f"exercises.{p.stem}" for p in (PACKAGE / "exercises").glob("lesson[0-9][0-9].py")),
