@@ -9,9 +9,9 @@ multiplication per factoring instead; a part that occurs again, in the same entr
 (M's entries share much), is named once and reused. Measured against SymPy's
 common-subexpression elimination on the same terms (the route before this one), operations for
 M, C qd and G: the IRB 140 379, 2,365 and 50 where it gave 568, 2,365 and 43; a 7-joint Panda
-1,200, 17,279 and 89 where it gave 6,371, 31,320 and 175; and ``numeric()`` in 0.25 s and 1.5-2 s
-instead of 1.3 s and 17 s, on the 2-core machine: code generation, not the derivation, was the
-cost of a first numeric function (issue 32).
+1,200, 17,279 and 89 where it gave 6,371, 31,320 and 175; and, with tau recorded by
+:mod:`irb140.tape`, ``numeric()`` in 0.06 s and 0.6 s instead of 1.3 s and 17 s on the 2-core
+machine: code generation, not the derivation, was the cost of a first numeric function (issue 32).
 
 The program is text in the common subset of Python and C (names, float literals, ``*``, ``+`` and
 unary ``-``) built only from numbers and exponents, so no name from elsewhere can reach it.
@@ -19,10 +19,11 @@ unary ``-``) built only from numbers and exponents, so no name from elsewhere ca
 
 from __future__ import annotations
 
-from collections import Counter
 from dataclasses import dataclass
 from fractions import Fraction
-from typing import Iterable, Sequence
+from typing import Sequence
+
+import numpy as np
 
 SUM_CHUNK = 64  # terms per named partial sum: a long sum on one line is too deep for Python's compiler
 
@@ -103,8 +104,18 @@ def horner_program(polynomials: Sequence[dict], names: Sequence[str], inputs: tu
     ('x1', 'x1')
     """
     emitter = _Emitter(list(names))
-    outputs = tuple(emitter.polynomial(dict(p)) if p else "0.0" for p in polynomials)
+    outputs = tuple(emitter.polynomial(*_arrays(p, len(names))) if p else "0.0" for p in polynomials)
     return TermProgram(inputs, tuple(emitter.definitions), outputs, trig, frozenset(emitter.used), emitter.operations)
+
+
+def _arrays(polynomial: dict, generators: int) -> tuple[np.ndarray, np.ndarray]:
+    """Exponents (terms x generators) and coefficients (as doubles, what the program prints), the
+    terms in ascending lexicographic order: a part split off keeps that order, so equal parts
+    have equal bytes wherever they are met."""
+    exponents = np.array(list(polynomial), dtype=np.int16).reshape(len(polynomial), generators)
+    coefficients = np.array([_double(c) for c in polynomial.values()])
+    order = np.lexsort(exponents.T[::-1])
+    return exponents[order], coefficients[order]
 
 
 class _Emitter:
@@ -126,34 +137,27 @@ class _Emitter:
         self.operations += operations
         return name
 
-    def polynomial(self, terms: dict) -> str:
-        key = frozenset(terms.items())
+    def polynomial(self, exponents: np.ndarray, coefficients: np.ndarray) -> str:
+        key = (exponents.shape, exponents.tobytes(), coefficients.tobytes())
         if key not in self.named:
-            self.named[key] = self._factored(terms)
+            self.named[key] = self._factored(exponents, coefficients)
         return self.named[key]
 
-    def _factored(self, terms: dict) -> str:
-        if len(terms) == 1:
-            ((exponents, coefficient),) = terms.items()
-            return self.term(exponents, coefficient)
-        counts = Counter(i for exponents in terms for i, power in enumerate(exponents) if power)
-        # the generator in the most terms (the lowest index among equals, so that the text is reproducible)
-        variable, occurrences = max(counts.items(), key=lambda item: (item[1], -item[0]), default=(None, 0))
-        if occurrences <= 1:  # no generator shared: a plain sum, in named chunks
-            return self.sum([self.term(e, c) for e, c in sorted(terms.items())])
-        inner, rest = {}, {}
-        for exponents, coefficient in terms.items():
-            if exponents[variable]:
-                lowered = list(exponents)
-                lowered[variable] -= 1
-                inner[tuple(lowered)] = coefficient
-            else:
-                rest[exponents] = coefficient
+    def _factored(self, exponents: np.ndarray, coefficients: np.ndarray) -> str:
+        if len(coefficients) == 1:
+            return self.term(exponents[0], coefficients[0])
+        occurrences = np.count_nonzero(exponents, axis=0)
+        variable = int(np.argmax(occurrences))  # the generator in the most terms, the first among equals
+        if occurrences[variable] <= 1:  # no generator shared: a plain sum, in named chunks
+            return self.sum([self.term(e, c) for e, c in zip(exponents, coefficients)])
+        has = exponents[:, variable] > 0
+        inner = exponents[has].copy()
+        inner[:, variable] -= 1
         self.used.add(self.names[variable])
-        product = f"{self.names[variable]}*{self.polynomial(inner)}"
-        if not rest:
+        product = f"{self.names[variable]}*{self.polynomial(inner, coefficients[has])}"
+        if has.all():
             return self.define(product, 1)
-        return self.define(f"{product} + {self.polynomial(rest)}", 2)
+        return self.define(f"{product} + {self.polynomial(exponents[~has], coefficients[~has])}", 2)
 
     def sum(self, parts: list[str]) -> str:
         while len(parts) > SUM_CHUNK:
@@ -161,12 +165,11 @@ class _Emitter:
                      for k in range(0, len(parts), SUM_CHUNK)]
         return parts[0] if len(parts) == 1 else self.define(" + ".join(parts), len(parts) - 1)
 
-    def term(self, exponents: Iterable[int], coefficient: Fraction) -> str:
-        exponents = tuple(exponents)
-        value = _literal(coefficient)
-        if not any(exponents):
+    def term(self, exponents: np.ndarray, coefficient: float) -> str:
+        value = repr(float(coefficient))
+        if not exponents.any():
             return value
-        monomial = self.monomial(exponents)
+        monomial = self.monomial(tuple(exponents.tolist()))
         if coefficient == 1:
             return monomial
         if coefficient == -1:
@@ -187,13 +190,12 @@ class _Emitter:
         return self.named[key]
 
 
-def _literal(coefficient: Fraction) -> str:
-    """The nearest double as text both Python and C read back exactly."""
+def _double(coefficient: Fraction) -> float:
+    """The nearest double, which the program prints as text Python and C read back exactly."""
     try:
-        value = float(coefficient)
+        return float(coefficient)
     except OverflowError:
         raise ValueError(f"code generation: the coefficient {coefficient} is beyond the range of a double") from None
-    return repr(value)
 
 
 __all__ = ["horner_program", "TermProgram"]
