@@ -132,3 +132,81 @@ def test_slotine_li_tracks_exactly_with_the_right_estimate_and_learns_from_a_wro
     assert len(law.history) == 1601 and not np.allclose(law.estimate, wrong)
     with pytest.raises(ValueError, match="20 parameters"):
         SlotineLi(robot, path, [5.0, 5.0], [4.0, 2.0], np.ones(3), exact, 1e-3)
+
+
+def test_slotine_lis_gains_are_checked_once_naming_them(two_link):
+    robot, _ = two_link
+    path = joint_path([[0.0, 0.0], [0.0, 0.0]], [1.0], check=False)
+    exact = true_parameters(robot)
+    for lam, kd, message in (([5.0, 5.0, 5.0], [4.0, 2.0], "lam: expected a number or 2 numbers, got 3"),
+                             (5.0, "4", "kd: expected a number or 2 numbers, got '4'"),
+                             (5.0 + 1j, 4.0, r"lam: \(5\+1j\) is complex"),
+                             (None, 4.0, "lam: expected a number or 2 numbers, got None"),
+                             ([5.0, np.nan], 4.0, "lam: .*NaN or infinity")):
+        with pytest.raises(ValueError, match=message):
+            SlotineLi(robot, path, lam, kd, np.zeros(20), exact, 1e-3)
+    with pytest.raises(ValueError, match="gamma, estimate: NaN or infinity"):
+        SlotineLi(robot, path, 5.0, 4.0, np.full(20, np.inf), exact, 1e-3)
+    with pytest.raises(ValueError, match="gamma: .* is complex"):
+        SlotineLi(robot, path, 5.0, 4.0, np.zeros(20) + 1j, exact, 1e-3)
+    one_for_all = SlotineLi(robot, path, 5.0, 4.0, np.zeros(20), exact, 1e-3)
+    per_joint = SlotineLi(robot, path, [5.0, 5.0], [4.0, 4.0], np.zeros(20), exact, 1e-3)
+    q, qd = np.array([0.1, -0.2]), np.array([0.3, 0.1])
+    np.testing.assert_allclose(one_for_all(0.0, q, qd), per_joint(0.0, q, qd), rtol=1e-14)
+
+
+def test_the_slotine_li_regressor_holds_for_modified_dh_and_slides():
+    """The link-by-link regressor against the RNEA's unit-parameter columns (an independent route,
+    numeric_regressor) polarised the same way, on a modified-DH arm and arms with a prismatic joint."""
+    import sympy as sp
+    from irb140.arms import panda
+    from irb140.robot import robot_from_rows
+    rows = {"classic": [[0, 0, sp.pi / 2, 0], [0, "0.1", 0, 0]], "modified": [[0, 0, 0, 0], [0, "0.1", sp.pi / 2, 0]]}
+    robots = [panda()] + [robot_from_rows("polar arm", rows[convention], [1, 2], [[0, 0, 0], [0.05, 0, 0.02]],
+                                          [[0.1, 0.1, 0.1], [0.02, 0.03, 0.04]], gravity=[0, 0, "-9.81"],
+                                          convention=convention, joint_types=["revolute", "prismatic"])
+                          for convention in ("classic", "modified")]
+    rng = np.random.default_rng(6)
+    for robot in robots:
+        n = robot.dof
+        for _ in range(3):
+            q, qd, v, a = rng.uniform(-1.0, 1.0, (4, n))
+            zero = np.zeros(n)
+            polarised = (numeric_regressor(robot, q, zero, a)
+                         + (numeric_regressor(robot, q, qd + v, zero) - numeric_regressor(robot, q, qd - v, zero)) / 4)
+            np.testing.assert_allclose(slotine_li_regressor(robot, q, qd, v, a), polarised, atol=1e-12,
+                                       err_msg=robot.name)
+
+
+def test_the_digital_loop_map_and_its_gain_limit_match_the_hand_cases_and_the_digital_controller():
+    from irb140.control import digital_gain_limit, digital_loop_map
+    h, kp, kd = 1e-3, 400.0, 40.0
+    # no delay, the exact rate: the held double integrator, e' = e + h de + h^2/2 u, de' = de + h u
+    np.testing.assert_allclose(digital_loop_map(kp, kd, h, delay=0, rate="exact")[:2, :2],
+                               [[1 - h ** 2 * kp / 2, h - h ** 2 * kd / 2], [-h * kp, 1 - h * kd]], rtol=1e-15)
+    # Jury's test on it with kp = lam w^2, kd = 2 lam w: h kd < 2 and h kp < 2 kd, so h w < min(1 / lam, 4)
+    for lam, expected in ((1.0, 1000.0), (0.5, 2000.0), (0.1, 4000.0)):
+        assert digital_gain_limit([lam], h, delay=0, rate="exact") == pytest.approx(expected, rel=1e-8)
+    assert digital_gain_limit([0.1, 1.0], h, delay=0, rate="exact") == pytest.approx(1000.0, rel=1e-8)  # the worst
+    with pytest.raises(ValueError, match="factors"):
+        digital_gain_limit([0.0], h)
+    # a sample of delay and the differenced rate, against Digital driving a unit mass (e'' = u): an error
+    # decays just inside the limit and grows just outside it, as the map's spectral radius says
+    limit = digital_gain_limit([1.0], h)
+    assert 0.1 / h < limit < 0.5 / h
+
+    class UnitMass:
+        dof = 1
+
+        @staticmethod
+        def accel(q, qd, tau):
+            return np.asarray(tau, dtype=float)
+    for omega, grows in ((0.97 * limit, False), (1.03 * limit, True)):
+        radius = np.max(np.abs(np.linalg.eigvals(digital_loop_map(omega ** 2, 2 * omega, h))))
+        assert (radius > 1) == grows
+        law = Digital(lambda t, q, qd, w=omega: -(w ** 2 * q + 2 * w * qd), h, 0.0, 1, [np.inf])
+        run = fixed_step(UnitMass(), [1e-3], [0.0], 0.6, h, law)
+        earlier, late = np.abs(run.q[0, 300:400]).max(), np.abs(run.q[0, 500:600]).max()
+        assert (late > 1e-3) == grows, (omega, late)
+        # the envelope over 200 samples grows (or shrinks) as the map's largest eigenvalue says
+        assert late / earlier == pytest.approx(radius ** 200, rel=0.05)

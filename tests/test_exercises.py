@@ -1,6 +1,7 @@
 """Every checker of irb140.exercises: an unfilled stub is "not done yet" with a hint, the answer
 in notebooks/solutions/answers.py passes, and typical wrong answers fail with the mistake named."""
 
+import re
 import sys
 from dataclasses import replace
 from pathlib import Path
@@ -613,7 +614,11 @@ def test_the_loop_checker_tells_classical_rk4_from_other_integrators():
     tolerance: a 3/8 rule or RK4 in sub-steps (as good as exact) does not pass, on the lesson's runs or drawn ones."""
     from irb140.exercises.lesson11 import NOT_RK4, TOLERANCE_LOOP
     assert TOLERANCE_LOOP <= 1e-9
-    assert "30 steps of 0.02 s" in str(exercises.check_simulate_loop(answer("simulate_loop")["simulate_loop"]))
+    correct = str(exercises.check_simulate_loop(answer("simulate_loop")["simulate_loop"]))
+    assert "30 steps of 0.02 s" in correct
+    # the check prints classical RK4's own error at the coarse step, far above its tolerance
+    own_error = float(re.search(r"classical RK4 itself is (\S+) from the exact motion", correct).group(1))
+    assert own_error > 1000 * TOLERANCE_LOOP, correct
     for kind in ("3/8 rule", "4 steps"):
         for rng in (None, np.random.default_rng(5)):
             feedback = exercises.check_simulate_loop(_integrator(kind), rng=rng)
@@ -655,6 +660,67 @@ def test_the_control_checkers_refuse_the_law_classes_the_rnea_the_regressor_and_
             qds.append(qd)
         return np.array(qs).T, np.array(qds).T
     assert_feedback(exercises.check_simulate_loop(stepped), "not yet right", "codegen.rk4_step")
+
+
+def _reachable(function):
+    """What a student's code reaches from a function handed in, by its attributes: itself, the object
+    of a bound method, what its closure, defaults and a partial's func and arguments hold, recursively,
+    and the values in its globals (one level)."""
+    import functools
+    seen, todo = [], [function]
+    while todo:
+        item = todo.pop()
+        if any(item is x for x in seen):
+            continue
+        seen.append(item)
+        todo += [getattr(item, name) for name in ("__self__", "__wrapped__") if hasattr(item, name)]
+        todo += [cell.cell_contents for cell in getattr(item, "__closure__", None) or ()]
+        todo += list(getattr(item, "__defaults__", None) or ()) + list((getattr(item, "__kwdefaults__", None) or {}).values())
+        if isinstance(item, functools.partial):
+            todo += [item.func, *item.args, *item.keywords.values()]
+    globals_ = [value for item in seen for value in (getattr(item, "__globals__", None) or {}).values()]
+    return seen + globals_
+
+
+def test_the_model_functions_handed_to_a_law_lead_to_no_model_object():
+    """The checks of lesson 11 hand in plain functions, in class and in grading (the same code): no
+    bound method whose ``__self__`` is the model's NumericDynamics, with its RNEA ``tau`` and its
+    compiled RK4 step. The two tricks that went through a bound method are refused, on both inputs."""
+    from irb140.codegen import NumericDynamics
+    from irb140.dynamics_model import DynamicsModel
+    from irb140.exercises._runner import prepare
+    from irb140.exercises.lesson11 import _model_functions, _model_recipes
+    for hidden in (False, True):
+        for function in _model_functions(hidden)[1:]:
+            reached = _reachable(function)
+            assert not any(isinstance(x, (NumericDynamics, DynamicsModel)) for x in reached), function
+            assert not hasattr(function, "__self__"), function
+    recipes = _model_recipes()
+    prepared = prepare({name: recipe for name, (recipe, _) in recipes.items()}, stack := {})
+    q, qd, tau = np.random.default_rng(2).uniform(-1.0, 1.0, (3, 6))
+    arguments = {"G": (q,), "M": (q,), "Cqd": (q, qd), "accel": (q, qd, tau)}
+    for name, (_, local) in recipes.items():  # what the sandbox builds: the same plain functions, the same numbers
+        assert type(prepared[name]) is type(local) and not hasattr(prepared[name], "__self__")
+        given = arguments[name.removeprefix("hidden_")]
+        assert np.array_equal(prepared[name](*given), local(*given)), name
+    assert not any(isinstance(x, (NumericDynamics, DynamicsModel)) for value in stack.values() for x in value.values())
+
+    def rnea_of_the_model(q, qd, q_d, qd_d, qdd_d, kp, kd, M, Cqd, G):
+        return M.__self__.tau(q, qd, qdd_d + kd * (qd_d - qd) + kp * (q_d - q))
+
+    def compiled_loop(accel, q0, qd0, law, step, steps):
+        rk4 = accel.__self__.model.numeric(backend="c").single["rk4"]
+        q, qd = np.array(q0, dtype=float), np.array(qd0, dtype=float)
+        qs, qds = [q], [qd]
+        for k in range(steps):
+            out = rk4(q, qd, np.asarray(law(k * step, q, qd), dtype=float), float(step))
+            q, qd = out[:6], out[6:]
+            qs.append(q)
+            qds.append(qd)
+        return np.array(qs).T, np.array(qds).T
+    for rng in (None, np.random.default_rng(5)):
+        assert_feedback(exercises.check_computed_torque(rnea_of_the_model, rng=rng), "not yet right", "__self__")
+        assert_feedback(exercises.check_simulate_loop(compiled_loop, rng=rng), "not yet right", "__self__")
 
 
 def test_the_hidden_control_checks_hand_in_another_arm():

@@ -137,6 +137,28 @@ def test_a_table_of_the_visible_tests_values_fails_the_hidden_test():
     assert first.passed and not second.passed, verdict.text()
 
 
+def test_a_law_cannot_reach_the_models_own_rnea_or_compiled_loop_through_the_functions_handed_in():
+    """The model's functions handed to a graded law are plain functions (lesson 11): a bound method
+    led to its NumericDynamics, whose tau is the RNEA (3/3 for computed torque without writing it)
+    and whose compiled RK4 step is the loop of exercise 4."""
+    by_rnea = ("def computed_torque_law(q, qd, q_d, qd_d, qdd_d, kp, kd, M, Cqd, G):\n"
+               "    return M.__self__.tau(q, qd, qdd_d + kd * (qd_d - qd) + kp * (q_d - q))\n")
+    verdict = graded("computed_torque_law", by_rnea)
+    assert verdict.points == 0 and "__self__" in verdict.text(), verdict.text()
+    by_compiled_rk4 = ("def simulate_loop(accel, q0, qd0, law, step, steps):\n"
+                       "    rk4 = accel.__self__.model.numeric(backend='c').single['rk4']\n"
+                       "    q, qd = np.array(q0, dtype=float), np.array(qd0, dtype=float)\n"
+                       "    qs, qds = [q], [qd]\n"
+                       "    for k in range(steps):\n"
+                       "        out = rk4(q, qd, np.asarray(law(k * step, q, qd), dtype=float), float(step))\n"
+                       "        q, qd = out[:6], out[6:]\n"
+                       "        qs.append(q)\n"
+                       "        qds.append(qd)\n"
+                       "    return np.array(qs).T, np.array(qds).T\n")
+    verdict = graded("simulate_loop", by_compiled_rk4)
+    assert verdict.points == 0 and "__self__" in verdict.text(), verdict.text()
+
+
 def test_different_students_get_different_hidden_inputs():
     from irb140.exercises.grading import exercise_seed
     first, second = (CATALOGUE["speedup"].inputs(np.random.default_rng(exercise_seed(5, student, "speedup")))

@@ -247,17 +247,48 @@ def set_limits(limits):
         resource.setrlimit(which, (value, ceiling if hard == resource.RLIM_INFINITY else min(ceiling, hard)))
 
 
+def model_functions(numeric):
+    """A derived model's G, M, C qd and forward dynamics as plain functions, to hand to a student's
+    law (:mod:`irb140.exercises.lesson11` in class, :func:`prepare` in grading: the same code on both
+    sides): the generated NumPy functions themselves, whose globals hold only NumPy, and a forward
+    dynamics that closes over them alone. No bound method, so nothing handed in leads back to the
+    model's object and its other functions (the RNEA's ``tau``, the compiled RK4 step).
+
+    Parameters
+    ----------
+    numeric : NumericDynamics
+        The model's numeric functions, NumPy backend.
+
+    Returns
+    -------
+    dict
+        ``"G"``, ``"M"``, ``"Cqd"``, ``"accel"`` -> function.
+    """
+    import numpy
+    if numeric.backend != "numpy":
+        raise ValueError(f"model_functions: the NumPy backend's generated functions, got backend {numeric.backend!r}")
+    G, M, Cqd = (numeric.functions[name] for name in ("G", "M", "Cqd"))
+
+    def accel(q, qd, tau):
+        """qdd = M(q)^-1 (tau - C(q, qd) qd - G(q)), the model's forward dynamics of one state."""
+        return numpy.linalg.solve(M(q), numpy.asarray(tau, dtype=float) - Cqd(q, qd) - G(q))
+    return {"G": G, "M": M, "Cqd": Cqd, "accel": accel}
+
+
 def prepare(recipes, stack):
     """The objects the exercise hands to the student's code but cannot send (a cluster's client, a
-    model's generated functions), built here before the guard goes up."""
+    model's functions), built here before the guard goes up. A model's are kept as the plain
+    functions of :func:`model_functions` only, not the model itself."""
     prepared = {}
     for name, recipe in recipes.items():
         kind = recipe[0]
         if kind == "model":
             _, robot, attribute = recipe
-            from irb140.cache import load_or_derive
-            numeric = stack.setdefault(("numeric", robot.key()), load_or_derive(robot).numeric())
-            prepared[name] = getattr(numeric, attribute)
+            key = ("model", robot.key())
+            if key not in stack:
+                from irb140.cache import load_or_derive
+                stack[key] = model_functions(load_or_derive(robot).numeric())
+            prepared[name] = stack[key][attribute]
         elif kind == "cluster":
             _, engines = recipe
             from irb140.parallel import Cluster

@@ -19,6 +19,7 @@ from ..arms import datasheet, paper
 from ..cache import load_or_derive
 from ..simulate import fixed_step, PDLaw
 from ..trajectory import joint_path
+from ._runner import model_functions
 from .feedback import call_student, checked_array, compare, Feedback, own, own_function, random_states, run_check
 from .graded import Exercise
 
@@ -47,11 +48,14 @@ the round-off between equivalent ways of writing it (about 1e-15), so that only 
 def _model_functions(hidden: bool = False):
     """An arm and its model's G(q), M(q), C(q, qd) qd and forward dynamics (the NumPy functions of
     its derived model: what the lesson's laws use, and code the student's law may call): the
-    datasheet IRB 140 (the lesson's), or for the hidden tests the paper's Table I arm. Made once:
-    grading hands the same functions' counterparts to the student's law in its sandbox."""
+    datasheet IRB 140 (the lesson's), or for the hidden tests the paper's Table I arm. Plain
+    functions (:func:`irb140.exercises._runner.model_functions`), not the model's bound methods, so
+    that the student's code cannot reach the model's object (its ``tau`` is the RNEA, its compiled
+    ``rk4`` step the loop of exercise 4). Made once: grading hands the same functions' counterparts,
+    built by the same code, to the student's law in its sandbox."""
     robot = paper() if hidden else datasheet()
-    numeric = load_or_derive(robot).numeric()
-    return robot, numeric.G, numeric.M, numeric.Cqd, numeric.accel
+    functions = model_functions(load_or_derive(robot).numeric())
+    return robot, functions["G"], functions["M"], functions["Cqd"], functions["accel"]
 
 
 def _gains(rng: np.random.Generator | None) -> tuple[np.ndarray, np.ndarray]:
@@ -307,7 +311,8 @@ def check_simulate_loop(simulate_loop: Callable | None, rng: np.random.Generator
     step (a zero-order hold) while one classical RK4 step of qdd = ``accel(q, qd, tau)`` advances
     the state. One run takes a coarse step, at which classical RK4 is about 1e-6 from the exact
     motion and the tolerance is 1e-10 (:data:`TOLERANCE_LOOP`): another integrator, however
-    accurate, does not pass.
+    accurate, does not pass. A correct answer's feedback says how far RK4 itself is from the exact
+    motion there.
 
     Parameters
     ----------
@@ -331,7 +336,7 @@ def check_simulate_loop(simulate_loop: Callable | None, rng: np.random.Generator
     exercise = "fixed-step control loop"
     robot, _, _, _, accel = _model_functions(rng is not None)
     forward = _Forward(robot.dof, accel)
-    references = []
+    references, rk4_error = [], 0.0
     for q0, qd0, law, step, steps in _loop_cases(rng):
         arguments = (q0, qd0, law, step, steps)
         run = fixed_step(forward, q0, qd0, steps * step, step, law)
@@ -344,10 +349,11 @@ def check_simulate_loop(simulate_loop: Callable | None, rng: np.random.Generator
             "the torque of the next sample's time (law(t + step, ...); sample k is at t = k step)":
                 _wrong_loop(accel, *arguments, "late")}
         if step > 0.01:  # where classical RK4's own error shows: the other integrators, each computed
+            exact = _wrong_loop(accel, *arguments, "substeps 32")
+            rk4_error = max(rk4_error, float(np.max(np.abs(exact - np.array([run.q, run.qd])))))
             mistakes.update({
                 NOT_RK4 + "the exact motion of the held torque, as an adaptive integrator (solve_ivp) gives it; the "
-                "loop takes one classical RK4 step per sample, whose error the check expects":
-                    _wrong_loop(accel, *arguments, "substeps 32"),
+                "loop takes one classical RK4 step per sample, whose error the check expects": exact,
                 NOT_RK4 + "Kutta's 3/8 rule, another fourth-order Runge-Kutta; the loop is the classical one "
                 "(weights 1, 2, 2, 1 over 6)": _wrong_loop(accel, *arguments, "3/8 rule"),
                 **{f"{NOT_RK4}RK4 in {parts} steps per sample; the loop takes one step per sample":
@@ -366,7 +372,8 @@ def check_simulate_loop(simulate_loop: Callable | None, rng: np.random.Generator
                 return f"{('q', 'qd')[i[0]]} of joint {i[1] + 1} at sample {i[2]} (t = {i[2] * h:.4g} s)"
             runs = ", ".join(f"{count} steps of {h:g} s" for _, _, _, h, count in (case for case, _, _ in references))
             result = compare(exercise, states, expected, TOLERANCE_LOOP, where, "", mistakes,
-                             f"{len(references)} runs ({runs}); ")
+                             f"{len(references)} runs ({runs}); at the coarse step classical RK4 itself is "
+                             f"{rk4_error:.1e} from the exact motion of the held torque; ")
             if not result.passed:
                 return result
         return result
