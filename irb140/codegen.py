@@ -417,7 +417,7 @@ static inline int finite_bits(double x) {
 """
 
 
-def c_source(name: str, program: Program | TermProgram, n: int, shape: tuple[int, ...]) -> str:
+def c_source(name: str, program: Program | TermProgram, n: int, shape: tuple[int, ...], add: bool = False) -> str:
     """C source of ``long name(const double *q, ..., double *out, long count)`` for a program.
 
     Arrays are (joint, sample) in C order: element (j, k) of a batch of ``count`` samples is at
@@ -439,6 +439,8 @@ def c_source(name: str, program: Program | TermProgram, n: int, shape: tuple[int
         The number of joints.
     shape : tuple of int
         The shape of one sample's output ((n, n) for M, (n,) for a vector).
+    add : bool
+        Add to ``out`` instead of writing it (a part of an entry too large for one function).
 
     Returns
     -------
@@ -485,7 +487,7 @@ def c_source(name: str, program: Program | TermProgram, n: int, shape: tuple[int
     for symbol, expr in program.definitions:
         lines.append(f"            const double {symbol} = {printed(expr)};")
     for index, expr in enumerate(program.outputs):
-        lines.append(f"            out[{index} * count + k] = {printed(expr)};")
+        lines.append(f"            out[{index} * count + k] {'+=' if add else '='} {printed(expr)};")
     lines += ["        }", "    }", "    return bad;", "}", ""]
     pointers = ", ".join(f"in + {k * n}" for k in range(len(program.inputs)))
     lines += [f"long {name}_single(const double *restrict in, double *restrict out) {{",
@@ -784,18 +786,43 @@ PART_OPERATIONS = 3_000  # per C function at most, where outputs allow: gcc's re
 # entries, 7 s for its largest and 2-4 s for each other, which the cores share)
 
 
-def _output_parts(model, name: str) -> list[tuple[int, TermProgram]]:
-    """(first output, program) of consecutive outputs of ``name`` that together stay under
-    :data:`PART_OPERATIONS` (one output can be more): each its own function and translation unit."""
+def _output_parts(model, name: str) -> list[tuple[int, TermProgram, bool]]:
+    """(first output, program, whether it adds to what an earlier part wrote) for the parts of
+    ``name``, each its own function and translation unit: consecutive outputs that together stay
+    under :data:`PART_OPERATIONS`, and an output over twice that split by its monomials in the
+    rates (qd_j qd_k for C qd) into sums that stay under it, added up in turn."""
     trig = model.robot.ring()
     polynomials, inputs, _ = _canonical_entries(model)[name]
     sizes = [polynomial_program(trig, [p], inputs=inputs).operation_count for p in polynomials]
-    groups, start = [], 0
+    parts, start = [], 0
     for k in range(1, len(polynomials) + 1):
-        if k == len(polynomials) or sum(sizes[start:k + 1]) > PART_OPERATIONS:
-            groups.append((start, k))
-            start = k
-    return [(first, polynomial_program(trig, polynomials[first:end], inputs=inputs)) for first, end in groups]
+        if k < len(polynomials) and sum(sizes[start:k + 1]) <= PART_OPERATIONS:
+            continue
+        if k - start == 1 and sizes[start] > 2 * PART_OPERATIONS:  # pieces cost operations: only for the largest
+            pieces = _rate_pieces(trig, polynomials[start], inputs)
+            parts += [(start, piece, j > 0) for j, piece in enumerate(pieces)]
+        else:
+            parts.append((start, polynomial_program(trig, polynomials[start:k], inputs=inputs), False))
+        start = k
+    return parts
+
+
+def _rate_pieces(trig: TrigRing, polynomial, inputs) -> list[TermProgram]:
+    """One entry as programs of partial sums, its terms grouped by their monomial in the rates
+    (and prismatic positions), each sum under :data:`PART_OPERATIONS` where a group allows."""
+    groups: dict = {}
+    for exponents, coefficient in trig.terms(polynomial):
+        groups.setdefault(exponents[2 * trig.n:], []).append((exponents, coefficient.numerator, coefficient.denominator))
+    pieces, current, size = [], [], 0
+    for terms in groups.values():
+        cost = polynomial_program(trig, [trig.from_terms(terms)], inputs=inputs).operation_count
+        if current and size + cost > PART_OPERATIONS:
+            pieces.append(current)
+            current, size = [], 0
+        current += terms
+        size += cost
+    pieces.append(current)
+    return [polynomial_program(trig, [trig.from_terms(terms)], inputs=inputs) for terms in pieces]
 
 
 def c_units(model) -> tuple[list[str], dict]:
@@ -834,11 +861,11 @@ def c_units(model) -> tuple[list[str], dict]:
             counts[name] = program.operation_count
             continue
         parts = _output_parts(model, name)
-        counts[name] = sum(part.operation_count for _, part in parts)
+        counts[name] = sum(part.operation_count for _, part, _ in parts)
         arguments = ", ".join(f"const double *restrict {a}" for a in program.inputs)
         calls = []
-        for k, (first, part) in enumerate(parts):
-            units.append(C_HEADER + c_source(f"{name}__part{k}", part, n, (len(part.outputs),)))
+        for k, (first, part, adds) in enumerate(parts):
+            units.append(C_HEADER + c_source(f"{name}__part{k}", part, n, (len(part.outputs),), add=adds))
             main.append(f"long {name}__part{k}({arguments}, double *restrict out, long count);")
             calls.append(f"{name}__part{k}({', '.join(program.inputs)}, out + {first} * count, count)")
         pointers = ", ".join(f"in + {k * n}" for k in range(len(program.inputs)))

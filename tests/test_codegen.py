@@ -264,7 +264,7 @@ def test_a_large_model_compiles_in_parts_that_together_equal_the_numpy_backend(m
     from irb140.arms import random_chain
     from irb140.derivation import derive
     monkeypatch.setenv("IRB140_CACHE_DIR", str(tmp_path / "cache"))
-    monkeypatch.setattr(codegen, "PART_OPERATIONS", 40)
+    monkeypatch.setattr(codegen, "PART_OPERATIONS", 30)
     monkeypatch.setattr(codegen, "SAY_COMPILING_ABOVE", 100)
     model = derive(random_chain(4, seed=5), count_ops=False)
     units, counts = codegen.c_units(model)
