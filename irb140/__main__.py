@@ -141,8 +141,17 @@ def command_derive(args) -> int:
         raise UsageError("give --model or --urdf, not both")
     if args.urdf is None and (args.base or args.tip):
         raise UsageError("--base and --tip pick links of a URDF; give its file with --urdf")
-    robot = (robot_from_urdf(args.urdf, base=args.base, tip=args.tip) if args.urdf is not None
-             else SETS[args.model or "datasheet"]())
+    if args.urdf is None and (args.physical is not None or args.snap_angles is not None):
+        raise UsageError("--physical/--no-physical and --snap-angles/--no-snap-angles read a URDF; give its file with "
+                         "--urdf")
+    try:
+        robot = (robot_from_urdf(args.urdf, base=args.base, tip=args.tip, physical=args.physical is not False,
+                                 snap_angles=args.snap_angles is not False) if args.urdf is not None
+                 else SETS[args.model or "datasheet"]())
+    except UrdfError as error:
+        if "physical=False" in str(error):  # the library's words; the option here is spelt otherwise
+            raise UrdfError(f"{error} (on the command line: --no-physical)") from None
+        raise
     model = derive(robot, simplify=args.simplify, granularity=args.granularity)
     path = save_model(model, args.out) if args.out is not None else None
     print(_summary(model, path))
@@ -325,6 +334,12 @@ def _main(argv) -> int:
     p.add_argument("--urdf", help="derive the arm of this URDF file instead (revolute and prismatic joints, irb140.urdf)")
     p.add_argument("--base", help="--urdf: the link the arm stands on (default: the tree's root)")
     p.add_argument("--tip", help="--urdf: the arm's last link (default: after its last joint)")
+    p.add_argument("--physical", action=argparse.BooleanOptionalAction, default=None,
+                   help="--urdf: refuse inertias no real body has (the default); --no-physical loads them, with a warning "
+                        "(a lumped textbook model)")
+    p.add_argument("--snap-angles", action=argparse.BooleanOptionalAction, default=None,
+                   help="--urdf: read angles written near a multiple of pi (1.57, 3.14) as that multiple (the default, "
+                        "said in a warning); --no-snap-angles takes them as written")
     p.add_argument("--simplify", choices=LEVELS, default="canonical", help="the simplification level")
     p.add_argument("--granularity", choices=("columns", "entries"), default="columns",
                    help="the task list: the paper's columns of M, or one task per entry")

@@ -36,6 +36,8 @@ import math
 import time
 import warnings
 
+import sympy as sp
+
 from . import parallel
 from .dynamics_model import DynamicsModel, operation_counts
 from .robot import canonical_angle, Robot
@@ -134,6 +136,21 @@ def _check_derivable(robot: Robot, simplify: str):
                     "polynomials of cos and sin of the joints and needs numeric twists and joint offsets whose "
                     "cosines and sines are rational: multiples of pi/2, or rotations 2 atan(t) with t rational "
                     "(use simplify='none' for others)")
+        constants = [("a", link.a), ("d", link.d), ("mass", link.mass), *((f"com[{k}]", v) for k, v in enumerate(link.com)),
+                     *((f"inertia[{r}][{c}]", link.inertia[r][c]) for r in range(3) for c in range(3))]
+        _check_rational(constants, f"link {i} ", simplify)
+    _check_rational([(f"gravity[{k}]", g) for k, g in enumerate(robot.gravity)], "", simplify)
+
+
+def _check_rational(constants, where: str, simplify: str):
+    """Numbers the canonical ring holds: rationals (a length sqrt(2)/5 is none)."""
+    for name, value in constants:
+        value = sp.sympify(value)
+        if not value.free_symbols and not value.is_Rational:
+            raise ValueError(
+                f"{where}{name}: {value} is irrational; the {simplify!r} level works in polynomials with rational "
+                f"coefficients: give the rational nearest it (sympy.Rational(repr(float(value))), "
+                f"{float(value)!r}), or use simplify='none'")
 
 
 def _human(seconds: float) -> str:
@@ -198,6 +215,11 @@ def derive(robot: Robot, simplify: str = "canonical", granularity: str = "column
 
     Raises
     ------
+    TypeError
+        For a ``robot`` that is not a :class:`irb140.robot.Robot` (a name such as ``"irb140"``).
+    ValueError
+        For a level or method not listed, or a robot the level cannot hold (a twist that is no
+        rotation with rational cosine and sine, an irrational length), naming the link and field.
     DerivationTooLong
         When the estimate (:func:`estimated_seconds`) is above ``LONG_DERIVATION_S`` and
         ``allow_long`` is False; the message gives the estimate.
@@ -209,6 +231,9 @@ def derive(robot: Robot, simplify: str = "canonical", granularity: str = "column
     >>> model.M[1, 1]
     7/20
     """
+    if not isinstance(robot, Robot):
+        raise TypeError(f"robot: expected a Robot, e.g. irb140.datasheet(), irb140.paper() or "
+                        f"irb140.robot_from_urdf(path), got {type(robot).__name__} {robot!r}")
     if simplify not in LEVELS:
         raise ValueError(f"simplify: {simplify!r} is not one of {LEVELS}")
     if method not in METHODS:

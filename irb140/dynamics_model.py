@@ -116,6 +116,30 @@ class DynamicsModel:
     def dof(self) -> int:
         return self.robot.dof
 
+    def _summary(self) -> list[str]:
+        """What the one-line and the notebook summaries say (never the matrices, which a canonical
+        model builds only on first use: a 6-joint model's M alone prints to hundreds of kB)."""
+        said = [f"{self.dof} joints", f"simplify={self.simplify!r}", f"method={self.method!r}"]
+        if "terms" in self.sizes:
+            said.append(f"{self.sizes['terms']:,} terms")
+        if "total" in self.sizes:
+            said.append(f"{self.sizes['total']:,} operations")
+        if "total" in self.timings:
+            said.append(f"derived in {self.timings['total']:.2g} s")
+        return said
+
+    def __repr__(self) -> str:
+        return f"DynamicsModel({self.robot.name!r}: {', '.join(self._summary())})"
+
+    def _repr_html_(self) -> str:
+        """The summary as a small table in a notebook, with where the matrices are."""
+        import html
+
+        rows = "".join(f"<tr><td>{html.escape(item)}</td></tr>" for item in self._summary())
+        return (f"<table><caption>DynamicsModel of {html.escape(self.robot.name)}</caption>{rows}<tr><td>"
+                "<code>model.M</code>, <code>model.Cqd</code>, <code>model.G</code>: the matrices; "
+                "<code>model.numeric()</code>: fast functions</td></tr></table>")
+
     def tau(self) -> sp.Matrix:
         """M qdd + C qd + G, the right-hand side of eq. (1)."""
         return self.M * sp.Matrix(self.qdd) + self.Cqd + self.G

@@ -290,6 +290,61 @@ def stl_vertices(path: str | Path) -> np.ndarray:
     return np.array(found, dtype=float).reshape(-1, 3)
 
 
+def obj_triangles(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
+    """The vertices and triangles of a Wavefront OBJ mesh, of every object and group in it.
+
+    Blender writes a part made of several objects as one file of several ``o`` (or ``g``) blocks
+    that share one list of vertices; all of them are read (``v x y z`` and ``f`` lines; a face of
+    more corners is cut into a fan of triangles; ``f 1/2/3`` and negative indices are read as
+    OBJ defines them; texture coordinates, normals and materials are skipped).
+
+    Parameters
+    ----------
+    path : path
+        The ``.obj`` file.
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+        Vertices (n x 3, as the file writes them) and triangles (m x 3 indices into them).
+
+    Raises
+    ------
+    ValueError
+        Naming the line: a number that is not one, not finite, or a face corner that is no vertex.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.NamedTemporaryFile("w", suffix=".obj", delete=False) as f:
+    ...     _ = f.write("o one\\nv 0 0 0\\nv 1 0 0\\nv 0 1 0\\nf 1 2 3\\n"
+    ...                 "o two\\nv 0 0 1\\nf 1/1/1 2/2/2 -1\\n")
+    >>> vertices, triangles = obj_triangles(f.name)
+    >>> vertices.shape, triangles.tolist()
+    ((4, 3), [[0, 1, 2], [0, 1, 3]])
+    """
+    vertices, triangles = [], []
+    for number, line in enumerate(Path(path).read_text(encoding="utf-8", errors="replace").splitlines(), start=1):
+        words = line.split()
+        if not words or words[0] not in ("v", "f"):
+            continue
+        try:
+            if words[0] == "v":
+                vertex = [float(word) for word in words[1:4]]
+                if len(vertex) != 3 or not all(map(math.isfinite, vertex)):
+                    raise ValueError
+                vertices.append(vertex)
+                continue
+            corners = [int(word.split("/")[0]) for word in words[1:]]
+        except ValueError:
+            raise ValueError(f"{path}, line {number}: cannot read {line.strip()[:60]!r}") from None
+        corners = [index - 1 if index > 0 else len(vertices) + index for index in corners]
+        if any(not 0 <= index < len(vertices) for index in corners):
+            raise ValueError(f"{path}, line {number}: a face corner is not one of the {len(vertices)} vertices before it")
+        triangles += [(corners[0], corners[k], corners[k + 1]) for k in range(1, len(corners) - 1)]
+    return np.array(vertices, dtype=float).reshape(-1, 3), np.array(triangles, dtype=int).reshape(-1, 3)
+
+
 def points_reach(point: Sequence[float], points: np.ndarray) -> float:
     """The farthest of some points from a point (m); 0 for none.
 
@@ -315,4 +370,4 @@ def points_reach(point: Sequence[float], points: np.ndarray) -> float:
 
 
 __all__ = ["MESH_TOLERANCE", "Drawing", "ImplausibleInertiaWarning", "InertialCheck", "inertial_check", "largest_moment",
-           "points_reach", "shape_reach", "stl_vertices"]
+           "obj_triangles", "points_reach", "shape_reach", "stl_vertices"]

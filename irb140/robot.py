@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 import re
 import warnings
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Any, Iterable, Sequence
 
 import numpy as np
@@ -456,6 +456,10 @@ class Robot:
     effort_limits : tuple, optional
         Joint torques the drives can give (N m; N for a prismatic joint), where known (a URDF's
         ``limit effort``).
+    snapped_angles : tuple
+        For a robot read from a URDF, the file's angles read as the multiples of pi they are near
+        (:class:`irb140.urdf.SnappedAngle`: where, as written, as read, by how much); a record, not
+        a parameter (robots equal without it).
 
     Examples
     --------
@@ -472,6 +476,7 @@ class Robot:
     joint_limits: tuple[tuple[float, float], ...] | None = None  # (low, high) per joint, rad
     speed_limits: tuple[float, ...] | None = None  # per joint, rad/s
     effort_limits: tuple[float, ...] | None = None  # per joint, N m
+    snapped_angles: tuple = field(default=(), compare=False, repr=False)  # irb140.urdf.SnappedAngle, a record
 
     def __post_init__(self):
         if self.convention not in CONVENTIONS:

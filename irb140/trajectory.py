@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .arms import IRB140_LIMITS
+from .robot import Robot
 
 PROFILES = ("quintic", "trapezoidal")
 
@@ -197,7 +198,7 @@ def check_limits(q: np.ndarray, limits=IRB140_LIMITS, times=None):
 
 
 def joint_path(waypoints, durations, profile: str = "quintic", blend: float = 0.25,
-               limits=IRB140_LIMITS, check: bool = True) -> JointPath:
+               limits=None, check: bool = True, robot: Robot | None = None) -> JointPath:
     """A validated :class:`JointPath` through ``waypoints``, each segment starting and ending at rest.
 
     Parameters
@@ -210,10 +211,15 @@ def joint_path(waypoints, durations, profile: str = "quintic", blend: float = 0.
         The time scaling (module text).
     blend : float
         The trapezoidal profile's acceleration fraction of each segment.
-    limits : sequence of (low, high)
-        Joint ranges (rad) the waypoints must keep to; the IRB 140's by default.
+    limits : sequence of (low, high), optional
+        Joint ranges (rad) the waypoints must keep to; default ``robot``'s ranges (none checked
+        where it states none), else, without a robot, the IRB 140's for six joints and none for
+        another number.
     check : bool
         False skips the range check.
+    robot : Robot, optional
+        The arm the path is for: its ``joint_limits`` are the default ``limits``, and the
+        waypoints must have one angle per joint.
 
     Returns
     -------
@@ -225,6 +231,9 @@ def joint_path(waypoints, durations, profile: str = "quintic", blend: float = 0.
     >>> path = joint_path([[0] * 6, [0.5] * 6], [1.0])
     >>> path.evaluate(0.5)[0].round(3)
     array([0.25, 0.25, 0.25, 0.25, 0.25, 0.25])
+    >>> from irb140.arms import panda
+    >>> joint_path([[0, 0, 0, -1.5, 0, 1.5, 0], [0.5, 0, 0, -1, 0, 2, 0]], [1.0], robot=panda()).duration  # its ranges
+    1.0
     """
     if profile not in PROFILES:
         raise ValueError(f"profile: {profile!r} is not one of {PROFILES}")
@@ -240,6 +249,14 @@ def joint_path(waypoints, durations, profile: str = "quintic", blend: float = 0.
         raise ValueError(f"durations: every segment needs a positive, finite duration in s, got {times.tolist()}")
     if not 0 < blend <= 0.5:
         raise ValueError(f"blend: {blend} must be in (0, 0.5] (the accelerating fraction of each segment)")
+    if robot is not None:
+        if not isinstance(robot, Robot):
+            raise TypeError(f"robot: expected a Robot (irb140.datasheet(), irb140.robot_from_urdf(...)), got "
+                            f"{type(robot).__name__} {robot!r}")
+        if points.shape[1] != robot.dof:
+            raise ValueError(f"waypoints: {points.shape[1]} angles per waypoint, but {robot.name!r} has {robot.dof} joints")
+    if limits is None:
+        limits = robot.joint_limits if robot is not None else IRB140_LIMITS if points.shape[1] == len(IRB140_LIMITS) else None
     if check and limits is not None:
         # each segment moves monotonically between its waypoints, so checking them suffices
         check_limits(points.T, limits)

@@ -3,15 +3,18 @@ file into an exact :class:`irb140.robot.Robot`, and every robot written out as U
 
 **In.** :func:`robot_from_urdf` follows the chain of joints from a base link to a tip link. Fixed
 joints are merged into the link they hang on (their inertials summed about a common centre of
-mass); joints that branch off the chain are held at zero and their links merged likewise (as
-Pinocchio's ``buildReducedModel`` does). The joint frames are then rewritten as modified (Craig)
-DH rows, exactly: URDF decimals become rationals (``0.089159`` -> 89159/1000000) and an angle that
-is a multiple of pi/2 to the precision the file prints it (``1.57079632679``) is that multiple, so
-the canonical derivation, code generation, Lagrange, the regressor and the viewer work on the
-result as on the IRB 140. Each link's inertial is moved into its DH frame by the fixed transform
-between the two frames (both turn with the joint). Frame 0 is the URDF's base link where its
-axes allow a DH row to the first joint, else the first joint's frame at q = 0, with gravity
-rotated into it.
+mass); joints that branch off the chain, or hang beyond the tip, are held at zero and their links
+merged likewise (as Pinocchio's ``buildReducedModel`` does), said in a :class:`UrdfWarning` that
+names them and the mass lumped. The joint frames are then rewritten as modified (Craig) DH rows,
+exactly: URDF decimals become rationals (``0.089159`` -> 89159/1000000) and an angle that is a
+multiple of pi/2 to the precision the file prints it (``1.57079632679``, ``1.57``) is that multiple
+(each listed in ``Robot.snapped_angles``, those moved by more than ``SNAP_NOTICE`` in a warning;
+``snap_angles=False`` takes the file as written), so the canonical derivation, code generation,
+Lagrange, the regressor and the viewer work on the result as on the IRB 140. Each link's inertial
+is moved into its DH frame by the fixed transform between the two frames (both turn with the
+joint). Frame 0 is the URDF's base link where its axes allow a DH row to the first joint, else
+the first joint's frame at q = 0, with gravity rotated into it: by default the world's -z, taken
+through the joints above the base where the base is not the root (a tilted mount).
 
 Revolute, continuous and prismatic joints are read (a prismatic joint becomes a DH row whose
 d_i + q_i slides), with any ``xyz``, ``rpy`` and ``axis``. Where every frame turns by multiples of
@@ -19,13 +22,18 @@ pi/2 about coordinate axes (the UR arms, the Panda, most industrial arms) the re
 Otherwise (an ``rpy`` of 0.3 rad, an axis ``0 0.6 0.8``, a twist of pi/4) it is done in floats and
 each DH angle becomes the rotation ``2 atan(t)``, t rational, nearest it (within about 1e-16 rad;
 its cosine and sine are rational, so the canonical form holds it exactly), each length the
-rational of its double, checked to rebuild every joint frame to ``REBUILD_TOLERANCE``: the model
-is then exact for a robot within double precision of the file's. A floating or planar joint, a
-mimic joint, a closed loop or a cycle of joints is refused with an error that names the joints.
+shortest decimal within a double's noise of it (so that the file's decimals come back: 0.0775,
+not 0.07750000000000001), checked to rebuild every joint frame to ``REBUILD_TOLERANCE``: the model
+is then exact for a robot within double precision of the file's. So is an arm whose exact rows
+have an irrational length (parallel axes offset diagonally, sqrt(2)/5), with a warning. A
+floating or planar joint, a mimic joint, a closed loop or a cycle of joints on the chain is
+refused with an error that names the joints; the default tip stops before one.
 
-**Untrusted input.** The XML is parsed by ``defusedxml`` (no entity expansion, no external
-entities or DTDs: a "billion laughs" file is refused, not expanded) in the encoding its XML
-declaration names (UTF-8 by default; a file not valid in it is refused), the file must be under
+**Untrusted input.** The XML is parsed by expat with ``defusedxml``'s guards (no entity expansion,
+no external entities or DTDs: a "billion laughs" file is refused, not expanded) and, as urdfdom,
+without namespace processing (an undeclared ``drake:`` prefix is part of a name; blank lines
+before the ``<?xml`` declaration are skipped; an unexpanded xacro file is refused with a hint) in
+the encoding its XML declaration names (UTF-8 by default; a file not valid in it is refused), the file must be under
 ``MAX_BYTES`` and hold at most ``MAX_ELEMENTS`` links and joints, and every number is read as
 urdfdom (Pinocchio's and ROS's parser) reads it, a C decimal with an optional exponent in ASCII
 digits, then exactly by :func:`irb140.robot.exact` (text never reaches ``sympify``): ``pi``,
@@ -35,7 +43,8 @@ negative velocity or effort, two joints of one name and joint axes shorter than 
 refused too. A mesh file is read only from inside the folders named (:func:`urdf_visual_parts`).
 
 **Out.** :func:`to_urdf` (:mod:`irb140.urdf_writer`, re-exported here) writes a robot as one URDF
-link per DH frame and one joint per DH row: the row's fixed part as the joint's ``origin``, the
+link per DH frame and one joint per DH row, below a ``world`` link turned so that its -z is the
+robot's gravity: the row's fixed part as the joint's ``origin``, the
 axis ``0 0 1``, the centre of mass and inertia as the link's ``inertial``, the robot's ranges,
 speeds and torques as ``limit`` (a torque it does not state as ``UNRATED_EFFORT``, marked as no
 rating) and a drive train's friction as ``dynamics``, built with ElementTree from names and
@@ -53,15 +62,16 @@ import math
 import os
 import re
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from fractions import Fraction
 from pathlib import Path
 from typing import Any, Sequence
+from xml.etree.ElementTree import TreeBuilder
+from xml.parsers import expat
 
 import numpy as np
 import sympy as sp
-from defusedxml import ElementTree
-from defusedxml.common import DefusedXmlException
+from defusedxml.common import DefusedXmlException, DTDForbidden, EntitiesForbidden, ExternalReferenceForbidden
 
 from .plausibility import (
     MESH_TOLERANCE,
@@ -75,7 +85,7 @@ from .plausibility import (
     stl_vertices,
 )
 from .robot import canonical_angle, exact, Robot, robot_from_rows
-from .urdf_writer import MAX_LENGTH, modified_dh_transform, to_urdf, UNRATED_EFFORT, UrdfError
+from .urdf_writer import MAX_LENGTH, modified_dh_transform, to_urdf, UNRATED_EFFORT, UrdfError, UrdfWarning
 
 MAX_BYTES = 5_000_000  # a URDF of an arm is tens of kB; its meshes are separate files
 MAX_ELEMENTS = 1000  # links and joints, each
@@ -85,6 +95,35 @@ _DECIMAL = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)
 MOVING = ("revolute", "continuous", "prismatic")
 REFUSED = {"floating": "a floating joint (a free base)",
            "planar": "a planar joint", "mimic": "a mimic joint (it follows another joint)"}
+SNAP_NOTICE = 1e-9  # rad: a snap larger than this is warned of (1.57079632679, 5e-12 short of pi/2, is recorded only)
+
+
+@dataclass(frozen=True)
+class SnappedAngle:
+    """An angle of a URDF read as the multiple of pi/12 it is at the precision the file prints it
+    (``1.57`` as pi/2): kept on the robot as ``Robot.snapped_angles`` (:func:`robot_from_urdf`).
+
+    Parameters
+    ----------
+    field : str
+        Where it is written (``"joint 'j1' origin rpy[0]"``).
+    written : str
+        The file's text.
+    value : str
+        The multiple of pi it was read as (``"pi/2"``).
+    amount : float
+        ``value - written`` (rad).
+
+    Examples
+    --------
+    >>> read_urdf(PENDULUM)[2][0].snapped[0].value
+    'pi/2'
+    """
+
+    field: str
+    written: str
+    value: str
+    amount: float
 
 
 @dataclass(frozen=True)
@@ -108,6 +147,8 @@ class UrdfJoint:
     lower, upper, velocity, effort : float or None
         Its ``limit`` (rad, rad/s, N m); None where the file gives none. Checked: lower <= upper,
         velocity and effort >= 0.
+    snapped : tuple of SnappedAngle
+        The angles of its ``origin`` read as multiples of pi/12.
 
     Examples
     --------
@@ -126,6 +167,7 @@ class UrdfJoint:
     upper: float | None
     velocity: float | None
     effort: float | None
+    snapped: tuple = ()
 
 
 @dataclass(frozen=True)
@@ -149,6 +191,8 @@ class UrdfLink:
         :func:`inertial_checks`.
     unread_collisions : int
         How many of its ``<collision>`` elements could not be read (then they bound nothing).
+    snapped : tuple of SnappedAngle
+        The angles of its inertial's ``origin`` read as multiples of pi/12.
 
     Examples
     --------
@@ -163,6 +207,7 @@ class UrdfLink:
     visuals: tuple = ()  # UrdfVisual, for the viewer
     collisions: tuple = ()  # UrdfVisual, for the size of the body (inertial_checks)
     unread_collisions: int = 0
+    snapped: tuple = ()
 
 
 @dataclass(frozen=True)
@@ -179,6 +224,9 @@ class UrdfVisual:
         The mesh's file as the URDF names it (``package://...`` or a relative path); "" for shapes.
     origin : tuple of float
         The visual's ``xyz`` then ``rpy`` in the link frame (m, rad; any angle: it moves no mass).
+    rgba : tuple of float or None
+        Its ``<material>`` colour (red, green, blue, alpha in [0, 1]), its own or that of the
+        ``<material>`` of the robot it names; None where it has none.
 
     Examples
     --------
@@ -190,6 +238,7 @@ class UrdfVisual:
     size: tuple
     filename: str
     origin: tuple
+    rgba: tuple | None = None
 
 
 def _number(text: str | None, where: str, default: str | None = None) -> sp.Expr:
@@ -201,6 +250,10 @@ def _number(text: str | None, where: str, default: str | None = None) -> sp.Expr
             raise UrdfError(f"{where}: missing; give a number")
         text = default
     stripped = text.strip(_SPACE)
+    if "${" in stripped or "$(" in stripped:
+        raise UrdfError(f"{where}: {text!r} is an unexpanded xacro expression; this is a .xacro file: expand it into "
+                        "URDF first with xacro (`xacro robot.urdf.xacro > robot.urdf`, ROS's xacro package or "
+                        "`pip install xacro`)")
     if not _DECIMAL.fullmatch(stripped):
         raise UrdfError(f"{where}: cannot read {text!r} as a number; URDF readers (urdfdom) read decimals such as "
                         "0.352, -1.5e-3 or 2 in ASCII digits, not pi, fractions, units or other digits: write the "
@@ -227,13 +280,16 @@ def _bounded(values: Sequence[sp.Expr], where: str) -> tuple:
     return tuple(values)
 
 
-def _angle_of(text: str, where: str) -> sp.Expr:
+def _angle_of(text: str, where: str, snap: bool = True) -> sp.Expr:
     """An angle of the file: an exact multiple of pi/12 where it is one at the precision the file
     prints it (``1.57079632679``, within 5e-12, or ``1.5708`` is pi/2; a quarter turn needs 3
     significant digits, ``1.57``, another multiple of 15 degrees 6, ``0.785398`` for pi/4, so that a
     ``0.5`` or ``1.6`` the author meant is not read as pi/6 or pi/2), else the file's decimal itself
-    as a rational number of radians (a *general* angle, :func:`_is_general`)."""
+    as a rational number of radians (a *general* angle, :func:`_is_general`); with ``snap`` False
+    always the decimal."""
     value = float(_number(text, where))
+    if not snap:
+        return _number(text, where)
     if value == 0:
         return sp.Integer(0)
     mantissa = text.strip(_SPACE).lower().split("e")[0].lstrip("+-")
@@ -271,12 +327,19 @@ def _transform(xyz: Sequence[sp.Expr], rpy: Sequence[sp.Expr]) -> sp.Matrix:
     return T
 
 
-def _origin(element, where: str) -> tuple[tuple, tuple]:
+def _origin(element, where: str, snap: bool = True) -> tuple[tuple, tuple, tuple]:
+    """An ``origin``'s xyz and rpy, exact, and the angles snapped to multiples of pi/12
+    (:class:`SnappedAngle`; one whose double is the multiple's is no change and is not listed)."""
     origin = element.find("origin")
     xyz = _triple(None if origin is None else origin.get("xyz"), f"{where} origin xyz", "0 0 0")
-    rpy = _triple(None if origin is None else origin.get("rpy"), f"{where} origin rpy", "0 0 0")
+    texts = _triple(None if origin is None else origin.get("rpy"), f"{where} origin rpy", "0 0 0")
+    rpy = tuple(_angle_of(v, f"{where} origin rpy[{k}]", snap) for k, v in enumerate(texts))
+    snapped = tuple(SnappedAngle(f"{where} origin rpy[{k}]", text.strip(_SPACE), str(angle),
+                                 float(angle) - float(text.strip(_SPACE)))
+                    for k, (text, angle) in enumerate(zip(texts, rpy))
+                    if angle.has(sp.pi) and float(angle) != float(text.strip(_SPACE)))
     return (_bounded([_number(v, f"{where} origin xyz[{k}]") for k, v in enumerate(xyz)], f"{where} origin xyz"),
-            tuple(_angle_of(v, f"{where} origin rpy[{k}]") for k, v in enumerate(rpy)))
+            rpy, snapped)
 
 
 def _floats(text: str | None, where: str, count: int, default: str, bounded: bool = False) -> tuple[float, ...]:
@@ -287,8 +350,37 @@ def _floats(text: str | None, where: str, count: int, default: str, bounded: boo
     return tuple(float(v) for v in (_bounded(values, where) if bounded else values))
 
 
-def _visuals(element, where: str) -> tuple:
-    return tuple(_shape(visual, f"{where} visual {k + 1}") for k, visual in enumerate(element.findall("visual")))
+def _visuals(element, where: str, materials: dict) -> tuple:
+    return tuple(replace(_shape(visual, f"{where} visual {k + 1}"), rgba=_colour(visual, f"{where} visual {k + 1}", materials))
+                 for k, visual in enumerate(element.findall("visual")))
+
+
+def _rgba(material, where: str) -> tuple | None:
+    """A ``<material>``'s own ``<color rgba=...>``: four numbers in [0, 1] (as urdfdom asks), or None."""
+    colour = None if material is None else material.find("color")
+    if colour is None:
+        return None
+    values = _floats(colour.get("rgba"), f"{where} material color rgba", 4, "")
+    if not all(0.0 <= v <= 1.0 for v in values):
+        raise UrdfError(f"{where} material color rgba: {values} must each be in [0, 1] (red, green, blue, alpha)")
+    return values
+
+
+def _materials(root) -> dict[str, tuple]:
+    """The colours of the robot's named ``<material>`` elements, which visuals may name."""
+    found = {}
+    for material in root.findall("material"):
+        rgba = _rgba(material, f"material {material.get('name')!r}")
+        if material.get("name") and rgba is not None:
+            found[material.get("name")] = rgba
+    return found
+
+
+def _colour(visual, where: str, materials: dict) -> tuple | None:
+    """A visual's colour: its material's own, else that of the robot's material it names."""
+    material = visual.find("material")
+    own = _rgba(material, where)
+    return own if own is not None or material is None else materials.get(material.get("name"))
 
 
 def _shape(visual, here: str) -> UrdfVisual:
@@ -331,19 +423,19 @@ def _collisions(element, where: str) -> tuple[tuple, int]:
 
 def _rounded_symmetric(matrix) -> sp.Matrix:
     """A symmetric 3x3 (an inertia) of floats or irrational entries as rationals of its doubles, each
-    pair from the upper triangle (so that it stays symmetric) and float noise below 1e-12 of its
-    largest entry as 0."""
+    pair from the upper triangle (so that it stays symmetric), each the shortest decimal within the
+    noise of its largest entry (:func:`_short_decimal`), and float noise below 1e-12 of it as 0."""
     values = np.array([[float(matrix[r, c]) for c in range(3)] for r in range(3)])
     scale = np.abs(values).max()
-    upper = [[sp.Integer(0) if abs(values[r, c]) < 1e-12 * scale else sp.Rational(repr(float(values[r, c])))
+    upper = [[sp.Integer(0) if abs(values[r, c]) < 1e-12 * scale else _short_decimal(values[r, c], scale)
               for c in range(3)] for r in range(3)]
     return sp.Matrix([[upper[min(r, c)][max(r, c)] for c in range(3)] for r in range(3)])
 
 
-def _link(element) -> UrdfLink:
+def _link(element, materials: dict, snap: bool = True) -> UrdfLink:
     name = element.get("name")
     inertial = element.find("inertial")
-    visuals = _visuals(element, f"link {name!r}")
+    visuals = _visuals(element, f"link {name!r}", materials)
     collisions, unread = _collisions(element, f"link {name!r}")
     if inertial is None:
         return UrdfLink(name, sp.Integer(0), (0, 0, 0), sp.zeros(3, 3), visuals, collisions, unread)
@@ -352,7 +444,7 @@ def _link(element) -> UrdfLink:
     mass = _number(None if mass_element is None else mass_element.get("value"), f"{where} mass")
     if mass < 0:
         raise UrdfError(f"{where} mass: {mass} kg is negative; give the link's mass (>= 0)")
-    xyz, rpy = _origin(inertial, where)
+    xyz, rpy, snapped = _origin(inertial, where, snap)
     tensor = inertial.find("inertia")
     entries = {key: _number(None if tensor is None else tensor.get(key), f"{where} inertia {key}", "0")
                for key in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
@@ -362,10 +454,10 @@ def _link(element) -> UrdfLink:
     inertia = R * I * R.T
     if any(_is_general(angle) for angle in rpy):  # cos(0.3) is no rational: the turned inertia to double precision
         inertia = _rounded_symmetric(inertia)
-    return UrdfLink(name, mass, xyz, inertia, visuals, collisions, unread)
+    return UrdfLink(name, mass, xyz, inertia, visuals, collisions, unread, snapped)
 
 
-def _joint(element) -> UrdfJoint:
+def _joint(element, snap: bool = True) -> UrdfJoint:
     name, kind = element.get("name"), element.get("type")
     where = f"joint {name!r}"
     if not name:
@@ -378,9 +470,9 @@ def _joint(element) -> UrdfJoint:
     parent, child = element.find("parent"), element.find("child")
     if parent is None or child is None or not parent.get("link") or not child.get("link"):
         raise UrdfError(f"{where}: needs <parent link=...> and <child link=...>")
-    xyz, rpy = _origin(element, where)
+    xyz, rpy, snapped = _origin(element, where, snap)
     return UrdfJoint(name, kind, parent.get("link"), child.get("link"), xyz, rpy, _axis(element, where, kind),
-                     **_limits(element, where, kind))
+                     **_limits(element, where, kind), snapped=snapped)
 
 
 def _axis(element, where: str, kind: str) -> tuple:
@@ -422,13 +514,33 @@ def _limits(element, where: str, kind: str) -> dict[str, float | None]:
     return values
 
 
-def read_urdf(source: str | os.PathLike) -> tuple[str, dict[str, UrdfLink], list[UrdfJoint]]:
+@dataclass(frozen=True)
+class _File:
+    """What :func:`_read` reads of a URDF: its name, links, joints, and what an ``<irb140>`` element
+    states (gravity, and the link it is given in: the default base)."""
+
+    name: str
+    links: dict
+    joints: list
+    gravity: tuple | None
+    base: str | None
+
+
+def read_urdf(source: str | os.PathLike, snap_angles: bool = True) -> tuple[str, dict[str, UrdfLink], list[UrdfJoint]]:
     """The robot name, links and joints of a URDF, checked (module text: untrusted input).
+
+    The XML is read as urdfdom reads it: blank lines before the ``<?xml`` declaration and namespace
+    prefixes no one declared (``drake:``) are no error; DTDs and entities are refused, and an
+    unexpanded xacro file is refused with a hint to expand it.
 
     Parameters
     ----------
     source : str or path
         A file's path, or the URDF text itself (text that starts with ``<``).
+    snap_angles : bool
+        Read an angle that is a multiple of pi/12 at the precision the file prints it as that
+        multiple (``1.57`` as pi/2, listed in each joint's and link's ``snapped``); False reads every
+        angle as written.
 
     Returns
     -------
@@ -447,26 +559,45 @@ def read_urdf(source: str | os.PathLike) -> tuple[str, dict[str, UrdfLink], list
     >>> name, sorted(links), [joint.kind for joint in joints]
     ('pendulum', ['base', 'rod'], ['revolute'])
     """
+    read = _read(source, snap_angles)
+    return read.name, read.links, read.joints, read.gravity
+
+
+def _read(source: str | os.PathLike, snap_angles: bool = True) -> _File:
+    """:func:`read_urdf`, with the base an ``<irb140 base=...>`` element names."""
     root, label = _document(source)
     if root.tag != "robot":
         raise UrdfError(f"{label}: the root element is <{root.tag}>, not <robot>")
+    xacro = next((element.tag for element in root.iter() if element.tag.startswith("xacro:")), None)
+    if xacro is not None:
+        raise UrdfError(f"{label}: <{xacro}> is a xacro element: this is an unexpanded .xacro file; expand it into URDF "
+                        "first with xacro (`xacro robot.urdf.xacro > robot.urdf`, ROS's xacro package or "
+                        "`pip install xacro`)")
     link_elements, joint_elements = root.findall("link"), root.findall("joint")
     if len(link_elements) > MAX_ELEMENTS or len(joint_elements) > MAX_ELEMENTS:
         raise UrdfError(f"{label}: {len(link_elements)} links and {len(joint_elements)} joints; at most {MAX_ELEMENTS} each")
+    materials = _materials(root)
     links = {}
     for element in link_elements:
         if not element.get("name"):
             raise UrdfError(f"{label}: a <link> without a name")
         if element.get("name") in links:
             raise UrdfError(f"{label}: link {element.get('name')!r} is defined twice")
-        links[element.get("name")] = _link(element)
-    joints = _tree([_joint(element) for element in joint_elements], links)
+        links[element.get("name")] = _link(element, materials, snap_angles)
+    joints = _tree([_joint(element, snap_angles) for element in joint_elements], links)
     stated = root.find("irb140")
-    gravity = None
+    gravity = base = None
     if stated is not None and stated.get("gravity") is not None:
         gravity = tuple(_number(v, f"<irb140 gravity>[{k}]") for k, v in enumerate(
             _triple(stated.get("gravity"), "<irb140 gravity>", "0 0 -9.81")))
-    return root.get("name") or "URDF robot", links, joints, gravity
+    if stated is not None and stated.get("base") is not None:
+        base = stated.get("base")
+        if base not in links:
+            raise UrdfError(f"<irb140 base>: no link {base!r} in the file")
+    return _File(root.get("name") or "URDF robot", links, joints, gravity, base)
+
+
+_BLANK_START = re.compile(rb"^(\xef\xbb\xbf)?[ \t\r\n]+")  # what expat refuses before <?xml and TinyXML skips
 
 
 def _document(source: str | os.PathLike) -> tuple[Any, str]:
@@ -477,7 +608,7 @@ def _document(source: str | os.PathLike) -> tuple[Any, str]:
             size, label = len(source.encode("utf-8")), "URDF text"
         except UnicodeEncodeError as error:  # a lone surrogate, which no file can hold
             raise UrdfError(f"URDF text: not valid Unicode ({error.reason} at character {error.start})") from None
-        document = source  # characters already: read as they are, whatever encoding a declaration names
+        document = source.lstrip(" \t\r\n")  # characters already: read as they are, whatever encoding a declaration names
     else:
         path = Path(source)
         if not path.is_file():
@@ -489,15 +620,45 @@ def _document(source: str | os.PathLike) -> tuple[Any, str]:
         # expat decodes the bytes as the XML declaration (or a UTF-16 byte-order mark) says; UTF-8 if neither
         if re.match(rb"(\xff\xfe|\xfe\xff)|(\xef\xbb\xbf)?\s*<\?xml[^>]*\bencoding\s*=", document) is None:
             _utf8(document, label)
+        document = _BLANK_START.sub(lambda found: found.group(1) or b"", document)
     if size > MAX_BYTES:
         raise UrdfError(f"{label}: more than {MAX_BYTES} bytes, more than a robot description needs")
     try:
-        return ElementTree.fromstring(document, forbid_dtd=True), label
+        return _parsed(document), label
     except DefusedXmlException as error:
         raise UrdfError(f"{label}: refused ({type(error).__name__}): a URDF needs no DTD or entities") from None
-    except ElementTree.ParseError as error:
+    except expat.ExpatError as error:
         raise UrdfError(f"{label}: not well-formed XML, or not valid in the encoding its XML declaration names "
                         f"({error})") from None
+
+
+def _parsed(document: str | bytes):
+    """The element tree of a document, read by expat without namespace processing, as urdfdom's
+    TinyXML reads it (a prefix is part of a name: ``drake:joint`` is an element urdfdom and this
+    reader skip, declared or not), and with defusedxml's guards: a DTD, an entity declaration or an
+    external entity is refused, never expanded or fetched."""
+    parser, builder = expat.ParserCreate(), TreeBuilder()
+    parser.buffer_text = True
+    parser.SetParamEntityParsing(expat.XML_PARAM_ENTITY_PARSING_NEVER)
+    parser.StartElementHandler, parser.EndElementHandler = builder.start, builder.end
+    parser.CharacterDataHandler = builder.data
+
+    def doctype(name, sysid, pubid, internal):
+        raise DTDForbidden(name, sysid, pubid)
+
+    def entity(name, is_parameter, value, base, sysid, pubid, notation):
+        raise EntitiesForbidden(name, value, base, sysid, pubid, notation)
+
+    def unparsed(name, base, sysid, pubid, notation):
+        raise EntitiesForbidden(name, None, base, sysid, pubid, notation)
+
+    def external(context, base, sysid, pubid):
+        raise ExternalReferenceForbidden(context, base, sysid, pubid)
+
+    parser.StartDoctypeDeclHandler, parser.EntityDeclHandler = doctype, entity
+    parser.UnparsedEntityDeclHandler, parser.ExternalEntityRefHandler = unparsed, external
+    parser.Parse(document, True)
+    return builder.close()
 
 
 def _utf8(data: bytes, label: str):
@@ -578,13 +739,17 @@ def _chain(links: dict, joints: list[UrdfJoint], base: str | None, tip: str | No
 
 
 def _default_tip(base: str, joints: list[UrdfJoint]) -> str:
-    """The link after the last moving joint of the only chain of moving joints below ``base``."""
+    """The link after the last moving joint of the only chain of moving joints below ``base``, and
+    before any joint the model cannot represent (a mimic, planar or floating joint: a Panda's
+    mimic finger leaves the hand on link 7, not one finger moving and its twin frozen)."""
     below: dict[str, list[UrdfJoint]] = {}
     for joint in joints:
         below.setdefault(joint.parent, []).append(joint)
     moves = _moving_below(joints)
     link, tip = base, None
     while True:
+        if tip is not None and any(j.kind in REFUSED for j in below.get(link, [])):
+            return tip
         onward = [j for j in below.get(link, []) if j.kind in MOVING or j.child in moves]
         if not onward:
             return tip or link
@@ -745,24 +910,39 @@ def _modified_dh(axes: list[tuple[sp.Matrix, sp.Matrix]]) -> tuple[list[tuple], 
 
 
 def robot_from_urdf(source: str | os.PathLike, base: str | None = None, tip: str | None = None,
-                    gravity: Sequence[Any] | None = None, name: str | None = None, physical: bool = True) -> Robot:
+                    gravity: Sequence[Any] | None = None, name: str | None = None, physical: bool = True,
+                    snap_angles: bool = True) -> Robot:
     """The serial arm of a URDF from ``base`` to ``tip`` as an exact robot in modified DH (module text).
+
+    Joints off the chain (a branch not followed, everything beyond an early ``tip``) are held at
+    zero and the mass of the links beyond them is lumped into the body they hang on, as Pinocchio's
+    ``buildReducedModel`` does; a :class:`UrdfWarning` names those joints and the mass.
 
     Parameters
     ----------
     source : str or path
         A URDF file, or its text.
     base : str, optional
-        The link the arm stands on (default the tree's root).
+        The link the arm stands on (default the link an ``<irb140 base=...>`` element names, which
+        :func:`to_urdf` writes, else the tree's root).
     tip : str, optional
-        The arm's last link (default: after the last joint of the only chain of moving joints).
+        The arm's last link (default: after the last joint of the only chain of moving joints, and
+        before any mimic, planar or floating joint, which the model cannot represent).
     gravity : 3-vector, optional
         In the URDF's base link frame (m/s^2); default the file's ``<irb140 gravity=...>`` (which
-        :func:`to_urdf` writes), else 0 0 -9.81.
+        :func:`to_urdf` writes), else the world's 0 0 -9.81 (in the root link's frame, as every
+        simulator takes it) turned into the base link's frame through the joints above the base
+        (held at zero): a tilted mount's gravity is tilted in its frame (said in a warning).
     name : str, optional
         Default the URDF's robot name.
     physical : bool
         False loads inertias no real body has, with a warning (as :func:`irb140.robot.robot_from_rows`).
+    snap_angles : bool
+        True (default): an angle that is a multiple of pi/12 at the precision the file prints it
+        (``1.57``, ``3.14``, ``1.5708``) is read as that multiple, so that the closed forms stay
+        exact; each is listed in ``robot.snapped_angles`` (:class:`SnappedAngle`), and those moved
+        by more than ``SNAP_NOTICE`` (1e-9 rad) in a :class:`UrdfWarning`. False takes every angle
+        as written (the model of the file's own numbers, as Pinocchio reads them).
 
     Returns
     -------
@@ -774,13 +954,15 @@ def robot_from_urdf(source: str | os.PathLike, base: str | None = None, tip: str
         positive q turns about the URDF's axis, or slides along it for a prismatic joint); ranges,
         speeds and torques from the ``limit`` elements (a velocity or effort of 0, or a range with
         lower = upper, URDF's "unknown", is left out, and so is an effort of ``UNRATED_EFFORT``,
-        which :func:`to_urdf` writes for a robot that states none).
+        which :func:`to_urdf` writes for a robot that states none). A DH length that comes out
+        irrational (two parallel axes offset diagonally: sqrt(2)/5) is rewritten as rows at general
+        angles are, to the rational of its double, with a :class:`UrdfWarning` naming it.
 
     Raises
     ------
     UrdfError
-        Naming the joint or link: see :func:`read_urdf`, and floating, planar or mimic joints,
-        a joint axis of length 0 or below ``MIN_AXIS``, a base or tip not in one chain.
+        Naming the joint or link: see :func:`read_urdf`, and floating, planar or mimic joints on
+        the chain, a joint axis of length 0 or below ``MIN_AXIS``, a base or tip not in one chain.
 
     Examples
     --------
@@ -788,9 +970,10 @@ def robot_from_urdf(source: str | os.PathLike, base: str | None = None, tip: str
     >>> pendulum.dof, pendulum.links[0].mass, pendulum.links[0].com
     (1, 2, (1/2, 0, 0))
     """
-    robot_name, links, joints, stated_gravity = read_urdf(source)
-    gravity = gravity if gravity is not None else (stated_gravity or (0, 0, "-9.81"))
-    chain, poses, moving, rows, frames, frame0 = _rewritten(links, joints, base, tip)
+    read = _read(source, snap_angles)
+    robot_name, links, joints = read.name, read.links, read.joints
+    rewriting = _rewritten(links, joints, base if base is not None else read.base, tip)
+    base, chain, poses, moving, rows, frames, frame0, irrational = rewriting
     rounded = isinstance(frame0, np.ndarray)  # frames at general angles: mass properties to double precision
     if rounded:
         poses, frames, frame0 = {k: sp.Matrix(v) for k, v in poses.items()}, [sp.Matrix(f) for f in frames], sp.Matrix(frame0)
@@ -801,9 +984,19 @@ def robot_from_urdf(source: str | os.PathLike, base: str | None = None, tip: str
         turned = R.T * inertia * R
         inertias.append((_rounded_symmetric(turned) if rounded else turned.applyfunc(_rational)).tolist())
         masses.append(mass)
-    g = frame0[:3, :3].T * sp.Matrix([exact(v, f"gravity[{k}]") for k, v in enumerate(gravity)])
-    if rounded:
-        g = g.applyfunc(lambda x: _length(float(x)))
+    if gravity is not None:
+        g_base = sp.Matrix([exact(v, f"gravity[{k}]") for k, v in enumerate(gravity)])
+    else:
+        g_base, through = _default_gravity(read, base)
+        g_base = sp.Matrix(g_base)
+        if through:
+            warnings.warn(f"{name or robot_name}: gravity is the world's 0 0 -9.81 (link {through[0]!r}) turned through "
+                          f"joints {', '.join(map(repr, through[1:]))} above base {base!r}: "
+                          f"{' '.join(f'{float(x):.6g}' for x in g_base)} m/s^2 in the base link's frame; pass "
+                          "gravity= (in the base link's frame) for another", UrdfWarning, stacklevel=2)
+    g = frame0[:3, :3].T * g_base
+    if rounded or not all(x.is_Rational for x in g):  # a mount or frame 0 turned by pi/4 or a general angle
+        g = g.applyfunc(lambda x: _length(float(x), 1.0))
     # lower = upper (URDF's default 0, 0) says nothing about the range
     limits = [(j.lower, j.upper) if j.lower is None or j.upper is None or j.lower < j.upper else (None, None)
               for j in moving]
@@ -818,22 +1011,142 @@ def robot_from_urdf(source: str | os.PathLike, base: str | None = None, tip: str
                                 effort_limits=efforts if all(v is not None and v > 0 for v in efforts) else None)
     except ValueError as error:
         raise UrdfError(f"{name or robot_name}: {error}") from None
+    snapped = tuple(angle for element in (*joints, *links.values()) for angle in element.snapped)
+    robot = replace(robot, snapped_angles=snapped)
+    label = name or robot_name
+    for message in (_snap_notice(label, snapped), _irrational_notice(label, irrational),
+                    _held_notice(label, links, joints, base, chain, tip is None)):
+        if message:
+            warnings.warn(message, UrdfWarning, stacklevel=2)
     for check in _inertial_checks(links, joints, chain, _urdf_file(source), ()):
         if not check.plausible:
             warnings.warn(check.message(), ImplausibleInertiaWarning, stacklevel=2)
     return robot
 
 
+def _snap_notice(label: str, snapped: Sequence[SnappedAngle]) -> str:
+    """The warning of the angles snapped by more than ``SNAP_NOTICE``, or ""."""
+    large = [angle for angle in snapped if abs(angle.amount) > SNAP_NOTICE]
+    if not large:
+        return ""
+    listed = "; ".join(f"{a.field} {a.written} as {a.value} (by {a.amount:+.2e} rad)" for a in large[:8])
+    more = f"; and {len(large) - 8} more" if len(large) > 8 else ""
+    return (f"{label}: {len(large)} angle(s) of the file read as the multiple of pi they are near: {listed}{more} (all "
+            "are in robot.snapped_angles); robot_from_urdf(..., snap_angles=False) takes them as written")
+
+
+def _irrational_notice(label: str, irrational: Sequence[str]) -> str:
+    if not irrational:
+        return ""
+    return (f"{label}: {'; '.join(irrational)}; the canonical form holds rational numbers: the frames are rewritten "
+            "in floats, as at general angles, each length the rational of its double (within 1e-15 m)")
+
+
+def _held_notice(label: str, links: dict, joints: list[UrdfJoint], base: str, chain: list[UrdfJoint],
+                 default_tip: bool) -> str:
+    """The warning of the joints below the base, off the chain, held at zero (a branch, the joints
+    beyond an early tip), and the mass beyond them lumped into the body they hang on; or ""."""
+    on_chain = {joint.name for joint in chain}
+    body_of = {name: k for k, names in enumerate(_members(joints, chain), start=1) for name in names}
+    below = _walk(base, joints, None, lambda pose, joint: None)  # the links below the base
+    held = [joint for joint in joints if joint.kind != "fixed" and joint.name not in on_chain and joint.parent in below]
+    if not held:
+        return ""
+    by_parent: dict[str, list[UrdfJoint]] = {}
+    for joint in joints:
+        by_parent.setdefault(joint.parent, []).append(joint)
+    beyond, stack = set(), [joint.child for joint in held]
+    while stack:
+        link = stack.pop()
+        if link not in beyond:
+            beyond.add(link)
+            stack.extend(j.child for j in by_parent.get(link, []))
+    mass = sum((links[name].mass for name in beyond), sp.Integer(0))
+    bodies = sorted({body_of.get(joint.parent, 0) for joint in held})
+    where = ", ".join(f"body {k} (joint {[j for j in chain if j.kind in MOVING][k - 1].name!r})" if k else "the base"
+                      for k in bodies)
+    kinds = ", ".join(f"{joint.name!r} ({joint.kind})" for joint in held)
+    why = (" (the default tip stops before joints the model cannot represent)"
+           if default_tip and any(joint.kind in REFUSED for joint in held) else "")
+    joints_are = "joint" if len(held) == 1 else "joints"
+    return (f"{label}: {joints_are} {kinds} {'is' if len(held) == 1 else 'are'} off the chain from {base!r} to "
+            f"{chain[-1].child!r}{why} and held at zero; "
+            f"the {float(mass):.6g} kg of the {len(beyond)} link(s) beyond them is lumped into {where}, as Pinocchio's "
+            "buildReducedModel does; name another tip= to make them joints")
+
+
+def _path_from_root(link: str, joints: list[UrdfJoint]) -> list[UrdfJoint]:
+    """The joints from the tree's root down to ``link``."""
+    by_child = {joint.child: joint for joint in joints}
+    path = []
+    while link in by_child:
+        path.append(by_child[link])
+        link = by_child[link].parent
+    return path[::-1]
+
+
+def _default_gravity(read: _File, base: str) -> tuple[list, tuple]:
+    """The default gravity in the base link's frame, and (root, joints) where it was turned through
+    joints above the base (else ()): the file's stated ``<irb140 gravity>`` in the link it names (the
+    root where it names none), else the world's 0 0 -9.81 in the root's frame, turned into the base
+    link's frame through the joints above it (held at zero). Exact where those joints turn by
+    multiples of pi/12, else floats."""
+    joints = read.joints
+    above = _path_from_root(base, joints)
+    root = above[0].parent if above else base
+    vector = read.gravity if read.gravity is not None else (0, 0, sp.Rational(-981, 100))
+    frame = (read.base or root) if read.gravity is not None else root
+    given = _path_from_root(frame, joints)
+    if [j.name for j in given] == [j.name for j in above]:
+        return list(vector), ()
+    general = any(_is_general(angle) for joint in above + given for angle in joint.rpy)
+
+    def rotation(path):
+        R = np.eye(3) if general else sp.eye(3)
+        for joint in path:
+            R = R @ _placement((0, 0, 0, *map(float, joint.rpy)))[:3, :3] if general else R * _rotation(joint.rpy)
+        return R
+
+    R_base, R_frame = rotation(above), rotation(given)
+    if general:
+        g = [_length(x, 1.0) for x in R_base.T @ R_frame @ np.array([float(x) for x in vector])]
+    else:
+        g = list(sp.simplify(R_base.T * R_frame * sp.Matrix(vector)))
+    tilted = read.gravity is None and any(sp.simplify(a - b) != 0 for a, b in zip(g, vector))
+    return g, ((root, *[joint.name for joint in above]) if tilted else ())
+
+
+def _irrational(rows: list[tuple], frame0: sp.Matrix, moving: list[UrdfJoint]) -> list[str]:
+    """What of an exact rewriting the canonical form cannot hold: an irrational DH length (parallel
+    axes offset diagonally give a = sqrt(2)/5), or a frame 0 turned by an irrational rotation (in
+    which gravity is irrational)."""
+    found = []
+    for i, (a, d, _, _) in enumerate(rows):
+        for symbol, value, what in (("a", a, f"between joints {moving[i - 1].name!r} and {moving[i].name!r}"
+                                     if i else f"from the base to joint {moving[i].name!r}"),
+                                    ("d", d, f"along joint {moving[i].name!r}")):
+            if not value.is_Rational:
+                found.append(f"the DH length {symbol} {what} is {value} = {float(value):.15g} m, irrational")
+    if not all(x.is_Rational for x in frame0[:3, :3]):
+        found.append(f"frame 0 (the frame of joint {moving[0].name!r} at q = 0) is turned from the base by an irrational "
+                     "rotation, so gravity in it is irrational")
+    return found
+
+
 def _rewritten(links: dict, joints: list[UrdfJoint], base: str | None, tip: str | None) -> tuple:
-    """The chain, the links' poses at q = 0, its moving joints, their modified DH rows, the DH
-    frames' poses and frame 0's pose (all in the base link's frame).
+    """The base, the chain, the links' poses at q = 0, its moving joints, their modified DH rows,
+    the DH frames' poses and frame 0's pose (all in the base link's frame), and what of an exact
+    rewriting was irrational (:func:`_irrational`).
 
     Exact (SymPy matrices) where every frame turns by multiples of pi/12 about coordinate axes and
-    the rows come out as multiples of pi/2; otherwise in floats (NumPy arrays, :func:`_float_rewriting`)."""
+    the rows come out as multiples of pi/2 with rational lengths; otherwise in floats (NumPy arrays,
+    :func:`_float_rewriting`)."""
     base, chain = _chain(links, joints, base, tip)
     moving = [joint for joint in chain if joint.kind in MOVING]
-    general = (any(_is_general(angle) for joint in joints for angle in joint.rpy)
+    below = _walk(base, joints, None, lambda pose, joint: None)  # joints above the base move nothing here
+    general = (any(_is_general(angle) for joint in joints if joint.parent in below for angle in joint.rpy)
                or any(sum(v != 0 for v in joint.axis) != 1 for joint in moving))
+    irrational = []
     if not general:
         poses = _poses(base, joints)
         axes = []
@@ -842,13 +1155,15 @@ def _rewritten(links: dict, joints: list[UrdfJoint], base: str | None, tip: str 
             axes.append((frame[:3, 3], frame[:3, :3] * sp.Matrix(joint.axis)))
         rows, frames, frame0 = _modified_dh(axes)
         if all(canonical_angle(angle) for row in rows for angle in row[2:]):
+            irrational = _irrational(rows, frame0, moving)
+        if all(canonical_angle(angle) for row in rows for angle in row[2:]) and not irrational:
             for i, (frame, row) in enumerate(zip(frames, rows)):  # the rows must rebuild the frames exactly
                 rebuilt = (frames[i - 1] if i else frame0) * modified_dh_transform(*row)
                 if sp.simplify(rebuilt - frame) != sp.zeros(4, 4):
                     raise UrdfError(f"joint {moving[i].name!r}: the DH rewriting does not reproduce its frame; "
                                     "please report this")
-            return chain, poses, moving, rows, frames, frame0
-    return (chain, *_float_rewriting(base, joints, moving))
+            return base, chain, poses, moving, rows, frames, frame0, []
+    return (base, chain, *_float_rewriting(base, joints, moving), irrational)
 
 
 REBUILD_TOLERANCE = 1e-9  # m and rad: how closely rows of a float rewriting must rebuild the file's frames
@@ -881,9 +1196,27 @@ def _float_poses(base: str, joints: list[UrdfJoint]) -> dict[str, np.ndarray]:
                  lambda pose, joint: pose @ _placement((*map(float, joint.xyz), *map(float, joint.rpy))))
 
 
-def _length(value: float) -> sp.Expr:
-    """A length of a float construction as a rational: its double's shortest decimal, 0 below 1e-12 m."""
-    return sp.Integer(0) if abs(value) < 1e-12 else sp.Rational(repr(float(value)))
+def _length(value: float, scale: float = 1.0) -> sp.Expr:
+    """A length (or gravity) of a float construction as a rational, 0 below 1e-12 m: the shortest
+    decimal within the construction's noise (``NOISE`` of ``scale`` or of the value, whichever is
+    larger), so that a file's decimals come back as written (0.07750000000000001 is 0.0775; an
+    irrational length such as sqrt(2)/5 is 0.282842712474619)."""
+    return sp.Integer(0) if abs(value) < 1e-12 else _short_decimal(value, scale)
+
+
+NOISE = 5e-16  # relative: about two units in the last place of a double, what a float construction adds to a length
+
+
+def _short_decimal(value: float, scale: float) -> sp.Rational:
+    """The rational of the shortest decimal (fewest significant digits) within ``NOISE * max(|value|,
+    scale)`` of ``value``; the double's own shortest text where none is."""
+    value = float(value)
+    bound = NOISE * max(abs(value), scale)
+    for digits in range(1, 17):
+        text = f"{value:.{digits}e}"
+        if abs(float(text) - value) <= bound:
+            return sp.Rational(text)
+    return sp.Rational(repr(value))
 
 
 def _exact_angle(value: float) -> sp.Expr:
@@ -1047,9 +1380,10 @@ def urdf_visual_parts(source: str | os.PathLike, base: str | None = None, tip: s
     """The ``<visual>`` shapes and meshes of a URDF arm as the viewer's scene parts.
 
     In the form of :func:`irb140.viz.visual_parts` (node, name, kind, size, transform in the DH
-    frame of :func:`robot_from_urdf`'s robot), so that ``Viewer(robot, parts=...)`` draws the arm
-    as its URDF shows it: meshes (``kind="mesh"``, size = (file, scale)) and boxes, cylinders
-    and spheres (``kind="link"``). A mesh file is read only from inside the folders named: the
+    frame of :func:`robot_from_urdf`'s robot) with a sixth entry, the visual's ``<material>``
+    colour (rgba, or None), so that ``Viewer(robot, parts=...)`` draws the arm as its URDF shows
+    it, in its colours: meshes (``kind="mesh"``, size = (file, scale)) and boxes, cylinders and
+    spheres (``kind="link"``). A mesh file is read only from inside the folders named: the
     URDF file's package (``package://P/...`` resolves to a folder named P above it that holds a
     ``package.xml``, never to a mere ancestor of that name, nor ``package:///`` to ``/``; a relative
     or absolute path stays inside the folder with the ``package.xml``) and ``package_dirs``
@@ -1068,7 +1402,7 @@ def urdf_visual_parts(source: str | os.PathLike, base: str | None = None, tip: s
 
     Returns
     -------
-    list of (int, str, str, size, numpy.ndarray)
+    list of (int, str, str, size, numpy.ndarray, tuple or None)
 
     Raises
     ------
@@ -1077,13 +1411,14 @@ def urdf_visual_parts(source: str | os.PathLike, base: str | None = None, tip: s
 
     Examples
     --------
-    >>> [(node, kind) for node, _, kind, _, _ in urdf_visual_parts(PENDULUM)]
-    [(1, 'link')]
+    >>> [(node, kind, colour) for node, _, kind, _, _, colour in urdf_visual_parts(PENDULUM)]
+    [(1, 'link', None)]
     """
     folders = _folders(package_dirs)
-    robot_name, links, joints, _ = read_urdf(source)
+    read = _read(source)
+    links, joints = read.links, read.joints
     urdf_file = _urdf_file(source)
-    chain, poses, moving, rows, frames, frame0 = _rewritten(links, joints, base, tip)
+    _, chain, poses, moving, rows, frames, frame0, _ = _rewritten(links, joints, base if base is not None else read.base, tip)
     node_of = {name: k for k, names in enumerate(_members(joints, chain), start=1) for name in names}
     to_cylinder_axis = _placement((0, 0, 0, math.pi / 2, 0, 0))  # meshcat's cylinders lie along y, URDF's along z
     parts = []
@@ -1096,12 +1431,13 @@ def urdf_visual_parts(source: str | os.PathLike, base: str | None = None, tip: s
             name = f"{link_name} visual {k}"
             if visual.kind == "mesh":
                 path = _mesh_path(visual.filename, where, urdf_file, folders)
-                parts.append((node, name, "mesh", (str(path), visual.size), placed))
+                parts.append((node, name, "mesh", (str(path), visual.size), placed, visual.rgba))
             elif visual.kind == "cylinder":
                 radius, length = visual.size
-                parts.append((node, name, "link", (length, radius), placed @ to_cylinder_axis))
+                parts.append((node, name, "link", (length, radius), placed @ to_cylinder_axis, visual.rgba))
             else:
-                parts.append((node, name, "link", visual.size if visual.kind == "box" else visual.size[0], placed))
+                parts.append((node, name, "link", visual.size if visual.kind == "box" else visual.size[0], placed,
+                              visual.rgba))
     return parts
 
 
@@ -1200,9 +1536,9 @@ def inertial_checks(source: str | os.PathLike, base: str | None = None, tip: str
     [('rod', 0.292, 0.5004, 'its visual shapes', True)]
     """
     folders = _folders(package_dirs)
-    _, links, joints, _ = read_urdf(source)
-    _, chain = _chain(links, joints, base, tip)
-    return _inertial_checks(links, joints, chain, _urdf_file(source), folders, tolerance)
+    read = _read(source)
+    _, chain = _chain(read.links, read.joints, base if base is not None else read.base, tip)
+    return _inertial_checks(read.links, read.joints, chain, _urdf_file(source), folders, tolerance)
 
 
 def implausible_inertials(source: str | os.PathLike, base: str | None = None, tip: str | None = None,
@@ -1291,7 +1627,7 @@ def _finite_values(values: Any, where: str, what: str) -> np.ndarray:
 
 
 def urdf_link_poses(source: str | os.PathLike, q: Sequence[float], base: str | None = None,
-                    tip: str | None = None) -> dict[str, np.ndarray]:
+                    tip: str | None = None, snap_angles: bool = True) -> dict[str, np.ndarray]:
     """Every link's pose in the base link's frame, chaining the file's own joint transforms.
 
     The moving joints of the chain from ``base`` to ``tip`` (as :func:`robot_from_urdf` picks
@@ -1306,6 +1642,8 @@ def urdf_link_poses(source: str | os.PathLike, q: Sequence[float], base: str | N
         One angle per moving joint of the chain (rad).
     base, tip : str, optional
         As for :func:`robot_from_urdf`.
+    snap_angles : bool
+        As for :func:`robot_from_urdf`: False takes every angle as the file writes it.
 
     Returns
     -------
@@ -1322,20 +1660,25 @@ def urdf_link_poses(source: str | os.PathLike, q: Sequence[float], base: str | N
     >>> urdf_link_poses(PENDULUM, [0.0])["rod"].round(12)[:3, 3]
     array([0., 0., 1.])
     """
-    _, links, joints, _ = read_urdf(source)
-    base, chain = _chain(links, joints, base, tip)
+    read = _read(source, snap_angles)
+    links, joints = read.links, read.joints
+    base, chain = _chain(links, joints, base if base is not None else read.base, tip)
     moving = [joint.name for joint in chain if joint.kind in MOVING]
     angles = _finite_values(q, "q", "angles")
     if angles.shape != (len(moving),):
         raise UrdfError(f"q: {angles.size} angles given; the chain from {base!r} has {len(moving)} moving joints")
     angle_of = dict(zip(moving, angles))
-    return _walk(base, joints, np.eye(4), lambda pose, joint: pose @ joint_transform(
+    # a joint held at zero (fixed, off the chain, or one the model cannot represent) is its origin: its
+    # axis, which a fixed joint may write as 0 0 0, is never used
+    return _walk(base, joints, np.eye(4), lambda pose, joint: pose @ (joint_transform(
         [float(x) for x in joint.xyz], [float(x) for x in joint.rpy], [float(x) for x in joint.axis],
-        float(angle_of.get(joint.name, 0.0)), prismatic=joint.kind == "prismatic"))
+        float(angle_of[joint.name]), prismatic=joint.kind == "prismatic") if joint.name in angle_of else
+        _placement((*map(float, joint.xyz), *map(float, joint.rpy)))))
 
 
 def urdf_energies(source: str | os.PathLike, q: Sequence[float], qd: Sequence[float], base: str | None = None,
-                  tip: str | None = None, gravity: Sequence[float] | None = None) -> tuple[float, float]:
+                  tip: str | None = None, gravity: Sequence[float] | None = None,
+                  snap_angles: bool = True) -> tuple[float, float]:
     """The arm's kinetic and potential energy computed from the file alone (no DH, no RNEA).
 
     ``T = sum_k 1/2 m_k |v_k|^2 + 1/2 w_k^T R_k I_k R_k^T w_k`` and ``V = -sum_k m_k g . c_k`` over
@@ -1356,6 +1699,8 @@ def urdf_energies(source: str | os.PathLike, q: Sequence[float], qd: Sequence[fl
         As for :func:`robot_from_urdf`.
     gravity : 3 floats, optional
         In the base link's frame (m/s^2); default as for :func:`robot_from_urdf`.
+    snap_angles : bool
+        As for :func:`robot_from_urdf`: False takes every angle as the file writes it.
 
     Returns
     -------
@@ -1373,14 +1718,15 @@ def urdf_energies(source: str | os.PathLike, q: Sequence[float], qd: Sequence[fl
     >>> round(T, 12), round(V, 12)  # 1/2 (0.17 + 2 * 0.5^2) 2^2 and -m g . c with c = (0.5, 0, 1)
     (1.34, 19.62)
     """
-    _, links, joints, stated = read_urdf(source)
-    base, chain = _chain(links, joints, base, tip)
-    poses = urdf_link_poses(source, q, base, tip)
+    read = _read(source, snap_angles)
+    links, joints = read.links, read.joints
+    base, chain = _chain(links, joints, base if base is not None else read.base, tip)
+    poses = urdf_link_poses(source, q, base, tip, snap_angles)
     rates = _finite_values(qd, "qd", "rates")
     moving = [joint for joint in chain if joint.kind in MOVING]
     if rates.shape != (len(moving),):
         raise UrdfError(f"qd: {rates.size} rates given; the chain from {base!r} has {len(moving)} moving joints")
-    g = _finite_values(gravity if gravity is not None else (stated or (0.0, 0.0, -9.81)), "gravity", "components")
+    g = _finite_values(gravity if gravity is not None else _default_gravity(read, base)[0], "gravity", "components")
     if g.shape != (3,):
         raise UrdfError(f"gravity: {g.size} components given; give 3 (m/s^2, in the base link's frame)")
     axes = []  # (origin, axis) of each moving joint, in the base frame
@@ -1508,5 +1854,5 @@ SCARA = """<robot name="scara">
 prismatic joint: ``robot_from_urdf(SCARA)``."""
 
 __all__ = ["BUNDLED", "bundled_urdf", "implausible_inertials", "inertial_checks", "joint_transform", "MAX_BYTES", "MAX_ELEMENTS", "MAX_LENGTH", "MAX_MESH_BYTES", "MESH_FILES", "MIN_AXIS",
-           "PENDULUM", "read_urdf", "SCARA", "UNRATED_EFFORT", "robot_from_urdf", "to_urdf", "urdf_energies", "urdf_link_poses", "urdf_visual_parts",
-           "UrdfError", "UrdfJoint", "UrdfLink", "UrdfVisual"]
+           "NOISE", "PENDULUM", "read_urdf", "SCARA", "SNAP_NOTICE", "SnappedAngle", "UNRATED_EFFORT", "robot_from_urdf", "to_urdf", "urdf_energies",
+           "urdf_link_poses", "urdf_visual_parts", "UrdfError", "UrdfJoint", "UrdfLink", "UrdfVisual", "UrdfWarning"]

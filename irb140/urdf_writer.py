@@ -12,8 +12,14 @@ every number to be finite and every length within ``MAX_LENGTH`` (which the read
 beyond), and every scene part to hang on a frame of the robot, with positive finite sizes and a
 rigid placement: what is written reads back as the same robot, parts and drives.
 
+**Gravity.** URDF has no gravity: every other reader (urdfdom, Pinocchio, pybullet, Gazebo) takes
+-z of the root link as "down". The file's root is therefore a link ``world``, and a fixed joint
+``world_to_base`` turns DH frame 0 (the link ``base``) so that the robot's gravity points along
+the world's -z; the exact vector, in frame 0, also goes to an ``<irb140 gravity=... base="base">``
+element, which :func:`irb140.urdf.robot_from_urdf` reads (and takes ``base`` as the default base).
+
 This module sits below :mod:`irb140.urdf` (the reader uses its :class:`UrdfError`,
-``UNRATED_EFFORT``, ``MAX_LENGTH`` and :func:`modified_dh_transform`).
+:class:`UrdfWarning`, ``UNRATED_EFFORT``, ``MAX_LENGTH`` and :func:`modified_dh_transform`).
 """
 
 from __future__ import annotations
@@ -52,6 +58,29 @@ class UrdfError(ValueError):
     Traceback (most recent call last):
     ...
     irb140.urdf_writer.UrdfError: parts[0] (lamp): frame 9 is not a frame of the robot (0..2); hang the part on one of its frames
+    """
+
+
+class UrdfWarning(UserWarning):
+    """A URDF read with a choice the user should know of: an angle snapped to a multiple of pi,
+    joints held at zero and their mass lumped, an irrational DH length rounded to its double,
+    gravity taken through the links above the base. The message names the joints or fields and
+    the amounts; the robot keeps a record where there is one (``Robot.snapped_angles``).
+
+    Examples
+    --------
+    >>> import warnings
+    >>> from irb140.urdf import robot_from_urdf
+    >>> text = '''<robot name="p"><link name="base"/>
+    ...   <joint name="swing" type="revolute"><parent link="base"/><child link="rod"/>
+    ...     <origin rpy="1.57 0 0"/><axis xyz="0 0 1"/><limit lower="-3" upper="3" velocity="2" effort="5"/></joint>
+    ...   <link name="rod"><inertial><mass value="1"/><origin xyz="0.5 0 0"/>
+    ...     <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link></robot>'''
+    >>> with warnings.catch_warnings(record=True) as caught:
+    ...     warnings.simplefilter("always")
+    ...     robot = robot_from_urdf(text)
+    >>> caught[0].category.__name__, robot.snapped_angles[0].value
+    ('UrdfWarning', 'pi/2')
     """
 
 
@@ -189,10 +218,12 @@ def _rigid(local: Any, where: str) -> np.ndarray:
 def _part(part: Any, k: int, dof: int) -> tuple:
     """One scene part (:func:`irb140.viz.visual_parts`'s form) checked for writing."""
     try:
-        node, name, kind, size, local = part
+        node, name, kind, size, local, *colour = part
+        if len(colour) > 1:
+            raise ValueError
     except (TypeError, ValueError):
         raise UrdfError(f"parts[{k}]: expected (frame, name, kind, size, transform) as irb140.viz.visual_parts "
-                        f"gives, got {part!r}") from None
+                        f"gives, or with a colour (rgba) as irb140.urdf.urdf_visual_parts does, got {part!r}") from None
     where = f"parts[{k}] ({_name(name, f'parts[{k}] name')})"
     if isinstance(node, (bool, np.bool_)) or not isinstance(node, (int, np.integer)) or not 0 <= node <= dof:
         raise UrdfError(f"{where}: frame {node!r} is not a frame of the robot (0..{dof}); hang the part on one of "
@@ -211,7 +242,18 @@ def _part(part: Any, k: int, dof: int) -> tuple:
         else:
             raise UrdfError(f"{where}: size {size!r} is neither a sphere's radius, a cylinder's (length, radius) nor a "
                             "box's three sides")
-    return int(node), name, kind, size, _rigid(local, where)
+    rgba = colour[0] if colour else None
+    if rgba is not None:
+        rgba = tuple(_finite(x, f"{where} colour[{j}]") for j, x in enumerate(_four(rgba, f"{where} colour")))
+        if not all(0 <= x <= 1 for x in rgba):
+            raise UrdfError(f"{where} colour: {rgba} must each be in [0, 1] (red, green, blue, alpha)")
+    return int(node), name, kind, size, _rigid(local, where), rgba
+
+
+def _four(values: Any, where: str) -> list:
+    if isinstance(values, str) or not hasattr(values, "__len__") or len(values) != 4:
+        raise UrdfError(f"{where}: expected 4 numbers (red, green, blue, alpha), got {values!r}")
+    return list(values)
 
 
 def _three(values: Any, where: str) -> list:
@@ -223,7 +265,7 @@ def _three(values: Any, where: str) -> list:
 def _visual(link: ElementTree.Element, part: tuple, frame_shift: np.ndarray):
     """One checked part as a ``<visual>`` of the link of its frame; ``frame_shift`` takes it from
     the robot's frame into the written one."""
-    _, name, kind, size, local = part
+    _, name, kind, size, local, rgba = part
     placed = frame_shift @ local
     visual = ElementTree.SubElement(link, "visual", {"name": name})
     origin = ElementTree.SubElement(visual, "origin")
@@ -238,7 +280,10 @@ def _visual(link: ElementTree.Element, part: tuple, frame_shift: np.ndarray):
         placed = placed @ _CYLINDER_ALONG_Z
         ElementTree.SubElement(geometry, "cylinder", {"radius": repr(float(size[1])), "length": repr(float(size[0]))})
     origin.attrib.update({"xyz": _floats(placed[:3, 3]), "rpy": _floats(_rpy(placed[:3, :3]))})
-    ElementTree.SubElement(visual, "material", {"name": kind})
+    # a reader keeps one colour per material name: a coloured part's material is named by its colour
+    material = ElementTree.SubElement(visual, "material", {"name": kind if rgba is None else "rgba " + _floats(rgba)})
+    if rgba is not None:
+        ElementTree.SubElement(material, "color", {"rgba": _floats(rgba)})
 
 
 def _limit(robot: Robot, joint: int) -> dict[str, str]:
@@ -255,6 +300,23 @@ def _limit(robot: Robot, joint: int) -> dict[str, str]:
     attributes["effort"] = (repr(_finite(robot.effort_limits[joint], f"{where} effort"))
                             if robot.effort_limits is not None else repr(UNRATED_EFFORT))
     return attributes
+
+
+def _level_rotation(gravity: Sequence[Any]) -> np.ndarray:
+    """The rotation R (world <- frame 0) that turns the direction of ``gravity`` (in frame 0) onto
+    the world's -z, about their common normal (Rodrigues' formula); the identity for no gravity or
+    gravity along -z, a half turn about x for gravity along +z."""
+    g = np.array([float(x) for x in gravity])
+    if not np.any(g):
+        return np.eye(3)
+    g = g / np.linalg.norm(g)
+    down = np.array([0.0, 0.0, -1.0])
+    v, c = np.cross(g, down), float(g @ down)
+    if np.linalg.norm(v) < 1e-15:
+        return np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
+    skew = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+    R = np.eye(3) + skew + skew @ skew / (1.0 + c)
+    return np.where(np.abs(R) < 1e-15, 0.0, R)  # a quarter turn about x: exact zeros, so rpy is exact
 
 
 def _serialised(root: ElementTree.Element, header: str) -> str:
@@ -275,7 +337,9 @@ def _serialised(root: ElementTree.Element, header: str) -> str:
 def to_urdf(robot: Robot, path: str | os.PathLike | None = None, drives: Any = None, parts: Sequence | None = None) -> str:
     """The robot as URDF (module text): one link per DH frame, one revolute or prismatic joint per row.
 
-    A classic-DH robot is written in its modified form (:func:`irb140.robot.to_modified`: the same
+    The root is a link ``world`` whose -z is the robot's gravity: a fixed joint ``world_to_base``
+    turns frame 0 (the link ``base``) so, for readers that take -z as down (all but this package,
+    which reads the exact vector from ``<irb140 gravity>``). A classic-DH robot is written in its modified form (:func:`irb140.robot.to_modified`: the same
     dynamics). Ranges, speeds and torques go to ``limit`` (URDF requires effort and velocity: an
     unknown speed is written 0, an unknown torque ``UNRATED_EFFORT``, 10^6 N m, with a comment that
     it is no rating, since Gazebo reads an effort of 0 as "no torque allowed"; a robot without
@@ -331,9 +395,15 @@ def to_urdf(robot: Robot, path: str | os.PathLike | None = None, drives: Any = N
     modified = robot if robot.convention == "modified" else to_modified(robot)
     gravity = " ".join(_decimal(g, f"gravity[{k}]") for k, g in enumerate(robot.gravity))
     root = ElementTree.Element("robot", {"name": name})
+    ElementTree.SubElement(root, "irb140", {"gravity": gravity, "base": "base"})
+    root.append(ElementTree.Comment(" URDF has no gravity: other readers ignore this element and take -z of the link "
+                                    "world as down, which the joint world_to_base turns frame 0 (base) to "))
+    ElementTree.SubElement(root, "link", {"name": "world"})
+    mount = ElementTree.SubElement(root, "joint", {"name": "world_to_base", "type": "fixed"})
+    ElementTree.SubElement(mount, "parent", {"link": "world"})
+    ElementTree.SubElement(mount, "child", {"link": "base"})
+    ElementTree.SubElement(mount, "origin", {"xyz": "0 0 0", "rpy": _floats(_rpy(_level_rotation(robot.gravity)))})
     links = [ElementTree.SubElement(root, "link", {"name": "base"})]
-    ElementTree.SubElement(root, "irb140", {"gravity": gravity})
-    root.append(ElementTree.Comment(" URDF has no gravity; other readers ignore this element and assume 0 0 -9.81 "))
     for i, link in enumerate(modified.links, start=1):
         row = modified_dh_transform(link.a, link.d, link.alpha, link.theta_offset)  # the joint's origin at q = 0
         kind = "prismatic" if link.prismatic else "revolute" if robot.joint_limits is not None else "continuous"
@@ -378,4 +448,5 @@ def to_urdf(robot: Robot, path: str | os.PathLike | None = None, drives: Any = N
     return text
 
 
-__all__ = ["MAX_LENGTH", "modified_dh_transform", "RIGID_TOLERANCE", "to_urdf", "UNRATED_EFFORT", "UrdfError"]
+__all__ = ["MAX_LENGTH", "modified_dh_transform", "RIGID_TOLERANCE", "to_urdf", "UNRATED_EFFORT", "UrdfError",
+           "UrdfWarning"]

@@ -9,6 +9,13 @@ each named "frame i" in the viewer's scene tree). Everything a link carries hang
 node of its frame, so posing the robot is setting one transform per frame: T_0i from
 :func:`irb140.kinematics.forward_kinematics`.
 
+A scene part is ``(frame, name, kind, size, transform)``, or with a sixth entry, its colour (red,
+green, blue, alpha in [0, 1]; a URDF's ``<material>``, :func:`irb140.urdf.urdf_visual_parts`), else
+the kind's colour. Meshes are STL, COLLADA (drawn by meshcat's loaders) or OBJ (read here, every
+object of the file, :func:`irb140.plausibility.obj_triangles`: meshcat's own loader draws nothing
+of a file whose objects differ in their attributes); a visual that cannot be drawn is left out
+with an :class:`UndrawnVisualWarning` naming it.
+
 The server (:mod:`irb140.meshcat_server`) is started by :class:`Viewer` and bound to 127.0.0.1
 only; it is stopped by :meth:`Viewer.close` (or leaving a ``with`` block, or at interpreter exit).
 """
@@ -20,6 +27,7 @@ import contextlib
 import io
 import os
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +36,7 @@ from .files import atomic_open, checked_target
 from .kinematics import check_joint_array, forward_kinematics
 from .meshcat_server import LOOPBACK, start_server, stop_server, ViewerError
 from .arms import datasheet, DATASHEET_DH, IRB140_SILHOUETTE
+from .plausibility import obj_triangles
 from .robot import Payload, Robot
 
 ANSWER_TIMEOUT_S = 60  # how long a call waits for the server before it says the server is gone
@@ -35,6 +44,98 @@ COLOURS = {"base": 0x555555, "link": 0xE8731A, "joint": 0x2F5C8F, "tool": 0xD627
            "motor": 0x3C3C3C, "flange": 0x9A9A9A, "payload": 0x4E9A2E, "mesh": 0x8E5BB5}
 STYLES = ("auto", "silhouette", "sticks")
 PAYLOAD_DENSITY = 2700.0  # kg/m^3 (aluminium): the drawn payload is a cube of the load's mass
+
+
+class UndrawnVisualWarning(UserWarning):
+    """A visual the viewer leaves out (a mesh file it cannot read, or one without faces); the
+    message names it and why.
+
+    Examples
+    --------
+    >>> issubclass(UndrawnVisualWarning, UserWarning)
+    True
+    """
+
+
+def mesh_geometry(path: str | os.PathLike, name: str = "mesh"):
+    """The meshcat geometry of a mesh file, or None (with an :class:`UndrawnVisualWarning`) when it
+    cannot be drawn.
+
+    STL and COLLADA files go to meshcat's loaders; an OBJ file is read here into one triangle mesh
+    of all its objects (:func:`irb140.plausibility.obj_triangles`).
+
+    Parameters
+    ----------
+    path : path
+        The ``.stl``, ``.dae`` or ``.obj`` file.
+    name : str
+        The visual's name, for the warning.
+
+    Returns
+    -------
+    meshcat.geometry.Geometry or None
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.NamedTemporaryFile("w", suffix=".obj", delete=False) as f:
+    ...     _ = f.write("o a\\nv 0 0 0\\nv 1 0 0\\nv 0 1 0\\nf 1 2 3\\no b\\nv 0 0 1\\nf 1 2 4\\n")
+    >>> mesh_geometry(f.name).faces.shape
+    (2, 3)
+    """
+    import meshcat.geometry as g
+
+    suffix = Path(path).suffix.lower()
+    problem = None
+    if suffix == ".obj":
+        try:
+            vertices, faces = obj_triangles(path)
+        except (OSError, ValueError) as error:
+            problem = str(error)
+        else:
+            if len(faces):
+                return g.TriangularMeshGeometry(vertices, faces)
+            problem = "it has no faces"
+    elif suffix in (".stl", ".dae"):
+        try:
+            return (g.StlMeshGeometry if suffix == ".stl" else g.DaeMeshGeometry).from_file(str(path))
+        except OSError as error:
+            problem = str(error)
+    else:
+        problem = f"the viewer draws .stl, .dae and .obj meshes, not {suffix or 'a suffixless file'}"
+    warnings.warn(f"visual {name!r}: mesh {path} is not drawn: {problem}", UndrawnVisualWarning, stacklevel=3)
+    return None
+
+
+def part_material(kind: str, colour=None, opacity: float = 1.0):
+    """The meshcat material of a scene part: its own colour (red, green, blue, alpha in [0, 1]) or
+    its kind's (``COLOURS``).
+
+    Parameters
+    ----------
+    kind : str
+        The part's kind (a key of ``COLOURS``).
+    colour : 4 floats, optional
+        Its colour, e.g. a URDF ``<material>``'s ``rgba``.
+    opacity : float
+        The whole scene's opacity (a ghost is drawn at 0.3).
+
+    Returns
+    -------
+    meshcat.geometry.MeshLambertMaterial
+
+    Examples
+    --------
+    >>> hex(part_material("mesh", (1.0, 0.5, 0.0, 1.0)).color), hex(part_material("mesh").color)
+    ('0xff8000', '0x8e5bb5')
+    """
+    import meshcat.geometry as g
+
+    if colour is None:
+        return g.MeshLambertMaterial(color=COLOURS[kind], opacity=opacity, transparent=opacity < 1.0)
+    red, green, blue, alpha = (float(x) for x in colour)
+    rgb = (round(255 * red) << 16) | (round(255 * green) << 8) | round(255 * blue)
+    return g.MeshLambertMaterial(color=rgb, opacity=opacity * alpha, transparent=opacity * alpha < 1.0)
 
 
 def _transform(rotation=None, translation=(0.0, 0.0, 0.0)) -> np.ndarray:
@@ -218,6 +319,9 @@ class Viewer:
                  style: str = "auto", load: Payload | None = None, parts: list | None = None):
         import meshcat
 
+        if not isinstance(robot, Robot):
+            raise TypeError(f"robot: expected a Robot (irb140.datasheet(), irb140.robot_from_urdf(...)), got "
+                            f"{type(robot).__name__} {robot!r}")
         if style not in STYLES:
             raise ValueError(f"style: {style!r} is not one of {STYLES}")
         if load is not None and not isinstance(load, Payload):
@@ -282,18 +386,19 @@ class Viewer:
         self.visualizer["/Background"].set_property("top_color", [1.0, 1.0, 1.0])
         self.visualizer["/Background"].set_property("bottom_color", [0.85, 0.87, 0.9])
         self.visualizer["/Cameras/default/rotated/<object>"].set_property("position", [1.1, 0.8, 0.9])
-        for node, name, kind, size, local in parts:
+        for node, name, kind, size, local, *colour in parts:
             target = self.visualizer[f"{self._node(node, prefix)}/{name}"]
             if kind == "triad":
                 target.set_object(g.triad(size))
                 target.set_transform(local)
                 continue
-            material = g.MeshLambertMaterial(color=COLOURS[kind], opacity=opacity, transparent=opacity < 1.0)
+            material = part_material(kind, colour[0] if colour else None, opacity)
             if kind == "mesh":  # a mesh file (irb140.urdf.urdf_visual_parts): (path, scale)
                 path, scale = size
-                loader = {".stl": g.StlMeshGeometry, ".obj": g.ObjMeshGeometry, ".dae": g.DaeMeshGeometry}
-                target.set_object(loader[Path(path).suffix.lower()].from_file(path), material)
-                target.set_transform(local @ np.diag([*scale, 1.0]))
+                geometry = mesh_geometry(path, name)
+                if geometry is not None:
+                    target.set_object(geometry, material)
+                    target.set_transform(local @ np.diag([*scale, 1.0]))
                 continue
             if np.ndim(size) == 0:  # a sphere of this radius
                 target.set_object(g.Sphere(size), material)
@@ -414,9 +519,9 @@ def _checked_parts(parts, robot: Robot) -> list:
     the viewer draws, 4x4 transforms, mesh files that exist."""
     checked = []
     for index, part in enumerate(parts):
-        if len(part) != 5:
-            raise ValueError(f"parts[{index}]: expected (node, name, kind, size, transform), got {part!r}")
-        node, name, kind, size, local = part
+        if len(part) not in (5, 6):
+            raise ValueError(f"parts[{index}]: expected (node, name, kind, size, transform) or with a colour, got {part!r}")
+        node, name, kind, size, local, *colour = part
         if not (isinstance(node, int) and 0 <= node <= robot.dof):
             raise ValueError(f"parts[{index}] ({name}): node {node!r} is not a frame 0..{robot.dof} of {robot.name!r}")
         if kind not in COLOURS and kind != "triad":
@@ -426,7 +531,13 @@ def _checked_parts(parts, robot: Robot) -> list:
         local = np.asarray(local, dtype=float)
         if local.shape != (4, 4) or not np.all(np.isfinite(local)):
             raise ValueError(f"parts[{index}] ({name}): the transform must be a finite 4x4 matrix")
-        checked.append((node, str(name), kind, size, local))
+        if colour and colour[0] is not None:
+            rgba = np.asarray(colour[0], dtype=float)
+            if rgba.shape != (4,) or not np.all((rgba >= 0) & (rgba <= 1)):
+                raise ValueError(f"parts[{index}] ({name}): its colour must be 4 numbers in [0, 1] (red, green, blue, "
+                                 f"alpha), got {colour[0]!r}")
+            colour = [tuple(float(x) for x in rgba)]
+        checked.append((node, str(name), kind, size, local, colour[0] if colour else None))
     return checked
 
 
@@ -536,5 +647,6 @@ def pose_sliders(viewer: Viewer, numeric=None, limits=None):
 
 __all__ = [
     "ANSWER_TIMEOUT_S", "AXES", "COLOURS", "has_datasheet_geometry", "HOSTED_JUPYTER", "inline_cell",
-    "PAYLOAD_DENSITY", "pose_sliders", "silhouette_parts", "STYLES", "Viewer", "viewer_mode", "visual_parts",
+    "mesh_geometry", "part_material", "PAYLOAD_DENSITY", "pose_sliders", "silhouette_parts", "STYLES", "UndrawnVisualWarning",
+    "Viewer", "viewer_mode", "visual_parts",
 ]

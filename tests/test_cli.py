@@ -164,3 +164,17 @@ def test_derive_reads_a_urdf_and_export_writes_one_that_reads_back(tmp_path):
         assert result.returncode == 2 and message in result.stderr and len(result.stderr.splitlines()) == 1, \
             (args, result.stderr)
     assert (tmp_path / "irb140.urdf").read_text() == before  # nothing overwritten
+
+
+def test_derive_urdf_loads_a_lumped_model_with_no_physical(tmp_path):
+    from irb140.arms import arte
+    from irb140.urdf import to_urdf
+    to_urdf(arte(), tmp_path / "arte.urdf")  # ARTE's lumped inertias break the triangle inequality
+    refused = run("derive", "--urdf", "arte.urdf", cwd=tmp_path)
+    assert refused.returncode == 2 and "breaks the triangle inequality" in refused.stderr
+    assert "--no-physical" in refused.stderr
+    loaded = run("derive", "--urdf", "arte.urdf", "--no-physical", cwd=tmp_path)
+    assert loaded.returncode == 0 and "6 joints" in loaded.stdout, loaded.stderr
+    assert "unphysical" in loaded.stderr  # said, not silent
+    misplaced = run("derive", "--model", "arte", "--no-physical", cwd=tmp_path)
+    assert misplaced.returncode == 2 and "read a URDF; give its file with --urdf" in misplaced.stderr

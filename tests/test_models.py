@@ -300,3 +300,17 @@ def test_the_joint_axis_frame_is_said_once_for_both_conventions():
     modified = forward_kinematics(modified_arm, np.zeros(6))[modified_arm.axis_frame(1)]
     assert (arm.axis_frame(1), modified_arm.axis_frame(1)) == (0, 1)
     np.testing.assert_allclose(classic[:3, 2], modified[:3, 2], atol=1e-12)
+
+
+def test_a_derived_model_prints_as_one_line_and_as_a_small_table_in_a_notebook():
+    from irb140.derivation import derive
+    model = derive(datasheet())  # counted: terms and operations
+    line = repr(model)
+    assert "\n" not in line and len(line) < 200, line
+    assert line.startswith("DynamicsModel('IRB 140 (datasheet geometry)': 6 joints, simplify='canonical'")
+    assert f"{model.sizes['terms']:,} terms" in line
+    page = model._repr_html_()
+    assert page.startswith("<table>") and "IRB 140 (datasheet geometry)" in page and len(page) < 1000
+    fresh = derive(datasheet(), count_ops=False)  # its matrices not built yet
+    repr(fresh), fresh._repr_html_()
+    assert fresh.__dict__.get("_M") is None  # neither summary builds them

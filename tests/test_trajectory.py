@@ -81,3 +81,18 @@ def test_bad_rate_and_profile():
         demo_path().sample(-5)
     with pytest.raises(ValueError, match="profile: 'cubic'"):
         joint_path(np.deg2rad(DEMO_WAYPOINTS_DEG), [1.0] * 7, profile="cubic")
+
+
+def test_a_path_of_another_arm_keeps_to_that_arm_s_ranges():
+    """A 7-joint path is not held to the IRB 140's six ranges: robot= gives its own, which it
+    must keep to (the Panda's joint 4 turns between -176 and -4 degrees)."""
+    from irb140.arms import panda
+    robot = panda()
+    low, high = np.array(robot.joint_limits).T
+    inside = np.vstack([(low + high) / 2, (low + high) / 2 + 0.1])
+    assert joint_path(inside, [1.0], robot=robot).evaluate(1.0)[0] == pytest.approx(inside[1])
+    assert joint_path(inside, [1.0]).duration == 1.0  # no robot, seven joints: no IRB 140 ranges to hold it to
+    with pytest.raises(ValueError, match=r"joint 4: 0\.0 deg at waypoint 1 is outside its range"):
+        joint_path(np.zeros((2, 7)), [1.0], robot=robot)
+    with pytest.raises(ValueError, match="waypoints: 6 angles per waypoint, but 'Franka Emika Panda.*' has 7 joints"):
+        joint_path(np.zeros((2, 6)), [1.0], robot=robot)

@@ -4,6 +4,7 @@ Pinocchio on robots no one here wrote: tests/test_urdf_oracle.py)."""
 
 import math
 import re
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -111,7 +112,7 @@ def test_drives_go_out_as_damping_and_friction(tmp_path):
     assert text.count('<dynamics damping="4.0" friction="2.0"/>') == 1 and "N^2 I_m = 1.0 kg m^2" in text
     name, links, joints, gravity = read_urdf(path)
     assert name == "IRB 140 (datasheet geometry)" and gravity == (0, 0, sp.Rational(-981, 100))
-    assert [j.lower for j in joints] == [low for low, _ in datasheet().joint_limits]
+    assert [j.lower for j in joints if j.kind != "fixed"] == [low for low, _ in datasheet().joint_limits]
 
 
 PLANTED = '<!DOCTYPE robot [<!ENTITY a "aaaaaaaaaa"><!ENTITY b "&a;&a;&a;&a;&a;&a;&a;&a;&a;&a;">]>'
@@ -231,7 +232,7 @@ def test_meshes_are_found_inside_the_urdf_s_own_folders_only(tmp_path):
     for name, filename in (("relative.urdf", "../meshes/arm.stl"), ("package.urdf", "package://mypkg/meshes/arm.stl")):
         path = package / "urdf" / name
         path.write_text(meshed(filename, "2 2 2"))
-        [(node, _, kind, (found, scale), local)] = urdf_visual_parts(path)
+        [(node, _, kind, (found, scale), local, _)] = urdf_visual_parts(path)
         assert (node, kind, Path(found), scale) == (1, "mesh", package / "meshes" / "arm.stl", (2.0, 2.0, 2.0))
         # in DH frame 1 (its origin where x_0 meets the axis, 0.2 m below the URDF's link frame)
         np.testing.assert_allclose(local[:3, 3], [0.5, 0, 0.2], atol=1e-12)
@@ -284,7 +285,7 @@ def test_the_irb140_silhouette_goes_out_as_urdf_geometry_and_comes_back_in_place
     assert len(back_parts) == len(parts)
     q = np.deg2rad([20, -30, 40, 10, -50, 60])  # any pose: the housings ride on their links
     here, there = forward_kinematics(robot, q), forward_kinematics(back, q)
-    read = [(np.ravel(size), there[node] @ local) for node, _, _, size, local in back_parts]
+    read = [(np.ravel(size), there[node] @ local) for node, _, _, size, local, _ in back_parts]
     for node, name, _, size, local in parts:
         pose = here[node] @ local
         same = [T for s, T in read if s.shape == np.ravel(size).shape and np.allclose(s, np.ravel(size))]
@@ -389,7 +390,7 @@ def test_the_bundled_ur5_is_a_whole_package_with_its_meshes():
     from irb140.urdf import bundled_urdf, urdf_visual_parts
     path = bundled_urdf()
     assert (path.parent.parent / "package.xml").is_file() and (path.parent.parent / "LICENSE").is_file()
-    meshes = [Path(size[0]) for _, _, kind, size, _ in urdf_visual_parts(path) if kind == "mesh"]
+    meshes = [Path(size[0]) for _, _, kind, size, _, _ in urdf_visual_parts(path) if kind == "mesh"]
     assert len(meshes) == 7 and all(path.parent.parent in m.parents and m.suffix == ".stl" for m in meshes)
     with pytest.raises(ValueError, match="name: no bundled URDF 'ur6'; there are \\['ur5'\\]"):
         bundled_urdf("ur6")
@@ -492,7 +493,7 @@ def test_a_visual_on_an_arm_at_general_angles_rides_where_the_file_puts_it():
     from irb140.urdf import _placement, urdf_link_poses, urdf_visual_parts
     text = TILTED.replace('<link name="c">', '<link name="c"><visual><origin xyz="0.1 0 0" rpy="0 0.3 0"/>'
                                               '<geometry><box size="0.1 0.02 0.02"/></geometry></visual>')
-    [(node, _, kind, size, placed)] = urdf_visual_parts(text)
+    [(node, _, kind, size, placed, _)] = urdf_visual_parts(text)
     robot, q = robot_from_urdf(text), np.array([0.2, -0.3, 0.5, 0.05])
     drawn = forward_kinematics(robot, q)[node] @ placed
     written = urdf_link_poses(text, q)["c"] @ _placement((0.1, 0, 0, 0, 0.3, 0))
@@ -829,7 +830,7 @@ def test_any_name_goes_out_as_data_well_formed_and_comes_back_unchanged(tmp_path
     assert "<!DOCTYPE" not in text and "<!ENTITY" not in text and "&e;" not in text.replace("&amp;e;", "")
     assert root.get("name") == name and [v.get("name") for v in root.iter("visual")] == [name]
     assert read_urdf(path)[0] == name and robot_from_urdf(path).name == name
-    [(_, _, kind, (found, _), _)] = urdf_visual_parts(path)
+    [(_, _, kind, (found, _), _, _)] = urdf_visual_parts(path)
     assert kind == "mesh" and Path(found) == tmp_path / "meshes" / mesh
 
 
@@ -1010,3 +1011,208 @@ def test_ctrl_c_ends_the_cli_with_interrupted_and_130_whenever_it_comes(tmp_path
     process.send_signal(signal.SIGINT)
     _, stderr = process.communicate(timeout=60)
     assert (process.returncode, stderr) == (130, "interrupted\n"), stderr
+
+
+# --- traps on the URDF path (files no one here wrote) -------------------------------------------------
+
+def _energies_match(text, robot, rng, base=None, gravity=None, states=3, snap_angles=True):
+    """T = qd^T M qd / 2 and G = dV/dq of the derived model against the file's own frames (urdf_energies)."""
+    from irb140.simulate import kinetic_energy
+    from irb140.urdf import urdf_energies
+    numeric = derive(robot).numeric()
+    for _ in range(states):
+        q, qd = rng.uniform(-2, 2, (2, robot.dof))
+        T, _ = urdf_energies(text, q, qd, base=base, gravity=gravity, snap_angles=snap_angles)
+        assert abs(T - float(kinetic_energy(numeric, q, qd))) < 1e-12 * max(1.0, T)
+        h = 1e-6
+        dV = [(urdf_energies(text, q + h * e, qd, base=base, gravity=gravity, snap_angles=snap_angles)[1]
+               - urdf_energies(text, q - h * e, qd, base=base, gravity=gravity, snap_angles=snap_angles)[1]) / (2 * h)
+              for e in np.eye(robot.dof)]
+        assert np.abs(np.array(dV) - numeric.G(q)).max() < 1e-7 * max(1.0, np.abs(numeric.G(q)).max())
+
+
+DIAGONAL = urdf(link("base"), joint("shoulder", "base", "upper", xyz="0 0 0.3", axis="1 0 0"),
+                link("upper", "2", xyz="0 0.1 0.1", inertia=(0.02, 0, 0, 0.01, 0, 0.01)),
+                joint("elbow", "upper", "fore", xyz="0 0.2 0.2", axis="1 0 0"),
+                link("fore", "1", xyz="0 0.15 0", inertia=(0.01, 0, 0, 0.005, 0, 0.005)), name="diagonal")
+"""Two parallel axes, the elbow forward and up of the shoulder: the DH length between them is sqrt(2)/5."""
+
+
+def test_an_irrational_dh_length_is_rewritten_in_floats_with_a_warning_naming_it(rng):
+    """Canonical and readable derivations of an arm whose DH length is sqrt(2)/5 (refused by the
+    canonical form today, with a message about twists): the length is the rational of its double,
+    said in a warning that names the joints and the length, and the model is the file's."""
+    with pytest.warns(UserWarning, match=r"DH length a between joints 'shoulder' and 'elbow' is sqrt\(2\)/5 = "
+                                         r"0\.282842712474619 m"):
+        robot = robot_from_urdf(DIAGONAL)
+    assert all(value.is_Rational for l in robot.links for value in (l.a, l.d, *robot.gravity))
+    assert abs(float(robot.links[1].a) - math.sqrt(2) / 5) < 1e-15
+    assert derive(robot, "readable").G.shape == (2, 1)
+    _energies_match(DIAGONAL, robot, rng)
+
+
+def test_derive_names_an_irrational_length_instead_of_blaming_the_twists():
+    rows = [[0, 0, 0, 0], [sp.sqrt(2) / 5, 0, 0, 0]]
+    robot = robot_from_rows("diagonal by hand", rows, [1, 1], [[0, 0, 0]] * 2, [[0.01, 0.01, 0.01]] * 2,
+                            convention="modified")
+    with pytest.raises(ValueError, match=r"link 2 a: sqrt\(2\)/5 is irrational; the 'canonical' level .*rational"):
+        derive(robot)
+    assert derive(robot, "none").M.shape == (2, 2)
+
+
+def _finger(name, parent, child, mimic=False):
+    return joint(name, parent, child, kind="prismatic", axis="0 1 0" if not mimic else "0 -1 0",
+                 extra='<limit lower="0" upper="0.04" velocity="0.2" effort="20"/>'
+                       + ('<mimic joint="finger1" multiplier="1"/>' if mimic else ""))
+
+
+HANDED = urdf(link("base"), joint("j1", "base", "a", xyz="0 0 0.3", extra=LIMIT), link("a", "2", xyz="0 0 0.1", inertia=(0.01, 0, 0, 0.01, 0, 0.01)),
+              joint("j2", "a", "b", xyz="0 0 0.2", rpy="1.5707963267948966 0 0", extra=LIMIT),
+              link("b", "1.5", xyz="0.2 0 0", inertia=(0.01, 0, 0, 0.02, 0, 0.02)),
+              joint("wrist", "b", "hand", kind="fixed", xyz="0.4 0 0", axis="0 0 0"),
+              link("hand", "0.6", xyz="0.03 0 0", inertia=(0.001, 0, 0, 0.001, 0, 0.001)),
+              _finger("finger1", "hand", "left"), link("left", "0.1", xyz="0.05 0.01 0", inertia=(1e-5, 0, 0, 1e-5, 0, 1e-5)),
+              _finger("finger2", "hand", "right", mimic=True),
+              link("right", "0.1", xyz="0.05 -0.01 0", inertia=(1e-5, 0, 0, 1e-5, 0, 1e-5)), name="handed")
+"""An arm whose hand has two fingers, the second a mimic of the first (pybullet's Panda), and a
+fixed wrist joint with the axis 0 0 0 (pybullet's Panda has one)."""
+
+
+def test_a_mimic_finger_ends_the_default_chain_before_the_hand_and_the_warning_names_what_is_held():
+    with pytest.warns(UserWarning) as caught:
+        robot = robot_from_urdf(HANDED)
+    assert robot.dof == 2  # not 3: one finger moving and its mimic twin frozen
+    held = [str(w.message) for w in caught if "held at zero" in str(w.message)]
+    assert len(held) == 1 and "'finger1' (prismatic), 'finger2' (mimic)" in held[0]
+    assert "default tip stops before joints the model cannot represent" in held[0]
+    assert "the 0.2 kg of the 2 link(s) beyond them" in held[0] and "body 2 (joint 'j2')" in held[0]
+    assert robot.links[1].mass == sp.Rational(23, 10)  # the hand and both fingers ride on link 2
+
+
+def test_mass_beyond_an_early_tip_is_lumped_into_the_last_body_with_a_warning():
+    text = urdf(link("base"), joint("j1", "base", "a"), link("a", "1", xyz="1 0 0"),
+                joint("j2", "a", "b", xyz="1 0 0"), link("b", "1", xyz="0.5 0 0"),
+                joint("j3", "b", "c", xyz="0.5 0 0", axis="1 0 0"), link("c", "2.5"))
+    with pytest.warns(UserWarning, match=r"joint 'j3' \(revolute\) is off the chain from 'base' to 'b' and held at "
+                                         r"zero; the 2\.5 kg of the 1 link\(s\) beyond them is lumped into body 2 "
+                                         r"\(joint 'j2'\), as Pinocchio's buildReducedModel does"):
+        robot = robot_from_urdf(text, tip="b")
+    assert robot.links[1].mass == sp.Rational(7, 2)
+
+
+def test_a_fixed_joint_s_axis_of_zeros_is_never_used_by_the_file_s_poses_and_energies(rng):
+    from irb140.urdf import urdf_energies, urdf_link_poses
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # the held fingers, said above
+        robot = robot_from_urdf(HANDED)
+    poses = urdf_link_poses(HANDED, [0.3, -0.4])
+    assert all(np.isfinite(pose).all() for pose in poses.values())
+    np.testing.assert_allclose(poses["hand"], poses["b"] @ np.array([[1, 0, 0, 0.4], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]))
+    assert np.isfinite(urdf_energies(HANDED, [0.3, -0.4], [1.0, 2.0])).all()
+    _energies_match(HANDED, robot, rng)
+
+
+SLOPPY = urdf(link("base"), joint("j1", "base", "a", xyz="0 0 0.3", extra=LIMIT), link("a", "2", xyz="0 0.02 0.1", inertia=(0.02, 0, 0, 0.02, 0, 0.01)),
+              joint("j2", "a", "b", xyz="0 0.1 0.2", rpy="1.57 0 0", extra=LIMIT),
+              link("b", "1.5", xyz="0.2 0 0.01", rpy="0 0 3.14", inertia=(0.01, 0, 0, 0.03, 0, 0.03)),
+              joint("j3", "b", "c", xyz="0.4 0 0", rpy="0 0 1.5708", extra=LIMIT), link("c", "1", xyz="0.1 0.01 0", inertia=(0.005, 0, 0, 0.01, 0, 0.01)),
+              joint("j4", "c", "d", xyz="0.3 0 0", rpy="-1.57 0 0", extra=LIMIT), link("d", "0.5", xyz="0 0 0.05", inertia=(0.002, 0, 0, 0.002, 0, 0.001)),
+              name="sloppy")
+"""An arm whose author wrote pi/2 as 1.57 and 1.5708 and pi as 3.14 (files no one here wrote do)."""
+
+
+def test_snapped_angles_are_said_and_recorded_and_snap_angles_false_reads_the_file_as_written(rng):
+    with pytest.warns(UserWarning, match=r"joint 'j2' origin rpy\[0\] 1\.57 as pi/2 \(by \+7\.96e-04 rad\)"):
+        snapped = robot_from_urdf(SLOPPY)
+    record = {angle.field: (angle.written, angle.value, angle.amount) for angle in snapped.snapped_angles}
+    assert set(record) == {"joint 'j2' origin rpy[0]", "link 'b' inertial origin rpy[2]", "joint 'j3' origin rpy[2]",
+                           "joint 'j4' origin rpy[0]"}
+    assert record["link 'b' inertial origin rpy[2]"][:2] == ("3.14", "pi")
+    assert record["joint 'j3' origin rpy[2]"][2] == pytest.approx(math.pi / 2 - 1.5708, rel=1e-9)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UserWarning)  # nothing to say: every angle as written
+        literal = robot_from_urdf(SLOPPY, snap_angles=False)
+    assert literal.snapped_angles == ()
+    assert float(literal.links[1].alpha) == pytest.approx(1.57, abs=1e-15)
+    _energies_match(SLOPPY, literal, rng, snap_angles=False)  # the file's own frames, as written: the same model
+    _energies_match(SLOPPY, snapped, rng)  # and snapped: the same snapped model
+    # the two differ by what the snap moved: about 1e-3 of the torques
+    q, qd, qdd = rng.uniform(-1, 1, (3, 4))
+    difference = np.abs(rnea(snapped, q, qd, qdd) - rnea(literal, q, qd, qdd)).max()
+    assert 1e-5 < difference / np.abs(rnea(literal, q, qd, qdd)).max() < 1e-2
+
+
+TILTED_MOUNT = urdf(link("world"), joint("mount", "world", "plate", kind="fixed", xyz="0.5 0 1", rpy="0.3 -0.5 0.2"),
+                    link("plate", "3", xyz="0 0 0.02", inertia=(0.01, 0, 0, 0.01, 0, 0.02)),
+                    joint("j1", "plate", "a", xyz="0 0 0.1", extra=LIMIT), link("a", "2", xyz="0.05 0 0.1", inertia=(0.02, 0, 0, 0.02, 0, 0.01)),
+                    joint("j2", "a", "b", xyz="0 0 0.2", rpy="1.5707963267948966 0 0", extra=LIMIT),
+                    link("b", "1.5", xyz="0.2 0 0", inertia=(0.01, 0, 0, 0.03, 0, 0.03)),
+                    joint("j3", "b", "c", xyz="0.4 0 0", extra=LIMIT), link("c", "1", xyz="0.15 0 0", inertia=(0.005, 0, 0, 0.01, 0, 0.01)),
+                    name="tilted mount")
+"""An arm on a plate tilted by (0.3, -0.5, 0.2) rad in the world: its base is not the root."""
+
+
+def test_gravity_of_a_base_that_is_not_the_root_is_the_world_s_minus_z_through_the_mount(rng):
+    from irb140.urdf import urdf_link_poses
+    with pytest.warns(UserWarning, match=r"gravity is the world's 0 0 -9\.81 \(link 'world'\) turned through joints "
+                                         r"'mount' above base 'plate'"):
+        robot = robot_from_urdf(TILTED_MOUNT, base="plate")
+    plate = urdf_link_poses(TILTED_MOUNT, [0, 0, 0], base="world")["plate"]
+    expected = plate[:3, :3].T @ [0, 0, -9.81]  # the world's down in the plate's axes
+    frame0 = np.eye(3)  # joint 1's axis is the plate's z: frame 0 is the plate's frame
+    np.testing.assert_allclose(np.array(robot.gravity, dtype=float), frame0.T @ expected, rtol=0, atol=1e-14)
+    _energies_match(TILTED_MOUNT, robot, rng, base="plate")  # the file's energies take the same default
+    # the same arm with the whole tree from the world: the same G
+    whole = robot_from_urdf(TILTED_MOUNT, base="world")
+    q = rng.uniform(-2, 2, 3)
+    zero = np.zeros(3)
+    np.testing.assert_allclose(rnea(robot, q, zero, zero), rnea(whole, q, zero, zero), rtol=1e-12, atol=1e-12)
+
+
+def test_a_written_file_is_level_for_a_reader_that_takes_minus_z_as_down(rng):
+    """to_urdf's world link turns frame 0 so that the world's -z is the robot's gravity: read without
+    the package's own <irb140 gravity> element (as every other reader reads it), the planar arm
+    (gravity along -y of frame 0) and the IRB 140 have the same G; no joint is written effort 0."""
+    for robot in (planar_2link(), datasheet(), panda()):
+        text = to_urdf(robot)
+        assert 'effort="0"' not in text and '<link name="world"/>' in text
+        foreign = re.sub(r"<irb140 [^>]*/>", "", text)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # the planar arm's tilted gravity, said in a warning
+            back = robot_from_urdf(foreign, base="base", physical=False)
+        np.testing.assert_allclose(np.array(back.gravity, dtype=float), np.array(robot.gravity, dtype=float), atol=1e-14)
+        assert robot_from_urdf(text, physical=False).gravity == robot.gravity  # the exact vector, from the element
+
+
+def test_files_pinocchio_reads_are_read_blank_lines_before_the_declaration_and_undeclared_prefixes(tmp_path):
+    body = urdf(link("base"), joint("j1", "base", "a", xyz="0 0 0.3", extra=LIMIT),
+                link("a", "2", xyz="0 0 0.1", inertia=(0.01, 0, 0, 0.01, 0, 0.01)))
+    prefixed = body.replace('<link name="a">', '<link name="a" drake:acceleration="1"><drake:visual_material x="1"/>')
+    namespaced = body.replace('<robot name="arm">', '<robot name="arm" xmlns="http://www.ros.org" xmlns:xacro="http://ros.org/xacro">')
+    for text in ("\n\n" + '<?xml version="1.0"?>\n' + body, prefixed, namespaced):
+        assert robot_from_urdf(text).links[0].mass == 2
+        path = tmp_path / "arm.urdf"
+        path.write_text(text)
+        assert robot_from_urdf(path).links[0].mass == 2
+    with pytest.raises(UrdfError, match=r"joint 'j1' origin xyz\[2\]: '\$\{l\}' is an unexpanded xacro expression.*xacro"):
+        robot_from_urdf(body.replace('xyz="0 0 0.3"', 'xyz="0 0 ${l}"'))
+    with pytest.raises(UrdfError, match=r"<xacro:property> is a xacro element.*expand it"):
+        robot_from_urdf(body.replace("<robot name=\"arm\">", "<robot name=\"arm\"><xacro:property name=\"l\" value=\"1\"/>"))
+    with pytest.raises(UrdfError, match="refused .*a URDF needs no DTD or entities"):  # still
+        robot_from_urdf("\n" + PLANTED + body)
+
+
+def test_lengths_from_the_file_s_decimals_keep_them_through_a_float_rewriting():
+    """Frames at general angles (0.3 rad) are rewritten in floats; numbers that are the file's
+    decimals come back as those decimals, not as 7750000000000001/100000000000000000."""
+    text = urdf(link("base"), joint("j1", "base", "a", xyz="0 0 0.3123", rpy="0 0 0.3"),
+                link("a", "2", xyz="0.0775 0.0123 0.1", inertia=(0.0112, 0, 0, 0.0213, 0, 0.0311)),
+                joint("j2", "a", "b", xyz="0.0775 0 0.0123", rpy="0.3 0 0", axis="0 1 0"),
+                link("b", "1", xyz="0.1234 0 0.0775", inertia=(0.01, 0, 0, 0.02, 0, 0.02)),
+                joint("j3", "b", "c", xyz="0.3 0 0.0775", axis="0 1 0"), link("c", "1", xyz="0.0775 0 0"))
+    robot = robot_from_urdf(text)
+    first, second = robot.links[:2]
+    assert first.d == sp.Rational("0.3246") and second.a == sp.Rational("0.0775")  # d: 0.3123 + 0.0123
+    assert first.com == tuple(map(sp.Rational, ("0.0775", "0.0123", "0.0877")))  # 0.1 - 0.0123
+    assert [first.inertia[k][k] for k in range(3)] == list(map(sp.Rational, ("0.0112", "0.0213", "0.0311")))
+    assert second.inertia[2][2] == sp.Rational("0.02")

@@ -72,9 +72,8 @@ def test_arms_from_example_robot_data_match_pinocchio(path, tip, rng):
                                   lambda: with_payload(datasheet(), payload(6, com=[0, 0, "0.1"]))])
 def test_every_catalogue_robot_written_as_urdf_is_the_same_robot_to_pinocchio(make, rng):
     robot = make()
-    peer = peer_model(to_urdf(robot), robot.dof, text=True)
-    peer.gravity.linear = np.array([float(g) for g in robot.gravity])  # URDF has no gravity
-    data = peer.createData()
+    peer = peer_model(to_urdf(robot), robot.dof, text=True)  # Pinocchio's own gravity, -9.81 along the world's z:
+    data = peer.createData()  # the file's world link is turned so that its -z is the robot's gravity
     q, qd, qdd = rng.uniform(-2.0, 2.0, (3, robot.dof, 10))
     ours = rnea(robot, q, qd, qdd)
     theirs = np.stack([pin.rnea(peer, data, configuration(peer, q[:, k]), qd[:, k], qdd[:, k]) for k in range(10)], 1)
@@ -88,7 +87,7 @@ def test_the_ur5_s_meshes_are_found_and_drawn(tmp_path):
     parts = urdf_visual_parts(source)  # package://example-robot-data/... : the folder above the file
     _, links, _, _ = read_urdf(source)
     assert len(parts) == sum(len(link.visuals) for link in links.values()) >= 7
-    assert all(kind == "mesh" and found.endswith(".dae") for _, _, kind, (found, _), _ in parts)
+    assert all(kind == "mesh" and found.endswith(".dae") for _, _, kind, (found, _), _, _ in parts)
     assert sorted({node for node, *_ in parts}) == list(range(7))  # the base and each of the six links
     with Viewer(robot_from_urdf(source), parts=parts) as viewer:
         viewer.show(np.full(6, 0.3))
@@ -257,8 +256,9 @@ def test_every_written_file_is_one_model_to_pinocchio_and_to_the_package(make, s
     assert peer.name == ours.name == robot.name and peer.nv == ours.dof == robot.dof
     written = to_modified(robot) if robot.convention == "classic" else robot
     q = rng.uniform(-2, 2, robot.dof)
-    pin.forwardKinematics(peer, data, configuration(peer, q))
-    frames = forward_kinematics(ours, q)
+    pin.framesForwardKinematics(peer, data, configuration(peer, q))
+    mount = data.oMf[peer.getFrameId("base")].homogeneous  # frame 0 in the file's world
+    frames = [mount @ frame for frame in forward_kinematics(ours, q)]
     for k, (link, back) in enumerate(zip(written.links, ours.links), start=1):
         inertia = peer.inertias[k]
         assert inertia.mass == float(link.mass) == float(back.mass)
@@ -278,8 +278,7 @@ def test_every_written_file_is_one_model_to_pinocchio_and_to_the_package(make, s
     if robot.joint_limits is not None:
         np.testing.assert_array_equal(np.c_[peer.lowerPositionLimit, peer.upperPositionLimit], robot.joint_limits)
         assert ours.joint_limits == robot.joint_limits
-    peer.gravity.linear = np.array([float(g) for g in robot.gravity])  # URDF has no gravity
-    for _ in range(5):
+    for _ in range(5):  # Pinocchio's gravity, the world's -z, is the robot's: the world link is turned so
         q, qd, qdd = rng.uniform(-2, 2, (3, robot.dof))
         config = configuration(peer, q)
         mass = pin.crba(peer, data, config)
@@ -297,7 +296,8 @@ def test_every_written_file_is_one_model_to_pinocchio_and_to_the_package(make, s
         assert peer.frames[shape.parentFrame].name == name
         kind, size = _geometry_size(shape.geometry)
         assert kind == visual.kind and np.allclose(size, visual.size, rtol=1e-12, atol=0)
-        assert np.abs(shape.placement.homogeneous - _placement(visual.origin)).max() < 1e-12
+        link_in_joint = peer.frames[shape.parentFrame].placement.homogeneous  # the base: turned by world_to_base
+        assert np.abs(shape.placement.homogeneous - link_in_joint @ _placement(visual.origin)).max() < 1e-12
 
 
 @pytest.mark.parametrize("text", ["0.5", "1.", ".5", "+5e-1", "5E-1", " 0.5", "pi", "1/2", "\u0660.\u0665", "0.5\u00a0",
@@ -314,3 +314,61 @@ def test_the_package_reads_a_number_exactly_where_urdfdom_does(text):
         assert not read_by_urdfdom and "link 'link1' inertial mass: cannot read" in str(error)
     else:
         assert read_by_urdfdom and mass == pin.buildModelFromXML(file).inertias[1].mass
+
+
+def _worst_against_pinocchio(robot, peer, rng, states=10):
+    """The largest relative difference of M, G, C qd and tau from Pinocchio's over random states."""
+    numeric = derive(robot).numeric()
+    data = peer.createData()
+    worst = dict.fromkeys(("M", "G", "Cqd", "tau"), 0.0)
+    for _ in range(states):
+        q, qd, qdd = rng.uniform(-2, 2, (3, robot.dof))
+        config = configuration(peer, q)
+        mass = pin.crba(peer, data, config)
+        gravity = pin.computeGeneralizedGravity(peer, data, config).copy()
+        theirs = {"M": np.triu(mass) + np.triu(mass, 1).T, "G": gravity,
+                  "Cqd": pin.nonLinearEffects(peer, data, config, qd) - gravity, "tau": pin.rnea(peer, data, config, qd, qdd)}
+        ours = {"M": numeric.M(q), "G": numeric.G(q), "Cqd": numeric.Cqd(q, qd), "tau": numeric.tau(q, qd, qdd)}
+        for key in worst:
+            worst[key] = max(worst[key], np.abs(ours[key] - theirs[key]).max() / np.abs(theirs[key]).max())
+    return worst
+
+
+def test_a_sloppy_file_read_with_snap_angles_false_is_pinocchio_s_model_to_1e_12(rng):
+    """Angles written 1.57, 3.14 and 1.5708: snapped (the default, said in a warning) they move tau
+    and C qd by about 1e-3; read as written they are the file Pinocchio reads."""
+    from test_urdf import SLOPPY
+    peer = peer_model(SLOPPY, 4, text=True)
+    worst = _worst_against_pinocchio(robot_from_urdf(SLOPPY, snap_angles=False), peer, rng)
+    assert max(worst.values()) < 1e-12, worst
+    with pytest.warns(UserWarning, match=r"snap_angles=False\) takes them as written"):
+        snapped = robot_from_urdf(SLOPPY)
+    assert 1e-5 < max(_worst_against_pinocchio(snapped, peer, rng).values()) < 1e-1
+
+
+def test_a_tilted_mount_s_gravity_is_pinocchio_s_of_the_whole_tree(rng):
+    """An arm on a plate tilted in the world, its base the plate: G against Pinocchio's model of
+    the whole file (the world its root, the mount merged), with gravity -9.81 along the world's z."""
+    from test_urdf import TILTED_MOUNT
+    with pytest.warns(UserWarning, match="gravity is the world's 0 0 -9.81"):
+        robot = robot_from_urdf(TILTED_MOUNT, base="plate")
+    peer = pin.buildModelFromXML(TILTED_MOUNT)
+    assert peer.nq == robot.dof == 3
+    assert max(_worst_against_pinocchio(robot, peer, rng).values()) < 1e-12
+    level = robot_from_urdf(TILTED_MOUNT, base="plate", gravity=[0, 0, "-9.81"])  # -z of the plate: today's default
+    assert _worst_against_pinocchio(level, peer, rng)["G"] > 0.1
+
+
+def test_a_mimic_finger_is_held_as_pinocchio_s_reduced_model_holds_it(rng):
+    from test_urdf import HANDED
+    with pytest.warns(UserWarning, match="'finger1' \\(prismatic\\), 'finger2' \\(mimic\\) are off the chain"):
+        robot = robot_from_urdf(HANDED)
+    assert max(_worst_against_pinocchio(robot, peer_model(HANDED, 2, text=True), rng).values()) < 1e-12
+
+
+def test_files_with_blank_lines_before_the_declaration_or_undeclared_prefixes_are_read_as_pinocchio_reads_them(rng):
+    from test_urdf import TILTED
+    for text in ("\n\n" + '<?xml version="1.0"?>\n' + TILTED,
+                 TILTED.replace('<link name="b">', '<link name="b" drake:acceleration="1"><drake:visual x="1"/>')):
+        peer = pin.buildModelFromXML(text)
+        assert max(_worst_against_pinocchio(robot_from_urdf(text), peer, rng, states=3).values()) < 1e-10

@@ -308,3 +308,59 @@ def test_a_ghost_follows_its_own_motion_beside_the_arm(viewer):
     np.testing.assert_allclose(first, expected, atol=1e-9)
     with pytest.raises(ValueError, match="ghost.q: shape"):
         viewer.animate(actual, ghost=replaced(actual, q=actual.q[:, :5]))
+
+
+TWO_OBJECTS = """# Blender 3.6
+mtllib hand.mtl
+o palm
+v 0 0 0
+v 1 0 0
+v 1 1 0
+v 0 1 0
+usemtl dark
+f 1 2 3 4
+o finger
+v 0 0 1
+v 1 0 1
+vt 0.5 0.5
+vn 0 0 1
+usemtl light
+f 5/1/1 6/1/1 -5/1/1
+"""
+"""A Blender OBJ of two objects with different attributes (the second has texture coordinates and
+normals), which meshcat's own loader cannot merge and so draws nothing of."""
+
+
+def test_an_obj_of_several_objects_is_drawn_whole_and_a_mesh_that_cannot_be_drawn_is_said(tmp_path):
+    import meshcat.geometry as g
+    from irb140.viz import mesh_geometry, UndrawnVisualWarning
+    (tmp_path / "hand.obj").write_text(TWO_OBJECTS)
+    geometry = mesh_geometry(tmp_path / "hand.obj")
+    assert isinstance(geometry, g.TriangularMeshGeometry)  # not meshcat's ObjMeshGeometry, which the browser merges
+    assert geometry.faces.tolist() == [[0, 1, 2], [0, 2, 3], [4, 5, 1]] and geometry.vertices.shape == (6, 3)
+    (tmp_path / "empty.obj").write_text("o nothing\nv 0 0 0\n")
+    (tmp_path / "broken.obj").write_text("v 0 0 0\nf 1 2 3\n")
+    (tmp_path / "scan.ply").write_text("ply\n")
+    for name, reason in (("empty.obj", "it has no faces"), ("broken.obj", "line 2: a face corner is not one of the 1"),
+                         ("scan.ply", "draws .stl, .dae and .obj meshes, not .ply")):
+        with pytest.warns(UndrawnVisualWarning, match=f"visual 'hand': mesh .*{name} is not drawn: .*{reason}"):
+            assert mesh_geometry(tmp_path / name, "hand") is None
+
+
+def test_a_urdf_s_material_colours_are_drawn_and_written_back():
+    from irb140.urdf import robot_from_urdf, to_urdf, urdf_visual_parts
+    from irb140.viz import part_material
+    text = """<robot name="coloured"><material name="signal"><color rgba="1 0.5 0 1"/></material>
+      <link name="base"><visual><geometry><box size="0.1 0.1 0.1"/></geometry><material name="signal"/></visual></link>
+      <joint name="j1" type="continuous"><parent link="base"/><child link="arm"/><axis xyz="0 0 1"/></joint>
+      <link name="arm"><inertial><mass value="1"/><origin xyz="0.2 0 0"/>
+          <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial>
+        <visual><geometry><sphere radius="0.05"/></geometry><material name="glass"><color rgba="0 0 1 0.25"/></material></visual>
+        <visual><geometry><sphere radius="0.02"/></geometry></visual></link></robot>"""
+    parts = urdf_visual_parts(text)
+    assert [part[5] for part in parts] == [(1.0, 0.5, 0.0, 1.0), (0.0, 0.0, 1.0, 0.25), None]
+    materials = [part_material(part[2], part[5]) for part in parts]
+    assert [hex(m.color) for m in materials] == ["0xff8000", "0xff", "0xe8731a"]  # the last: a link's own colour
+    assert materials[1].opacity == 0.25 and materials[1].transparent
+    back = urdf_visual_parts(to_urdf(robot_from_urdf(text), parts=parts))
+    assert [part[5] for part in back] == [part[5] for part in parts]
