@@ -130,6 +130,11 @@ def inverse_dynamics(numeric, trajectory: Trajectory) -> InverseDynamics:
     (6, 125)
     """
     from scipy.integrate import cumulative_trapezoid  # SciPy's integrators cost 0.4 s to import: only when used
+    if not all(hasattr(trajectory, name) for name in ("t", "q", "qd", "qdd")):
+        raise TypeError(f"trajectory: expected a Trajectory (t, q, qd, qdd sampled: irb140.trajectory.demo_trajectory() "
+                        f"or Trajectory.sample), got {type(trajectory).__name__}")
+    if not (hasattr(numeric, "dof") and callable(getattr(numeric, "tau", None))):
+        raise TypeError(f"numeric: expected a model's numeric functions (model.numeric()), got {type(numeric).__name__}")
     t = np.asarray(trajectory.t, dtype=float)
     if t.ndim != 1 or t.size < 2 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
         raise ValueError("t: sample times must be finite and strictly increasing (a positive dt)")

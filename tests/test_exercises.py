@@ -718,9 +718,16 @@ def test_the_model_functions_handed_to_a_law_lead_to_no_model_object():
             qs.append(q)
             qds.append(qd)
         return np.array(qs).T, np.array(qds).T
+    def rnea_through_referrers(q, qd, q_d, qd_d, qdd_d, kp, kd, M, Cqd, G):  # the model's dict of functions holds tau
+        import gc
+        for holder in gc.get_referrers(M):
+            if isinstance(holder, dict) and callable(holder.get("tau")):
+                return holder["tau"](q, qd, qdd_d + kd * (qd_d - qd) + kp * (q_d - q))
+        raise LookupError("no tau reachable from M")
     for rng in (None, np.random.default_rng(5)):
         assert_feedback(exercises.check_computed_torque(rnea_of_the_model, rng=rng), "not yet right", "__self__")
         assert_feedback(exercises.check_simulate_loop(compiled_loop, rng=rng), "not yet right", "__self__")
+        assert_feedback(exercises.check_computed_torque(rnea_through_referrers, rng=rng), "not yet right", "no tau reachable")
 
 
 def test_the_hidden_control_checks_hand_in_another_arm():

@@ -99,3 +99,25 @@ def test_front_door_names_have_numpy_style_docstrings(name):
 def test_every_public_function_and_class_has_a_numpy_style_docstring(qualified):
     module, name = qualified.rsplit(".", 1)
     _check_numpy_style(qualified, getattr(importlib.import_module(module), name))
+
+
+def test_a_name_where_a_robot_is_expected_is_a_type_error_that_says_what_to_give():
+    import numpy as np
+    for call in (lambda: irb140.derive("irb140"), lambda: irb140.Viewer("irb140"),
+                 lambda: irb140.joint_path(np.zeros((2, 6)), [1.0], robot="irb140")):
+        with pytest.raises(TypeError, match=r"robot: expected a Robot.*irb140\.datasheet\(\).*got str 'irb140'"):
+            call()
+
+
+def test_inverse_dynamics_of_an_array_where_a_trajectory_is_expected_says_what_to_give():
+    """It once ended in an AttributeError from inside (issue 32 §2, item 11)."""
+    import numpy as np
+    from irb140.arms import planar_2link
+    from irb140.derivation import derive
+    from irb140.simulate import inverse_dynamics
+    from irb140.trajectory import demo_trajectory
+    numeric = derive(planar_2link()).numeric()
+    with pytest.raises(TypeError, match=r"trajectory: expected a Trajectory.*got ndarray"):
+        inverse_dynamics(numeric, np.zeros(6))
+    with pytest.raises(TypeError, match=r"numeric: expected a model's numeric functions.*got str"):
+        inverse_dynamics("irb140", demo_trajectory(rate=20.0))

@@ -250,9 +250,10 @@ def set_limits(limits):
 def model_functions(numeric):
     """A derived model's G, M, C qd and forward dynamics as plain functions, to hand to a student's
     law (:mod:`irb140.exercises.lesson11` in class, :func:`prepare` in grading: the same code on both
-    sides): the generated NumPy functions themselves, whose globals hold only NumPy, and a forward
-    dynamics that closes over them alone. No bound method, so nothing handed in leads back to the
-    model's object and its other functions (the RNEA's ``tau``, the compiled RK4 step).
+    sides): fresh copies of the generated NumPy functions, whose globals hold only NumPy, and a
+    forward dynamics that closes over them alone. No bound method and no object the model keeps, so
+    nothing handed in leads back to the model and its other functions (the RNEA's ``tau``, the
+    compiled RK4 step), through attributes or through ``gc.get_referrers``.
 
     Parameters
     ----------
@@ -267,7 +268,10 @@ def model_functions(numeric):
     import numpy
     if numeric.backend != "numpy":
         raise ValueError(f"model_functions: the NumPy backend's generated functions, got backend {numeric.backend!r}")
-    G, M, Cqd = (numeric.functions[name] for name in ("G", "M", "Cqd"))
+    from irb140.codegen import compile_source
+    # fresh copies of the generated functions: the model's own sit in the dict that also holds its tau
+    # (gc.get_referrers found the RNEA through them)
+    G, M, Cqd = (compile_source(numeric.sources[name], name) for name in ("G", "M", "Cqd"))
 
     def accel(q, qd, tau):
         """qdd = M(q)^-1 (tau - C(q, qd) qd - G(q)), the model's forward dynamics of one state."""
