@@ -84,6 +84,25 @@ class IncompleteDerivation(RuntimeError):
 
 # --- clusters ---------------------------------------------------------------------------------------
 
+def _mpi_rank_environment(ip: str = LOOPBACK) -> dict[str, str]:
+    """What the MPI ranks' environment adds for MPICH's UCX device.
+
+    ``UCX_MEM_EVENTS=n``: at ``MPI_Init`` UCX otherwise rewrites the machine code of ``mmap``,
+    ``brk`` and ``madvise`` in place (its "bistro" hooks, for a registration cache that shared
+    memory and TCP on one machine do not use), while the engine's ZeroMQ threads are already
+    calling them; a thread caught on half-written instructions crashes the rank now and then
+    (a rank "signaled with Segmentation fault" while starting; openucx/ucx knows the race).
+    A value the user set is kept. ``UCX_NET_DEVICES=lo`` keeps the ranks' sockets on 127.0.0.1.
+
+    >>> _mpi_rank_environment()["UCX_MEM_EVENTS"] in ("n", os.environ.get("UCX_MEM_EVENTS"))
+    True
+    """
+    environment = {"UCX_MEM_EVENTS": os.environ.get("UCX_MEM_EVENTS", "n")}
+    if ip == LOOPBACK:
+        environment["UCX_NET_DEVICES"] = "lo"
+    return environment
+
+
 def mpiexec_path(launcher: str = "gforker") -> Path:
     """The ``mpiexec`` next to the running interpreter (the MPICH wheel puts it there), not PATH's.
 
@@ -236,7 +255,7 @@ def cluster(engines: int = 2, mpi: bool = False, ip: str = LOOPBACK, timeout: fl
     config.LocalEngineSetLauncher.environment = dict(mark)
     if mpi:
         config.MPILauncher.mpi_cmd = [str(_check_mpi(launcher))]
-        config.MPIEngineSetLauncher.environment = {**({"UCX_NET_DEVICES": "lo"} if ip == LOOPBACK else {}), **mark}
+        config.MPIEngineSetLauncher.environment = {**_mpi_rank_environment(ip), **mark}
     if engine_prefix:
         config.LocalEngineLauncher.engine_cmd = [*engine_prefix, sys.executable, "-m", "ipyparallel.engine"]
     guard = start_watchdog(profile_dir)

@@ -72,6 +72,20 @@ def test_trigsimp_level_in_parallel_has_the_same_canonical_form(local_engines, m
         assert [to_expr(x) for x in Cqd] == list(expected.Cqd) and [to_expr(x) for x in G] == list(expected.G)
 
 
+MMAP_CODE = """import ctypes
+mmap_code = ctypes.string_at(ctypes.cast(ctypes.CDLL(None).mmap, ctypes.c_void_p).value, 16).hex()"""  # libc's mmap
+
+
+def test_mpi_ranks_keep_libc_s_own_mmap_code(mpi_engines):
+    # MPICH's UCX rewrites mmap in place at MPI_Init unless UCX_MEM_EVENTS=n, racing the engine's
+    # ZeroMQ threads (a rank crashed with SIGSEGV while starting, once in a CI run)
+    plain = subprocess.run([sys.executable, "-c", MMAP_CODE + "\nprint(mmap_code)"],
+                           capture_output=True, text=True, check=True).stdout.strip()
+    mpi_engines[:].execute(MMAP_CODE, block=True)
+    ranks = mpi_engines[:].pull("mmap_code", block=True)
+    assert ranks == [plain] * 3, f"libc's mmap starts {plain}; on the ranks {ranks} (a jump: UCX's hooks)"
+
+
 def test_mpi_master_sends_each_worker_its_share(mpi_engines):
     tasks = task_list(6, "columns")
     results, log = parallel.run_mpi(paper(), tasks, "canonical", mpi_engines, progress=False)
