@@ -107,6 +107,8 @@ MAX_FILE_BYTES = 256 * 2**20
 
 
 def _integer(value, what: str = "integer") -> int:
+    if type(value) is int and value.bit_length() <= 3300:  # what json gives: below 10^994, no text to check
+        return value
     if isinstance(value, bool) or not isinstance(value, (str, int)):
         raise ModelFileError(f"malformed {what} {value!r}")
     text = str(value)
@@ -245,14 +247,22 @@ def terms_from_json(value, generators: int) -> list[tuple[tuple[int, ...], int, 
     for term in value:
         if not (isinstance(term, list) and len(term) == 3 and isinstance(term[0], list) and len(term[0]) == generators):
             raise ModelFileError(f"malformed canonical term {str(term)[:80]}")
-        exponents = tuple(_integer(e, "exponent") for e in term[0])
+        exponents = tuple(term[0])
+        if all(type(e) is int and 0 <= e <= MAX_EXPONENT for e in exponents):  # each one a plain int in range
+            terms.append((exponents, _integer(term[1], "numerator"), _positive(term[2])))
+            continue
+        exponents = tuple(_integer(e, "exponent") for e in exponents)
         if any(not 0 <= e <= MAX_EXPONENT for e in exponents):
             raise ModelFileError(f"canonical term exponents {exponents} outside 0..{MAX_EXPONENT}")
-        numerator, denominator = _integer(term[1], "numerator"), _integer(term[2], "denominator")
-        if denominator <= 0:
-            raise ModelFileError(f"canonical term with denominator {denominator}")
-        terms.append((exponents, numerator, denominator))
+        terms.append((exponents, _integer(term[1], "numerator"), _positive(term[2])))
     return terms
+
+
+def _positive(value) -> int:
+    denominator = _integer(value, "denominator")
+    if denominator <= 0:
+        raise ModelFileError(f"canonical term with denominator {denominator}")
+    return denominator
 
 
 def _robot_to_json(robot: Robot) -> dict:

@@ -417,7 +417,7 @@ static inline int finite_bits(double x) {
 """
 
 
-def c_source(name: str, program: Program | TermProgram, n: int, shape: tuple[int, ...], add: bool = False) -> str:
+def c_source(name: str, program: Program | TermProgram, n: int, shape: tuple[int, ...], vector: bool = True) -> str:
     """C source of ``long name(const double *q, ..., double *out, long count)`` for a program.
 
     Arrays are (joint, sample) in C order: element (j, k) of a batch of ``count`` samples is at
@@ -439,8 +439,8 @@ def c_source(name: str, program: Program | TermProgram, n: int, shape: tuple[int
         The number of joints.
     shape : tuple of int
         The shape of one sample's output ((n, n) for M, (n,) for a vector).
-    add : bool
-        Add to ``out`` instead of writing it (a part of an entry too large for one function).
+    vector : bool
+        Vectorise the arithmetic loop (False: only the trigonometry; see :data:`VECTOR_OPERATIONS`).
 
     Returns
     -------
@@ -473,8 +473,8 @@ def c_source(name: str, program: Program | TermProgram, n: int, shape: tuple[int
     for i, symbol, function in trig:
         lines += ["        #pragma omp simd", "        for (long b = 0; b < size; ++b)",
                   f"            {symbol}_[b] = {function}(q[{i} * count + start + b]);"]
-    lines += ["        #pragma omp simd", "        for (long b = 0; b < size; ++b) {",
-              "            const long k = start + b;"]
+    lines += ["        #pragma omp simd"] if vector else []
+    lines += ["        for (long b = 0; b < size; ++b) {", "            const long k = start + b;"]
     used_names = {str(symbol) for symbol in used}  # by name: the model's symbols are real=True ones
     for argument in program.inputs:
         for i in range(n):
@@ -487,7 +487,7 @@ def c_source(name: str, program: Program | TermProgram, n: int, shape: tuple[int
     for symbol, expr in program.definitions:
         lines.append(f"            const double {symbol} = {printed(expr)};")
     for index, expr in enumerate(program.outputs):
-        lines.append(f"            out[{index} * count + k] {'+=' if add else '='} {printed(expr)};")
+        lines.append(f"            out[{index} * count + k] = {printed(expr)};")
     lines += ["        }", "    }", "    return bad;", "}", ""]
     pointers = ", ".join(f"in + {k * n}" for k in range(len(program.inputs)))
     lines += [f"long {name}_single(const double *restrict in, double *restrict out) {{",
@@ -781,56 +781,129 @@ def model_programs(model) -> dict:
     return programs
 
 
-PART_OPERATIONS = 3_000  # per C function at most, where outputs allow: gcc's register allocation grows faster than
-# a function's length (a 7-joint Panda's C qd of 17,279 operations in one function: 25 s of one core at -O2; split by
-# entries, 7 s for its largest and 2-4 s for each other, which the cores share)
+PART_OPERATIONS = 3_000  # per C function at most: gcc's register allocation grows faster than a function's length
+# (an 8-joint Panda's C qd of 47,829 operations in one function: 65 s of one core; in parts of 3,000, about 1 s each)
+VECTOR_OPERATIONS = 10_000  # a function's arithmetic is vectorised (SIMD over samples) up to this many operations:
+# beyond, gcc's vectoriser on thousands of lines costs compile time for little (that C qd: the whole 8-joint
+# library in 12.5 s instead of 8.6 s, for 0.32 instead of 0.28 M samples/s); the trigonometry stays vectorised
+KEEP_BYTES = 256 * 1024  # the block's values passed between parts, on the stack of each thread
+_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+_OPERATOR = re.compile(r"(?<![eE])[-+*]")  # not an exponent's sign
 
 
-def _output_parts(model, name: str) -> list[tuple[int, TermProgram, bool]]:
-    """(first output, program, whether it adds to what an earlier part wrote) for the parts of
-    ``name``, each its own function and translation unit: consecutive outputs that together stay
-    under :data:`PART_OPERATIONS`, and an output over twice that split by its monomials in the
-    rates (qd_j qd_k for C qd) into sums that stay under it, added up in turn."""
-    trig = model.robot.ring()
-    polynomials, inputs, _ = _canonical_entries(model)[name]
-    sizes = [polynomial_program(trig, [p], inputs=inputs).operation_count for p in polynomials]
-    parts, start = [], 0
-    for k in range(1, len(polynomials) + 1):
-        if k < len(polynomials) and sum(sizes[start:k + 1]) <= PART_OPERATIONS:
-            continue
-        if k - start == 1 and sizes[start] > 2 * PART_OPERATIONS:  # pieces cost operations: only for the largest
-            pieces = _rate_pieces(trig, polynomials[start], inputs)
-            parts += [(start, piece, j > 0) for j, piece in enumerate(pieces)]
-        else:
-            parts.append((start, polynomial_program(trig, polynomials[start:k], inputs=inputs), False))
-        start = k
-    return parts
-
-
-def _rate_pieces(trig: TrigRing, polynomial, inputs) -> list[TermProgram]:
-    """One entry as programs of partial sums, its terms grouped by their monomial in the rates
-    (and prismatic positions), each sum under :data:`PART_OPERATIONS` where a group allows."""
-    groups: dict = {}
-    for exponents, coefficient in trig.terms(polynomial):
-        groups.setdefault(exponents[2 * trig.n:], []).append((exponents, coefficient.numerator, coefficient.denominator))
-    pieces, current, size = [], [], 0
-    for terms in groups.values():
-        cost = polynomial_program(trig, [trig.from_terms(terms)], inputs=inputs).operation_count
-        if current and size + cost > PART_OPERATIONS:
-            pieces.append(current)
-            current, size = [], 0
-        current += terms
+def _cut(program: TermProgram) -> list[tuple[int, int]]:
+    """Consecutive ranges of the definitions, each under :data:`PART_OPERATIONS` operations."""
+    ranges, begin, size = [], 0, 0
+    for k, (_, text) in enumerate(program.definitions):
+        cost = max(1, len(_OPERATOR.findall(text)))
+        if size and size + cost > PART_OPERATIONS:
+            ranges.append((begin, k))
+            begin, size = k, 0
         size += cost
-    pieces.append(current)
-    return [polynomial_program(trig, [trig.from_terms(terms)], inputs=inputs) for terms in pieces]
+    ranges.append((begin, len(program.definitions)))
+    return ranges
+
+
+def c_parts(name: str, program: TermProgram, n: int, shape: tuple[int, ...], vector: bool = True) -> tuple[str, list[str]]:
+    """A program too long for one C function (:data:`PART_OPERATIONS`) as consecutive parts of its
+    own straight-line code, each a function in its own translation unit (compiled side by side),
+    and the function ``name`` that calls them in turn on each block of samples. A value one part
+    defines and a later one reads passes through a per-block array on the stack, so the parts
+    together do exactly the program's operations: nothing is recomputed, no sharing is lost.
+
+    Parameters
+    ----------
+    name, program, n, shape, vector
+        As for :func:`c_source`.
+
+    Returns
+    -------
+    (str, list of str)
+        The calling function (with ``name_single``) and the parts' units.
+
+    Examples
+    --------
+    >>> q = sp.symbols("q1 q2")
+    >>> main, parts = c_parts("f", expression_program([sp.cos(q[0])], q), 2, (1,))
+    Traceback (most recent call last):
+    ...
+    TypeError: c_parts takes a TermProgram (canonical terms or the RNEA's tape)
+    """
+    if not isinstance(program, TermProgram):
+        raise TypeError("c_parts takes a TermProgram (canonical terms or the RNEA's tape)")
+    ranges = _cut(program)
+    defined_in = {symbol: part for part, (begin, end) in enumerate(ranges)
+                  for symbol, _ in program.definitions[begin:end]}
+    reads = [set() for _ in ranges]  # the names each part reads
+    for part, (begin, end) in enumerate(ranges):
+        for _, text in program.definitions[begin:end]:
+            reads[part].update(_NAME.findall(text))
+    for text in program.outputs:  # the outputs are written by the last part
+        reads[-1].update(_NAME.findall(text))
+    kept = sorted({symbol for part, names in enumerate(reads) for symbol in names
+                   if defined_in.get(symbol, part) < part}, key=lambda symbol: (defined_in[symbol], symbol))
+    slot = {symbol: k for k, symbol in enumerate(kept)}
+    block = C_BLOCK
+    while block > 1 and len(kept) * block * 8 > KEEP_BYTES:
+        block //= 2
+    trig = [(i, symbol, function) for i, (c, s) in enumerate(program.trig)
+            for symbol, function in ((c, "cos"), (s, "sin")) if symbol in program.used]
+    trig_slot = {symbol: k for k, (_, symbol, _) in enumerate(trig)}
+    arguments = ", ".join(f"const double *restrict {a}" for a in program.inputs)
+    signature = f"({arguments}, const double *restrict trig, double *restrict keep, double *restrict out, long start, long size, long count)"
+    inputs = {f"{argument}{i + 1}": (argument, i) for argument in program.inputs for i in range(n)}
+    units = []
+    for part, (begin, end) in enumerate(ranges):
+        lines = [f"void {name}__part{part}{signature} {{"] + (["    #pragma omp simd"] if vector else []) + [
+                 "    for (long b = 0; b < size; ++b) {", "        const long k = start + b;"]
+        for symbol in sorted(reads[part] & inputs.keys()):
+            argument, i = inputs[symbol]
+            lines.append(f"        const double {symbol} = {argument}[{i} * count + k];")
+        lines += [f"        const double {symbol} = trig[{trig_slot[symbol]} * {block} + b];"
+                  for symbol in sorted(reads[part] & trig_slot.keys())]
+        # an earlier part's value is read where it is used and a value for a later part stored where it is
+        # defined: a thousand locals loaded at the top would all be live at once (register allocation)
+        earlier = {symbol: f"keep[{slot[symbol]} * {block} + b]" for symbol in reads[part]
+                   if symbol in slot and defined_in[symbol] < part}
+        def read(text: str) -> str:
+            return _NAME.sub(lambda match: earlier.get(match.group(0), match.group(0)), text)
+        for symbol, text in program.definitions[begin:end]:
+            lines.append(f"        const double {symbol} = {read(text)};")
+            if symbol in slot:
+                lines.append(f"        keep[{slot[symbol]} * {block} + b] = {symbol};")
+        if part == len(ranges) - 1:
+            lines += [f"        out[{index} * count + k] = {read(text)};" for index, text in enumerate(program.outputs)]
+        lines += ["    }", "}", ""]
+        units.append(C_HEADER + "\n".join(lines))
+    finite = " && ".join(f"finite_bits({argument}[{i} * count + k])" for argument in program.inputs for i in range(n))
+    passed = ", ".join(program.inputs)
+    main = [f"void {name}__part{part}{signature};" for part in range(len(ranges))] + [
+        f"long {name}({arguments}, double *restrict out, long count) {{",
+        "    long bad = 0;",
+        "    #pragma omp parallel for schedule(static) reduction(+:bad) if(count > 4096)",
+        f"    for (long start = 0; start < count; start += {block}) {{",
+        f"        const long size = count - start < {block} ? count - start : {block};",
+        f"        double trig[{max(1, len(trig)) * block}];",
+        f"        double keep[{max(1, len(kept)) * block}];",
+        "        for (long b = 0; b < size; ++b) {", "            const long k = start + b;",
+        f"            bad += !({finite});", "        }"]
+    for k, (i, symbol, function) in enumerate(trig):
+        main += ["        #pragma omp simd", "        for (long b = 0; b < size; ++b)",
+                 f"            trig[{k} * {block} + b] = {function}(q[{i} * count + start + b]);"]
+    main += [f"        {name}__part{part}({passed}, trig, keep, out, start, size, count);" for part in range(len(ranges))]
+    pointers = ", ".join(f"in + {k * n}" for k in range(len(program.inputs)))
+    main += ["    }", "    return bad;", "}", "",
+             f"long {name}_single(const double *restrict in, double *restrict out) {{",
+             f"    return {name}({pointers}, out, 1);", "}", ""]
+    return "\n".join(main), units
 
 
 def c_units(model) -> tuple[list[str], dict]:
     """The C translation units of a model's compiled backend, and the operations per function.
 
-    M, G and C qd each become one function, or, beyond :data:`PART_OPERATIONS`, a function per
-    group of outputs in its own unit (compiled in parallel by :func:`irb140.native.compile_library`)
-    called in turn by the function of the name; then tau (the RNEA), forward dynamics and RK4.
+    M, G, C qd and tau (the RNEA) each become one function or, beyond :data:`PART_OPERATIONS`,
+    consecutive parts of their code in units of their own (:func:`c_parts`, compiled in parallel
+    by :func:`irb140.native.compile_library`); then forward dynamics and RK4.
 
     Parameters
     ----------
@@ -851,30 +924,16 @@ def c_units(model) -> tuple[list[str], dict]:
     (1, ['Cqd', 'G', 'M', 'tau'])
     """
     n = model.dof
-    programs = model_programs(model)
     main, units, counts = [C_HEADER], [], {}
-    for name, (program, shape) in programs.items():
-        # the model's own entries split by outputs; tau is one recursion, whose outputs share it all
-        if not (name != "tau" and isinstance(program, TermProgram) and program.operation_count > PART_OPERATIONS
-                and int(np.prod(shape)) > 1):
-            main.append(c_source(name, program, n, shape))
-            counts[name] = program.operation_count
-            continue
-        parts = _output_parts(model, name)
-        counts[name] = sum(part.operation_count for _, part, _ in parts)
-        arguments = ", ".join(f"const double *restrict {a}" for a in program.inputs)
-        calls = []
-        for k, (first, part, adds) in enumerate(parts):
-            units.append(C_HEADER + c_source(f"{name}__part{k}", part, n, (len(part.outputs),), add=adds))
-            main.append(f"long {name}__part{k}({arguments}, double *restrict out, long count);")
-            calls.append(f"{name}__part{k}({', '.join(program.inputs)}, out + {first} * count, count)")
-        pointers = ", ".join(f"in + {k * n}" for k in range(len(program.inputs)))
-        main += [f"long {name}({arguments}, double *restrict out, long count) {{",
-                 f"    long bad = {calls[0]};  /* every part checks the same inputs */",
-                 "    if (bad) return bad;"] + [f"    {call};" for call in calls[1:]] + [
-                 "    return 0;", "}", "",
-                 f"long {name}_single(const double *restrict in, double *restrict out) {{",
-                 f"    return {name}({pointers}, out, 1);", "}", ""]
+    for name, (program, shape) in model_programs(model).items():
+        counts[name] = program.operation_count
+        vector = program.operation_count <= VECTOR_OPERATIONS
+        if isinstance(program, TermProgram) and program.operation_count > PART_OPERATIONS:
+            caller, parts = c_parts(name, program, n, shape, vector)
+            main.append(caller)
+            units += parts
+        else:
+            main.append(c_source(name, program, n, shape, vector=vector))
     main += [accel_source(n), _counts_source(counts)]
     return ["\n".join(main)] + units, counts
 
@@ -989,7 +1048,7 @@ def numeric_dynamics(model, backend: str = "numpy") -> NumericDynamics:
     return NumericDynamics(n, functions, sources, counts, "numpy", model)
 
 __all__ = [
-    "accel_source", "ARGUMENTS", "BACKENDS", "C_BLOCK", "C_HEADER", "c_source", "c_units", "check_symbols", "CHUNK", "compile_source",
+    "accel_source", "ARGUMENTS", "BACKENDS", "C_BLOCK", "C_HEADER", "c_parts", "c_source", "c_units", "check_symbols", "CHUNK", "compile_source",
     "expression_program", "numeric_dynamics", "NumericDynamics", "numpy_source", "polynomial_program", "Program",
     "rnea_program",
     "SUM_CHUNK",

@@ -23,6 +23,7 @@ import sys
 import sysconfig
 import tempfile
 import threading
+import time
 import warnings
 from pathlib import Path
 from typing import Any, Callable, Sequence
@@ -34,7 +35,10 @@ from .files import cache_dir, private_file_problem, private_folder_problem, proc
 # -ffast-math lets the compiler reorder sums (results move at the 1e-16 level) and call glibc's
 # vector sin/cos; inputs are checked with finite_bits, since it also assumes no NaN or infinity.
 # -march=native: the library is built for this processor (its flags are part of the cache key).
-C_FLAGS = ("-O3", "-march=native", "-ffast-math", "-fPIC", "-shared", "-Werror=implicit-function-declaration")
+# -O1: measured against -O2 and -O3 on the IRB 140 and an 8-joint Panda, the same speed at run time within
+# the noise of the machine (the SIMD loops are vectorised at any level: OpenMP's simd asks for it), in about
+# two thirds of the compile time of -O2 and a third of -O3's for large models (issue 32).
+C_FLAGS = ("-O1", "-march=native", "-ffast-math", "-fPIC", "-shared", "-Werror=implicit-function-declaration")
 
 
 def _processor() -> str:
@@ -107,15 +111,46 @@ def _identity_source(identity: str) -> str:
             "const char *irb140_identity(void) { return irb140_identity_text; }\n")
 
 
+def _whole_elf(data: bytes) -> bool:
+    """Whether an ELF file holds every segment and section header it declares: a library cut short
+    (a full disk, a copy interrupted) can still carry its identity in the part that is left, and
+    opening it crashes the process (SIGBUS on the missing pages). A file of another format passes.
+
+    >>> _whole_elf(Path(sys.executable).read_bytes()), _whole_elf(Path(sys.executable).read_bytes()[:4096])
+    (True, False)
+    """
+    if data[:4] != b"\x7fELF" or len(data) < 64 or data[4] not in (1, 2):
+        return not data.startswith(b"\x7fELF")
+    wide, order = data[4] == 2, "little" if data[5] == 1 else "big"
+
+    def number(offset: int, size: int) -> int:
+        return int.from_bytes(data[offset:offset + size], order)
+
+    table, entry, count = (number(0x20, 8), number(0x36, 2), number(0x38, 2)) if wide else \
+        (number(0x1C, 4), number(0x2A, 2), number(0x2C, 2))
+    sections, section_entry, section_count = (number(0x28, 8), number(0x3A, 2), number(0x3C, 2)) if wide else \
+        (number(0x20, 4), number(0x2E, 2), number(0x30, 2))
+    if table + entry * count > len(data) or sections + section_entry * section_count > len(data):
+        return False
+    for k in range(count):  # each segment's bytes in the file: p_offset and p_filesz
+        start = table + k * entry
+        offset, size = (number(start + 8, 8), number(start + 32, 8)) if wide else \
+            (number(start + 4, 4), number(start + 16, 4))
+        if offset + size > len(data):
+            return False
+    return True
+
+
 def _trusted_file(library: Path, identity: str) -> bool:
     """Checks made before a library is opened (opening runs its constructors): a regular file of
-    ours, writable by nobody else, that carries the identity we expect."""
+    ours, writable by nobody else, whole, that carries the identity we expect."""
     if private_file_problem(library) is not None:
         return False
     try:
-        return identity.encode() in library.read_bytes()
+        data = library.read_bytes()
     except OSError:
         return False
+    return _whole_elf(data) and identity.encode() in data
 
 
 def _open_checked(library: Path, identity: str):
@@ -144,7 +179,8 @@ def compile_library(source: str | Sequence[str] | Callable[[], str | Sequence[st
     is never opened, so a foreign library's code never runs) and after (a library of another model
     or a damaged one is rebuilt). The cache folder must be ours and writable only by us; where it
     is not, or cannot be written, the library is built in a private temporary folder for this
-    process only, with a warning. Tries with OpenMP first, then without. A library is written under
+    process only, with a warning. Tries with OpenMP first, then its SIMD loops alone (no threads),
+    then neither. A library is written under
     a temporary name and renamed, so a half-built file is never loaded.
 
     Parameters
@@ -249,37 +285,40 @@ def _joined(source) -> str:
 
 def _compile_units(compiler: str, options: list[str], units: list[Path], built: Path, environment: dict):
     """Compile translation units side by side (one process per core) and link them into ``built``:
-    a model's largest functions compile in parallel. Returns the first failure's messages, or None."""
+    a model's largest functions compile in parallel. The largest units start first and a core is
+    given the next unit as soon as its compiler ends, so no core idles while units are left.
+    Returns the first failure's messages, or None."""
     if len(units) == 1:
         result = subprocess.run([compiler, *options, "-o", str(built), str(units[0]), "-lm"],
                                 capture_output=True, text=True, env=environment)
         return result.stderr.strip()[-500:] if result.returncode != 0 else None
-    objects = [unit.with_suffix(".o") for unit in units]
     compile_only = [option for option in options if option != "-shared"]
-    pending = list(zip(units, objects))
-    running: list = []
+    pending = sorted(units, key=lambda unit: unit.stat().st_size)  # popped from the end: largest first
+    running: dict = {}  # process -> its unit
     failure = None
     try:
-        while pending or running:
+        while (pending and failure is None) or running:
             while pending and len(running) < max(1, os.cpu_count() or 1) and failure is None:
-                unit, target = pending.pop(0)
-                running.append(subprocess.Popen([compiler, *compile_only, "-c", "-o", str(target), str(unit)],
-                                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                                                env=environment))
-            if not running:
-                break
-            process = running.pop(0)
-            _, errors = process.communicate()
-            if process.returncode != 0 and failure is None:
-                failure = errors.strip()[-500:]
-    finally:  # interrupted: no compiler left running
+                unit = pending.pop()
+                with open(unit.with_suffix(".err"), "w") as errors:  # a file: a full pipe would stall the compiler
+                    process = subprocess.Popen([compiler, *compile_only, "-c", "-o", str(unit.with_suffix(".o")),
+                                                str(unit)], stdout=subprocess.DEVNULL, stderr=errors, env=environment)
+                running[process] = unit
+            finished = [process for process in running if process.poll() is not None]
+            if not finished:
+                time.sleep(0.02)
+            for process in finished:
+                unit = running.pop(process)
+                if process.returncode != 0 and failure is None:
+                    failure = unit.with_suffix(".err").read_text().strip()[-500:]
+    finally:  # interrupted or failed: no compiler left running
         for process in running:
             process.kill()
             process.wait()
     if failure is not None:
         return failure
-    result = subprocess.run([compiler, *options, "-o", str(built), *map(str, objects), "-lm"],
-                            capture_output=True, text=True, env=environment)
+    result = subprocess.run([compiler, *options, "-o", str(built), *(str(unit.with_suffix(".o")) for unit in units),
+                             "-lm"], capture_output=True, text=True, env=environment)
     return result.stderr.strip()[-500:] if result.returncode != 0 else None
 
 
@@ -297,7 +336,7 @@ def _build(source: list[str], compiler: str, library: Path, identity: str, flags
         built = Path(work) / library.name
         environment = {**os.environ, "TMPDIR": work}
         errors = []
-        for extra in (["-fopenmp"], []):
+        for extra in (["-fopenmp"], ["-fopenmp-simd"], []):  # threads and SIMD; SIMD only; neither
             failure = _compile_units(compiler, [*C_FLAGS, *flags, *extra], units, built, environment)
             if failure is not None:
                 errors.append(failure)

@@ -170,3 +170,16 @@ def test_a_run_is_held_to_the_bound_of_its_own_task_times():
     assert "1 run(s) without their own task times" in table
     assert "ended after 5.5 s, before the 6.0 s its largest task took in the sequential run" in table
     assert "8% less" in table
+
+
+def test_the_first_function_is_measured_from_an_empty_cache_then_found_in_it(tmp_path):
+    from irb140.study import first_function
+    first = first_function._run("IRB 140", str(tmp_path), timeout=300)
+    built = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*") if p.is_file())
+    again = first_function._run("IRB 140", str(tmp_path), timeout=300)
+    assert (first["backend"], first["dof"], again["operations"]) == ("c", 6, first["operations"])
+    assert [p.name.split("-")[0] for p in built if p.suffix == ".json"] == ["model"]  # the model and its library
+    assert any(p.name.startswith("irb140_") and p.suffix == ".so" for p in built)
+    assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*") if p.is_file()) == built  # nothing rebuilt
+    with pytest.raises(ValueError, match="is not one of"):
+        first_function.arm("IRB 6700")

@@ -1,5 +1,7 @@
 """Generated numeric functions: equal to the RNEA, batched, small, and checking their input."""
 
+import re
+
 import numpy as np
 import pytest
 
@@ -256,19 +258,26 @@ def test_horner_programs_equal_their_terms_summed_one_by_one(which, rng):
     assert all(isinstance(c, Fraction) for key in entries for _, c in trig.terms(model.polynomials[key]))
 
 
-def test_a_large_model_compiles_in_parts_that_together_equal_the_numpy_backend(monkeypatch, tmp_path, rng, capsys):
-    """Beyond PART_OPERATIONS a function's outputs are split over functions in their own
-    translation units, compiled side by side and called in turn: the same numbers, batch and one
-    state, as NumPy; and a compile that large says so on stderr."""
+@pytest.mark.parametrize("keep_bytes", [256 * 1024, 64], ids=["blocks of 64", "blocks of 1"])
+def test_a_large_model_compiles_in_parts_that_together_equal_the_numpy_backend(monkeypatch, tmp_path, rng, capsys,
+                                                                              keep_bytes):
+    """Beyond PART_OPERATIONS a function's code is cut into consecutive parts in their own
+    translation units, compiled side by side and called in turn, the values one part passes to
+    the next kept per block: the same numbers, batch and one state, as NumPy, in exactly the
+    program's operations; and a compile that large says so on stderr."""
     import irb140.codegen as codegen
     from irb140.arms import random_chain
     from irb140.derivation import derive
     monkeypatch.setenv("IRB140_CACHE_DIR", str(tmp_path / "cache"))
     monkeypatch.setattr(codegen, "PART_OPERATIONS", 30)
+    monkeypatch.setattr(codegen, "KEEP_BYTES", keep_bytes)  # 64 bytes: blocks of one sample
     monkeypatch.setattr(codegen, "SAY_COMPILING_ABOVE", 100)
     model = derive(random_chain(4, seed=5), count_ops=False)
     units, counts = codegen.c_units(model)
-    assert len(units) > 3 and counts["Cqd"] > 40
+    whole = codegen.model_programs(model)
+    assert len(units) > 3 and counts == {name: program.operation_count for name, (program, _) in whole.items()}
+    block = re.search(r"long Cqd\(.*?start \+= (\d+)\)", units[0], re.S).group(1)  # the caller of C qd's parts
+    assert block == ("64" if keep_bytes > 1024 else "1")
     compiled, reference = model.numeric(backend="c"), model.numeric()
     if compiled.backend != "c":
         pytest.skip("no C compiler here")

@@ -16,7 +16,7 @@ PACKAGE = Path(__file__).resolve().parent.parent / "irb140"
 LAYERS = ["__init__", "files", "symbols", "ring", "progress", "processes", "meshcat_server", "study.performance", "robot", "kinematics",
           "arms", "jacobians", "inverse_kinematics", "drives", "plausibility", "urdf_writer", "urdf", "trajectory", "rnea", "native", "horner", "tape", "codegen", "dynamics_model", "lagrange", "tasks", "parallel",
           "derivation", "cache", "verify", "regressor", "identification", "simulate", "control", "task_space", "plots", "viz",
-          "study.measure", "study.report", "study.stored", "study.figures", "study.peers", "study.bench", "study",
+          "study.measure", "study.report", "study.stored", "study.figures", "study.peers", "study.first_function", "study.bench", "study",
           "exercises._runner", "exercises.feedback", "exercises.graded", *sorted(f"exercises.{p.stem}" for p in (PACKAGE / "exercises").glob("lesson[0-9][0-9].py")),
           "exercises.sandbox", "exercises.similarity", "exercises.grading", "exercises.autograde", "exercises", "__main__"]
 

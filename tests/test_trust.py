@@ -131,9 +131,12 @@ def test_another_models_or_a_truncated_library_is_rebuilt(tmp_path):
     backend, error, _ = compiled_tau(tmp_path, "one")
     assert backend == "c" and error < 1e-12
     size = one.stat().st_size
-    one.write_bytes(one.read_bytes()[: size // 2])
-    backend, error, _ = compiled_tau(tmp_path, "one")
-    assert backend == "c" and error < 1e-12 and one.stat().st_size == size
+    whole = one.read_bytes()
+    kept_identity = whole.index(b"irb140-compiled-dynamics:") + 64  # cut short, its identity still in it
+    for cut in (size // 2, kept_identity):
+        one.write_bytes(whole[:cut])
+        backend, error, _ = compiled_tau(tmp_path, "one")  # opened, it would end the process (SIGBUS)
+        assert backend == "c" and error < 1e-12 and one.stat().st_size == size
 
 
 @needs_cc

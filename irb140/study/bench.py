@@ -31,6 +31,7 @@ from ..codegen import expression_program, rnea_program
 from ..tasks import assemble, run_sequential, run_task, task_list
 from ..derivation import derive
 from ..dynamics_model import operation_counts
+from .first_function import bench_first_function
 from ..files import write_json
 from ..robot import parameter_values, Robot, symbolic_robot
 from ..arms import datasheet, panda, paper, random_chain
@@ -261,7 +262,8 @@ def bench_parallel(out_dir: str | Path, simplify: str = "trigsimp", engine_count
 
 def bench_numeric(out_dir: str | Path | None = None, samples: int = 1_000_000, log=print) -> dict:
     """Samples per second of tau along a batch, per backend, beside a Python loop over the numeric
-    RNEA; the latency of one call; :func:`bench_model_use`, and Pinocchio beside them when installed.
+    RNEA; the latency of one call; :func:`bench_model_use`, and Pinocchio beside them when installed;
+    the time to the first fast function of each arm (:func:`irb140.study.first_function.bench_first_function`).
 
     Parameters
     ----------
@@ -314,6 +316,7 @@ def bench_numeric(out_dir: str | Path | None = None, samples: int = 1_000_000, l
     report["python_loop_rnea"] = {"samples": loop, "samples_per_s": loop / seconds}
     log(f"Python loop over the numeric RNEA: {loop / seconds:,.0f} samples/s")
     report["use"] = bench_model_use(model, log)
+    report["first_function"] = bench_first_function(log)
     if out_dir is not None:
         write_json(Path(out_dir) / "bench_numeric.json", report)
         log(f"wrote {Path(out_dir) / 'bench_numeric.json'}")

@@ -286,6 +286,22 @@ def _model_use_rows(use: dict | None) -> list[tuple[str, str, str]]:
     return rows
 
 
+def _first_function_rows(arms: dict | None) -> list[tuple[str, str, str]]:
+    """The rows of ``bench numeric``'s time to the first fast function: per arm, from an empty cache in
+    new processes, then loaded back in another."""
+    rows = []
+    for name, entry in (arms or {}).items():
+        first, again, goals = entry["first"], entry["again"], entry["goals_s"]
+        goal = "; ".join(f"{what} ≤ {goals[key]:g} s" for what, key in (("NumPy", "numpy"), ("C", "c_first"))
+                         if goals.get(key) is not None) or "report"
+        rows.append((f"first fast function, {name} ({first['dof']} joints, {first['operations']:,} operations), "
+                     "new process, empty cache: derive; NumPy; first C compile", goal,
+                     f"{first['model_s']:.2f} s; {first['numpy_s']:.2f} s; {first['c_s']:.1f} s"))
+        rows.append((f"{name} again, another new process: load the model; open the C library; NumPy",
+                     "load faster than derive", f"{again['model_s']:.2f} s; {again['c_s']:.2f} s; {again['numpy_s']:.2f} s"))
+    return rows
+
+
 def _measured_rows(report: dict, slow: dict, runs: dict, source: str) -> str:
     rows = [("what", "target", "measured")]
     models = report["derive"]["models"]
@@ -336,6 +352,7 @@ def _measured_rows(report: dict, slow: dict, runs: dict, source: str) -> str:
         rows.append((f"Python loop over the numeric RNEA ({source})", "report",
                      f"{loop['samples_per_s']:,.0f} samples/s"))
     rows.extend(_model_use_rows(report.get("numeric", {}).get("use")))
+    rows.extend(_first_function_rows(report.get("numeric", {}).get("first_function")))
     growth = report.get("growth", {})
     for level, fits in growth.get("fits", {}).items():
         fit = fits.get("seconds") if isinstance(fits, dict) and "seconds" in fits else None
