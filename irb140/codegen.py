@@ -784,8 +784,9 @@ def model_programs(model) -> dict:
 PART_OPERATIONS = 3_000  # per C function at most: gcc's register allocation grows faster than a function's length
 # (an 8-joint Panda's C qd of 47,829 operations in one function: 65 s of one core; in parts of 3,000, about 1 s each)
 VECTOR_OPERATIONS = 10_000  # a function's arithmetic is vectorised (SIMD over samples) up to this many operations:
-# beyond, gcc's vectoriser on thousands of lines costs compile time for little (that C qd: the whole 8-joint
-# library in 12.5 s instead of 8.6 s, for 0.32 instead of 0.28 M samples/s); the trigonometry stays vectorised
+# beyond, gcc's vectoriser on thousands of lines costs compile time for nothing measurable (an 8-joint Panda's
+# C qd vectorised: its whole library in 19.0 s instead of 13.3 s, 0.33 M samples/s either way); the
+# trigonometry stays vectorised
 KEEP_BYTES = 256 * 1024  # the block's values passed between parts, on the stack of each thread
 _NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 _OPERATOR = re.compile(r"(?<![eE])[-+*]")  # not an exponent's sign

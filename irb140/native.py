@@ -35,10 +35,10 @@ from .files import cache_dir, private_file_problem, private_folder_problem, proc
 # -ffast-math lets the compiler reorder sums (results move at the 1e-16 level) and call glibc's
 # vector sin/cos; inputs are checked with finite_bits, since it also assumes no NaN or infinity.
 # -march=native: the library is built for this processor (its flags are part of the cache key).
-# -O1: measured against -O2 and -O3 on the IRB 140 and an 8-joint Panda, the same speed at run time within
-# the noise of the machine (the SIMD loops are vectorised at any level: OpenMP's simd asks for it), in about
-# two thirds of the compile time of -O2 and a third of -O3's for large models (issue 32).
-C_FLAGS = ("-O1", "-march=native", "-ffast-math", "-fPIC", "-shared", "-Werror=implicit-function-declaration")
+# -O2: measured on a quiet 2-core machine against -O1 and -O3 (issue 32), -O3 runs no faster and compiles
+# longer; -O1 compiles an 8-joint Panda in 8.7 s instead of 12.3 s but runs 10-45 % slower (its batches of
+# tau 39 against 71 M samples/s, one call of C qd 10.1 against 8.6 us).
+C_FLAGS = ("-O2", "-march=native", "-ffast-math", "-fPIC", "-shared", "-Werror=implicit-function-declaration")
 
 
 def _processor() -> str:
