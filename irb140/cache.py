@@ -112,7 +112,8 @@ def _integer(value, what: str = "integer") -> int:
     if isinstance(value, bool) or not isinstance(value, (str, int)):
         raise ModelFileError(f"malformed {what} {value!r}")
     text = str(value)
-    if len(text.lstrip("-")) > MAX_DIGITS or not re.fullmatch(r"-?[0-9]+", text):
+    digits = text[1:] if text.startswith("-") else text
+    if len(digits) > MAX_DIGITS or not (digits.isascii() and digits.isdigit()):
         raise ModelFileError(f"{what} {text[:20]!r}{'...' if len(text) > 20 else ''} is not an integer of at most "
                              f"{MAX_DIGITS} digits")
     return int(text)
@@ -163,6 +164,13 @@ def _number_digits(number: sp.Rational) -> float:
     return max(abs(number.p).bit_length(), number.q.bit_length()) * 0.30103
 
 
+def _assembled(operation, args: list) -> sp.Expr:
+    """``operation`` of ``args`` as written: one argument is itself (as ``evaluate=False`` gives)."""
+    if not args:
+        return operation.identity
+    return args[0] if len(args) == 1 else operation._from_args(args)
+
+
 def _read_node(node, symbols: dict, depth: int) -> tuple[sp.Expr, int, float]:
     """:func:`expr_from_json`'s work: the expression, with bounds on its degree and its numbers' digits
     once SymPy evaluates it (a sum: the largest of its terms'; a product: their sum; a power: its base's
@@ -193,13 +201,16 @@ def _read_node(node, symbols: dict, depth: int) -> tuple[sp.Expr, int, float]:
         name = args[0]
         if not isinstance(name, str) or not _NAME.match(name):
             raise ModelFileError(f"symbol name {str(name)[:60]!r} is not one the package writes")
-        return symbols.setdefault(name, sp.Symbol(name, real=True)), 1, 0.0
+        if name not in symbols:
+            symbols[name] = sp.Symbol(name, real=True)
+        return symbols[name], 1, 0.0
     read = [_read_node(a, symbols, depth + 1) for a in args]
     inner, degrees, digits = [r[0] for r in read], [r[1] for r in read], [r[2] for r in read]
+    # sums and products as they were written (from evaluated trees), without SymPy's flattening pass
     if head == "add":
-        expr, degree, size = sp.Add(*inner, evaluate=False), max(degrees), max(digits) + math.log10(len(inner))
+        expr, degree, size = _assembled(sp.Add, inner), max(degrees), max(digits) + math.log10(len(inner))
     elif head == "mul":
-        expr, degree, size = sp.Mul(*inner, evaluate=False), sum(degrees), sum(digits)
+        expr, degree, size = _assembled(sp.Mul, inner), sum(degrees), sum(digits)
     elif head == "pow":
         exponent = inner[1]
         if not (exponent.is_Rational and abs(exponent.p) <= MAX_EXPONENT and exponent.q <= MAX_EXPONENT):
@@ -207,7 +218,9 @@ def _read_node(node, symbols: dict, depth: int) -> tuple[sp.Expr, int, float]:
         expr, degree, size = (sp.Pow(inner[0], exponent, evaluate=False), degrees[0] * abs(exponent.p),
                               digits[0] * abs(exponent.p))
     else:  # cos, sin, atan: a term of degree 1, whatever its argument evaluates to
-        expr, degree, size = _FUNCTIONS[head](inner[0]), max(1, degrees[0]), digits[0]
+        # not evaluated again: the file was written from an evaluated tree (SymPy's evaluation of the
+        # argument, looking for multiples of pi, was most of the time to load a readable 7-joint model)
+        expr, degree, size = _FUNCTIONS[head](inner[0], evaluate=False), max(1, degrees[0]), digits[0]
     if degree > MAX_DEGREE:
         raise ModelFileError(f"expression of degree {degree} once evaluated (nested powers), more than {MAX_DEGREE}")
     if size > MAX_EVALUATED_DIGITS:

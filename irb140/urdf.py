@@ -1756,7 +1756,8 @@ def urdf_energies(source: str | os.PathLike, q: Sequence[float], qd: Sequence[fl
     return float(kinetic), float(potential)
 
 
-BUNDLED = {"ur5": Path(__file__).parent / "robots" / "ur_description" / "urdf" / "ur5.urdf"}
+BUNDLED = {"ur5": Path(__file__).parent / "robots" / "ur_description" / "urdf" / "ur5.urdf",
+           "iiwa14": Path(__file__).parent / "robots" / "kuka_iiwa" / "urdf" / "iiwa14.urdf"}
 
 
 def bundled_urdf(name: str = "ur5") -> Path:
@@ -1764,12 +1765,13 @@ def bundled_urdf(name: str = "ur5") -> Path:
 
     ``"ur5"``: Universal Robots' UR5 as example-robot-data 6.0.0 ships it (ROS-Industrial's
     ``ur_description``, BSD), with its collision meshes as visuals; the folder's README says what
-    was changed (only the mesh names). Lesson 12 reads it.
+    was changed (only the mesh names). Lesson 12 reads it. ``"iiwa14"``: KUKA's LBR iiwa 14 (7
+    joints) with the kinematics, limits and inertials of Drake's model (BSD), without meshes.
 
     Parameters
     ----------
     name : str
-        ``"ur5"``.
+        ``"ur5"`` or ``"iiwa14"``.
 
     Returns
     -------

@@ -104,6 +104,26 @@ def test_pinocchio_reads_the_irb140_with_its_silhouette():
     assert model.nq == 6 and geometry.ngeoms == text.count("<visual")
 
 
+def test_the_bundled_iiwa_equals_pinocchio_s_reading_of_its_file(rng):
+    """The 7-joint KUKA shipped for the benchmarks: every function of its canonical model, compiled
+    too, against Pinocchio's algorithms on the same file; its limits are the file's."""
+    from irb140.urdf import bundled_urdf
+    source = bundled_urdf("iiwa14")
+    robot = robot_from_urdf(source)
+    numeric = derive(robot).numeric()
+    peer = pin.buildModelFromUrdf(str(source))
+    data = peer.createData()
+    assert (robot.dof, peer.nq) == (7, 7) and robot.speed_limits[0] == pytest.approx(1.4835298641951802)
+    for _ in range(10):
+        q, qd, qdd = rng.uniform(-np.pi, np.pi, (3, 7))
+        mass = pin.crba(peer, data, q)
+        gravity = pin.computeGeneralizedGravity(peer, data, q).copy()
+        np.testing.assert_allclose(numeric.M(q), np.triu(mass) + np.triu(mass, 1).T, atol=1e-12)
+        np.testing.assert_allclose(numeric.G(q), gravity, atol=1e-11)
+        np.testing.assert_allclose(numeric.Cqd(q, qd), pin.nonLinearEffects(peer, data, q, qd) - gravity, atol=1e-11)
+        np.testing.assert_allclose(numeric.tau(q, qd, qdd), pin.rnea(peer, data, q, qd, qdd), atol=1e-11)
+
+
 def test_the_bundled_ur5_is_example_robot_data_s_ur5():
     """Lesson 12's UR5 changed only its mesh names: the same canonical model, entry by entry."""
     from irb140.urdf import bundled_urdf

@@ -19,9 +19,10 @@ from pathlib import Path
 from ..arms import datasheet, panda
 from ..urdf import bundled_urdf, robot_from_urdf
 
-GOALS_S = {  # issue 32's goals: numeric() NumPy cold, C first compile (None: no goal stated)
+GOALS_S = {  # issue 32's goals: numeric() NumPy cold, C first compile, the readable model derived and loaded
     "IRB 140": {"numpy": 1.0, "c_first": 5.0},
-    "UR5": {"numpy": None, "c_first": None},
+    "UR5": {},
+    "KUKA iiwa 14": {"c_first": 10.0, "readable": 10.0, "readable_load": 0.5},
     "Panda 7": {"numpy": 2.0, "c_first": 15.0},
     "Panda 8": {"numpy": 4.0, "c_first": 30.0},
 }
@@ -36,8 +37,12 @@ from irb140.cache import load_or_derive
 times = {"import_s": time.perf_counter() - start}
 robot = arm(sys.argv[1])
 start = time.perf_counter()
-model = load_or_derive(robot)
+model = load_or_derive(robot, simplify=sys.argv[2])
 times["model_s"] = time.perf_counter() - start
+times["dof"] = robot.dof
+if sys.argv[2] != "canonical":  # the level's derivation and loading only
+    print(json.dumps(times))
+    raise SystemExit
 start = time.perf_counter()
 model.numeric()
 times["numpy_s"] = time.perf_counter() - start
@@ -46,7 +51,6 @@ compiled = model.numeric("c")
 times["c_s"] = time.perf_counter() - start
 times["backend"] = compiled.backend
 times["operations"] = sum(compiled.operation_counts.values())
-times["dof"] = robot.dof
 print(json.dumps(times))
 """
 
@@ -63,8 +67,9 @@ def panda8_urdf() -> Path | None:
 
 
 def arm(name: str):
-    """The robot measured under ``name``: the IRB 140 (datasheet), the UR5 shipped with the package,
-    the catalogue's 7-joint Panda, or example-robot-data's Panda to its left finger (8 joints).
+    """The robot measured under ``name``: the IRB 140 (datasheet), the UR5 and the KUKA iiwa 14 shipped
+    with the package, the catalogue's 7-joint Panda, or example-robot-data's Panda to its left
+    finger (8 joints).
 
     Examples
     --------
@@ -76,15 +81,16 @@ def arm(name: str):
         if path is None:
             raise ValueError("Panda 8: example-robot-data is not installed (requirements-oracles.txt)")
         return robot_from_urdf(path, tip="panda_leftfinger")
-    makers = {"IRB 140": datasheet, "UR5": lambda: robot_from_urdf(bundled_urdf("ur5")), "Panda 7": panda}
+    makers = {"IRB 140": datasheet, "UR5": lambda: robot_from_urdf(bundled_urdf("ur5")),
+              "KUKA iiwa 14": lambda: robot_from_urdf(bundled_urdf("iiwa14")), "Panda 7": panda}
     if name not in makers:
         raise ValueError(f"arm: {name!r} is not one of {[*makers, 'Panda 8']}")
     return makers[name]()
 
 
-def _run(name: str, cache: str, timeout: float) -> dict:
+def _run(name: str, cache: str, timeout: float, simplify: str = "canonical") -> dict:
     environment = {**os.environ, "IRB140_CACHE_DIR": cache}
-    result = subprocess.run([sys.executable, "-c", _CHILD, name], capture_output=True, text=True,
+    result = subprocess.run([sys.executable, "-c", _CHILD, name, simplify], capture_output=True, text=True,
                             env=environment, timeout=timeout)
     if result.returncode != 0:
         raise RuntimeError(f"{name}: the measuring process failed: {result.stderr.strip()[-800:]}")
@@ -122,10 +128,16 @@ def bench_first_function(log=print, timeout: float = 600.0) -> dict:
         with tempfile.TemporaryDirectory(prefix="irb140-first-") as cache:
             first = _run(name, cache, timeout)
             again = _run(name, cache, timeout)
+            if "readable" in GOALS_S[name]:
+                readable = {"first": _run(name, cache, timeout, "readable"), "again": _run(name, cache, timeout, "readable")}
         report[name] = {"first": first, "again": again, "goals_s": GOALS_S[name]}
         log(f"{name} ({first['dof']} joints, {first['operations']:,} operations): derive {first['model_s']:.2f} s, "
             f"NumPy {first['numpy_s']:.2f} s, first C compile {first['c_s']:.1f} s; in a new process: "
             f"load {again['model_s']:.2f} s, C {again['c_s']:.2f} s, NumPy {again['numpy_s']:.2f} s")
+        if "readable" in GOALS_S[name]:
+            report[name]["readable"] = readable
+            log(f"{name}, readable model: derive {readable['first']['model_s']:.1f} s, "
+                f"load in a new process {readable['again']['model_s']:.2f} s")
     return report
 
 

@@ -293,12 +293,17 @@ def _first_function_rows(arms: dict | None) -> list[tuple[str, str, str]]:
     for name, entry in (arms or {}).items():
         first, again, goals = entry["first"], entry["again"], entry["goals_s"]
         goal = "; ".join(f"{what} ≤ {goals[key]:g} s" for what, key in (("NumPy", "numpy"), ("C", "c_first"))
-                         if goals.get(key) is not None) or "report"
+                         if key in goals) or "report"
         rows.append((f"first fast function, {name} ({first['dof']} joints, {first['operations']:,} operations), "
                      "new process, empty cache: derive; NumPy; first C compile", goal,
                      f"{first['model_s']:.2f} s; {first['numpy_s']:.2f} s; {first['c_s']:.1f} s"))
         rows.append((f"{name} again, another new process: load the model; open the C library; NumPy",
                      "load faster than derive", f"{again['model_s']:.2f} s; {again['c_s']:.2f} s; {again['numpy_s']:.2f} s"))
+        if "readable" in entry:
+            readable = entry["readable"]
+            rows.append((f"{name}, `simplify=\"readable\"`: derive (new process); load it back (another)",
+                         f"≤ {goals['readable']:g} s; ≤ {goals['readable_load']:g} s",
+                         f"{readable['first']['model_s']:.1f} s; {readable['again']['model_s']:.2f} s"))
     return rows
 
 
