@@ -781,6 +781,17 @@ def model_programs(model) -> dict:
     return programs
 
 
+O3_TERMS = 5_000  # a canonical model of at most this many terms is compiled at -O3 (see irb140.native.C_FLAGS):
+# the IRB 140 (1,590 terms), the UR5 and the KUKA iiwa (4,150); a 7-joint Panda (19,699) at -O2
+
+
+def _optimisation(model) -> tuple[str, ...]:
+    """The compiler option that overrides -O2 for a small model's library, or none."""
+    if model.polynomials is not None and sum(len(p) for p in model.polynomials.values()) <= O3_TERMS:
+        return ("-O3",)
+    return ()
+
+
 PART_OPERATIONS = 3_000  # per C function at most: gcc's register allocation grows faster than a function's length
 # (an 8-joint Panda's C qd of 47,829 operations in one function: 65 s of one core; in parts of 3,000, about 1 s each)
 VECTOR_OPERATIONS = 10_000  # a function's arithmetic is vectorised (SIMD over samples) up to this many operations:
@@ -1023,7 +1034,7 @@ def numeric_dynamics(model, backend: str = "numpy") -> NumericDynamics:
             generated["c"] = "\n".join(units)
             return units
         try:
-            library = compile_library(source, key=model_fingerprint(model))  # opened and checked
+            library = compile_library(source, key=model_fingerprint(model), flags=_optimisation(model))  # checked
         except CompilerMissing as error:
             warnings.warn(f"compiled backend unavailable ({error}); using the numpy backend", stacklevel=2)
         else:

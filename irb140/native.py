@@ -35,9 +35,11 @@ from .files import cache_dir, private_file_problem, private_folder_problem, proc
 # -ffast-math lets the compiler reorder sums (results move at the 1e-16 level) and call glibc's
 # vector sin/cos; inputs are checked with finite_bits, since it also assumes no NaN or infinity.
 # -march=native: the library is built for this processor (its flags are part of the cache key).
-# -O2: measured on a quiet 2-core machine against -O1 and -O3 (issue 32), -O3 runs no faster and compiles
-# longer; -O1 compiles an 8-joint Panda in 8.7 s instead of 12.3 s but runs 10-45 % slower (its batches of
-# tau 39 against 71 M samples/s, one call of C qd 10.1 against 8.6 us).
+# -O2: measured on a quiet 2-core machine against -O1 and -O3 (issue 32), -O1 compiles an 8-joint Panda in
+# 8.7 s instead of 12.3 s but runs 10-45 % slower (its batches of tau 39 against 71 M samples/s, one call of
+# C qd 10.1 against 8.6 us); -O3 compiles large models longer for nothing measurable, and small ones a
+# little longer for one calls about 8 % faster (the IRB 140's M 0.77 against 0.84 us): the model's
+# library asks for it below irb140.codegen.O3_TERMS.
 C_FLAGS = ("-O2", "-march=native", "-ffast-math", "-fPIC", "-shared", "-Werror=implicit-function-declaration")
 
 
@@ -168,7 +170,7 @@ def _open_checked(library: Path, identity: str):
 
 
 def compile_library(source: str | Sequence[str] | Callable[[], str | Sequence[str]], directory: Path | None = None,
-                    key: str | None = None):
+                    key: str | None = None, flags: Sequence[str] = ()):
     """Build C source into a shared library once, cached, and open it after checking its identity.
 
     The cache key is a hash of source, flags, compiler and processor; ``key`` stands for the source
@@ -192,6 +194,8 @@ def compile_library(source: str | Sequence[str] | Callable[[], str | Sequence[st
         The cache folder (default the model cache's ``native`` folder).
     key : str, optional
         Stands for the source in the cache key.
+    flags : sequence of str
+        Compiler options after :data:`C_FLAGS` (the last ``-O`` wins), part of the cache key.
 
     Returns
     -------
@@ -210,7 +214,7 @@ def compile_library(source: str | Sequence[str] | Callable[[], str | Sequence[st
     >>> library.twice(21.0)
     42.0
     """
-    return _cached_build(source, Path(directory or cache_dir() / "compiled"), key, (), _open_checked, "irb140")
+    return _cached_build(source, Path(directory or cache_dir() / "compiled"), key, tuple(flags), _open_checked, "irb140")
 
 
 def _cached_build(source: str | Sequence[str] | Callable, directory: Path, key: str | None, flags: tuple[str, ...],
