@@ -336,17 +336,19 @@ def _numpy_text(name: str, program: TermProgram, n: int, shape: tuple[int, ...])
     return "\n".join(lines) + "\n"
 
 
-_NAME = re.compile(r"\bx\d+\b")
+_IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")  # a name in a program's text (also the "e" of 1e-05: no name)
 INLINE_DEPTH = 24  # parentheses at most: Python's parser refuses about 200
 
 
 def _inlined(program: TermProgram) -> tuple[list, list]:
     """A term program's definitions and outputs with each name used once written into its one
-    user: NumPy keeps a whole array per name, and thousands of them outgrow the CPU cache
-    (C qd of the IRB 140: 0.35 M samples/s so, 0.49 M with the single uses inlined, on the same loaded machine)."""
+    user, the Horner scheme's x names and the RNEA tape's r names alike: NumPy keeps a whole array
+    per name, and thousands of them outgrow the CPU cache (C qd of the IRB 140: 0.35 M samples/s
+    so, 0.49 M with the single uses inlined; tau of the 7-joint Panda over 20,000 samples 13.3 ms
+    instead of 38.2 ms with its tape's names inlined too, on the same loaded machine)."""
     uses: dict = {}
     for text in [text for _, text in program.definitions] + list(program.outputs):
-        for used in _NAME.findall(text):
+        for used in _IDENTIFIER.findall(text):
             uses[used] = uses.get(used, 0) + 1
     pending: dict = {}  # name -> (its text, its depth of parentheses): written into its user
     kept = []
@@ -361,7 +363,7 @@ def _inlined(program: TermProgram) -> tuple[list, list]:
             inner, inner_depth = pending.pop(match.group())
             depth = max(depth, inner_depth + 1)
             return f"({inner})"
-        return _NAME.sub(inline, text), depth
+        return _IDENTIFIER.sub(inline, text), depth
 
     for symbol, text in program.definitions:
         text, depth = expanded(text)
@@ -406,6 +408,7 @@ BACKENDS = ("numpy", "c")
 C_BLOCK = 64  # samples per block: checks and trigonometry first, then the arithmetic
 C_HEADER = """#include <math.h>
 #include <stdint.h>
+#include <stdlib.h>
 #include <string.h>
 
 /* finiteness by the exponent bits: -ffast-math lets the compiler assume isfinite() is true */
@@ -798,8 +801,7 @@ VECTOR_OPERATIONS = 10_000  # a function's arithmetic is vectorised (SIMD over s
 # beyond, gcc's vectoriser on thousands of lines costs compile time for nothing measurable (an 8-joint Panda's
 # C qd vectorised: its whole library in 19.0 s instead of 13.3 s, 0.33 M samples/s either way); the
 # trigonometry stays vectorised
-KEEP_BYTES = 256 * 1024  # the block's values passed between parts, on the stack of each thread
-_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+KEEP_BYTES = 256 * 1024  # the block's values passed between parts, per thread: the block shrinks to stay in a cache
 _OPERATOR = re.compile(r"(?<![eE])[-+*]")  # not an exponent's sign
 
 
@@ -820,7 +822,8 @@ def c_parts(name: str, program: TermProgram, n: int, shape: tuple[int, ...], vec
     """A program too long for one C function (:data:`PART_OPERATIONS`) as consecutive parts of its
     own straight-line code, each a function in its own translation unit (compiled side by side),
     and the function ``name`` that calls them in turn on each block of samples. A value one part
-    defines and a later one reads passes through a per-block array on the stack, so the parts
+    defines and a later one reads passes through an array of the block's values (each thread's on
+    the heap; one state's on the stack when it fits in 64 kB), so the parts
     together do exactly the program's operations: nothing is recomputed, no sharing is lost.
 
     Parameters
@@ -849,9 +852,9 @@ def c_parts(name: str, program: TermProgram, n: int, shape: tuple[int, ...], vec
     reads = [set() for _ in ranges]  # the names each part reads
     for part, (begin, end) in enumerate(ranges):
         for _, text in program.definitions[begin:end]:
-            reads[part].update(_NAME.findall(text))
+            reads[part].update(_IDENTIFIER.findall(text))
     for text in program.outputs:  # the outputs are written by the last part
-        reads[-1].update(_NAME.findall(text))
+        reads[-1].update(_IDENTIFIER.findall(text))
     kept = sorted({symbol for part, names in enumerate(reads) for symbol in names
                    if defined_in.get(symbol, part) < part}, key=lambda symbol: (defined_in[symbol], symbol))
     slot = {symbol: k for k, symbol in enumerate(kept)}
@@ -862,7 +865,8 @@ def c_parts(name: str, program: TermProgram, n: int, shape: tuple[int, ...], vec
             for symbol, function in ((c, "cos"), (s, "sin")) if symbol in program.used]
     trig_slot = {symbol: k for k, (_, symbol, _) in enumerate(trig)}
     arguments = ", ".join(f"const double *restrict {a}" for a in program.inputs)
-    signature = f"({arguments}, const double *restrict trig, double *restrict keep, double *restrict out, long start, long size, long count)"
+    signature = (f"({arguments}, const double *restrict trig, double *restrict keep, double *restrict out, long start, "
+                 "long size, long count, long stride)")
     inputs = {f"{argument}{i + 1}": (argument, i) for argument in program.inputs for i in range(n)}
     units = []
     for part, (begin, end) in enumerate(ranges):
@@ -871,40 +875,56 @@ def c_parts(name: str, program: TermProgram, n: int, shape: tuple[int, ...], vec
         for symbol in sorted(reads[part] & inputs.keys()):
             argument, i = inputs[symbol]
             lines.append(f"        const double {symbol} = {argument}[{i} * count + k];")
-        lines += [f"        const double {symbol} = trig[{trig_slot[symbol]} * {block} + b];"
+        lines += [f"        const double {symbol} = trig[{trig_slot[symbol]} * stride + b];"
                   for symbol in sorted(reads[part] & trig_slot.keys())]
         # an earlier part's value is read where it is used and a value for a later part stored where it is
         # defined: a thousand locals loaded at the top would all be live at once (register allocation)
-        earlier = {symbol: f"keep[{slot[symbol]} * {block} + b]" for symbol in reads[part]
+        earlier = {symbol: f"keep[{slot[symbol]} * stride + b]" for symbol in reads[part]
                    if symbol in slot and defined_in[symbol] < part}
         def read(text: str) -> str:
-            return _NAME.sub(lambda match: earlier.get(match.group(0), match.group(0)), text)
+            return _IDENTIFIER.sub(lambda match: earlier.get(match.group(0), match.group(0)), text)
         for symbol, text in program.definitions[begin:end]:
             lines.append(f"        const double {symbol} = {read(text)};")
             if symbol in slot:
-                lines.append(f"        keep[{slot[symbol]} * {block} + b] = {symbol};")
+                lines.append(f"        keep[{slot[symbol]} * stride + b] = {symbol};")
         if part == len(ranges) - 1:
             lines += [f"        out[{index} * count + k] = {read(text)};" for index, text in enumerate(program.outputs)]
         lines += ["    }", "}", ""]
         units.append(C_HEADER + "\n".join(lines))
     finite = " && ".join(f"finite_bits({argument}[{i} * count + k])" for argument in program.inputs for i in range(n))
     passed = ", ".join(program.inputs)
+    slots, trig_slots = max(1, len(kept)), max(1, len(trig))
+    # one state (the _single calls): its values on the caller's stack when they fit in 64 kB, else on the heap;
+    # a batch: each thread's block of values on the heap (an OpenMP thread's stack may be 128 kB or less)
+    one = ([f"        double keep[{slots}];"] if slots <= 8192 else
+           [f"        double *keep = malloc(sizeof(double) * {slots});", "        if (keep == NULL) return -1;"])
+    one += [f"        double trig[{trig_slots}];", "        const long k = 0, start = 0, size = 1;",
+            f"        const long bad = !({finite});"]
+    one += [f"        trig[{k}] = {function}(q[{i}]);" for k, (i, symbol, function) in enumerate(trig)]
+    one += [f"        {name}__part{part}({passed}, trig, keep, out, start, size, count, 1);" for part in range(len(ranges))]
+    one += (["        free(keep);"] if slots > 8192 else []) + ["        (void)k;", "        return bad;"]
     main = [f"void {name}__part{part}{signature};" for part in range(len(ranges))] + [
         f"long {name}({arguments}, double *restrict out, long count) {{",
-        "    long bad = 0;",
-        "    #pragma omp parallel for schedule(static) reduction(+:bad) if(count > 4096)",
-        f"    for (long start = 0; start < count; start += {block}) {{",
-        f"        const long size = count - start < {block} ? count - start : {block};",
-        f"        double trig[{max(1, len(trig)) * block}];",
-        f"        double keep[{max(1, len(kept)) * block}];",
-        "        for (long b = 0; b < size; ++b) {", "            const long k = start + b;",
-        f"            bad += !({finite});", "        }"]
+        "    if (count == 1) {", *one, "    }",
+        "    long bad = 0, failed = 0;",
+        "    #pragma omp parallel reduction(+:bad) reduction(|:failed) if(count > 4096)",
+        "    {",
+        f"        double *keep = malloc(sizeof(double) * {slots * block});",
+        f"        double trig[{trig_slots * block}];",
+        "        failed |= keep == NULL;",
+        "        #pragma omp for schedule(static)",
+        f"        for (long start = 0; start < count; start += {block}) {{",
+        "            if (keep == NULL) continue;",
+        f"            const long size = count - start < {block} ? count - start : {block};",
+        "            for (long b = 0; b < size; ++b) {", "                const long k = start + b;",
+        f"                bad += !({finite});", "            }"]
     for k, (i, symbol, function) in enumerate(trig):
-        main += ["        #pragma omp simd", "        for (long b = 0; b < size; ++b)",
-                 f"            trig[{k} * {block} + b] = {function}(q[{i} * count + start + b]);"]
-    main += [f"        {name}__part{part}({passed}, trig, keep, out, start, size, count);" for part in range(len(ranges))]
+        main += ["            #pragma omp simd", "            for (long b = 0; b < size; ++b)",
+                 f"                trig[{k} * {block} + b] = {function}(q[{i} * count + start + b]);"]
+    main += [f"            {name}__part{part}({passed}, trig, keep, out, start, size, count, {block});"
+             for part in range(len(ranges))]
     pointers = ", ".join(f"in + {k * n}" for k in range(len(program.inputs)))
-    main += ["    }", "    return bad;", "}", "",
+    main += ["        }", "        free(keep);", "    }", "    return failed ? -1 : bad;  /* -1: no memory for the values */", "}", "",
              f"long {name}_single(const double *restrict in, double *restrict out) {{",
              f"    return {name}({pointers}, out, 1);", "}", ""]
     return "\n".join(main), units

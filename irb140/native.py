@@ -18,6 +18,7 @@ import importlib.machinery
 import importlib.util
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import sysconfig
@@ -293,37 +294,46 @@ def _compile_units(compiler: str, options: list[str], units: list[Path], built: 
     given the next unit as soon as its compiler ends, so no core idles while units are left.
     Returns the first failure's messages, or None."""
     if len(units) == 1:
-        result = subprocess.run([compiler, *options, "-o", str(built), str(units[0]), "-lm"],
-                                capture_output=True, text=True, env=environment)
-        return result.stderr.strip()[-500:] if result.returncode != 0 else None
+        return _run_compilers([[compiler, *options, "-o", str(built), str(units[0]), "-lm"]], built.parent, environment)
     compile_only = [option for option in options if option != "-shared"]
-    pending = sorted(units, key=lambda unit: unit.stat().st_size)  # popped from the end: largest first
-    running: dict = {}  # process -> its unit
+    largest_first = sorted(units, key=lambda unit: unit.stat().st_size, reverse=True)
+    failure = _run_compilers([[compiler, *compile_only, "-c", "-o", str(unit.with_suffix(".o")), str(unit)]
+                              for unit in largest_first], built.parent, environment)
+    if failure is not None:
+        return failure
+    return _run_compilers([[compiler, *options, "-o", str(built), *(str(unit.with_suffix(".o")) for unit in units),
+                            "-lm"]], built.parent, environment)
+
+
+def _run_compilers(commands: list[list[str]], work: Path, environment: dict) -> str | None:
+    """Run compiler commands in order, as many at once as there are cores; the first to fail stops
+    the rest. Each runs in a process group of its own, so that stopping it (a failure elsewhere,
+    Ctrl-C) stops the compiler proper that gcc's driver started too. Returns the failure's
+    messages (the end of its stderr, kept in a file: a full pipe would stall the compiler), or None."""
+    pending = list(reversed(commands))  # popped from the end: in the order given
+    running: dict = {}  # process -> its messages' file
     failure = None
     try:
-        while (pending and failure is None) or running:
-            while pending and len(running) < max(1, os.cpu_count() or 1) and failure is None:
-                unit = pending.pop()
-                with open(unit.with_suffix(".err"), "w") as errors:  # a file: a full pipe would stall the compiler
-                    process = subprocess.Popen([compiler, *compile_only, "-c", "-o", str(unit.with_suffix(".o")),
-                                                str(unit)], stdout=subprocess.DEVNULL, stderr=errors, env=environment)
-                running[process] = unit
+        while failure is None and (pending or running):
+            while pending and len(running) < max(1, os.cpu_count() or 1):
+                errors = work / f"compiler_{len(pending)}.err"
+                with open(errors, "w") as stream:
+                    process = subprocess.Popen(pending.pop(), stdout=subprocess.DEVNULL, stderr=stream,
+                                               env=environment, start_new_session=True)
+                running[process] = errors
             finished = [process for process in running if process.poll() is not None]
             if not finished:
                 time.sleep(0.02)
             for process in finished:
-                unit = running.pop(process)
+                errors = running.pop(process)
                 if process.returncode != 0 and failure is None:
-                    failure = unit.with_suffix(".err").read_text().strip()[-500:]
-    finally:  # interrupted or failed: no compiler left running
+                    failure = errors.read_text(errors="replace").strip()[-500:] or f"exit status {process.returncode}"
+    finally:  # failed or interrupted: no compiler left running
         for process in running:
-            process.kill()
+            with contextlib.suppress(ProcessLookupError, PermissionError):
+                os.killpg(process.pid, signal.SIGKILL)
             process.wait()
-    if failure is not None:
-        return failure
-    result = subprocess.run([compiler, *options, "-o", str(built), *(str(unit.with_suffix(".o")) for unit in units),
-                             "-lm"], capture_output=True, text=True, env=environment)
-    return result.stderr.strip()[-500:] if result.returncode != 0 else None
+    return failure
 
 
 def _build(source: list[str], compiler: str, library: Path, identity: str, flags: tuple[str, ...], opener: Callable):
@@ -416,7 +426,10 @@ def load_single(handle, name: str, inputs: int, n: int, shape: tuple[int, ...], 
         for view, array in zip(buffers.views, arrays):
             view[:] = array
         packed, out = buffers.addresses
-        return None if function(packed, *arrays[inputs + bool(extra):], out) else buffers.out.copy()
+        code = function(packed, *arrays[inputs + bool(extra):], out)
+        if code < 0:
+            raise MemoryError(f"{name}: the compiled function could not allocate its work space")
+        return None if code else buffers.out.copy()
 
     return call
 
@@ -460,6 +473,8 @@ def load_compiled(handle, name: str, inputs: int, n: int, shape: tuple[int, ...]
         arrays = [np.ascontiguousarray(a, dtype=np.float64) for a in arrays]
         out = np.empty(shape + arrays[0].shape[1:])
         bad = batch_function(*[a.ctypes.data for a in arrays], out.ctypes.data, arrays[0].shape[1])
+        if bad < 0:
+            raise MemoryError(f"{name}: the compiled function could not allocate its work space")
         return None if bad else out
 
     return call

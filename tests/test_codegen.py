@@ -1,6 +1,9 @@
 """Generated numeric functions: equal to the RNEA, batched, small, and checking their input."""
 
+import os
 import re
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -321,3 +324,30 @@ def test_the_recorded_rnea_program_is_the_rnea_with_and_without_its_inertial_and
     np.testing.assert_allclose(full(q, qd, qdd), rnea(robot, q, qd, qdd), rtol=1e-12, atol=1e-12)
     coriolis = compile_source(numpy_source("cqd", rnea_program(robot, accelerations=False, gravity=False), n, (n,)), "cqd")
     np.testing.assert_allclose(coriolis(q, qd), rnea(robot, q, qd, np.zeros(n), gravity=[0, 0, 0]), rtol=1e-12, atol=1e-12)
+
+
+PARTS_ON_SMALL_STACKS = """
+import numpy as np
+import irb140.codegen as codegen
+from irb140.arms import datasheet
+from irb140.derivation import derive
+codegen.PART_OPERATIONS = 300  # the IRB 140's C qd in 9 parts: 17,536 values per block pass between them
+model = derive(datasheet(), count_ops=False)
+compiled, reference = model.numeric("c"), model.numeric()
+q, qd = np.random.default_rng(0).uniform(-1, 1, (2, 6, 10000))  # over 4096: both threads
+print(compiled.backend, float(np.abs(compiled.Cqd(q, qd) - reference.Cqd(q, qd)).max()),
+      float(np.abs(compiled.Cqd(q[:, 0], qd[:, 0]) - reference.Cqd(q[:, 0], qd[:, 0])).max()))
+"""
+
+
+def test_parts_keep_their_values_off_the_threads_small_stacks(tmp_path):
+    """The values one part passes to the next are not on an OpenMP thread's stack, which may be small
+    (OMP_STACKSIZE, musl's 128 kB): a batch on two threads with 64 kB stacks used to end the process."""
+    environment = {**os.environ, "IRB140_CACHE_DIR": str(tmp_path), "OMP_STACKSIZE": "64K", "OMP_NUM_THREADS": "2"}
+    result = subprocess.run([sys.executable, "-c", PARTS_ON_SMALL_STACKS], capture_output=True, text=True,
+                            env=environment, timeout=600)
+    assert result.returncode == 0, f"the process died ({result.returncode}): {result.stderr[-1500:]}"
+    backend, batch, one = result.stdout.split()
+    if backend != "c":
+        pytest.skip("no C compiler here")
+    assert float(batch) < 1e-12 and float(one) < 1e-12

@@ -56,7 +56,18 @@ print(json.dumps(times))
 
 
 def panda8_urdf() -> Path | None:
-    """example-robot-data's Panda URDF (a test-only oracle: None when it is not installed)."""
+    """example-robot-data's Panda URDF (a test-only oracle: None when it is not installed).
+
+    Returns
+    -------
+    pathlib.Path or None
+
+    Examples
+    --------
+    >>> path = panda8_urdf()
+    >>> path is None or path.name == "panda.urdf"
+    True
+    """
     try:
         robots = importlib.metadata.distribution("example-robot-data").locate_file(
             "cmeel.prefix/share/example-robot-data/robots")
@@ -70,6 +81,20 @@ def arm(name: str):
     """The robot measured under ``name``: the IRB 140 (datasheet), the UR5 and the KUKA iiwa 14 shipped
     with the package, the catalogue's 7-joint Panda, or example-robot-data's Panda to its left
     finger (8 joints).
+
+    Parameters
+    ----------
+    name : str
+        One of the keys of :data:`GOALS_S`.
+
+    Returns
+    -------
+    Robot
+
+    Raises
+    ------
+    ValueError
+        For another name, or for "Panda 8" without example-robot-data.
 
     Examples
     --------
