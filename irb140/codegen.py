@@ -818,7 +818,7 @@ def _cut(program: TermProgram) -> list[tuple[int, int]]:
     return ranges
 
 
-def c_parts(name: str, program: TermProgram, n: int, shape: tuple[int, ...], vector: bool = True) -> tuple[str, list[str]]:
+def c_parts(name: str, program: TermProgram, n: int, vector: bool = True) -> tuple[str, list[str]]:
     """A program too long for one C function (:data:`PART_OPERATIONS`) as consecutive parts of its
     own straight-line code, each a function in its own translation unit (compiled side by side),
     and the function ``name`` that calls them in turn on each block of samples. A value one part
@@ -828,8 +828,8 @@ def c_parts(name: str, program: TermProgram, n: int, shape: tuple[int, ...], vec
 
     Parameters
     ----------
-    name, program, n, shape, vector
-        As for :func:`c_source`.
+    name, program, n, vector
+        As for :func:`c_source` (the outputs are written in the program's order, flattened).
 
     Returns
     -------
@@ -839,7 +839,7 @@ def c_parts(name: str, program: TermProgram, n: int, shape: tuple[int, ...], vec
     Examples
     --------
     >>> q = sp.symbols("q1 q2")
-    >>> main, parts = c_parts("f", expression_program([sp.cos(q[0])], q), 2, (1,))
+    >>> main, parts = c_parts("f", expression_program([sp.cos(q[0])], q), 2)
     Traceback (most recent call last):
     ...
     TypeError: c_parts takes a TermProgram (canonical terms or the RNEA's tape)
@@ -961,7 +961,7 @@ def c_units(model) -> tuple[list[str], dict]:
         counts[name] = program.operation_count
         vector = program.operation_count <= VECTOR_OPERATIONS
         if isinstance(program, TermProgram) and program.operation_count > PART_OPERATIONS:
-            caller, parts = c_parts(name, program, n, shape, vector)
+            caller, parts = c_parts(name, program, n, vector)
             main.append(caller)
             units += parts
         else:
