@@ -35,7 +35,7 @@ from .drives import solve_accel
 from .horner import TermProgram, horner_program
 from .tape import rnea_program
 from .kinematics import check_joint_array
-from .native import compile_library, CompilerMissing, load_compiled, load_single, single_call
+from .native import compile_library, CompilerMissing, load_compiled, load_single, NO_MEMORY, single_call
 from .ring import TrigRing
 from .symbols import model_entries
 
@@ -897,7 +897,7 @@ def c_parts(name: str, program: TermProgram, n: int, vector: bool = True) -> tup
     # one state (the _single calls): its values on the caller's stack when they fit in 64 kB, else on the heap;
     # a batch: each thread's block of values on the heap (an OpenMP thread's stack may be 128 kB or less)
     one = ([f"        double keep[{slots}];"] if slots <= 8192 else
-           [f"        double *keep = malloc(sizeof(double) * {slots});", "        if (keep == NULL) return -1;"])
+           [f"        double *keep = malloc(sizeof(double) * {slots});", f"        if (keep == NULL) return {NO_MEMORY};"])
     one += [f"        double trig[{trig_slots}];", "        const long k = 0, start = 0, size = 1;",
             f"        const long bad = !({finite});"]
     one += [f"        trig[{k}] = {function}(q[{i}]);" for k, (i, symbol, function) in enumerate(trig)]
@@ -924,7 +924,7 @@ def c_parts(name: str, program: TermProgram, n: int, vector: bool = True) -> tup
     main += [f"            {name}__part{part}({passed}, trig, keep, out, start, size, count, {block});"
              for part in range(len(ranges))]
     pointers = ", ".join(f"in + {k * n}" for k in range(len(program.inputs)))
-    main += ["        }", "        free(keep);", "    }", "    return failed ? -1 : bad;  /* -1: no memory for the values */", "}", "",
+    main += ["        }", "        free(keep);", "    }", f"    return failed ? {NO_MEMORY} : bad;  /* no memory for the values */", "}", "",
              f"long {name}_single(const double *restrict in, double *restrict out) {{",
              f"    return {name}({pointers}, out, 1);", "}", ""]
     return "\n".join(main), units

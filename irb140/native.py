@@ -114,6 +114,10 @@ def _identity_source(identity: str) -> str:
             "const char *irb140_identity(void) { return irb140_identity_text; }\n")
 
 
+NO_MEMORY = -9999  # what a generated function returns when it could not allocate its work space (-1 and 1: the
+# model's own refusals, such as a mass matrix that is not positive definite, which the checked route explains)
+
+
 def _whole_elf(data: bytes) -> bool:
     """Whether an ELF file holds every segment and section header it declares: a library cut short
     (a full disk, a copy interrupted) can still carry its identity in the part that is left, and
@@ -427,7 +431,7 @@ def load_single(handle, name: str, inputs: int, n: int, shape: tuple[int, ...], 
             view[:] = array
         packed, out = buffers.addresses
         code = function(packed, *arrays[inputs + bool(extra):], out)
-        if code < 0:
+        if code == NO_MEMORY:
             raise MemoryError(f"{name}: the compiled function could not allocate its work space")
         return None if code else buffers.out.copy()
 
@@ -473,7 +477,7 @@ def load_compiled(handle, name: str, inputs: int, n: int, shape: tuple[int, ...]
         arrays = [np.ascontiguousarray(a, dtype=np.float64) for a in arrays]
         out = np.empty(shape + arrays[0].shape[1:])
         bad = batch_function(*[a.ctypes.data for a in arrays], out.ctypes.data, arrays[0].shape[1])
-        if bad < 0:
+        if bad == NO_MEMORY:
             raise MemoryError(f"{name}: the compiled function could not allocate its work space")
         return None if bad else out
 
@@ -608,6 +612,6 @@ def single_call(handle, name: str, lengths: tuple[int, ...], shape: tuple[int, .
     return module.make(handle, address, tuple(lengths), step, tuple(shape))
 
 
-__all__ = ["BUILD_PREFIX", "C_FLAGS", "CompilerMissing", "compile_library", "find_compiler", "library_identity",
+__all__ = ["BUILD_PREFIX", "C_FLAGS", "CompilerMissing", "compile_library", "NO_MEMORY", "find_compiler", "library_identity",
            "load_compiled", "load_single", "python_extension", "remove_stale_builds", "single_call", "single_call_module",
            "SINGLE_CALL_SOURCE"]

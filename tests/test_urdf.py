@@ -392,7 +392,7 @@ def test_the_bundled_ur5_is_a_whole_package_with_its_meshes():
     assert (path.parent.parent / "package.xml").is_file() and (path.parent.parent / "LICENSE").is_file()
     meshes = [Path(size[0]) for _, _, kind, size, _, _ in urdf_visual_parts(path) if kind == "mesh"]
     assert len(meshes) == 7 and all(path.parent.parent in m.parents and m.suffix == ".stl" for m in meshes)
-    with pytest.raises(ValueError, match="name: no bundled URDF 'ur6'; there are \\['ur5'\\]"):
+    with pytest.raises(ValueError, match="name: no bundled URDF 'ur6'; there are \\['iiwa14', 'ur5'\\]"):
         bundled_urdf("ur6")
 
 
